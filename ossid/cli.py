@@ -1,0 +1,173 @@
+"""The ``ossid`` command line: generate, preview, demo."""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import sys
+import time
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[1]
+DEFAULT_DEMO_CONFIG = REPO / "scenes" / "ycbv_novel.yaml"
+
+
+def _user_errors() -> tuple[type[BaseException], ...]:
+    from sim.assets import AssetError
+    from sim.bop_reader import BopFormatError
+    from sim.configlib import ConfigError
+    from sim.generate import DatasetMismatchError
+
+    return (ConfigError, DatasetMismatchError, AssetError, BopFormatError)
+
+
+def _load_generate_config(config: str, overrides: list[str], args) -> object:
+    from sim.config import GenerateConfig
+    from sim.configlib import load_config
+
+    extra = list(overrides)
+    for flag in ("scenes", "frames", "seed"):
+        value = getattr(args, flag, None)
+        if value is not None:
+            extra.append(f"{flag}={value}")
+    return load_config(GenerateConfig, config, extra)
+
+
+def _run_generate(cfg, out: Path, workers: int) -> None:
+    from tqdm import tqdm
+
+    from sim.generate import generate, prepare_root
+
+    t0 = time.perf_counter()
+    prepare_root(cfg, out)  # validates and loads every object first (slow only the first time)
+    with tqdm(total=cfg.scenes, desc=f"generate {cfg.name}", unit="scene") as bar:
+
+        def done(stats) -> None:
+            bar.set_postfix_str(
+                "skipped (complete)"
+                if stats.skipped
+                else f"scene {stats.scene_id}: {stats.frames} frames, {stats.removed} removed"
+            )
+            bar.update(1)
+
+        stats = generate(cfg, out, workers=workers, on_scene_done=done)
+    made = [s for s in stats if not s.skipped]
+    frames = sum(s.frames for s in made)
+    wall = time.perf_counter() - t0
+    print(
+        f"{out}: {len(stats)} scenes ({len(stats) - len(made)} already complete), "
+        f"{frames} new frames in {wall:.1f} s"
+    )
+
+
+def _check_objects(cfg, source: str) -> None:
+    """Resolves the object splits before any output exists, naming the config file on error."""
+    from sim.configlib import ConfigError
+    from sim.generate import object_table
+
+    try:
+        object_table(cfg)
+    except ConfigError as err:
+        raise err.located(source=source) from None
+
+
+def cmd_generate(args) -> int:
+    if args.workers < 1:
+        raise _config_error("--workers", args.workers, "must be >= 1")
+    cfg = _load_generate_config(args.config, args.overrides, args)
+    _check_objects(cfg, args.config)
+    _run_generate(cfg, Path(args.out), args.workers)
+    return 0
+
+
+def _config_error(key, value, reason):
+    from sim.configlib import ConfigError
+
+    return ConfigError(key, value, reason)
+
+
+def cmd_preview(args) -> int:
+    from sim.preview import write_contact_sheet
+
+    out = Path(args.out) if args.out else Path(args.data) / f"contact_sheet_{args.split}.png"
+    write_contact_sheet(args.data, out, split=args.split, max_frames=args.frames)
+    print(f"wrote {out}")
+    return 0
+
+
+def cmd_demo(args) -> int:
+    """Until the OSSID loop lands: a small cached stream of the novel objects + a contact sheet."""
+    out = Path(args.out)
+    data = out / "data"
+    overrides = [f"scenes={args.scenes}", f"frames={args.frames}"]
+    cfg = _load_generate_config(str(DEFAULT_DEMO_CONFIG), overrides, argparse.Namespace())
+    print(
+        f"demo: {cfg.scenes} stream(s) x {cfg.frames} frames of the 21 novel YCB-Video objects "
+        f"({DEFAULT_DEMO_CONFIG.relative_to(REPO)}) -> {data}"
+    )
+    _run_generate(cfg, data, workers=args.workers)
+    from sim.preview import write_contact_sheet
+
+    sheet = write_contact_sheet(data, out / "contact_sheet.png", split=cfg.output.split)
+    print(f"demo: contact sheet -> {sheet}")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="ossid", description=__doc__)
+    p.add_argument("-v", "--verbose", action="store_true", help="log progress details")
+    sub = p.add_subparsers(dest="command", required=True)
+
+    g = sub.add_parser("generate", help="generate a BOP dataset of simulated RGB-D streams")
+    g.add_argument("config", help="scene config YAML (e.g. scenes/ycbv_novel.yaml)")
+    g.add_argument("--out", required=True, help="dataset folder (resumed if it holds this dataset)")
+    g.add_argument("--scenes", type=int, help="number of scenes (streams)")
+    g.add_argument("--frames", type=int, help="frames per scene")
+    g.add_argument("--seed", type=int, help="dataset seed")
+    g.add_argument("--workers", type=int, default=1, help="parallel processes (same result as 1)")
+    g.add_argument("overrides", nargs="*", metavar="key=value", help="config overrides")
+    g.set_defaults(func=cmd_generate)
+
+    v = sub.add_parser("preview", help="write a contact sheet PNG of a BOP dataset")
+    v.add_argument("data", help="BOP dataset folder")
+    v.add_argument("--split", default="test")
+    v.add_argument("--out", help="PNG path (default: DATA/contact_sheet_SPLIT.png)")
+    v.add_argument("--frames", type=int, default=6, help="frames on the sheet")
+    v.set_defaults(func=cmd_preview)
+
+    d = sub.add_parser("demo", help="the main job on the built-in default")
+    d.add_argument("--out", default="runs/demo", help="output folder (its data is cached)")
+    d.add_argument("--scenes", type=int, default=2)
+    d.add_argument("--frames", type=int, default=12)
+    d.add_argument("--workers", type=int, default=1)
+    d.set_defaults(func=cmd_demo)
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    # key=value overrides may come before or after options: collect the stray ones.
+    args, unknown = parser.parse_known_args(argv)
+    stray = [u for u in unknown if u.startswith("-") or "=" not in u]
+    if stray:
+        parser.error(f"unrecognized arguments: {' '.join(stray)}")
+    if unknown:
+        if not hasattr(args, "overrides"):
+            parser.error(f"'{args.command}' takes no key=value overrides: {' '.join(unknown)}")
+        args.overrides = list(args.overrides) + unknown
+    logging.basicConfig(
+        level=logging.INFO if args.verbose else logging.WARNING,
+        format="%(levelname)s %(name)s: %(message)s",
+    )
+    try:
+        return args.func(args)
+    except _user_errors() as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("interrupted: re-run the same command to resume", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

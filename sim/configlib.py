@@ -1,0 +1,192 @@
+"""Frozen-dataclass configuration: YAML in, ``key=value`` overrides, unknown keys rejected.
+
+A config class is a frozen dataclass whose fields are scalars, tuples, ``None``-able scalars
+or nested config dataclasses. A class may define ``validate(self) -> None`` that raises
+:class:`ConfigError` with the key (relative to that class) and value it rejects; the loader
+prefixes the key with its path and the file name, so every error names file, key and value.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import types
+import typing
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+
+class ConfigError(ValueError):
+    """A user's configuration is wrong: names the file (if any), the dotted key and the value."""
+
+    def __init__(self, key: str, value: Any, reason: str, source: str | None = None):
+        self.key, self.value, self.reason, self.source = key, value, reason, source
+        where = f"{source}: " if source else ""
+        if key:
+            super().__init__(f"{where}key '{key}' = {value!r}: {reason}")
+        else:  # about the file itself
+            super().__init__(f"{where or str(value) + ': '}{reason}")
+
+    def located(self, prefix: str = "", source: str | None = None) -> ConfigError:
+        key = f"{prefix}.{self.key}" if prefix and self.key else (prefix or self.key)
+        return ConfigError(key, self.value, self.reason, source or self.source)
+
+
+def _strip_optional(tp):
+    """``Optional[X]`` / ``X | None`` -> ``(X, True)``; anything else -> ``(tp, False)``."""
+    origin = typing.get_origin(tp)
+    if origin in (typing.Union, types.UnionType):
+        args = [a for a in typing.get_args(tp) if a is not type(None)]
+        if len(args) == 1:
+            return args[0], True
+    return tp, False
+
+
+def _coerce(value: Any, tp, key: str):
+    tp, optional = _strip_optional(tp)
+    if value is None:
+        if optional:
+            return None
+        raise ConfigError(key, value, "must not be empty")
+    if dataclasses.is_dataclass(tp):
+        if not isinstance(value, dict):
+            raise ConfigError(key, value, f"expected a mapping for section '{tp.__name__}'")
+        return from_dict(tp, value, prefix=key)
+    origin = typing.get_origin(tp)
+    if origin is tuple:
+        args = typing.get_args(tp)
+        if isinstance(value, (str, bytes)) or not isinstance(value, (list, tuple)):
+            # A scalar where a range is expected means a fixed value: (v, v).
+            if len(args) == 2 and args[1] is not Ellipsis:
+                value = [value, value]
+            else:
+                value = [value]
+        if len(args) == 2 and args[1] is Ellipsis:
+            return tuple(_coerce(v, args[0], f"{key}[{i}]") for i, v in enumerate(value))
+        if len(value) != len(args):
+            raise ConfigError(key, value, f"expected {len(args)} values")
+        return tuple(_coerce(v, a, f"{key}[{i}]") for i, (v, a) in enumerate(zip(value, args)))
+    if tp is bool:
+        if isinstance(value, bool):
+            return value
+        raise ConfigError(key, value, "expected true or false")
+    if tp is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            if isinstance(value, float) and value.is_integer():
+                return int(value)
+            raise ConfigError(key, value, "expected an integer")
+        return value
+    if tp is float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ConfigError(key, value, "expected a number")
+        return float(value)
+    if tp is str:
+        if not isinstance(value, str):
+            raise ConfigError(key, value, "expected a string")
+        return value
+    if tp is Any:
+        return value
+    raise TypeError(f"unsupported config field type {tp!r} at {key}")  # programming error
+
+
+def from_dict(cls, data: dict, prefix: str = ""):
+    """Builds config dataclass ``cls`` from a nested dict, rejecting unknown keys by name."""
+    hints = typing.get_type_hints(cls)
+    names = {f.name for f in dataclasses.fields(cls)}
+    for k in data:
+        if k not in names:
+            key = f"{prefix}.{k}" if prefix else str(k)
+            raise ConfigError(key, data[k], f"unknown key (known: {', '.join(sorted(names))})")
+    kwargs = {}
+    for f in dataclasses.fields(cls):
+        if f.name in data:
+            key = f"{prefix}.{f.name}" if prefix else f.name
+            kwargs[f.name] = _coerce(data[f.name], hints[f.name], key)
+    obj = cls(**kwargs)
+    if hasattr(obj, "validate"):
+        try:
+            obj.validate()
+        except ConfigError as err:
+            raise err.located(prefix) from None
+    return obj
+
+
+def to_dict(cfg) -> dict:
+    """Plain nested dict (tuples as lists), suitable for YAML/JSON and round-trips."""
+
+    def conv(v):
+        if dataclasses.is_dataclass(v):
+            return {f.name: conv(getattr(v, f.name)) for f in dataclasses.fields(v)}
+        if isinstance(v, tuple):
+            return [conv(x) for x in v]
+        return v
+
+    return conv(cfg)
+
+
+def set_dotted(data: dict, dotted: str, value: Any) -> None:
+    """Sets ``data['a']['b'] = value`` for ``dotted == 'a.b'``, creating sections."""
+    parts = dotted.split(".")
+    node = data
+    for p in parts[:-1]:
+        child = node.get(p)
+        if child is None:
+            child = node[p] = {}
+        if not isinstance(child, dict):
+            raise ConfigError(dotted, value, f"'{p}' is a value, not a section")
+        node = child
+    node[parts[-1]] = value
+
+
+def parse_overrides(items: list[str]) -> list[tuple[str, Any]]:
+    """``["a.b=3", "c=[1, 2]"]`` -> ``[("a.b", 3), ("c", [1, 2])]``; values parsed as YAML."""
+    out = []
+    for item in items:
+        if "=" not in item:
+            raise ConfigError(item, None, "override must look like key=value")
+        key, raw = item.split("=", 1)
+        key = key.strip()
+        if not key:
+            raise ConfigError(item, raw, "override has an empty key")
+        try:
+            out.append((key, yaml.safe_load(raw)))
+        except yaml.YAMLError as err:
+            raise ConfigError(key, raw, f"cannot parse value: {err}") from None
+    return out
+
+
+def load_yaml(path: str | Path) -> dict:
+    """Reads a YAML mapping; a missing, unreadable or malformed file raises ConfigError."""
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except OSError as err:
+        raise ConfigError("", str(path), f"cannot read config file: {err.strerror}") from None
+    try:
+        data = yaml.safe_load(text) or {}
+    except yaml.YAMLError as err:
+        raise ConfigError("", str(path), f"malformed YAML: {err}", source=str(path)) from None
+    if not isinstance(data, dict):
+        raise ConfigError("", type(data).__name__, "top level must be a mapping", str(path))
+    return data
+
+
+def load_config(
+    cls,
+    path: str | Path | None = None,
+    overrides: list[str] | None = None,
+    base: dict | None = None,
+):
+    """Loads ``cls`` from a YAML file (or ``base`` dict), applying ``key=value`` overrides.
+
+    Errors name the file, the dotted key and the value.
+    """
+    source = str(path) if path is not None else None
+    data = load_yaml(path) if path is not None else dict(base or {})
+    try:
+        for key, value in parse_overrides(overrides or []):
+            set_dotted(data, key, value)
+        return from_dict(cls, data)
+    except ConfigError as err:
+        raise err.located(source=source if err.source is None else err.source) from None

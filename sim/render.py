@@ -1,0 +1,362 @@
+"""Renderer adapter: pyrender offscreen (EGL by default, OSMesa selectable).
+
+Per frame: one shaded RGB-D pass, one segmentation pass (visible masks: each pixel's nearest
+surface), and per object one depth pass over just its projected bounding box (full masks,
+ignoring occluders). Depth is camera z in metres, 0 where nothing was hit.
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import trimesh
+
+from sim.assets import ObjectAsset
+from sim.physics import FLOOR_Z_M, TABLE_THICKNESS_M
+from sim.textures import shift_hsv, table_texture
+from sim.transforms import T_world_camgl_from_cv, invert_T, look_at, project
+from sim.types import Environment, Intrinsics, Light, SceneObject
+
+log = logging.getLogger(__name__)
+
+# OpenCV puts pixel (u, v)'s centre at integer coordinates, OpenGL samples pixel i at i + 0.5:
+# shifting the principal point by half a pixel makes rendered pixels match K exactly
+# (tests/test_render.py measures it on a tilted plane and on projected points).
+GL_PIXEL_CENTRE = 0.5
+ROOM_HALF_SIZE_M = 2.5
+ROOM_HEIGHT_M = 2.5
+OBJECTS_ONLY = Environment(
+    table_size_m=(0.0, 0.0),
+    table_texture=("plain", 0),
+    table_kind="none",
+    background="color",
+    background_texture=("plain", 0),
+    background_color=(0.0, 0.0, 0.0),
+    ambient=0.6,
+    lights=(Light("point", (0.0, 0.0, 0.0), (1.0, 1.0, 1.0), 2.0),),
+)
+
+
+@dataclass
+class RenderOutput:
+    """``rgb`` (H, W, 3) uint8; ``depth_m`` (H, W) float32 camera z; ``masks`` / ``masks_visib``:
+    per scene object (same order as the objects given to :meth:`Renderer.set_scene`), (H, W) bool."""
+
+    rgb: np.ndarray
+    depth_m: np.ndarray
+    masks: list[np.ndarray]
+    masks_visib: list[np.ndarray]
+
+
+def _import_pyrender(backend: str):
+    """Imports pyrender for ``backend``; the platform must be chosen before OpenGL loads."""
+    current = os.environ.get("PYOPENGL_PLATFORM")
+    import sys
+
+    if "OpenGL" in sys.modules and current not in (None, backend):
+        raise RuntimeError(
+            f"OpenGL was already loaded for platform '{current}'; cannot switch "
+            f"to '{backend}' in this process"
+        )
+    os.environ["PYOPENGL_PLATFORM"] = backend
+    try:
+        import pyrender
+        import pyrender.renderer
+        from OpenGL import GL
+    except ImportError as err:  # pragma: no cover - depends on the machine
+        raise ImportError(
+            f"pyrender with the '{backend}' backend is not available ({err}); "
+            "run `make setup` (Debian packages libegl1 libegl-mesa0 libgl1-mesa-dri "
+            "libgbm1; libosmesa6 for osmesa)"
+        ) from None
+    # pyrender hard-codes 4x multisampling. On a CPU rasteriser it costs ~2x, and the resolve
+    # blends segmentation colours at object edges into ids that do not exist: render single-sample.
+    if not getattr(pyrender.renderer, "_ossid_single_sample", False):
+        pyrender.renderer.glRenderbufferStorageMultisample = lambda target, _samples, fmt, w, h: (
+            GL.glRenderbufferStorageMultisample(target, 0, fmt, w, h)
+        )
+        pyrender.renderer._ossid_single_sample = True
+    return pyrender
+
+
+def _quad(size_x: float, size_y: float, z: float, uv_repeat: float) -> trimesh.Trimesh:
+    v = np.array(
+        [
+            [-size_x / 2, -size_y / 2, z],
+            [size_x / 2, -size_y / 2, z],
+            [size_x / 2, size_y / 2, z],
+            [-size_x / 2, size_y / 2, z],
+        ]
+    )
+    return trimesh.Trimesh(v, [[0, 1, 2], [0, 2, 3]], process=False), np.array(
+        [[0, 0], [uv_repeat, 0], [uv_repeat, uv_repeat], [0, uv_repeat]], float
+    )
+
+
+SHADER_DIR = Path(__file__).with_name("shaders")
+
+
+def _use_our_shaders(offscreen_renderer, fast_fragment: bool) -> None:
+    """Routes pyrender's mesh shaders to ours, on this renderer only.
+
+    Always: our vertex shader (rotates normals by the model matrix instead of inverting a 4x4
+    matrix per vertex: exact for rigid poses, ~1.4x faster RGB passes on llvmpipe). With
+    ``fast_fragment``: our Lambert + Blinn-Phong fragment shader instead of pyrender's PBR one.
+    """
+    cache = offscreen_renderer._renderer._program_cache
+    original = cache.get_program
+
+    def get_program(vertex_shader, fragment_shader, geometry_shader=None, defines=None):
+        if fragment_shader == "mesh.frag":  # os.path.join keeps an absolute path as is
+            vertex_shader = str(SHADER_DIR / "mesh.vert")
+            if fast_fragment:
+                fragment_shader = str(SHADER_DIR / "mesh.frag")
+        return original(vertex_shader, fragment_shader, geometry_shader, defines)
+
+    cache.get_program = get_program
+
+
+class Renderer:
+    """Renders frames of one scene at a time. Not thread-safe; one GL context per instance.
+
+    ``shading``: ``"fast"`` (our Blinn-Phong shader) or ``"pbr"`` (pyrender's own).
+    """
+
+    def __init__(
+        self,
+        intrinsics: Intrinsics,
+        backend: str = "egl",
+        znear_m: float = 0.05,
+        zfar_m: float = 6.0,
+        shading: str = "pbr",
+    ):
+        self.pyrender = _import_pyrender(backend)
+        self.intrinsics = intrinsics
+        self.znear_m, self.zfar_m = znear_m, zfar_m
+        self._r = self.pyrender.OffscreenRenderer(intrinsics.width, intrinsics.height)
+        _use_our_shaders(self._r, fast_fragment=(shading == "fast"))
+        self._scene = None
+        self._object_nodes: list = []
+        self._other_nodes: list = []
+        self._assets: list[ObjectAsset] = []
+        self._mesh_cache: dict[tuple, object] = {}
+
+    def close(self) -> None:
+        """Frees this renderer's GL resources and its EGL context.
+
+        pyrender's ``delete`` (also run by its ``__del__``) calls ``eglTerminate`` on the EGL
+        display that every renderer in the process shares, which breaks all other renderers:
+        destroy only our own context, then disarm pyrender's teardown.
+        """
+        r, self._r = self._r, None
+        if r is None:
+            return
+        platform = r._platform
+        if not hasattr(platform, "_egl_display"):
+            r.delete()
+            return
+        from OpenGL.EGL import eglDestroyContext
+
+        platform.make_current()
+        r._renderer.delete()
+        eglDestroyContext(platform._egl_display, platform._egl_context)
+        platform._egl_context = None
+        platform._egl_display = None  # pyrender's delete_context now does nothing
+        r._renderer = None
+        r._platform = None
+
+    def __enter__(self) -> Renderer:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    # --- scene construction -------------------------------------------------------------
+
+    def _material(self, image: np.ndarray, roughness: float, repeat: bool = False):
+        pr = self.pyrender
+        sampler = pr.Sampler(
+            wrapS=pr.constants.GLTF.REPEAT if repeat else pr.constants.GLTF.CLAMP_TO_EDGE,
+            wrapT=pr.constants.GLTF.REPEAT if repeat else pr.constants.GLTF.CLAMP_TO_EDGE,
+        )
+        tex = pr.Texture(source=image, source_channels="RGB", sampler=sampler)
+        return pr.MetallicRoughnessMaterial(
+            baseColorTexture=tex, metallicFactor=0.0, roughnessFactor=float(roughness)
+        )
+
+    def object_mesh(self, asset: ObjectAsset, hsv_shift=(0.0, 0.0, 0.0)):
+        """The pyrender mesh of ``asset`` (unmerged corners, smooth normals, textured)."""
+        key = (asset.name, asset.geometry_hash, tuple(hsv_shift))
+        if key not in self._mesh_cache:
+            tm = asset.trimesh()
+            corners = asset.faces.reshape(-1)
+            prim = self.pyrender.Primitive(
+                positions=asset.vertices[corners].astype(np.float32),
+                normals=np.asarray(tm.vertex_normals)[corners].astype(np.float32),
+                texcoord_0=asset.uv.astype(np.float32),
+                indices=np.arange(len(corners), dtype=np.uint32).reshape(-1, 3),
+                material=self._material(shift_hsv(asset.texture, hsv_shift), asset.roughness),
+            )
+            if len(self._mesh_cache) > 256:
+                self._mesh_cache.clear()
+            self._mesh_cache[key] = self.pyrender.Mesh([prim])
+        return self._mesh_cache[key]
+
+    def _textured(self, mesh: trimesh.Trimesh, uv: np.ndarray, image: np.ndarray, roughness=0.8):
+        prim = self.pyrender.Primitive(
+            positions=np.asarray(mesh.vertices, np.float32),
+            normals=np.asarray(mesh.vertex_normals, np.float32),
+            texcoord_0=uv.astype(np.float32),
+            indices=np.asarray(mesh.faces, np.uint32),
+            material=self._material(image, roughness, repeat=True),
+        )
+        return self.pyrender.Mesh([prim])
+
+    def set_scene(
+        self, objects: list[SceneObject], assets: list[ObjectAsset], env: Environment | None = None
+    ) -> None:
+        """Builds the render scene for ``objects`` (posed by their ``T_world_obj``).
+
+        ``env=None`` renders the objects alone on black (templates, ground-truth checks), lit
+        by ambient light and one light at the world origin.
+        """
+        pr = self.pyrender
+        if env is None:
+            env = OBJECTS_ONLY
+        bg = list(env.background_color) + [1.0]
+        scene = pr.Scene(ambient_light=[env.ambient] * 3, bg_color=bg)
+        self._object_nodes = [
+            scene.add(self.object_mesh(a, o.hsv_shift), pose=o.T_world_obj)
+            for o, a in zip(objects, assets)
+        ]
+        self._assets = list(assets)
+        self._poses = [o.T_world_obj for o in objects]
+        others = []
+        sx, sy = env.table_size_m
+        if env.table_kind == "none":
+            pass
+        elif env.table_kind == "slab":
+            table_img = table_texture(*env.table_texture, size=1024)
+            slab = trimesh.creation.box([sx, sy, TABLE_THICKNESS_M])
+            slab.apply_translation([0, 0, -TABLE_THICKNESS_M / 2])
+            slab.unmerge_vertices()  # flat normals per face, not averaged over the box corners
+            uv = slab.vertices[:, :2] / np.array([sx, sy]) + 0.5  # one texture over the top
+            slab_mesh = trimesh.Trimesh(slab.vertices, slab.faces, process=False)
+            others.append(scene.add(self._textured(slab_mesh, uv, table_img)))
+        else:
+            quad, uv = _quad(sx, sy, 0.0, 1.0)
+            table_img = table_texture(*env.table_texture, size=1024)
+            others.append(scene.add(self._textured(quad, uv, table_img)))
+        if env.background == "room":
+            wall_img = table_texture(*env.background_texture)
+            L, H = ROOM_HALF_SIZE_M, ROOM_HEIGHT_M
+            floor, uv = _quad(2 * L, 2 * L, FLOOR_Z_M, 2 * L)
+            others.append(scene.add(self._textured(floor, uv, wall_img, 0.9)))
+            for k in range(4):  # four walls facing the centre
+                wall, uv = _quad(2 * L, H, 0.0, 2 * L)
+                R = trimesh.transformations.rotation_matrix(-np.pi / 2, [1, 0, 0])  # normal -> +y
+                R = trimesh.transformations.rotation_matrix(k * np.pi / 2, [0, 0, 1]) @ R
+                T = R.copy()
+                T[:3, 3] = [
+                    L * np.sin(k * np.pi / 2),
+                    -L * np.cos(k * np.pi / 2),
+                    FLOOR_Z_M + H / 2,
+                ]
+                others.append(scene.add(self._textured(wall, uv, wall_img, 0.9), pose=T))
+        for light in env.lights:
+            if light.kind == "point":  # only its position matters
+                T_gl = np.eye(4)
+                T_gl[:3, 3] = light.position_m
+                node = pr.PointLight(color=light.color, intensity=light.intensity)
+            else:  # shines along its -z, like a GL camera, towards the world origin
+                T_gl = T_world_camgl_from_cv(look_at(np.array(light.position_m), np.zeros(3)))
+                node = pr.DirectionalLight(color=light.color, intensity=light.intensity)
+            scene.add(node, pose=T_gl)
+        K = self.intrinsics.K
+        self._camera = pr.IntrinsicsCamera(
+            K[0, 0],
+            K[1, 1],
+            K[0, 2] + GL_PIXEL_CENTRE,
+            K[1, 2] + GL_PIXEL_CENTRE,
+            znear=self.znear_m,
+            zfar=self.zfar_m,
+        )
+        self._cam_node = scene.add(self._camera, pose=np.eye(4))
+        self._other_nodes = others
+        self._seg_map = {n: (i + 1, 0, 0) for i, n in enumerate(self._object_nodes)}
+        for n in others:
+            self._seg_map[n] = (0, 0, 0)  # occludes, but is background
+        self._scene = scene
+
+    # --- rendering ----------------------------------------------------------------------
+
+    def render(self, T_world_cam: np.ndarray) -> RenderOutput:
+        """Renders the current scene from OpenCV camera pose ``T_world_cam`` (metres)."""
+        assert self._scene is not None, "set_scene first"
+        pr = self.pyrender
+        w, h = self.intrinsics.width, self.intrinsics.height
+        self._scene.set_pose(self._cam_node, T_world_camgl_from_cv(T_world_cam))
+        # Back faces are culled in every pass alike (our meshes have consistent winding), so
+        # images and masks always agree; culling saves ~30% of the shading time.
+        rgb, depth = self._r.render(self._scene)
+        seg, _ = self._r.render(self._scene, flags=pr.RenderFlags.SEG, seg_node_map=self._seg_map)
+        ids = seg[..., 0]
+        masks_visib = [ids == (i + 1) for i in range(len(self._object_nodes))]
+        masks = self._full_masks(T_world_cam, w, h)
+        # Visible pixels are a subset of the silhouette by construction; enforce it against
+        # rasterisation differences between the full-frame and cropped passes (rare edge pixels).
+        masks_visib = [mv & m for mv, m in zip(masks_visib, masks)]
+        return RenderOutput(
+            rgb=np.ascontiguousarray(rgb),
+            depth_m=depth.astype(np.float32),
+            masks=masks,
+            masks_visib=masks_visib,
+        )
+
+    def _full_masks(self, T_world_cam: np.ndarray, w: int, h: int) -> list[np.ndarray]:
+        pr = self.pyrender
+        K = self.intrinsics.K
+        T_cam_world = invert_T(T_world_cam)
+        masks = []
+        all_nodes = self._object_nodes + self._other_nodes
+        for n in all_nodes:
+            n.mesh.is_visible = False
+        cam = self._camera
+        try:
+            for node, asset, T_world_obj in zip(self._object_nodes, self._assets, self._poses):
+                mask = np.zeros((h, w), bool)
+                T_cam_obj = T_cam_world @ T_world_obj
+                z = (asset.vertices @ T_cam_obj[:3, :3].T + T_cam_obj[:3, 3])[:, 2]
+                if z.max() <= self.znear_m:
+                    masks.append(mask)
+                    continue
+                if z.min() <= self.znear_m:  # straddles the near plane: render the full frame
+                    x0, y0, x1, y1 = 0, 0, w, h
+                else:
+                    uv = project(K, T_cam_obj, asset.vertices)
+                    x0 = int(np.clip(np.floor(uv[:, 0].min()) - 1, 0, w))
+                    y0 = int(np.clip(np.floor(uv[:, 1].min()) - 1, 0, h))
+                    x1 = int(np.clip(np.ceil(uv[:, 0].max()) + 2, 0, w))
+                    y1 = int(np.clip(np.ceil(uv[:, 1].max()) + 2, 0, h))
+                if x1 <= x0 or y1 <= y0:
+                    masks.append(mask)
+                    continue
+                node.mesh.is_visible = True
+                # A sub-window of the image: same focal lengths, principal point shifted.
+                cam.cx = K[0, 2] + GL_PIXEL_CENTRE - x0
+                cam.cy = K[1, 2] + GL_PIXEL_CENTRE - y0
+                self._r.viewport_width, self._r.viewport_height = x1 - x0, y1 - y0
+                d = self._r.render(self._scene, flags=pr.RenderFlags.DEPTH_ONLY)
+                node.mesh.is_visible = False
+                mask[y0:y1, x0:x1] = d > 0
+                masks.append(mask)
+        finally:
+            cam.cx, cam.cy = K[0, 2] + GL_PIXEL_CENTRE, K[1, 2] + GL_PIXEL_CENTRE
+            self._r.viewport_width, self._r.viewport_height = w, h
+            for n in all_nodes:
+                n.mesh.is_visible = True
+        return masks

@@ -1,0 +1,59 @@
+"""Named object splits (``scenes/splits.yaml``) and user object folders.
+
+A split spec is one of:
+
+* a name in ``scenes/splits.yaml`` (``ycbv``: the 21 YCB-Video objects, our novel objects;
+  ``pretrain``: everything else, disjoint from ``ycbv``);
+* ``bop:<models dir>``: every ``obj_XXXXXX.ply`` of a BOP ``models/`` folder (mm);
+* ``meshes:<folder>``: every mesh file (.obj .ply .stl .off .glb) in a folder (metres).
+"""
+
+from __future__ import annotations
+
+import re
+from functools import lru_cache
+from pathlib import Path
+
+import yaml
+
+from sim.assets import AssetError
+
+SPLITS_FILE = Path(__file__).resolve().parents[1] / "scenes" / "splits.yaml"
+MESH_SUFFIXES = {".obj", ".ply", ".stl", ".off", ".glb", ".gltf"}
+
+
+@lru_cache(maxsize=4)
+def named_splits(path: str = str(SPLITS_FILE)) -> dict[str, tuple[str, ...]]:
+    data = yaml.safe_load(Path(path).read_text())
+    return {k: tuple(v) for k, v in data.items()}
+
+
+def resolve_split(spec: str) -> list[str]:
+    """Object names (see :mod:`sim.assets`) of split ``spec``, in a fixed order."""
+    if spec.startswith("bop:"):
+        models = Path(spec[4:]).expanduser()
+        if not models.is_dir():
+            raise AssetError(f"BOP models folder not found: {models}")
+        ids = sorted(
+            int(m.group(1))
+            for p in models.iterdir()
+            if (m := re.fullmatch(r"obj_(\d{6})\.ply", p.name))
+        )
+        if not ids:
+            raise AssetError(f"no obj_XXXXXX.ply files in BOP models folder {models}")
+        return [f"bop/{models.resolve()}/{i}" for i in ids]
+    if spec.startswith("meshes:"):
+        folder = Path(spec[7:]).expanduser()
+        if not folder.is_dir():
+            raise AssetError(f"mesh folder not found: {folder}")
+        files = sorted(p for p in folder.iterdir() if p.suffix.lower() in MESH_SUFFIXES)
+        if not files:
+            raise AssetError(f"no mesh files ({', '.join(sorted(MESH_SUFFIXES))}) in {folder}")
+        return [f"mesh/{p.resolve()}" for p in files]
+    splits = named_splits()
+    if spec not in splits:
+        raise AssetError(
+            f"unknown split '{spec}'; named splits: {', '.join(splits)} "
+            "(or bop:<models dir>, meshes:<folder>)"
+        )
+    return list(splits[spec])
