@@ -36,10 +36,15 @@ def _load_generate_config(config: str, overrides: list[str], args) -> object:
 def _run_generate(cfg, out: Path, workers: int) -> None:
     from tqdm import tqdm
 
-    from sim.generate import generate, prepare_root
+    from sim.assets import load_object
+    from sim.generate import generate, object_table, prepare_root
 
     t0 = time.perf_counter()
-    prepare_root(cfg, out)  # validates and loads every object first (slow only the first time)
+    targets, distractors = object_table(cfg)
+    # Process every object up front (meshes, collision shapes: cached, slow only the first time).
+    for name in tqdm(targets + distractors, desc="objects", unit="obj", leave=False):
+        load_object(name, cfg.objects.face_budget)
+    prepare_root(cfg, out)
     with tqdm(total=cfg.scenes, desc=f"generate {cfg.name}", unit="scene") as bar:
 
         def done(stats) -> None:

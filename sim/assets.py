@@ -33,7 +33,7 @@ from sim.textures import object_texture, stable_seed
 
 log = logging.getLogger(__name__)
 
-ASSET_VERSION = 3  # bump when processing changes: invalidates the on-disk cache
+ASSET_VERSION = 4  # bump when processing changes: invalidates the on-disk cache
 CONCAVITY_THRESHOLD = 0.04  # 90th pct hull-to-surface gap / diameter above which we decompose
 
 # Continuous symmetries we declare (axis in the re-centred object frame). Only objects whose
@@ -133,7 +133,10 @@ def _procedural_mesh(key: str) -> trimesh.Trimesh:
             return m
         if k == "torus":
             return trimesh.creation.torus(
-                major_radius=s[0] / 2, minor_radius=s[0] / 7, major_sections=32, minor_sections=12
+                major_radius=s[0] / 2,
+                minor_radius=s[0] * (0.06 + s[1]),
+                major_sections=32,
+                minor_sections=12,
             )
         raise AssetError(f"object 'proc/{key}': unknown procedural kind '{k}'")
 
@@ -196,11 +199,13 @@ def raw_mesh(name: str) -> trimesh.Trimesh:
         "bop": _bop_mesh,
         "mesh": lambda k: _load_mesh_file(Path(k), name),
     }
-    if source not in loaders or not key:
+    if source not in loaders:
         raise AssetError(
             f"object '{name}': unknown source '{source}' "
             f"(expected one of {', '.join(loaders)} followed by '/')"
         )
+    if not key:
+        raise AssetError(f"object '{name}': nothing after '{source}/'")
     return loaders[source](key)
 
 
@@ -291,6 +296,25 @@ def _convex_decomposition(mesh: trimesh.Trimesh) -> list[np.ndarray]:
     return [pt for pt in parts if len(pt) >= 4] or [mesh.convex_hull.vertices]
 
 
+CENTRED_SOURCES = ("ycb", "proc", "pbd")  # sources we re-centre; bop/ and mesh/ keep their frame
+
+
+def _source_fingerprint(name: str) -> bytes:
+    """Content hash of a user object's file, so an edited file is processed again."""
+    source, _, key = name.partition("/")
+    if source == "mesh":
+        path = Path(key)
+    elif source == "bop":
+        models_dir, _, obj_id = key.rpartition("/")
+        path = Path(models_dir) / f"obj_{int(obj_id):06d}.ply" if obj_id.isdigit() else Path(key)
+    else:
+        return b""
+    try:
+        return hashlib.sha256(path.read_bytes()).digest()
+    except OSError:
+        return b"missing"  # raw_mesh reports the missing file by name
+
+
 def cache_dir() -> Path:
     return Path(os.environ.get("OSSID_SIM_CACHE", Path.home() / ".cache" / "ossid-sim"))
 
@@ -313,6 +337,7 @@ def process_object(
 ) -> ObjectAsset:
     """Loads and processes object ``name`` (see the module docstring for name forms)."""
     key = hashlib.sha256(f"{ASSET_VERSION}|{name}|{face_budget}|{density_kg_m3}".encode())
+    key.update(_source_fingerprint(name))  # user files: edits invalidate the cache
     cache_file = cache_dir() / "assets" / f"{key.hexdigest()[:24]}.npz"
     symmetric = name in DECLARED_SYMMETRIES
     if use_cache and cache_file.exists():
@@ -333,12 +358,23 @@ def process_object(
     raw = raw_mesh(name)
     ghash = geometry_hash(raw.vertices, raw.faces)
     mesh = _decimate(raw, face_budget)
+    if name.split("/", 1)[0] in CENTRED_SOURCES:
+        # Decimation moves the extreme vertices: re-centre the mesh we actually use.
+        mesh.apply_translation(-mesh.bounds.mean(axis=0))
     vertices = np.asarray(mesh.vertices, np.float64)
     faces = np.asarray(mesh.faces, np.int64)
     diameter = float(np.linalg.norm(mesh.extents))
-    hull = mesh.convex_hull
-    parts = _convex_decomposition(mesh) if _is_concave(mesh, diameter) else [hull.vertices]
-    volume = sum(trimesh.convex.convex_hull(pt).volume for pt in parts)
+    try:
+        hull = mesh.convex_hull
+        parts = _convex_decomposition(mesh) if _is_concave(mesh, diameter) else [hull.vertices]
+        volume = sum(trimesh.convex.convex_hull(pt).volume for pt in parts)
+    except Exception as err:  # qhull raises on flat or degenerate geometry
+        raise AssetError(
+            f"object '{name}': degenerate mesh, no solid collision shape "
+            f"({type(err).__name__}: {str(err).splitlines()[0][:120]})"
+        ) from None
+    if not volume > 0:
+        raise AssetError(f"object '{name}': degenerate mesh with zero volume")
     rng = np.random.default_rng(stable_seed("material", name))
     asset = ObjectAsset(
         name=name,

@@ -379,8 +379,11 @@ def prepare_root(cfg: GenerateConfig, root: Path) -> None:
         shutil.rmtree(leftover, ignore_errors=True)
 
 
-def _worker_init() -> None:
+def _worker_init(rasteriser_threads: int) -> None:
     logging.basicConfig(level=logging.WARNING)
+    # llvmpipe starts one rasteriser thread per core in every process; with several workers
+    # that oversubscribes the CPU. Split the cores instead (unless the user chose).
+    os.environ.setdefault("LP_NUM_THREADS", str(rasteriser_threads))
 
 
 def _worker(args) -> SceneStats:
@@ -411,8 +414,12 @@ def generate(
         from concurrent.futures import ProcessPoolExecutor, as_completed
 
         # spawn, not fork: each worker must create its own GL context from scratch.
+        threads = max(1, (os.cpu_count() or 1) // workers)
         with ProcessPoolExecutor(
-            max_workers=workers, mp_context=mp.get_context("spawn"), initializer=_worker_init
+            max_workers=workers,
+            mp_context=mp.get_context("spawn"),
+            initializer=_worker_init,
+            initargs=(threads,),
         ) as pool:
             futures = [pool.submit(_worker, (cfg, str(root), sid)) for sid in ids]
             for fut in as_completed(futures):
