@@ -32,6 +32,7 @@ import logging
 import os
 import re
 import struct
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -126,6 +127,16 @@ def atomic_write_bytes(path: Path, data: bytes) -> None:
 
 def write_json(path: Path, obj, expand: int = 1) -> None:
     atomic_write_bytes(Path(path), dumps_json(obj, expand))
+
+
+_ENCODER_POOL: ThreadPoolExecutor | None = None
+
+
+def _encoder_pool() -> ThreadPoolExecutor:
+    global _ENCODER_POOL
+    if _ENCODER_POOL is None:
+        _ENCODER_POOL = ThreadPoolExecutor(max_workers=2, thread_name_prefix="png")
+    return _ENCODER_POOL
 
 
 def _imwrite(path: Path, image: np.ndarray, flags: list[int]) -> None:
@@ -377,11 +388,13 @@ class SceneWriter:
         d = self.scene_dir
         name = f"{im_id:06d}"
 
-        _imwrite(
-            d / "rgb" / f"{name}.png", cv2.cvtColor(frame.rgb, cv2.COLOR_RGB2BGR), _PNG_RGB_FLAGS
-        )
         depth_png = depth_to_png_units(frame.depth_m, self.depth_scale)
-        _imwrite(d / "depth" / f"{name}.png", depth_png, _PNG_DEPTH_FLAGS)
+        # PNG encoding dominates writing; cv2 releases the GIL, so encode the frame's images
+        # on a small thread pool (same bytes as writing them one by one).
+        jobs = [
+            (d / "rgb" / f"{name}.png", cv2.cvtColor(frame.rgb, cv2.COLOR_RGB2BGR), _PNG_RGB_FLAGS),
+            (d / "depth" / f"{name}.png", depth_png, _PNG_DEPTH_FLAGS),
+        ]
         depth_valid = depth_png > 0
 
         gts, infos, distractors = [], [], []
@@ -393,8 +406,10 @@ class SceneWriter:
                 continue
             mask = np.asarray(inst.mask, dtype=bool)
             visib = np.asarray(inst.mask_visib, dtype=bool)
-            _imwrite(d / "mask" / f"{name}_{k:06d}.png", _mask_png(mask), _PNG_MASK_FLAGS)
-            _imwrite(d / "mask_visib" / f"{name}_{k:06d}.png", _mask_png(visib), _PNG_MASK_FLAGS)
+            jobs.append((d / "mask" / f"{name}_{k:06d}.png", _mask_png(mask), _PNG_MASK_FLAGS))
+            jobs.append(
+                (d / "mask_visib" / f"{name}_{k:06d}.png", _mask_png(visib), _PNG_MASK_FLAGS)
+            )
             n_all = int(np.count_nonzero(mask))
             n_visib = int(np.count_nonzero(visib))
             gts.append({"cam_R_m2c": R, "cam_t_m2c": t_mm, "obj_id": int(inst.obj_id)})
@@ -410,6 +425,8 @@ class SceneWriter:
             )
             k += 1
 
+        for _ in _encoder_pool().map(lambda job: _imwrite(*job), jobs):
+            pass  # re-raises the first failed write
         R_w2c, t_w2c_mm = T_to_bop(invert_T(np.asarray(frame.T_world_cam, dtype=np.float64)))
         self._camera[im_id] = {
             "cam_K": [float(x) for x in np.asarray(frame.K, dtype=np.float64).reshape(-1)],

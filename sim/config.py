@@ -224,10 +224,10 @@ class LightingConfig:
 @dataclass(frozen=True)
 class RenderConfig:
     backend: str = "egl"  # or "osmesa" (needs libosmesa6 and PyOpenGL >= 3.1.5)
-    # "pbr": pyrender's PBR fragment shader (bit-reproducible). "fast": our Lambert +
-    # Blinn-Phong shader, ~13 ms/frame cheaper, but NOT bit-reproducible: a rare pixel differs
-    # by one grey level between runs (measured; cause not yet found), so byte-identical
-    # datasets need "pbr".
+    # "pbr": pyrender's PBR shader (bit-reproducible: tests/test_generate.py). "fast": our
+    # Lambert + Blinn-Phong shader, ~15-20 ms/frame cheaper on llvmpipe, but the first frame a
+    # process renders may differ from run to run by one grey level on a few pixels (seen; cause
+    # not found), so byte-identical datasets need "pbr".
     shading: str = "pbr"
 
     def validate(self) -> None:

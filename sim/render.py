@@ -18,7 +18,7 @@ import trimesh
 from sim.assets import ObjectAsset
 from sim.physics import FLOOR_Z_M, TABLE_THICKNESS_M
 from sim.textures import shift_hsv, table_texture
-from sim.transforms import T_world_camgl_from_cv, invert_T, look_at, project
+from sim.transforms import T_world_camgl_from_cv, look_at
 from sim.types import Environment, Intrinsics, Light, SceneObject
 
 log = logging.getLogger(__name__)
@@ -298,7 +298,7 @@ class Renderer:
         """Renders the current scene from OpenCV camera pose ``T_world_cam`` (metres)."""
         assert self._scene is not None, "set_scene first"
         pr = self.pyrender
-        w, h = self.intrinsics.width, self.intrinsics.height
+        _w, _h = self.intrinsics.width, self.intrinsics.height
         self._scene.set_pose(self._cam_node, T_world_camgl_from_cv(T_world_cam))
         # Back faces are culled in every pass alike (our meshes have consistent winding), so
         # images and masks always agree; culling saves ~30% of the shading time.
@@ -306,7 +306,7 @@ class Renderer:
         seg, _ = self._r.render(self._scene, flags=pr.RenderFlags.SEG, seg_node_map=self._seg_map)
         ids = seg[..., 0]
         masks_visib = [ids == (i + 1) for i in range(len(self._object_nodes))]
-        masks = self._full_masks(T_world_cam, w, h)
+        masks = self._full_masks()
         # Visible pixels are a subset of the silhouette by construction; enforce it against
         # rasterisation differences between the full-frame and cropped passes (rare edge pixels).
         masks_visib = [mv & m for mv, m in zip(masks_visib, masks)]
@@ -317,46 +317,40 @@ class Renderer:
             masks_visib=masks_visib,
         )
 
-    def _full_masks(self, T_world_cam: np.ndarray, w: int, h: int) -> list[np.ndarray]:
+    def _full_masks(self) -> list[np.ndarray]:
+        """Every object's full silhouette, 24 objects per pass.
+
+        A segmentation pass with the depth test off and the colour logic op set to OR: object
+        k writes bit k % 8 of channel k // 8, so overlapping silhouettes keep each other's bits.
+        Same rasteriser, same pixels as the visible-mask pass, one pass instead of one per object.
+        """
+        from OpenGL import GL
+
         pr = self.pyrender
-        K = self.intrinsics.K
-        T_cam_world = invert_T(T_world_cam)
-        masks = []
-        all_nodes = self._object_nodes + self._other_nodes
-        for n in all_nodes:
-            n.mesh.is_visible = False
-        cam = self._camera
+        renderer = self._r._renderer
+        configure = renderer._configure_forward_pass_viewport
+
+        def configure_or_pass(flags):
+            configure(flags)
+            GL.glDisable(GL.GL_DEPTH_TEST)
+            GL.glEnable(GL.GL_COLOR_LOGIC_OP)
+            GL.glLogicOp(GL.GL_OR)
+
+        masks: list[np.ndarray] = []
+        renderer._configure_forward_pass_viewport = configure_or_pass  # this renderer only
         try:
-            for node, asset, T_world_obj in zip(self._object_nodes, self._assets, self._poses):
-                mask = np.zeros((h, w), bool)
-                T_cam_obj = T_cam_world @ T_world_obj
-                z = (asset.vertices @ T_cam_obj[:3, :3].T + T_cam_obj[:3, 3])[:, 2]
-                if z.max() <= self.znear_m:
-                    masks.append(mask)
-                    continue
-                if z.min() <= self.znear_m:  # straddles the near plane: render the full frame
-                    x0, y0, x1, y1 = 0, 0, w, h
-                else:
-                    uv = project(K, T_cam_obj, asset.vertices)
-                    x0 = int(np.clip(np.floor(uv[:, 0].min()) - 1, 0, w))
-                    y0 = int(np.clip(np.floor(uv[:, 1].min()) - 1, 0, h))
-                    x1 = int(np.clip(np.ceil(uv[:, 0].max()) + 2, 0, w))
-                    y1 = int(np.clip(np.ceil(uv[:, 1].max()) + 2, 0, h))
-                if x1 <= x0 or y1 <= y0:
-                    masks.append(mask)
-                    continue
-                node.mesh.is_visible = True
-                # A sub-window of the image: same focal lengths, principal point shifted.
-                cam.cx = K[0, 2] + GL_PIXEL_CENTRE - x0
-                cam.cy = K[1, 2] + GL_PIXEL_CENTRE - y0
-                self._r.viewport_width, self._r.viewport_height = x1 - x0, y1 - y0
-                d = self._r.render(self._scene, flags=pr.RenderFlags.DEPTH_ONLY)
-                node.mesh.is_visible = False
-                mask[y0:y1, x0:x1] = d > 0
-                masks.append(mask)
+            for start in range(0, len(self._object_nodes), 24):
+                group = self._object_nodes[start : start + 24]
+                seg_map = {}
+                for k, node in enumerate(group):
+                    color = [0, 0, 0]
+                    color[k // 8] = 1 << (k % 8)
+                    seg_map[node] = tuple(color)
+                bits, _ = self._r.render(
+                    self._scene, flags=pr.RenderFlags.SEG, seg_node_map=seg_map
+                )
+                masks += [(bits[..., k // 8] & (1 << (k % 8))) > 0 for k in range(len(group))]
         finally:
-            cam.cx, cam.cy = K[0, 2] + GL_PIXEL_CENTRE, K[1, 2] + GL_PIXEL_CENTRE
-            self._r.viewport_width, self._r.viewport_height = w, h
-            for n in all_nodes:
-                n.mesh.is_visible = True
+            del renderer._configure_forward_pass_viewport
+            GL.glDisable(GL.GL_COLOR_LOGIC_OP)
         return masks

@@ -35,7 +35,7 @@ void main()
 {
     vec4 base = material.base_color_factor;
 #ifdef HAS_BASE_COLOR_TEX
-    base = base * pow(texture(material.base_color_texture, uv_0), vec4(2.2));
+    base = base * pow(max(texture(material.base_color_texture, uv_0), vec4(1e-6)), vec4(2.2));
 #endif
 #ifdef COLOR_0_LOC
     base *= color_multiplier;
@@ -47,7 +47,11 @@ void main()
 #endif
     vec3 v = normalize(cam_pos - frag_position);
     if (dot(n, v) < 0.0) n = -n;
-    float shininess = 2.0 / max(pow(material.roughness_factor, 4.0), 1e-3) - 2.0;
+    float r2 = max(material.roughness_factor * material.roughness_factor, 0.03);
+    float shininess = 2.0 / (r2 * r2) - 2.0;
+    // pow(x, s) is evaluated as exp2(s * log2(x)); at x == 0 llvmpipe's result was not
+    // reproducible from run to run (a pixel now and then off by one grey level), so the base
+    // of every pow below is kept strictly positive.
     float ks = 0.04;
     vec3 color = base.rgb * ambient_light;
     for (int i = 0; i < n_point_lights; i++) {
@@ -57,15 +61,15 @@ void main()
         vec3 radiance = point_lights[i].color * point_lights[i].intensity / dist2;
         float nl = max(dot(n, l), 0.0);
         vec3 h = normalize(l + v);
-        color += radiance * nl * (base.rgb / 3.14159265 + ks * pow(max(dot(n, h), 0.0), shininess));
+        color += radiance * nl * (base.rgb / 3.14159265 + ks * pow(clamp(dot(n, h), 1e-3, 1.0), shininess));
     }
     for (int i = 0; i < n_directional_lights; i++) {
         vec3 l = -normalize(directional_lights[i].direction);
         vec3 radiance = directional_lights[i].color * directional_lights[i].intensity;
         float nl = max(dot(n, l), 0.0);
         vec3 h = normalize(l + v);
-        color += radiance * nl * (base.rgb / 3.14159265 + ks * pow(max(dot(n, h), 0.0), shininess));
+        color += radiance * nl * (base.rgb / 3.14159265 + ks * pow(clamp(dot(n, h), 1e-3, 1.0), shininess));
     }
     color += material.emissive_factor;
-    frag_color = clamp(vec4(pow(color, vec3(1.0 / 2.2)), base.a), 0.0, 1.0);
+    frag_color = clamp(vec4(pow(max(color, vec3(1e-6)), vec3(1.0 / 2.2)), base.a), 0.0, 1.0);
 }
