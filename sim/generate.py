@@ -171,9 +171,9 @@ def build_scene(
         objects=kept,
         environment=env,
         removed=stats.removed,
+        physics_steps=stats.steps,
         T_world_cams=camera_poses(cfg.camera, centre, n_frames, rng_camera),
     )
-    scene._physics_steps = stats.steps  # for the scene record only
     return scene, kept_assets
 
 
@@ -194,7 +194,7 @@ def scene_record(scene: Scene) -> dict:
         ],
         "removed": [{"name": n, "reason": r} for n, r in scene.removed],
         "environment": asdict(scene.environment),
-        "physics_steps": int(getattr(scene, "_physics_steps", -1)),
+        "physics_steps": scene.physics_steps,
     }
 
 

@@ -64,6 +64,7 @@ def _import_pyrender(backend: str):
         )
     os.environ["PYOPENGL_PLATFORM"] = backend
     try:
+        import OpenGL.contextdata
         import pyrender
         import pyrender.renderer
         from OpenGL import GL
@@ -80,7 +81,27 @@ def _import_pyrender(backend: str):
             GL.glRenderbufferStorageMultisample(target, 0, fmt, w, h)
         )
         pyrender.renderer._ossid_single_sample = True
+    # pyrender looks every uniform up by name on every draw (~400 lookups per frame, ~4 ms of
+    # PyOpenGL overhead here): memoise per (GL context, program, name). Program ids are only
+    # reused after a program is deleted, which happens in Renderer.close (it clears the memo).
+    import pyrender.shader_program as shader_program
+
+    if not getattr(shader_program, "_ossid_cached_locations", False):
+        lookup = shader_program.glGetUniformLocation
+
+        def cached_location(program_id, name):
+            key = (OpenGL.contextdata.getContext(), int(program_id), name)
+            loc = _UNIFORM_LOCATIONS.get(key)
+            if loc is None:
+                loc = _UNIFORM_LOCATIONS[key] = lookup(program_id, name)
+            return loc
+
+        shader_program.glGetUniformLocation = cached_location
+        shader_program._ossid_cached_locations = True
     return pyrender
+
+
+_UNIFORM_LOCATIONS: dict = {}
 
 
 def _quad(size_x: float, size_y: float, z: float, uv_repeat: float) -> trimesh.Trimesh:
@@ -155,6 +176,7 @@ class Renderer:
         r, self._r = self._r, None
         if r is None:
             return
+        _UNIFORM_LOCATIONS.clear()  # program ids of this context may be reused
         platform = r._platform
         if not hasattr(platform, "_egl_display"):
             r.delete()
@@ -298,24 +320,45 @@ class Renderer:
         """Renders the current scene from OpenCV camera pose ``T_world_cam`` (metres)."""
         assert self._scene is not None, "set_scene first"
         pr = self.pyrender
-        _w, _h = self.intrinsics.width, self.intrinsics.height
         self._scene.set_pose(self._cam_node, T_world_camgl_from_cv(T_world_cam))
         # Back faces are culled in every pass alike (our meshes have consistent winding), so
         # images and masks always agree; culling saves ~30% of the shading time.
         rgb, depth = self._r.render(self._scene)
-        seg, _ = self._r.render(self._scene, flags=pr.RenderFlags.SEG, seg_node_map=self._seg_map)
-        ids = seg[..., 0]
+        ids = self._render_colour(pr.RenderFlags.SEG, self._seg_map)[..., 0]
         masks_visib = [ids == (i + 1) for i in range(len(self._object_nodes))]
+        # Same rasteriser and pixels as the visible pass, so mask_visib lies inside mask
+        # exactly (tests/test_render.py checks it).
         masks = self._full_masks()
-        # Visible pixels are a subset of the silhouette by construction; enforce it against
-        # rasterisation differences between the full-frame and cropped passes (rare edge pixels).
-        masks_visib = [mv & m for mv, m in zip(masks_visib, masks)]
         return RenderOutput(
             rgb=np.ascontiguousarray(rgb),
             depth_m=depth.astype(np.float32),
             masks=masks,
             masks_visib=masks_visib,
         )
+
+    def _render_colour(self, flags, seg_node_map=None) -> np.ndarray:
+        """A pyrender pass that reads back only the colour buffer, (H, W, 3) uint8.
+
+        pyrender always reads and linearises the depth buffer too (~4 ms per 640x480 pass on
+        this CPU); the mask passes do not need it.
+        """
+        from OpenGL import GL
+
+        renderer = self._r._renderer
+
+        def read_colour(_scene, _flags):
+            w, h = renderer._main_fb_dims
+            # Single-sampled (see _import_pyrender), so it can be read without a resolve blit.
+            GL.glBindFramebuffer(GL.GL_READ_FRAMEBUFFER, renderer._main_fb_ms)
+            GL.glPixelStorei(GL.GL_PACK_ALIGNMENT, 1)
+            buf = GL.glReadPixels(0, 0, w, h, GL.GL_RGB, GL.GL_UNSIGNED_BYTE)
+            return np.frombuffer(buf, np.uint8).reshape(h, w, 3)[::-1], None
+
+        renderer._read_main_framebuffer = read_colour  # this renderer, this call only
+        try:
+            return self._r.render(self._scene, flags=flags, seg_node_map=seg_node_map)[0]
+        finally:
+            del renderer._read_main_framebuffer
 
     def _full_masks(self) -> list[np.ndarray]:
         """Every object's full silhouette, 24 objects per pass.
@@ -346,9 +389,7 @@ class Renderer:
                     color = [0, 0, 0]
                     color[k // 8] = 1 << (k % 8)
                     seg_map[node] = tuple(color)
-                bits, _ = self._r.render(
-                    self._scene, flags=pr.RenderFlags.SEG, seg_node_map=seg_map
-                )
+                bits = self._render_colour(pr.RenderFlags.SEG, seg_map)
                 masks += [(bits[..., k // 8] & (1 << (k % 8))) > 0 for k in range(len(group))]
         finally:
             del renderer._configure_forward_pass_viewport

@@ -100,6 +100,7 @@ class Scene:
     environment: Environment
     T_world_cams: list[np.ndarray] = field(default_factory=list)
     removed: list[tuple[str, str]] = field(default_factory=list)
+    physics_steps: int = 0  # simulation steps it took to settle (all rounds)
 
 
 @dataclass
