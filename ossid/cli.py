@@ -43,7 +43,7 @@ def _run_generate(cfg, out: Path, workers: int) -> None:
     targets, distractors = object_table(cfg)
     # Process every object up front (meshes, collision shapes: cached, slow only the first time).
     for name in tqdm(targets + distractors, desc="objects", unit="obj", leave=False):
-        load_object(name, cfg.objects.face_budget)
+        load_object(name, cfg.objects.face_budget, cfg.physics.density_kg_m3)
     prepare_root(cfg, out)
     with tqdm(total=cfg.scenes, desc=f"generate {cfg.name}", unit="scene") as bar:
 

@@ -72,6 +72,11 @@ class ObjectAsset:
         return float(d.max())
 
     @property
+    def mesh_hash(self) -> str:
+        """Hash of the processed render/eval mesh (``geometry_hash`` is the raw source's)."""
+        return geometry_hash(self.vertices, self.faces)
+
+    @property
     def extents_m(self) -> np.ndarray:
         return self.vertices.max(0) - self.vertices.min(0)
 
@@ -348,7 +353,7 @@ def process_object(
                 vertices=z["vertices"],
                 faces=z["faces"],
                 uv=z["uv"],
-                texture=object_texture(name, symmetric=symmetric),
+                texture=object_texture(appearance_key(name), symmetric=symmetric),
                 collision_parts=[z[f"part_{i}"] for i in range(n_parts)],
                 mass_kg=float(z["mass_kg"]),
                 roughness=float(z["roughness"]),
@@ -375,13 +380,13 @@ def process_object(
         ) from None
     if not volume > 0:
         raise AssetError(f"object '{name}': degenerate mesh with zero volume")
-    rng = np.random.default_rng(stable_seed("material", name))
+    rng = np.random.default_rng(stable_seed("material", appearance_key(name)))
     asset = ObjectAsset(
         name=name,
         vertices=vertices,
         faces=faces,
         uv=triplanar_uv(vertices, faces, symmetric),
-        texture=object_texture(name, symmetric=symmetric),
+        texture=object_texture(appearance_key(name), symmetric=symmetric),
         collision_parts=[np.asarray(pt, np.float64) for pt in parts],
         mass_kg=max(float(volume) * density_kg_m3, 0.01),
         roughness=float(rng.uniform(0.35, 0.9)),
@@ -404,6 +409,16 @@ def process_object(
 
 
 @lru_cache(maxsize=512)
-def load_object(name: str, face_budget: int = 3000) -> ObjectAsset:
+def load_object(name: str, face_budget: int = 3000, density_kg_m3: float = 400.0) -> ObjectAsset:
     """Process-wide memoised :func:`process_object`."""
-    return process_object(name, face_budget)
+    return process_object(name, face_budget, density_kg_m3)
+
+
+def appearance_key(name: str) -> str:
+    """What an object's appearance is seeded by: its name, except for user files (``mesh/``,
+    ``bop/``), whose names hold absolute paths: there the file name and content, so the same
+    files give the same look wherever they are."""
+    source = name.split("/", 1)[0]
+    if source not in ("mesh", "bop"):
+        return name
+    return f"{source}:{Path(name).name}:{_source_fingerprint(name).hex()[:16]}"

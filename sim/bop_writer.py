@@ -410,12 +410,20 @@ class SceneWriter:
             jobs.append(
                 (d / "mask_visib" / f"{name}_{k:06d}.png", _mask_png(visib), _PNG_MASK_FLAGS)
             )
-            n_all = int(np.count_nonzero(mask))
+            # Silhouette size beyond the image border when the renderer measured it (as BOP's
+            # calc_gt_info does on an enlarged canvas), else what the mask holds.
+            n_all = (
+                int(inst.px_count_all)
+                if inst.px_count_all is not None
+                else int(np.count_nonzero(mask))
+            )
             n_visib = int(np.count_nonzero(visib))
             gts.append({"cam_R_m2c": R, "cam_t_m2c": t_mm, "obj_id": int(inst.obj_id)})
             infos.append(
                 {
-                    "bbox_obj": mask_bbox(mask),
+                    "bbox_obj": list(inst.bbox_obj)
+                    if inst.bbox_obj is not None
+                    else mask_bbox(mask),
                     "bbox_visib": mask_bbox(visib),
                     "px_count_all": n_all,
                     "px_count_valid": int(np.count_nonzero(mask & depth_valid)),

@@ -38,7 +38,7 @@ class ObjectsConfig:
     face_budget: int = 3000
 
     def validate(self) -> None:
-        _check_range("count", self.count, lo=1)
+        _check_range("count", self.count, lo=1, hi=200)  # segmentation ids fit in 8 bits
         if self.face_budget < 100:
             raise ConfigError("face_budget", self.face_budget, "must be >= 100")
 
@@ -51,7 +51,7 @@ class DistractorsConfig:
     count: tuple[int, int] = (0, 0)
 
     def validate(self) -> None:
-        _check_range("count", self.count, lo=0)
+        _check_range("count", self.count, lo=0, hi=50)
         if self.count[1] > 0 and not self.split:
             raise ConfigError("split", self.split, "distractors need a split when count > 0")
 
@@ -100,6 +100,10 @@ class BackgroundConfig:
     def validate(self) -> None:
         if self.kind not in ("room", "color"):
             raise ConfigError("kind", self.kind, "must be 'room' or 'color'")
+        if self.kind == "room" and not self.textures:
+            raise ConfigError("textures", [], "a room needs at least one texture pattern")
+        if any(not 0.0 <= c <= 1.0 for c in self.color):
+            raise ConfigError("color", list(self.color), "RGB values must lie in [0, 1]")
         for t in self.textures:
             if t not in TABLE_PATTERNS:
                 raise ConfigError(
@@ -171,6 +175,13 @@ class CameraConfig:
             v = getattr(self, k)
             if v is not None and v <= 0:
                 raise ConfigError(k, v, "must be > 0")
+        if not 0 < self.znear_m < self.zfar_m:
+            raise ConfigError("znear_m", self.znear_m, f"must lie in (0, zfar_m={self.zfar_m})")
+        w, h, *_ = self.intrinsics_values()
+        for k, size in (("cx", w), ("cy", h)):
+            v = getattr(self, k)
+            if v is not None and not 0 <= v <= size:
+                raise ConfigError(k, v, f"principal point must lie in the image [0, {size}]")
         # A camera at or below the table plane, or further than the far plane, never sees it.
         _check_range("elevation_deg", self.elevation_deg)
         if self.elevation_deg[0] <= 0 or self.elevation_deg[1] > 90:
@@ -191,14 +202,17 @@ class CameraConfig:
             raise ConfigError("lookat_jitter_m", self.lookat_jitter_m, "must be >= 0")
 
     def intrinsics_values(self) -> tuple[int, int, float, float, float, float]:
+        """(width, height, fx, fy, cx, cy). Overriding only width/height resizes the preset
+        image: focal lengths and principal point scale with it (same field of view)."""
         w, h, fx, fy, cx, cy = CAMERA_PRESETS[self.preset]
+        sx, sy = (self.width or w) / w, (self.height or h) / h
         return (
             self.width or w,
             self.height or h,
-            self.fx or fx,
-            self.fy or fy,
-            self.cx if self.cx is not None else cx * (self.width or w) / w,
-            self.cy if self.cy is not None else cy * (self.height or h) / h,
+            self.fx if self.fx is not None else fx * sx,
+            self.fy if self.fy is not None else fy * sy,
+            self.cx if self.cx is not None else cx * sx,
+            self.cy if self.cy is not None else cy * sy,
         )
 
 
@@ -212,7 +226,7 @@ class LightingConfig:
     ambient: tuple[float, float] = (0.15, 0.45)
 
     def validate(self) -> None:
-        _check_range("count", self.count, lo=0)
+        _check_range("count", self.count, lo=0, hi=4)  # pyrender shades with at most 4 point lights
         _check_range("intensity", self.intensity, lo=0.0)
         _check_range("distance_m", self.distance_m, lo=0.05)
         _check_range("elevation_deg", self.elevation_deg, lo=-90.0, hi=90.0)
@@ -277,3 +291,11 @@ class GenerateConfig:
             raise ConfigError("frames", self.frames, "must be >= 1")
         if self.seed < 0:
             raise ConfigError("seed", self.seed, "must be >= 0")
+        max_mm = 65535 * self.output.depth_scale
+        if self.camera.zfar_m * 1000 > max_mm:
+            raise ConfigError(
+                "output.depth_scale",
+                self.output.depth_scale,
+                f"16-bit depth PNGs then end at {max_mm / 1000:.2f} m, nearer than "
+                f"camera.zfar_m = {self.camera.zfar_m}",
+            )

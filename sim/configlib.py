@@ -9,6 +9,7 @@ prefixes the key with its path and the file name, so every error names file, key
 from __future__ import annotations
 
 import dataclasses
+import math
 import types
 import typing
 from pathlib import Path
@@ -27,6 +28,9 @@ class ConfigError(ValueError):
             super().__init__(f"{where}key '{key}' = {value!r}: {reason}")
         else:  # about the file itself
             super().__init__(f"{where or str(value) + ': '}{reason}")
+
+    def __reduce__(self):  # picklable, so errors raised in worker processes arrive intact
+        return (ConfigError, (self.key, self.value, self.reason, self.source))
 
     def located(self, prefix: str = "", source: str | None = None) -> ConfigError:
         key = f"{prefix}.{self.key}" if prefix and self.key else (prefix or self.key)
@@ -80,6 +84,8 @@ def _coerce(value: Any, tp, key: str):
     if tp is float:
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise ConfigError(key, value, "expected a number")
+        if not math.isfinite(value):
+            raise ConfigError(key, value, "must be a finite number")
         return float(value)
     if tp is str:
         if not isinstance(value, str):

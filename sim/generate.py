@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from sim.assets import AssetError, ObjectAsset, load_object
+from sim.assets import ASSET_VERSION, AssetError, ObjectAsset, load_object
 from sim.bop_writer import (
     ModelRecord,
     SceneWriter,
@@ -30,7 +30,7 @@ from sim.bop_writer import (
 from sim.cameras import camera_poses, intrinsics_from_config
 from sim.config import GenerateConfig
 from sim.configlib import ConfigError, to_dict
-from sim.physics import drop_poses, settle
+from sim.physics import SettleError, drop_poses, settle
 from sim.sensor import apply_sensor
 from sim.splits import resolve_split
 from sim.transforms import invert_T
@@ -143,7 +143,9 @@ def build_scene(
                 SceneObject(distractors[i], int(i) + 1, np.eye(4), is_distractor=True)
                 for i in picks
             ]
-        assets = [load_object(o.name, cfg.objects.face_budget) for o in objects]
+        assets = [
+            load_object(o.name, cfg.objects.face_budget, cfg.physics.density_kg_m3) for o in objects
+        ]
         ap = cfg.appearance
         for o, T in zip(objects, drop_poses(assets, cfg.physics, rng_objects)):
             o.T_world_obj = T
@@ -152,14 +154,18 @@ def build_scene(
                 for v in rng_objects.uniform(-1, 1, 3)
                 * np.array([ap.hue_jitter, ap.saturation_jitter, ap.value_jitter])
             )
-        kept, stats = settle(objects, assets, cfg.physics, cfg.table.size_m)
+        try:
+            kept, stats = settle(objects, assets, cfg.physics, cfg.table.size_m)
+        except SettleError as err:
+            log.warning("scene %d: %s (attempt %d); dropping again", scene_id, err, attempt)
+            continue
         if any(not o.is_distractor for o in kept):
             break
         log.warning(
             "scene %d: every target left the table (attempt %d); dropping again", scene_id, attempt
         )
     else:
-        raise RuntimeError(f"scene {scene_id}: physics lost every target object in 5 drops")
+        raise RuntimeError(f"scene {scene_id}: no drop in 5 settled with a target on the table")
     by_name = {a.name: a for a in assets}
     kept_assets = [by_name[o.name] for o in kept]
     env = _sample_environment(cfg, rng_env)
@@ -221,8 +227,19 @@ def render_frames(
             timings.setdefault("sensor_ms", []).append((t2 - t1) * 1e3)
         T_cam_world = invert_T(T_world_cam)
         instances = [
-            InstanceGT(o.name, o.obj_id, T_cam_world @ o.T_world_obj, m, mv, o.is_distractor)
-            for o, m, mv in zip(scene.objects, out.masks, out.masks_visib)
+            InstanceGT(
+                o.name,
+                o.obj_id,
+                T_cam_world @ o.T_world_obj,
+                m,
+                mv,
+                o.is_distractor,
+                px_count_all=n,
+                bbox_obj=box,
+            )
+            for o, m, mv, n, box in zip(
+                scene.objects, out.masks, out.masks_visib, out.silhouette_px, out.silhouette_bbox
+            )
         ]
         yield Frame(
             im_id=im_id,
@@ -309,9 +326,34 @@ def generate_scene(cfg: GenerateConfig, root: Path, scene_id: int) -> SceneStats
 
 
 def _dataset_identity(cfg: GenerateConfig) -> dict:
+    """What must match for a folder to be resumed or extended: the config (but the scene
+    count), the resolved objects, and the versions of the format and of asset processing."""
     d = to_dict(cfg)
     d.pop("scenes")  # a dataset may be extended with more scenes
+    targets, distractors = object_table(cfg)
+    d["resolved_objects"] = {"targets": targets, "distractors": distractors}
+    d["versions"] = {"format": FORMAT_VERSION, "assets": ASSET_VERSION}
     return d
+
+
+def _pid_alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+def _remove_stale_tmp(folder: Path) -> None:
+    """Removes partial scenes of killed runs (``.tmp_<scene>_<pid>`` whose process is gone),
+    leaving those of a run that is still writing into the same folder."""
+    for leftover in folder.glob(".tmp_*"):
+        pid = leftover.name.rsplit("_", 1)[-1]
+        if pid.isdigit() and int(pid) != os.getpid() and _pid_alive(int(pid)):
+            continue
+        shutil.rmtree(leftover, ignore_errors=True)
 
 
 def prepare_root(cfg: GenerateConfig, root: Path) -> None:
@@ -332,7 +374,8 @@ def prepare_root(cfg: GenerateConfig, root: Path) -> None:
                 f"{root} holds a different dataset (differs in: {', '.join(diff)}); "
                 "choose another --out or delete it"
             )
-    elif root.exists() and any(p.name != ".gitkeep" for p in root.iterdir()):
+    elif root.exists() and any(not p.name.startswith(".") for p in root.iterdir()):
+        # (hidden entries are our own temporary files from a run killed before this point)
         raise DatasetMismatchError(
             f"{root} is not empty and holds no {DATASET_FILE}: not an "
             "ossid-sim dataset; choose another --out"
@@ -340,9 +383,11 @@ def prepare_root(cfg: GenerateConfig, root: Path) -> None:
     targets, distractors = object_table(cfg)
     # Load (and so validate) every object before anything is written: a missing or unreadable
     # mesh must fail here, leaving no half-made dataset behind.
-    assets = [load_object(name, cfg.objects.face_budget) for name in targets]
+    assets = [
+        load_object(name, cfg.objects.face_budget, cfg.physics.density_kg_m3) for name in targets
+    ]
     for name in distractors:
-        load_object(name, cfg.objects.face_budget)
+        load_object(name, cfg.objects.face_budget, cfg.physics.density_kg_m3)
     root.mkdir(parents=True, exist_ok=True)
     if not ident_file.exists():  # first, so a killed run is still recognised as this dataset
         payload = {
@@ -354,8 +399,8 @@ def prepare_root(cfg: GenerateConfig, root: Path) -> None:
         }
         write_json(ident_file, payload)
     if not (root / "models" / "models_info.json").exists():
-        tmp = root / ".tmp_models"
-        shutil.rmtree(tmp, ignore_errors=True)
+        tmp = root / f".tmp_models_{os.getpid()}"
+        _remove_stale_tmp(root)
         records = [
             ModelRecord(
                 obj_id=i + 1,
@@ -375,8 +420,7 @@ def prepare_root(cfg: GenerateConfig, root: Path) -> None:
     write_camera_json(root, intr.K, intr.width, intr.height, cfg.output.depth_scale)
     split_dir = root / cfg.output.split
     split_dir.mkdir(exist_ok=True)
-    for leftover in split_dir.glob(".tmp_*"):  # a killed run's partial scenes
-        shutil.rmtree(leftover, ignore_errors=True)
+    _remove_stale_tmp(split_dir)
 
 
 def _worker_init(rasteriser_threads: int) -> None:
@@ -422,10 +466,14 @@ def generate(
             initargs=(threads,),
         ) as pool:
             futures = [pool.submit(_worker, (cfg, str(root), sid)) for sid in ids]
-            for fut in as_completed(futures):
-                s = fut.result()
-                stats.append(s)
-                if on_scene_done:
-                    on_scene_done(s)
+            try:
+                for fut in as_completed(futures):
+                    s = fut.result()
+                    stats.append(s)
+                    if on_scene_done:
+                        on_scene_done(s)
+            except BaseException:
+                pool.shutdown(wait=True, cancel_futures=True)  # stop queued scenes at once
+                raise
     write_split_index(root, cfg.output.split, cfg.output.min_visib_fract)
     return sorted(stats, key=lambda s: s.scene_id)

@@ -196,18 +196,23 @@ def drop_poses(
     return poses
 
 
+class SettleError(RuntimeError):
+    """Physics kept removing objects for ``max_rounds`` rounds; the caller should re-drop."""
+
+
 def settle(
     objects: list[SceneObject],
     assets: list[ObjectAsset],
     cfg: PhysicsConfig,
     table_size_m: tuple[float, float],
-    max_rounds: int = 4,
+    max_rounds: int = 6,
 ) -> tuple[list[SceneObject], SettleStats]:
     """Drops ``objects`` (their ``T_world_obj`` are the start poses) and returns the objects
     that came to rest on the table, with their settled poses, plus what was removed and why.
 
-    Objects that fall off the table or stay interpenetrated are removed (and the rest
-    re-settled), so no object is written with a pose physics could not make consistent.
+    Objects that fall off the table or stay interpenetrated are removed and the rest
+    re-settled, until a round removes nothing: no object is written with a pose physics could
+    not make consistent. Raises :class:`SettleError` if that takes more than ``max_rounds``.
     """
     removed: list[tuple[str, str]] = []
     total_steps, settled = 0, False
@@ -225,6 +230,8 @@ def settle(
                     removed.append((objects[i].name, "left the table"))
                     sim.remove(i)
                     changed = True
+            # One interpenetrating body per round (the deepest): removing it often frees the
+            # others it was stuck in.
             worst, depth = sim.deepest_penetration()
             if worst is not None and depth > cfg.max_penetration_m:
                 removed.append((objects[worst].name, f"interpenetrating by {depth * 1000:.1f} mm"))
@@ -232,8 +239,8 @@ def settle(
                 changed = True
             if not changed:
                 break
-        else:  # still changing after max_rounds: drop what is not at rest rather than guess
-            settled = False
+        else:
+            raise SettleError(f"objects still being removed after {max_rounds} settle rounds")
         if not settled:
             log.info(
                 "scene not fully at rest after %d steps; poses are the final snapshot", total_steps

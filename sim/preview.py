@@ -100,6 +100,7 @@ def write_contact_sheet(
     out_png = Path(out_png)
     out_png.parent.mkdir(parents=True, exist_ok=True)
     tmp = out_png.with_name(out_png.name + ".tmp.png")
-    cv2.imwrite(str(tmp), sheet[..., ::-1])
+    if not cv2.imwrite(str(tmp), sheet[..., ::-1]):
+        raise OSError(f"cannot write {tmp}")
     tmp.replace(out_png)
     return out_png

@@ -1,12 +1,15 @@
 """Renderer adapter: pyrender offscreen (EGL by default, OSMesa selectable).
 
 Per frame: one shaded RGB-D pass, one segmentation pass (visible masks: each pixel's nearest
-surface), and per object one depth pass over just its projected bounding box (full masks,
-ignoring occluders). Depth is camera z in metres, 0 where nothing was hit.
+surface), and one pass with the depth test off and a bitwise-OR colour logic op that gives
+every object's full silhouette, ignoring occluders, on a canvas larger than the image (so
+``px_count_all`` counts the part outside the image, as BOP does). Depth is camera z in metres,
+0 where nothing was hit.
 """
 
 from __future__ import annotations
 
+import hashlib
 import logging
 import os
 from dataclasses import dataclass
@@ -44,12 +47,20 @@ OBJECTS_ONLY = Environment(
 @dataclass
 class RenderOutput:
     """``rgb`` (H, W, 3) uint8; ``depth_m`` (H, W) float32 camera z; ``masks`` / ``masks_visib``:
-    per scene object (same order as the objects given to :meth:`Renderer.set_scene`), (H, W) bool."""
+    per scene object (same order as the objects given to :meth:`Renderer.set_scene`), (H, W) bool.
+
+    ``silhouette_px`` / ``silhouette_bbox``: each object's full silhouette measured on a canvas
+    extending the image by half its size on every side (as BOP's ``calc_gt_info`` does), so an
+    object cut by the image border keeps its true size: pixel count and ``[x, y, w, h]`` in
+    image coordinates (may extend outside the image; ``[-1, -1, -1, -1]`` when empty).
+    """
 
     rgb: np.ndarray
     depth_m: np.ndarray
     masks: list[np.ndarray]
     masks_visib: list[np.ndarray]
+    silhouette_px: list[int]
+    silhouette_bbox: list[list[int]]
 
 
 def _import_pyrender(backend: str):
@@ -191,6 +202,13 @@ class Renderer:
         r._renderer = None
         r._platform = None
 
+    def __del__(self) -> None:
+        # pyrender's own finaliser would eglTerminate the shared display: close ours first.
+        try:
+            self.close()
+        except Exception:  # interpreter shutdown: GL may already be gone
+            pass
+
     def __enter__(self) -> Renderer:
         return self
 
@@ -212,7 +230,14 @@ class Renderer:
 
     def object_mesh(self, asset: ObjectAsset, hsv_shift=(0.0, 0.0, 0.0)):
         """The pyrender mesh of ``asset`` (unmerged corners, smooth normals, textured)."""
-        key = (asset.name, asset.geometry_hash, tuple(hsv_shift))
+        # Keyed by the processed mesh and its texture: the same name at another face budget
+        # or appearance is another mesh.
+        key = (
+            asset.name,
+            asset.mesh_hash,
+            hashlib.sha1(asset.texture.tobytes()).hexdigest(),
+            tuple(hsv_shift),
+        )
         if key not in self._mesh_cache:
             tm = asset.trimesh()
             corners = asset.faces.reshape(-1)
@@ -328,12 +353,14 @@ class Renderer:
         masks_visib = [ids == (i + 1) for i in range(len(self._object_nodes))]
         # Same rasteriser and pixels as the visible pass, so mask_visib lies inside mask
         # exactly (tests/test_render.py checks it).
-        masks = self._full_masks()
+        masks, silhouette_px, silhouette_bbox = self._full_masks()
         return RenderOutput(
             rgb=np.ascontiguousarray(rgb),
             depth_m=depth.astype(np.float32),
             masks=masks,
             masks_visib=masks_visib,
+            silhouette_px=silhouette_px,
+            silhouette_bbox=silhouette_bbox,
         )
 
     def _render_colour(self, flags, seg_node_map=None) -> np.ndarray:
@@ -360,12 +387,13 @@ class Renderer:
         finally:
             del renderer._read_main_framebuffer
 
-    def _full_masks(self) -> list[np.ndarray]:
-        """Every object's full silhouette, 24 objects per pass.
+    def _full_masks(self) -> tuple[list[np.ndarray], list[int], list[list[int]]]:
+        """Every object's full silhouette, 24 objects per pass, on the padded canvas.
 
         A segmentation pass with the depth test off and the colour logic op set to OR: object
         k writes bit k % 8 of channel k // 8, so overlapping silhouettes keep each other's bits.
         Same rasteriser, same pixels as the visible-mask pass, one pass instead of one per object.
+        Returns the image-sized masks and the canvas pixel counts and boxes.
         """
         from OpenGL import GL
 
@@ -379,8 +407,15 @@ class Renderer:
             GL.glEnable(GL.GL_COLOR_LOGIC_OP)
             GL.glLogicOp(GL.GL_OR)
 
+        w, h = self.intrinsics.width, self.intrinsics.height
+        pad_x, pad_y = w // 2, h // 2
+        cam, K = self._camera, self.intrinsics.K
         masks: list[np.ndarray] = []
+        counts: list[int] = []
+        boxes: list[list[int]] = []
         renderer._configure_forward_pass_viewport = configure_or_pass  # this renderer only
+        cam.cx, cam.cy = K[0, 2] + GL_PIXEL_CENTRE + pad_x, K[1, 2] + GL_PIXEL_CENTRE + pad_y
+        self._r.viewport_width, self._r.viewport_height = w + 2 * pad_x, h + 2 * pad_y
         try:
             for start in range(0, len(self._object_nodes), 24):
                 group = self._object_nodes[start : start + 24]
@@ -390,8 +425,22 @@ class Renderer:
                     color[k // 8] = 1 << (k % 8)
                     seg_map[node] = tuple(color)
                 bits = self._render_colour(pr.RenderFlags.SEG, seg_map)
-                masks += [(bits[..., k // 8] & (1 << (k % 8))) > 0 for k in range(len(group))]
+                for k in range(len(group)):
+                    canvas = (bits[..., k // 8] & (1 << (k % 8))) > 0
+                    masks.append(np.ascontiguousarray(canvas[pad_y : pad_y + h, pad_x : pad_x + w]))
+                    counts.append(int(np.count_nonzero(canvas)))
+                    rows, cols = np.any(canvas, axis=1), np.any(canvas, axis=0)
+                    if counts[-1] == 0:
+                        boxes.append([-1, -1, -1, -1])
+                    else:
+                        y0, y1 = np.flatnonzero(rows)[[0, -1]]
+                        x0, x1 = np.flatnonzero(cols)[[0, -1]]
+                        boxes.append(
+                            [int(x0) - pad_x, int(y0) - pad_y, int(x1 - x0 + 1), int(y1 - y0 + 1)]
+                        )
         finally:
             del renderer._configure_forward_pass_viewport
             GL.glDisable(GL.GL_COLOR_LOGIC_OP)
-        return masks
+            cam.cx, cam.cy = K[0, 2] + GL_PIXEL_CENTRE, K[1, 2] + GL_PIXEL_CENTRE
+            self._r.viewport_width, self._r.viewport_height = w, h
+        return masks, counts, boxes

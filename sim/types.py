@@ -108,7 +108,8 @@ class InstanceGT:
     """Ground truth of one object instance in one frame.
 
     ``T_cam_obj``: (4, 4) metres, OpenCV camera. ``mask``: (H, W) bool, the object's full
-    silhouette ignoring occluders. ``mask_visib``: (H, W) bool, its visible pixels.
+    silhouette ignoring occluders, inside the image. ``mask_visib``: (H, W) bool, its visible
+    pixels.
     """
 
     name: str
@@ -117,6 +118,10 @@ class InstanceGT:
     mask: np.ndarray
     mask_visib: np.ndarray
     is_distractor: bool = False
+    # The full silhouette measured beyond the image border (pixels, [x, y, w, h] in image
+    # coordinates); None means "use ``mask``", which stops at the border.
+    px_count_all: int | None = None
+    bbox_obj: list[int] | None = None
 
 
 @dataclass

@@ -376,8 +376,12 @@ def test_real_validation_error_via_override():
 def test_camera_intrinsics_values():
     w, h, fx, fy, cx, cy = CameraConfig(preset="lmo", width=320, height=240).intrinsics_values()
     assert (w, h) == (320, 240)
-    assert (fx, fy) == (572.4114, 573.57043)
+    # resizing the preset image keeps its field of view: everything scales
+    assert fx == pytest.approx(572.4114 / 2) and fy == pytest.approx(573.57043 / 2)
     assert cx == pytest.approx(325.2611 / 2) and cy == pytest.approx(242.04899 / 2)
+    # explicit values win
+    w, h, fx, *_ = CameraConfig(preset="lmo", width=320, height=240, fx=500.0).intrinsics_values()
+    assert fx == 500.0
 
 
 @pytest.mark.parametrize("path", SCENE_FILES, ids=lambda p: p.name)
@@ -395,3 +399,30 @@ def test_to_dict_from_dict_round_trip(path):
 def test_default_round_trip():
     cfg = GenerateConfig()
     assert from_dict(GenerateConfig, to_dict(cfg)) == cfg
+
+
+@pytest.mark.parametrize(
+    "override, key",
+    [
+        ("camera.radius_m=.nan", "camera.radius_m[0]"),
+        ("physics.max_time_s=.inf", "physics.max_time_s"),
+        ("camera.znear_m=0", "camera.znear_m"),
+        ("background.textures=[]", "background.textures"),
+        ("lighting.count=[6, 8]", "lighting.count"),
+        ("output.depth_scale=0.05", "output.depth_scale"),
+        ("camera.cx=-5000", "camera.cx"),
+        ("objects.count=[1, 500]", "objects.count"),
+    ],
+)
+def test_values_that_would_fail_later_are_rejected_up_front(override, key):
+    err = raises_config_error(load_config, GenerateConfig, SCENE_FILES[0], [override])
+    assert err.key == key, str(err)
+
+
+def test_config_error_survives_pickling():
+    import pickle
+
+    err = ConfigError("a.b", 3, "bad", "f.yaml")
+    back = pickle.loads(pickle.dumps(err))
+    assert (back.key, back.value, back.reason, back.source) == ("a.b", 3, "bad", "f.yaml")
+    assert str(back) == str(err)

@@ -159,9 +159,22 @@ def test_gt_info_agrees_with_masks(mini_dataset):
             for inst in gt.instances(s, im):
                 m, mv = gt.mask(s, im, inst.gt_index), gt.mask_visib(s, im, inst.gt_index)
                 assert not (mv & ~m).any(), "mask_visib must lie inside mask"
-                assert inst.px_count_all == m.sum() and inst.px_count_visib == mv.sum()
+                assert inst.px_count_visib == mv.sum()
                 assert inst.px_count_valid == (m & (depth > 0)).sum()
-                expected = mv.sum() / m.sum() if m.sum() else 0.0
+                border = m[0].any() or m[-1].any() or m[:, 0].any() or m[:, -1].any()
+                if border:  # counted beyond the image, as BOP's calc_gt_info does
+                    assert inst.px_count_all >= m.sum()
+                else:
+                    assert inst.px_count_all == m.sum()
+                    if m.any():
+                        ys, xs = np.nonzero(m)
+                        assert list(inst.bbox_obj) == [
+                            xs.min(),
+                            ys.min(),
+                            xs.max() - xs.min() + 1,
+                            ys.max() - ys.min() + 1,
+                        ]
+                expected = mv.sum() / inst.px_count_all if inst.px_count_all else 0.0
                 assert abs(inst.visib_fract - expected) < 1e-9
                 if mv.any():
                     ys, xs = np.nonzero(mv)
@@ -224,3 +237,18 @@ def test_resume_after_a_kill_gives_the_uninterrupted_result(tmp_path):
     subprocess.run(cmd, cwd=REPO, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     assert tree_hashes(full) == tree_hashes(killed)
     assert not list((killed / "test").glob(".tmp_*"))
+
+
+def test_a_changed_object_set_is_a_different_dataset(tmp_path):
+    from sim.generate import DatasetMismatchError, prepare_root
+
+    meshes = tmp_path / "objects"
+    meshes.mkdir()
+    trimesh.creation.box(extents=(0.04, 0.05, 0.06)).export(meshes / "a.ply")
+    trimesh.creation.cylinder(radius=0.03, height=0.08).export(meshes / "c.ply")
+    cfg = mini_config(tmp_path, extra=[f"objects.split=meshes:{meshes}", "objects.count=[1, 2]"])
+    prepare_root(cfg, tmp_path / "data")
+    prepare_root(cfg, tmp_path / "data")  # same objects: fine
+    trimesh.creation.capsule(radius=0.02, height=0.05).export(meshes / "b.ply")
+    with pytest.raises(DatasetMismatchError, match="resolved_objects"):
+        prepare_root(cfg, tmp_path / "data")

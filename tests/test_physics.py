@@ -9,7 +9,7 @@ import trimesh
 
 from sim.assets import ObjectAsset, process_object
 from sim.config import PhysicsConfig
-from sim.physics import PhysicsSimulator, drop_poses, settle
+from sim.physics import PhysicsSimulator, SettleError, drop_poses, settle
 from sim.transforms import make_T, random_rotation, transform_points
 from sim.types import SceneObject
 from tests.helpers import assert_close
@@ -310,3 +310,15 @@ def test_two_simulators_are_isolated():
         # b still works after a is gone
         b._p.stepSimulation(physicsClientId=b.client)
         assert b.pose(0)[2, 3] < 1.0
+
+
+def test_settle_that_keeps_removing_objects_raises_settle_error():
+    # Round 1 removes the object that fell off the table; with no round left to confirm the
+    # rest is settled, settle must refuse instead of returning unconfirmed poses.
+    cfg = PhysicsConfig()
+    on = SceneObject("on", 1, make_T(np.eye(3), [0.0, 0.0, 0.05]))
+    off = SceneObject("off", 2, make_T(np.eye(3), [0.8, 0.0, 0.05]))  # table half-width 0.5
+    with pytest.raises(SettleError):
+        settle([on, off], [cube_asset(), cube_asset()], cfg, (1.0, 0.8), max_rounds=1)
+    kept, stats = settle([on, off], [cube_asset(), cube_asset()], cfg, (1.0, 0.8), max_rounds=2)
+    assert [o.name for o in kept] == ["on"] and stats.removed[0][0] == "off"

@@ -92,6 +92,29 @@ def test_full_masks_from_cropped_passes_equal_full_frame_renders(renderer):
     assert sum(m.sum() for m in out.masks_visib) < sum(m.sum() for m in out.masks)
 
 
+def test_silhouette_is_measured_beyond_the_image_border(renderer):
+    # A box straddling the right image border. A wider camera (same focal lengths, principal
+    # point shifted by the padding) sees all of it: its mask is what the canvas must measure.
+    box = box_asset((0.06, 0.06, 0.06))
+    x_edge = (W - 0.5 - K[0, 2]) / K[0, 0] * 0.63  # camera x of the border at the box centre
+    obj = SceneObject("box", 1, make_T(np.eye(3), [x_edge, 0.0, 0.63]))
+    renderer.set_scene([obj], [box], black_environment())
+    out = renderer.render(np.eye(4))
+    inside = int(out.masks[0].sum())
+    assert 1.5 * inside < out.silhouette_px[0]  # a good part of it lies outside the image
+    pad = W // 2
+    K_wide = K.copy()
+    K_wide[0, 2] += pad
+    with Renderer(Intrinsics(W + 2 * pad, H, K_wide)) as wide:
+        wide.set_scene([obj], [box], black_environment())
+        full = wide.render(np.eye(4)).masks[0]
+    assert out.silhouette_px[0] == int(full.sum())
+    ys, xs = np.nonzero(full)
+    expected_box = [xs.min() - pad, ys.min(), xs.max() - xs.min() + 1, ys.max() - ys.min() + 1]
+    assert out.silhouette_bbox[0] == expected_box and expected_box[0] + expected_box[2] > W
+    assert np.array_equal(full[:, pad : pad + W], out.masks[0])
+
+
 def test_object_partly_outside_the_image_gets_a_clipped_full_mask(renderer):
     box = box_asset((0.1, 0.1, 0.1))
     obj = SceneObject("box", 1, make_T(np.eye(3), [0.3, 0.0, 0.6]))  # straddles the right edge

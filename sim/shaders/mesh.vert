@@ -32,9 +32,11 @@ out vec4 color_multiplier;
 void main()
 {
     mat4 MI = M * inst_m;
-    vec4 world = MI * vec4(position, 1.0);
-    gl_Position = P * V * world;
-    frag_position = world.xyz;
+    // Same expression, same rounding as pyrender's segmentation and depth shaders, so the
+    // shaded pass and the mask passes cover exactly the same pixels.
+    mat4 light_matrix = P * V;
+    gl_Position = light_matrix * M * inst_m * vec4(position, 1.0);
+    frag_position = vec3(MI * vec4(position, 1.0));
 #ifdef NORMAL_LOC
     frag_normal = normalize(mat3(MI) * normal);
 #endif
