@@ -21,8 +21,8 @@ import trimesh
 from sim.assets import ObjectAsset
 from sim.physics import FLOOR_Z_M, TABLE_THICKNESS_M
 from sim.textures import shift_hsv, table_texture
-from sim.transforms import T_world_camgl_from_cv, look_at
-from sim.types import Environment, Intrinsics, Light, SceneObject
+from sim.transforms import T_world_camgl_from_cv, invert_T, look_at
+from sim.types import Environment, Intrinsics, SceneObject
 
 log = logging.getLogger(__name__)
 
@@ -39,8 +39,8 @@ OBJECTS_ONLY = Environment(
     background="color",
     background_texture=("plain", 0),
     background_color=(0.0, 0.0, 0.0),
-    ambient=0.6,
-    lights=(Light("point", (0.0, 0.0, 0.0), (1.0, 1.0, 1.0), 2.0),),
+    ambient=0.9,
+    lights=(),
 )
 
 
@@ -50,9 +50,10 @@ class RenderOutput:
     per scene object (same order as the objects given to :meth:`Renderer.set_scene`), (H, W) bool.
 
     ``silhouette_px`` / ``silhouette_bbox``: each object's full silhouette measured on a canvas
-    extending the image by half its size on every side (as BOP's ``calc_gt_info`` does), so an
-    object cut by the image border keeps its true size: pixel count and ``[x, y, w, h]`` in
-    image coordinates (may extend outside the image; ``[-1, -1, -1, -1]`` when empty).
+    extended beyond the image to hold every object's projection (up to one image size on each
+    side; BOP's ``calc_gt_info`` also measures on an enlarged canvas), so an object cut by the
+    image border keeps its true size: pixel count and ``[x, y, w, h]`` in image coordinates
+    (may extend outside the image; ``[-1, -1, -1, -1]`` when empty).
     """
 
     rgb: np.ndarray
@@ -113,6 +114,32 @@ def _import_pyrender(backend: str):
 
 
 _UNIFORM_LOCATIONS: dict = {}
+
+
+_BIT_TABLE = ((np.arange(256)[:, None] >> np.arange(8)[None]) & 1).astype(np.int64)  # (256, 8)
+
+
+def _bit_stats(bits: np.ndarray, n: int) -> tuple[list[int], list[tuple[int, int, int, int]]]:
+    """Pixel counts and tight boxes ``(x, y, w, h)`` (w = 0 when empty) of the ``n`` bit
+    masks packed in an (H, W, 3) uint8 image (bit k % 8 of channel k // 8), in a few passes
+    over the image instead of a few per mask."""
+    counts, boxes = [], []
+    for c in range((n + 7) // 8):
+        ch = bits[..., c]
+        per_bit = np.bincount(ch.ravel(), minlength=256) @ _BIT_TABLE
+        rows = np.bitwise_or.reduce(ch, axis=1)
+        cols = np.bitwise_or.reduce(ch, axis=0)
+        for b in range(min(8, n - 8 * c)):
+            counts.append(int(per_bit[b]))
+            ys = np.flatnonzero(rows & (1 << b))
+            xs = np.flatnonzero(cols & (1 << b))
+            if len(ys) == 0:
+                boxes.append((0, 0, 0, 0))
+            else:
+                boxes.append(
+                    (int(xs[0]), int(ys[0]), int(xs[-1] - xs[0] + 1), int(ys[-1] - ys[0] + 1))
+                )
+    return counts, boxes
 
 
 def _quad(size_x: float, size_y: float, z: float, uv_repeat: float) -> trimesh.Trimesh:
@@ -202,6 +229,16 @@ class Renderer:
         r._renderer = None
         r._platform = None
 
+    def set_intrinsics(self, K: np.ndarray) -> None:
+        """Changes the camera matrix (same image size), e.g. per template crop."""
+        self.intrinsics = Intrinsics(
+            self.intrinsics.width, self.intrinsics.height, np.asarray(K, np.float64)
+        )
+        cam = getattr(self, "_camera", None)
+        if cam is not None:
+            cam.fx, cam.fy = float(K[0, 0]), float(K[1, 1])
+            cam.cx, cam.cy = K[0, 2] + GL_PIXEL_CENTRE, K[1, 2] + GL_PIXEL_CENTRE
+
     def __del__(self) -> None:
         # pyrender's own finaliser would eglTerminate the shared display: close ours first.
         try:
@@ -268,8 +305,8 @@ class Renderer:
     ) -> None:
         """Builds the render scene for ``objects`` (posed by their ``T_world_obj``).
 
-        ``env=None`` renders the objects alone on black (templates, ground-truth checks), lit
-        by ambient light and one light at the world origin.
+        ``env=None`` renders the objects alone on black, lit by ambient light only (mask and
+        depth checks; templates bring their own lights).
         """
         pr = self.pyrender
         if env is None:
@@ -353,7 +390,7 @@ class Renderer:
         masks_visib = [ids == (i + 1) for i in range(len(self._object_nodes))]
         # Same rasteriser and pixels as the visible pass, so mask_visib lies inside mask
         # exactly (tests/test_render.py checks it).
-        masks, silhouette_px, silhouette_bbox = self._full_masks()
+        masks, silhouette_px, silhouette_bbox = self._full_masks(T_world_cam)
         return RenderOutput(
             rgb=np.ascontiguousarray(rgb),
             depth_m=depth.astype(np.float32),
@@ -362,6 +399,27 @@ class Renderer:
             silhouette_px=silhouette_px,
             silhouette_bbox=silhouette_bbox,
         )
+
+    def _canvas_padding(self, T_world_cam: np.ndarray) -> tuple[int, int, int, int]:
+        """Pixels to add (left, top, right, bottom) so the canvas holds every object's whole
+        projection, at most one image size on each side."""
+        w, h = self.intrinsics.width, self.intrinsics.height
+        K = self.intrinsics.K
+        T_cam_world = invert_T(T_world_cam)
+        lo, hi = np.array([0.0, 0.0]), np.array([float(w), float(h)])
+        for asset, T_world_obj in zip(self._assets, self._poses):
+            T = T_cam_world @ T_world_obj
+            pts = asset.vertices @ T[:3, :3].T + T[:3, 3]
+            if pts[:, 2].max() <= self.znear_m:
+                continue  # behind the camera: nothing to measure
+            if pts[:, 2].min() <= self.znear_m:  # straddles the near plane: widest canvas
+                return w, h, w, h
+            uv = pts[:, :2] / pts[:, 2:3] * [K[0, 0], K[1, 1]] + K[:2, 2]
+            lo = np.minimum(lo, np.floor(uv.min(0)) - 1)
+            hi = np.maximum(hi, np.ceil(uv.max(0)) + 2)
+        left, top = (int(np.clip(-v, 0, m)) for v, m in zip(lo, (w, h)))
+        right, bottom = (int(np.clip(v - m, 0, m)) for v, m in zip(hi, (w, h)))
+        return left, top, right, bottom
 
     def _render_colour(self, flags, seg_node_map=None) -> np.ndarray:
         """A pyrender pass that reads back only the colour buffer, (H, W, 3) uint8.
@@ -387,8 +445,10 @@ class Renderer:
         finally:
             del renderer._read_main_framebuffer
 
-    def _full_masks(self) -> tuple[list[np.ndarray], list[int], list[list[int]]]:
-        """Every object's full silhouette, 24 objects per pass, on the padded canvas.
+    def _full_masks(
+        self, T_world_cam: np.ndarray
+    ) -> tuple[list[np.ndarray], list[int], list[list[int]]]:
+        """Every object's full silhouette, 24 objects per pass, on a canvas padded to hold them.
 
         A segmentation pass with the depth test off and the colour logic op set to OR: object
         k writes bit k % 8 of channel k // 8, so overlapping silhouettes keep each other's bits.
@@ -408,14 +468,14 @@ class Renderer:
             GL.glLogicOp(GL.GL_OR)
 
         w, h = self.intrinsics.width, self.intrinsics.height
-        pad_x, pad_y = w // 2, h // 2
         cam, K = self._camera, self.intrinsics.K
+        left, top, right, bottom = self._canvas_padding(T_world_cam)
         masks: list[np.ndarray] = []
         counts: list[int] = []
         boxes: list[list[int]] = []
         renderer._configure_forward_pass_viewport = configure_or_pass  # this renderer only
-        cam.cx, cam.cy = K[0, 2] + GL_PIXEL_CENTRE + pad_x, K[1, 2] + GL_PIXEL_CENTRE + pad_y
-        self._r.viewport_width, self._r.viewport_height = w + 2 * pad_x, h + 2 * pad_y
+        cam.cx, cam.cy = K[0, 2] + GL_PIXEL_CENTRE + left, K[1, 2] + GL_PIXEL_CENTRE + top
+        self._r.viewport_width, self._r.viewport_height = w + left + right, h + top + bottom
         try:
             for start in range(0, len(self._object_nodes), 24):
                 group = self._object_nodes[start : start + 24]
@@ -425,19 +485,14 @@ class Renderer:
                     color[k // 8] = 1 << (k % 8)
                     seg_map[node] = tuple(color)
                 bits = self._render_colour(pr.RenderFlags.SEG, seg_map)
-                for k in range(len(group)):
-                    canvas = (bits[..., k // 8] & (1 << (k % 8))) > 0
-                    masks.append(np.ascontiguousarray(canvas[pad_y : pad_y + h, pad_x : pad_x + w]))
-                    counts.append(int(np.count_nonzero(canvas)))
-                    rows, cols = np.any(canvas, axis=1), np.any(canvas, axis=0)
-                    if counts[-1] == 0:
-                        boxes.append([-1, -1, -1, -1])
-                    else:
-                        y0, y1 = np.flatnonzero(rows)[[0, -1]]
-                        x0, x1 = np.flatnonzero(cols)[[0, -1]]
-                        boxes.append(
-                            [int(x0) - pad_x, int(y0) - pad_y, int(x1 - x0 + 1), int(y1 - y0 + 1)]
-                        )
+                image = bits[top : top + h, left : left + w]
+                masks += [(image[..., k // 8] & (1 << (k % 8))) > 0 for k in range(len(group))]
+                n, b = _bit_stats(bits, len(group))
+                counts += n
+                boxes += [
+                    [x - left, y - top, bw, bh] if bw > 0 else [-1, -1, -1, -1]
+                    for x, y, bw, bh in b
+                ]
         finally:
             del renderer._configure_forward_pass_viewport
             GL.glDisable(GL.GL_COLOR_LOGIC_OP)
