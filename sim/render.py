@@ -375,6 +375,7 @@ class Renderer:
         for n in others:
             self._seg_map[n] = (0, 0, 0)  # occludes, but is background
         self._scene = scene
+        self._r._renderer._sorted_mesh_nodes = self._front_to_back  # this renderer only
 
     # --- rendering ----------------------------------------------------------------------
 
@@ -399,6 +400,16 @@ class Renderer:
             silhouette_px=silhouette_px,
             silhouette_bbox=silhouette_bbox,
         )
+
+    def _front_to_back(self, scene) -> list:
+        """Draw order: objects nearest first, then table and room. pyrender draws back to front,
+        so every covered fragment of the walls and table was shaded; front to back lets the
+        rasteriser's early depth test skip them (~20% of the shading pass here). The order is
+        fixed, not set-iteration order, so coplanar ties always resolve the same way."""
+        cam = scene.get_pose(scene.main_camera_node)[:3, 3]
+        dist = [float(np.linalg.norm(scene.get_pose(n)[:3, 3] - cam)) for n in self._object_nodes]
+        order = sorted(range(len(self._object_nodes)), key=lambda i: (dist[i], i))
+        return [self._object_nodes[i] for i in order] + list(self._other_nodes)
 
     def _canvas_padding(self, T_world_cam: np.ndarray) -> tuple[int, int, int, int]:
         """Pixels to add (left, top, right, bottom) so the canvas holds every object's whole
