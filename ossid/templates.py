@@ -14,15 +14,13 @@ from __future__ import annotations
 
 import hashlib
 import logging
-import os
-import tempfile
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 
 import numpy as np
 
-from sim.assets import ObjectAsset, cache_dir
+from sim.assets import ObjectAsset, cache_dir, save_npz_atomic
 from sim.transforms import invert_T, look_at, make_T
-from sim.types import Environment, Intrinsics, Light, SceneObject
+from sim.types import Intrinsics, Light, SceneObject
 
 log = logging.getLogger(__name__)
 
@@ -151,7 +149,7 @@ def render_templates(
     asset: ObjectAsset, cfg: TemplateConfig = TemplateConfig(), renderer=None
 ) -> TemplateSet:
     """Renders the templates of ``asset`` (its own appearance, no jitter)."""
-    from sim.render import Renderer
+    from sim.render import OBJECTS_ONLY, Renderer
 
     S = cfg.size
     own = renderer is None
@@ -173,23 +171,10 @@ def render_templates(
                 T_cam_obj = invert_T(T_world_cam)
                 pts = asset.vertices @ T_cam_obj[:3, :3].T + T_cam_obj[:3, 3]
                 K = _crop_intrinsics(pts, S, cfg.margin)
-                env = Environment(
-                    table_size_m=(0.0, 0.0),
-                    table_texture=("plain", 0),
-                    table_kind="none",
-                    background="color",
-                    background_texture=("plain", 0),
-                    background_color=(0.0, 0.0, 0.0),
-                    ambient=cfg.ambient,
-                    lights=(
-                        Light(
-                            "point",
-                            tuple(T_world_cam[:3, 3]),
-                            (1.0, 1.0, 1.0),
-                            cfg.headlight * distance**2,
-                        ),
-                    ),
+                headlight = Light(
+                    "point", tuple(T_world_cam[:3, 3]), (1.0, 1.0, 1.0), cfg.headlight * distance**2
                 )
+                env = replace(OBJECTS_ONLY, ambient=cfg.ambient, lights=(headlight,))
                 renderer.set_intrinsics(K)
                 renderer.set_scene([obj], [asset], env)
                 out = renderer.render(T_world_cam)
@@ -243,23 +228,15 @@ def load_templates(
             )
     ts = render_templates(asset, cfg)
     if use_cache:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".npz.tmp")
-        os.close(fd)
-        try:
-            with open(tmp, "wb") as fh:
-                np.savez_compressed(
-                    fh,
-                    rgb=ts.rgb,
-                    mask=ts.mask,
-                    depth_m=ts.depth_m,
-                    T_cam_obj=ts.T_cam_obj,
-                    K=ts.K,
-                    view_dirs=ts.view_dirs,
-                    inplane_deg=ts.inplane_deg,
-                )
-            os.replace(tmp, path)
-        finally:
-            if os.path.exists(tmp):
-                os.unlink(tmp)
+        save_npz_atomic(
+            path,
+            compressed=True,
+            rgb=ts.rgb,
+            mask=ts.mask,
+            depth_m=ts.depth_m,
+            T_cam_obj=ts.T_cam_obj,
+            K=ts.K,
+            view_dirs=ts.view_dirs,
+            inplane_deg=ts.inplane_deg,
+        )
     return ts

@@ -324,13 +324,14 @@ def cache_dir() -> Path:
     return Path(os.environ.get("OSSID_SIM_CACHE", Path.home() / ".cache" / "ossid-sim"))
 
 
-def _save_npz_atomic(path: Path, **arrays) -> None:
+def save_npz_atomic(path: Path, compressed: bool = False, **arrays) -> None:
+    """Writes an .npz via a temporary file and a rename (no half-written cache entries)."""
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".npz.tmp")
     os.close(fd)
     try:
         with open(tmp, "wb") as fh:
-            np.savez(fh, **arrays)
+            (np.savez_compressed if compressed else np.savez)(fh, **arrays)
         os.replace(tmp, path)
     finally:
         if os.path.exists(tmp):
@@ -394,7 +395,7 @@ def process_object(
         symmetries_continuous=DECLARED_SYMMETRIES.get(name, []),
     )
     if use_cache:
-        _save_npz_atomic(
+        save_npz_atomic(
             cache_file,
             vertices=asset.vertices,
             faces=asset.faces,
