@@ -239,7 +239,7 @@ class LightingConfig:
 class RenderConfig:
     backend: str = "egl"  # or "osmesa" (needs libosmesa6 and PyOpenGL >= 3.1.5)
     # "pbr": pyrender's PBR shader (bit-reproducible: tests/test_generate.py). "fast": our
-    # Lambert + Blinn-Phong shader, ~15-20 ms/frame cheaper on llvmpipe, but the first frame a
+    # Lambert + Blinn-Phong shader, ~7 ms/frame cheaper in the benchmark, but the first frame a
     # process renders may differ from run to run by one grey level on a few pixels (seen; cause
     # not found), so byte-identical datasets need "pbr".
     shading: str = "pbr"
