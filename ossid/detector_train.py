@@ -1,0 +1,134 @@
+"""Training targets, losses and inference for :mod:`ossid.detector`.
+
+Losses follow OSSID's port of DTOID: focal loss on objectness, a box loss (GIoU here), L1 on
+the centre heatmap and BCE on the mask. Inference pools the predictions over an object's
+template set (each location keeps its best template), then NMS.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import torch
+import torch.nn.functional as F
+
+from ossid.detector import (
+    STRIDE,
+    TemplateCode,
+    TemplateDetector,
+    cell_centres,
+    decode_boxes,
+    giou_loss,
+    nms,
+)
+
+
+def make_targets(
+    boxes: torch.Tensor, h16: int, w16: int, radius: float = 1.5
+) -> dict[str, torch.Tensor]:
+    """Per-location targets for (B, 4) ground-truth boxes ``[x0, y0, x1, y1]`` (pixels).
+
+    ``positive``: cells whose centre lies inside the box and within ``radius`` cells of the
+    box centre (centre sampling); ``heatmap``: a Gaussian at the box centre, sigma a sixth of
+    the box size (at least half a cell).
+    """
+    c = cell_centres(h16, w16, boxes.device)  # (h, w, 2)
+    ctr = (boxes[:, :2] + boxes[:, 2:]) / 2  # (B, 2)
+    wh = (boxes[:, 2:] - boxes[:, :2]).clamp(min=1.0)
+    d = c[None] - ctr[:, None, None]  # (B, h, w, 2)
+    inside = ((c[None] >= boxes[:, None, None, :2]) & (c[None] <= boxes[:, None, None, 2:])).all(-1)
+    near = (d.abs() <= radius * STRIDE).all(-1)
+    positive = inside & near
+    # always at least the cell holding the centre
+    ij = (ctr / STRIDE).floor().long()
+    ij[:, 0].clamp_(0, w16 - 1)
+    ij[:, 1].clamp_(0, h16 - 1)
+    positive[torch.arange(len(boxes)), ij[:, 1], ij[:, 0]] = True
+    sigma = (wh / 6).clamp(min=STRIDE / 2)
+    heat = torch.exp(-0.5 * ((d / sigma[:, None, None]) ** 2).sum(-1))
+    return {"positive": positive, "heatmap": heat}
+
+
+def focal_loss(logits: torch.Tensor, target: torch.Tensor, alpha: float = 0.25, gamma: float = 2.0):
+    p = torch.sigmoid(logits)
+    ce = F.binary_cross_entropy_with_logits(logits, target, reduction="none")
+    p_t = p * target + (1 - p) * (1 - target)
+    a_t = alpha * target + (1 - alpha) * (1 - target)
+    return (a_t * (1 - p_t) ** gamma * ce).sum() / target.sum().clamp(min=1.0)
+
+
+def detection_loss(
+    out: dict[str, torch.Tensor], boxes: torch.Tensor, masks: torch.Tensor
+) -> dict[str, torch.Tensor]:
+    """Losses for one target object per sample: ``boxes`` (B, 4) visible-mask boxes,
+    ``masks`` (B, H, W) visible masks (float or bool). Returns each term and ``total``."""
+    h16, w16 = out["objectness"].shape[-2:]
+    tg = make_targets(boxes, h16, w16)
+    pos = tg["positive"]
+    l_obj = focal_loss(out["objectness"], pos.float())
+    l_heat = F.l1_loss(out["heatmap"], tg["heatmap"])
+    pred = decode_boxes(out["box_ltrb"])[pos]  # (P, 4)
+    target = boxes[:, None, None].expand(-1, h16, w16, -1)[pos]
+    l_box = giou_loss(pred, target).mean()
+    m = F.interpolate(masks[:, None].float(), size=out["mask"].shape[-2:], mode="area")[:, 0]
+    l_mask = F.binary_cross_entropy_with_logits(out["mask"], (m > 0.5).float())
+    total = l_obj + l_box + 5.0 * l_heat + l_mask
+    for name, v in (("objectness", l_obj), ("box", l_box), ("heatmap", l_heat), ("mask", l_mask)):
+        if not torch.isfinite(v):
+            raise FloatingPointError(f"non-finite {name} loss: {float(v.detach())}")
+    return {"objectness": l_obj, "box": l_box, "heatmap": l_heat, "mask": l_mask, "total": total}
+
+
+@dataclass
+class Detections:
+    """Ranked detections of one object in one image: ``boxes`` (N, 4) ``[x0, y0, x1, y1]``
+    pixels, ``scores`` (N,) in [0, 1], ``masks`` (N, H, W) bool, ``template`` (N,) index of
+    the template that gave each detection."""
+
+    boxes: torch.Tensor
+    scores: torch.Tensor
+    masks: torch.Tensor
+    template: torch.Tensor
+
+
+@torch.no_grad()
+def detect(
+    model: TemplateDetector,
+    scene: torch.Tensor,
+    templates: torch.Tensor | TemplateCode,
+    top_k: int = 10,
+    nms_iou: float = 0.5,
+    batch: int = 32,
+) -> Detections:
+    """Detects one object in ``scene`` (3, H, W) given its templates (N, 4, S, S), or their
+    :meth:`~TemplateDetector.encode_templates` code (cache it per object): scene features
+    once, heads per template, per-location best template, NMS, then masks of the winners."""
+    model.eval()
+    code = templates if isinstance(templates, TemplateCode) else model.encode_templates(templates)
+    f4, f8 = model.scene_features(scene[None])
+    best_score = best_t = boxes = None
+    for start in range(0, len(code), batch):
+        out = model.heads(f4, f8, code[start : start + batch], with_mask=False)
+        score = torch.sqrt(torch.sigmoid(out["objectness"]) * out["heatmap"])  # (b, h, w)
+        sc, idx = score.max(0)  # best template of this batch, per location
+        bx = decode_boxes(out["box_ltrb"])  # (b, h, w, 4)
+        bx = bx.gather(0, idx[None, ..., None].expand(1, -1, -1, 4))[0]
+        if best_score is None:
+            best_score, best_t, boxes = sc, idx + start, bx
+        else:
+            better = sc > best_score
+            best_score = torch.where(better, sc, best_score)
+            best_t = torch.where(better, idx + start, best_t)
+            boxes = torch.where(better[..., None], bx, boxes)
+    flat = best_score.flatten()
+    top = flat.topk(min(top_k * 4, flat.numel())).indices
+    keep = nms(boxes.reshape(-1, 4)[top], flat[top], nms_iou)[:top_k]
+    sel = top[keep]
+    chosen_t = best_t.flatten()[sel]
+    H, W = scene.shape[-2:]
+    winners = sorted(set(chosen_t.tolist()))
+    logits = model.heads(f4, f8, code[winners])["mask"]
+    full = F.interpolate(logits[:, None], size=(H, W), mode="bilinear", align_corners=False)[:, 0]
+    row = {w: i for i, w in enumerate(winners)}
+    masks = full[[row[t] for t in chosen_t.tolist()]] > 0
+    return Detections(boxes.reshape(-1, 4)[sel], flat[sel], masks, chosen_t)

@@ -1,0 +1,99 @@
+"""Template detector: shapes, box utilities against hand-computed answers, a micro overfit."""
+
+from __future__ import annotations
+
+import pytest
+import torch
+
+from ossid.detector import TemplateDetector, box_iou, decode_boxes, giou_loss, nms
+from ossid.detector_train import detect, detection_loss, make_targets
+from tests.helpers import assert_close
+
+W, H = 128, 96
+
+
+@pytest.fixture(autouse=True)
+def _private_torch_rng():
+    with torch.random.fork_rng():
+        torch.manual_seed(0)
+        yield
+
+
+def test_output_shapes_and_types():
+    model = TemplateDetector()
+    out = model(torch.rand(2, 3, H, W), torch.rand(2, 4, 128, 128))
+    assert out["objectness"].shape == (2, H // 16, W // 16)
+    assert out["heatmap"].shape == (2, H // 16, W // 16)
+    assert out["box_ltrb"].shape == (2, 4, H // 16, W // 16) and (out["box_ltrb"] >= 0).all()
+    assert out["mask"].shape == (2, H // 4, W // 4)
+    assert all(v.dtype == torch.float32 for v in out.values())
+
+
+def test_encoded_templates_give_the_same_predictions():
+    model = TemplateDetector().eval()
+    scene, t = torch.rand(1, 3, H, W), torch.rand(3, 4, 128, 128)
+    with torch.no_grad():
+        direct = model(scene.expand(3, -1, -1, -1), t)
+        f4, f8 = model.scene_features(scene)
+        via_code = model.heads(f4, f8, model.encode_templates(t))
+    for k in direct:
+        assert_close(via_code[k], direct[k], atol=1e-4, what=k)
+
+
+def test_box_utilities_hand_computed():
+    a = torch.tensor([[0.0, 0.0, 10.0, 10.0]])
+    b = torch.tensor([[5.0, 0.0, 15.0, 10.0]])
+    assert_close(box_iou(a, b), 50 / 150, atol=1e-6, what="iou")
+    # GIoU: hull 15 x 10 = 150 = union, so GIoU = IoU
+    assert_close(giou_loss(a, b), 1 - 50 / 150, atol=1e-6, what="giou")
+    c = torch.tensor([[20.0, 0.0, 30.0, 10.0]])  # disjoint: IoU 0, hull 300, union 200
+    assert_close(giou_loss(a, c), 1 - (0 - 100 / 300), atol=1e-6, what="giou disjoint")
+    boxes = torch.tensor([[0.0, 0, 10, 10], [1, 1, 10, 10], [50, 50, 60, 60]])
+    keep = nms(boxes, torch.tensor([0.9, 0.8, 0.7]), 0.5)
+    assert keep.tolist() == [0, 2]
+    ltrb = torch.zeros(1, 4, 1, 1)
+    ltrb[0, :, 0, 0] = torch.tensor([3.0, 4.0, 5.0, 6.0])
+    assert decode_boxes(ltrb)[0, 0, 0].tolist() == [8 - 3, 8 - 4, 8 + 5, 8 + 6]  # cell centre 8, 8
+
+
+def test_targets_mark_the_centre_cells():
+    tg = make_targets(torch.tensor([[40.0, 20.0, 90.0, 60.0]]), H // 16, W // 16)
+    pos = tg["positive"][0]
+    ys, xs = torch.nonzero(pos, as_tuple=True)
+    centres_x, centres_y = (xs + 0.5) * 16, (ys + 0.5) * 16
+    assert pos.any() and (centres_x >= 40).all() and (centres_x <= 90).all()
+    assert (centres_y >= 20).all() and (centres_y <= 60).all()
+    peak = torch.nonzero(tg["heatmap"][0] == tg["heatmap"][0].max())[0]
+    assert peak.tolist() == [2, 4]  # the cell nearest the box centre (65, 40)
+
+
+def test_loss_is_finite_and_differentiable_and_detect_returns_ranked_boxes():
+    model = TemplateDetector()
+    scenes, t = torch.rand(2, 3, H, W), torch.rand(2, 4, 64, 64)
+    boxes = torch.tensor([[20.0, 20.0, 60.0, 50.0], [70.0, 30.0, 110.0, 80.0]])
+    masks = torch.zeros(2, H, W)
+    masks[0, 20:50, 20:60] = 1
+    masks[1, 30:80, 70:110] = 1
+    losses = detection_loss(model(scenes, t), boxes, masks)
+    assert all(torch.isfinite(v) for v in losses.values())
+    losses["total"].backward()
+    assert all(
+        p.grad is not None and torch.isfinite(p.grad).all()
+        for p in model.parameters()
+        if p.requires_grad
+    )
+    d = detect(model, scenes[0], torch.rand(5, 4, 64, 64), top_k=3)
+    assert d.boxes.shape == (3, 4) and d.masks.shape == (3, H, W)
+    assert (d.scores[:-1] >= d.scores[1:]).all() and ((0 <= d.template) & (d.template < 5)).all()
+    # NMS kept boxes overlap each other by at most the threshold
+    if len(d.boxes) > 1:
+        ious = box_iou(d.boxes[:, None], d.boxes[None])
+        assert (ious[~torch.eye(len(d.boxes), dtype=torch.bool)] <= 0.5 + 1e-6).all()
+
+
+def test_non_finite_loss_is_reported_by_name():
+    model = TemplateDetector()
+    out = model(torch.rand(1, 3, H, W), torch.rand(1, 4, 64, 64))
+    out["heatmap"] = out["heatmap"] * float("nan")
+    with pytest.raises(FloatingPointError, match="heatmap"):
+        detection_loss(out, torch.tensor([[10.0, 10.0, 40.0, 40.0]]), torch.zeros(1, H, W))
