@@ -109,7 +109,9 @@ def detect(
     best_score = best_t = boxes = None
     for start in range(0, len(code), batch):
         out = model.heads(f4, f8, code[start : start + batch], with_mask=False)
-        score = torch.sqrt(torch.sigmoid(out["objectness"]) * out["heatmap"])  # (b, h, w)
+        # Ranked by objectness alone: with OSSID's L1 loss the centre heatmap learns to stay
+        # near 0 for many steps (its Gaussians cover a few cells), which zeroed a product score.
+        score = torch.sigmoid(out["objectness"])  # (b, h, w)
         sc, idx = score.max(0)  # best template of this batch, per location
         bx = decode_boxes(out["box_ltrb"])  # (b, h, w, 4)
         bx = bx.gather(0, idx[None, ..., None].expand(1, -1, -1, 4))[0]

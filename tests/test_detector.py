@@ -2,12 +2,17 @@
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 import torch
 
 from ossid.detector import TemplateDetector, box_iou, decode_boxes, giou_loss, nms
 from ossid.detector_train import detect, detection_loss, make_targets
-from tests.helpers import assert_close
+from ossid.templates import TemplateConfig, render_templates
+from sim.render import Renderer
+from sim.transforms import look_at, make_T, random_rotation
+from sim.types import Intrinsics, SceneObject
+from tests.helpers import assert_close, black_environment, box_asset
 
 W, H = 128, 96
 
@@ -97,3 +102,52 @@ def test_non_finite_loss_is_reported_by_name():
     out["heatmap"] = out["heatmap"] * float("nan")
     with pytest.raises(FloatingPointError, match="heatmap"):
         detection_loss(out, torch.tensor([[10.0, 10.0, 40.0, 40.0]]), torch.zeros(1, H, W))
+
+
+def _micro_dataset(n: int = 6, w: int = 256, h: int = 192):
+    """n renders of one box on a plane at random poses: scenes, visible masks, boxes, and the
+    box's templates (RGB + mask)."""
+    asset = box_asset((0.06, 0.04, 0.09), "test/detector-box")
+    f = 240.0
+    K = np.array([[f, 0, (w - 1) / 2], [0, f, (h - 1) / 2], [0, 0, 1]])
+    rng = np.random.default_rng(1)
+    scenes, masks, boxes = [], [], []
+    with Renderer(Intrinsics(w, h, K)) as r:
+        for _ in range(n):
+            pose = make_T(random_rotation(rng), [*rng.uniform(-0.12, 0.12, 2), 0.05])
+            r.set_scene([SceneObject(asset.name, 1, pose)], [asset], black_environment("plane"))
+            out = r.render(look_at([0.0, -0.3, 0.6], [0.0, 0.0, 0.0]))
+            m = out.masks_visib[0]
+            ys, xs = np.nonzero(m)
+            scenes.append(torch.from_numpy(out.rgb.copy()).permute(2, 0, 1).float() / 255)
+            masks.append(torch.from_numpy(m))
+            boxes.append(
+                torch.tensor([xs.min(), ys.min(), xs.max() + 1, ys.max() + 1], dtype=torch.float32)
+            )
+    ts = render_templates(asset, TemplateConfig(n_views=12, n_inplane=1, size=64))
+    templates = torch.cat(
+        [
+            torch.from_numpy(ts.rgb).permute(0, 3, 1, 2).float() / 255,
+            torch.from_numpy(ts.mask)[:, None].float(),
+        ],
+        dim=1,
+    )
+    return torch.stack(scenes), torch.stack(masks), torch.stack(boxes), templates
+
+
+def test_a_few_dozen_steps_on_one_object_learn_to_find_it():
+    scenes, masks, boxes, templates = _micro_dataset()
+    model = TemplateDetector()
+    opt = torch.optim.Adam(model.parameters(), lr=3e-3, amsgrad=True)
+    gen = torch.Generator().manual_seed(0)
+    losses = []
+    for _ in range(60):
+        t = templates[torch.randint(len(templates), (len(scenes),), generator=gen)]
+        loss = detection_loss(model.train()(scenes, t), boxes, masks)["total"]
+        opt.zero_grad()
+        loss.backward()
+        opt.step()
+        losses.append(float(loss.detach()))
+    assert np.mean(losses[-5:]) < 0.5 * np.mean(losses[:5]), losses
+    ious = [float(box_iou(detect(model, s, templates).boxes[0], b)) for s, b in zip(scenes, boxes)]
+    assert min(ious) > 0.5, ious
