@@ -118,6 +118,39 @@ def cmd_demo(args) -> int:
     return 0
 
 
+def cmd_pretrain_detector(args) -> int:
+    from tqdm import tqdm
+
+    from ossid.pretrain import PretrainConfig, PretrainData, pretrain
+    from ossid.templates import TemplateConfig
+
+    cfg = PretrainConfig(
+        epochs=args.epochs,
+        batch=args.batch,
+        lr=args.lr,
+        seed=args.seed,
+        width=args.width,
+        height=args.height,
+        templates=TemplateConfig(n_views=args.views, n_inplane=1),
+    )
+    print(f"pretrain-detector: loading {args.data} ({args.split}) and rendering templates")
+    data = PretrainData(args.data, args.split, cfg)
+    print(f"pretrain-detector: {len(data)} samples of {len(data.templates)} objects")
+    bar = tqdm(total=cfg.epochs * -(-len(data) // cfg.batch), desc="pretrain", unit="step")
+
+    def step(epoch, i, n, losses):
+        bar.update(1)
+        bar.set_postfix_str(f"epoch {epoch} loss {losses['total']:.3f}")
+
+    t0 = time.perf_counter()
+    history = pretrain(data, args.out, cfg, on_step=step)
+    bar.close()
+    for h in history:
+        print(f"epoch {h['epoch']}: loss {h['total']:.4f} ({h['seconds']:.0f} s)")
+    print(f"wrote {args.out} in {time.perf_counter() - t0:.0f} s")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="ossid", description=__doc__)
     p.add_argument("-v", "--verbose", action="store_true", help="log progress details")
@@ -139,6 +172,19 @@ def build_parser() -> argparse.ArgumentParser:
     v.add_argument("--out", help="PNG path (default: DATA/contact_sheet_SPLIT.png)")
     v.add_argument("--frames", type=int, default=6, help="frames on the sheet")
     v.set_defaults(func=cmd_preview)
+
+    t = sub.add_parser("pretrain-detector", help="pretrain the detector on a BOP dataset")
+    t.add_argument("--data", required=True, help="BOP dataset of pretrain objects")
+    t.add_argument("--out", required=True, help="weights file (FILE.ckpt holds the checkpoint)")
+    t.add_argument("--split", default="train_pbr")
+    t.add_argument("--epochs", type=int, default=10)
+    t.add_argument("--batch", type=int, default=8)
+    t.add_argument("--lr", type=float, default=1e-3)
+    t.add_argument("--seed", type=int, default=0)
+    t.add_argument("--width", type=int, default=320)
+    t.add_argument("--height", type=int, default=240)
+    t.add_argument("--views", type=int, default=42, help="template view directions per object")
+    t.set_defaults(func=cmd_pretrain_detector)
 
     d = sub.add_parser("demo", help="the main job on the built-in default")
     d.add_argument("--out", default="runs/demo", help="output folder (its data is cached)")

@@ -1,0 +1,274 @@
+"""Detector pretraining on a BOP dataset of pretrain objects (`ossid pretrain-detector`).
+
+Supervised with the dataset's ground truth (pretraining objects are disjoint from the novel
+ones, so nothing here touches the test objects). One sample = one visible instance: the
+scene image, the object's template nearest to its ground-truth viewpoint (with a random
+pick among the few nearest, as DTOID), and its visible box and mask. Colour, blur, noise
+and crop augmentation; AMSGrad; a checkpoint after every epoch, resumed after a kill with the
+same result as an uninterrupted run (every random draw depends on the seed, the epoch and the
+step only).
+"""
+
+from __future__ import annotations
+
+import io
+import json
+import logging
+import math
+import os
+import time
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+import torch
+import torch.nn.functional as F
+
+from ossid.detector import DetectorConfig, TemplateDetector
+from ossid.detector_train import detection_loss
+from ossid.templates import TemplateConfig, TemplateSet, load_templates
+from sim.assets import load_object
+from sim.bop_reader import open_bop
+
+log = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class PretrainConfig:
+    epochs: int = 10
+    batch: int = 8
+    lr: float = 1e-3
+    weight_decay: float = 1e-6
+    width: int = 320  # scenes are resized to width x height (multiples of 16)
+    height: int = 240
+    seed: int = 0
+    min_visib_fract: float = 0.3
+    nearest_templates: int = 3  # the template is drawn among the k nearest to the GT view
+    templates: TemplateConfig = field(default_factory=lambda: TemplateConfig(n_inplane=1))
+    # augmentation
+    brightness: float = 0.3
+    contrast: float = 0.3
+    blur_prob: float = 0.3
+    noise_sigma: float = 0.02
+    crop_scale: tuple[float, float] = (0.7, 1.0)
+
+    def __post_init__(self) -> None:
+        if self.width % 16 or self.height % 16:
+            raise ValueError(
+                f"width and height must be multiples of 16, got {self.width}x{self.height}"
+            )
+        if self.epochs < 1 or self.batch < 1 or not self.lr > 0:
+            raise ValueError(f"epochs, batch and lr must be positive: {self}")
+
+
+@dataclass(frozen=True)
+class Sample:
+    scene_id: int
+    im_id: int
+    gt_index: int
+    obj_id: int
+    R: np.ndarray  # (3, 3) ground-truth rotation (model to camera)
+    t_mm: np.ndarray  # (3,) ground-truth translation
+
+
+class PretrainData:
+    """Samples of a BOP dataset and each object's templates (rendered or from the cache)."""
+
+    def __init__(self, root: str | Path, split: str, cfg: PretrainConfig):
+        self.obs, self.gt = open_bop(root, split)
+        self.cfg = cfg
+        names_file = Path(root) / "models" / "models_names.json"
+        if not names_file.exists():
+            raise FileNotFoundError(
+                f"{names_file}: needed to render the objects' templates "
+                "(datasets made by `ossid generate` have it)"
+            )
+        names = {int(k): v for k, v in json.loads(names_file.read_text()).items()}
+        self.samples = [
+            Sample(s, i, g.gt_index, g.obj_id, np.asarray(g.R), np.asarray(g.t_mm))
+            for s in self.obs.scene_ids()
+            for i in self.obs.image_ids(s)
+            for g in self.gt.instances(s, i)
+            if g.visib_fract is not None and g.visib_fract >= cfg.min_visib_fract
+        ]
+        if not self.samples:
+            raise ValueError(
+                f"{root}/{split}: no instance with visib_fract >= {cfg.min_visib_fract}"
+            )
+        self.templates: dict[int, TemplateSet] = {}
+        self.template_tensors: dict[int, torch.Tensor] = {}
+        for obj_id in sorted({s.obj_id for s in self.samples}):
+            ts = load_templates(load_object(names[obj_id]), cfg.templates)
+            self.templates[obj_id] = ts
+            self.template_tensors[obj_id] = torch.cat(
+                [
+                    torch.from_numpy(ts.rgb).permute(0, 3, 1, 2).float() / 255,
+                    torch.from_numpy(ts.mask)[:, None].float(),
+                ],
+                dim=1,
+            )
+
+    def __len__(self) -> int:
+        return len(self.samples)
+
+    def template_for(self, sample: Sample, gen: torch.Generator) -> torch.Tensor:
+        ts = self.templates[sample.obj_id]
+        # direction from the object to the camera, in the object frame (as the templates')
+        view = -sample.R.T @ sample.t_mm
+        view = view / max(np.linalg.norm(view), 1e-9)
+        order = np.argsort(-(ts.view_dirs @ view))[: self.cfg.nearest_templates]
+        pick = order[int(torch.randint(len(order), (1,), generator=gen))]
+        return self.template_tensors[sample.obj_id][pick]
+
+    def item(self, index: int, gen: torch.Generator):
+        """(scene (3, H, W), template (4, S, S), box (4,), mask (H, W)) after augmentation."""
+        s = self.samples[index]
+        o = self.obs.observation(s.scene_id, s.im_id)
+        mask = self.gt.mask_visib(s.scene_id, s.im_id, s.gt_index)
+        img = torch.from_numpy(np.ascontiguousarray(o.rgb)).permute(2, 0, 1).float() / 255
+        m = torch.from_numpy(mask)[None].float()
+        img, m = _random_crop_resize(img, m, self.cfg, gen)
+        img = _photometric(img, self.cfg, gen)
+        ys, xs = torch.nonzero(m[0] > 0.5, as_tuple=True)
+        if len(ys) == 0:  # cropped away: fall back to the full frame
+            img = F.interpolate(
+                torch.from_numpy(np.ascontiguousarray(o.rgb)).permute(2, 0, 1)[None].float() / 255,
+                size=(self.cfg.height, self.cfg.width),
+                mode="bilinear",
+                align_corners=False,
+            )[0]
+            m = F.interpolate(
+                torch.from_numpy(mask)[None, None].float(),
+                size=(self.cfg.height, self.cfg.width),
+                mode="nearest",
+            )[0]
+            ys, xs = torch.nonzero(m[0] > 0.5, as_tuple=True)
+        box = torch.stack([xs.min(), ys.min(), xs.max() + 1, ys.max() + 1]).float()
+        return img, self.template_for(s, gen), box, m[0] > 0.5
+
+
+def _random_crop_resize(
+    img: torch.Tensor, m: torch.Tensor, cfg: PretrainConfig, gen: torch.Generator
+):
+    _, h, w = img.shape
+    scale = cfg.crop_scale[0] + (cfg.crop_scale[1] - cfg.crop_scale[0]) * float(
+        torch.rand(1, generator=gen)
+    )
+    ch, cw = int(h * scale), int(w * scale)
+    y0 = int(torch.randint(h - ch + 1, (1,), generator=gen))
+    x0 = int(torch.randint(w - cw + 1, (1,), generator=gen))
+    size = (cfg.height, cfg.width)
+    img = F.interpolate(
+        img[None, :, y0 : y0 + ch, x0 : x0 + cw], size=size, mode="bilinear", align_corners=False
+    )[0]
+    m = F.interpolate(m[None, :, y0 : y0 + ch, x0 : x0 + cw], size=size, mode="nearest")[0]
+    return img, m
+
+
+def _photometric(img: torch.Tensor, cfg: PretrainConfig, gen: torch.Generator) -> torch.Tensor:
+    u = torch.rand(4, generator=gen)
+    img = img * (1 + cfg.brightness * (2 * u[0] - 1))
+    mean = img.mean()
+    img = (img - mean) * (1 + cfg.contrast * (2 * u[1] - 1)) + mean
+    if u[2] < cfg.blur_prob:
+        k = torch.tensor([1.0, 2.0, 1.0]) / 4
+        kernel = (k[:, None] * k[None]).expand(3, 1, 3, 3)
+        img = F.conv2d(F.pad(img[None], (1, 1, 1, 1), mode="replicate"), kernel, groups=3)[0]
+    img = img + cfg.noise_sigma * torch.randn(img.shape, generator=gen)
+    return img.clamp(0, 1)
+
+
+def _save_atomic(obj, path: Path) -> None:
+    buf = io.BytesIO()
+    torch.save(obj, buf)
+    tmp = path.with_name(path.name + f".tmp{os.getpid()}")
+    tmp.write_bytes(buf.getvalue())
+    os.replace(tmp, path)
+
+
+def checkpoint_path(out: Path) -> Path:
+    return out.with_name(out.name + ".ckpt")
+
+
+def pretrain(
+    data: PretrainData,
+    out: str | Path,
+    cfg: PretrainConfig,
+    stop_after_epoch: int | None = None,
+    on_step=None,
+) -> list[dict]:
+    """Trains and writes ``out`` (weights + config + history); resumes from ``out``.ckpt.
+
+    ``stop_after_epoch`` ends the run early (as a kill would, after that epoch's checkpoint);
+    ``on_step(epoch, step, n_steps, losses)`` is called after every step (progress bars).
+    Returns the per-epoch history (mean losses, seconds).
+    """
+    out = Path(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    ckpt = checkpoint_path(out)
+    with torch.random.fork_rng():  # weight init from our seed, without touching global state
+        torch.manual_seed(cfg.seed)
+        model = TemplateDetector(DetectorConfig())
+    opt = torch.optim.Adam(
+        model.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay, amsgrad=True
+    )
+    history: list[dict] = []
+    start = 0
+    if ckpt.exists():
+        state = torch.load(ckpt, map_location="cpu", weights_only=False)
+        if state["config"] != asdict(cfg):
+            raise ValueError(f"{ckpt} was made with other settings; delete it to start again")
+        model.load_state_dict(state["model"])
+        opt.load_state_dict(state["optim"])
+        history, start = state["history"], state["epoch"] + 1
+        log.info("resuming %s after epoch %d", out, state["epoch"])
+    n = len(data)
+    steps = math.ceil(n / cfg.batch)
+    for epoch in range(start, cfg.epochs):
+        t0 = time.perf_counter()
+        order = torch.randperm(n, generator=torch.Generator().manual_seed(cfg.seed * 1000 + epoch))
+        sums: dict[str, float] = {}
+        model.train()
+        for step in range(steps):
+            gen = torch.Generator().manual_seed((cfg.seed * 1000 + epoch) * 100_003 + step)
+            items = [
+                data.item(int(i), gen) for i in order[step * cfg.batch : (step + 1) * cfg.batch]
+            ]
+            scenes, templates, boxes, masks = (torch.stack(x) for x in zip(*items))
+            losses = detection_loss(model(scenes, templates), boxes, masks)
+            opt.zero_grad()
+            losses["total"].backward()
+            opt.step()
+            for k, v in losses.items():
+                sums[k] = sums.get(k, 0.0) + float(v.detach())
+            if on_step:
+                on_step(epoch, step, steps, {k: float(v.detach()) for k, v in losses.items()})
+        history.append(
+            {
+                "epoch": epoch,
+                **{k: v / steps for k, v in sums.items()},
+                "seconds": time.perf_counter() - t0,
+            }
+        )
+        _save_atomic(
+            {
+                "model": model.state_dict(),
+                "optim": opt.state_dict(),
+                "epoch": epoch,
+                "history": history,
+                "config": asdict(cfg),
+            },
+            ckpt,
+        )
+        if stop_after_epoch is not None and epoch >= stop_after_epoch:
+            return history
+    _save_atomic(
+        {
+            "model": model.state_dict(),
+            "detector_config": asdict(DetectorConfig()),
+            "pretrain_config": asdict(cfg),
+            "history": history,
+        },
+        out,
+    )
+    return history

@@ -1,0 +1,73 @@
+"""Detector pretraining: resume after a kill gives the uninterrupted result; bad inputs."""
+
+from __future__ import annotations
+
+import pytest
+import torch
+
+from ossid.pretrain import PretrainConfig, PretrainData, checkpoint_path, pretrain
+from ossid.templates import TemplateConfig
+from sim.generate import generate
+from tests.test_generate import mini_config
+
+CFG = PretrainConfig(
+    epochs=2,
+    batch=2,
+    width=128,
+    height=96,
+    lr=2e-3,
+    templates=TemplateConfig(n_views=8, n_inplane=1, size=32),
+)
+
+
+@pytest.fixture(scope="module")
+def data(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("pretrain")
+    cfg = mini_config(
+        tmp, scenes=1, frames=2, extra=["objects.count=[2, 2]", "output.split=train_pbr"]
+    )
+    generate(cfg, tmp / "data")
+    return PretrainData(tmp / "data", "train_pbr", CFG)
+
+
+def test_samples_and_templates(data):
+    assert len(data) >= 2
+    assert set(data.templates) == {s.obj_id for s in data.samples}
+    scene, template, box, mask = data.item(0, torch.Generator().manual_seed(0))
+    assert scene.shape == (3, 96, 128) and template.shape == (4, 32, 32) and mask.shape == (96, 128)
+    ys, xs = torch.nonzero(mask, as_tuple=True)
+    assert box.tolist() == [xs.min(), ys.min(), xs.max() + 1, ys.max() + 1]
+
+
+def test_resume_after_a_kill_gives_the_same_weights(data, tmp_path):
+    full = tmp_path / "full.pt"
+    history = pretrain(data, full, CFG)
+    assert len(history) == 2 and all(torch.isfinite(torch.tensor(h["total"])) for h in history)
+    killed = tmp_path / "killed.pt"
+    pretrain(data, killed, CFG, stop_after_epoch=0)  # "killed" after the first epoch
+    assert checkpoint_path(killed).exists() and not killed.exists()
+    resumed = pretrain(data, killed, CFG)
+    a = torch.load(full, weights_only=False)
+    b = torch.load(killed, weights_only=False)
+    for k in a["model"]:
+        assert torch.equal(a["model"][k], b["model"][k]), k
+    assert [h["total"] for h in resumed] == [h["total"] for h in history]
+
+
+def test_checkpoint_of_other_settings_is_refused(data, tmp_path):
+    out = tmp_path / "w.pt"
+    pretrain(data, out, CFG, stop_after_epoch=0)
+    other = PretrainConfig(
+        epochs=2, batch=1, width=128, height=96, lr=2e-3, templates=CFG.templates
+    )
+    with pytest.raises(ValueError, match="other settings"):
+        pretrain(data, out, other)
+
+
+def test_bad_settings_and_missing_data(tmp_path):
+    with pytest.raises(ValueError):
+        PretrainConfig(width=100)
+    from sim.bop_reader import BopFormatError
+
+    with pytest.raises(BopFormatError):
+        PretrainData(tmp_path / "nothing", "train_pbr", CFG)
