@@ -151,6 +151,41 @@ def cmd_pretrain_detector(args) -> int:
     return 0
 
 
+def cmd_eval_detector(args) -> int:
+    import json
+
+    from tqdm import tqdm
+
+    from ossid.eval_detection import evaluate_detector
+
+    bar = tqdm(desc="eval-detector", unit="target")
+
+    def progress(done, total):
+        bar.total = total
+        bar.update(done - bar.n)
+
+    result = evaluate_detector(
+        args.data,
+        args.weights,
+        args.templates,
+        args.split,
+        max_images=args.max_images,
+        progress=progress,
+    )
+    bar.close()
+    out = Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = out.with_name(out.name + ".tmp")
+    tmp.write_text(json.dumps(result, indent=1))
+    tmp.replace(out)
+    print(
+        f"mAP@0.5 {result['map50']:.1f}  mIoU {result['miou']:.1f}  COCO AP50 "
+        f"{result['coco_ap50']:.1f}  ({result['targets']} targets, {args.templates} templates)"
+        f" -> {out}"
+    )
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="ossid", description=__doc__)
     p.add_argument("-v", "--verbose", action="store_true", help="log progress details")
@@ -185,6 +220,15 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("--height", type=int, default=240)
     t.add_argument("--views", type=int, default=42, help="template view directions per object")
     t.set_defaults(func=cmd_pretrain_detector)
+
+    e = sub.add_parser("eval-detector", help="detection mAP@0.5 and mask mIoU on a BOP dataset")
+    e.add_argument("--data", required=True)
+    e.add_argument("--weights", required=True)
+    e.add_argument("--templates", type=int, default=10, help="templates per object")
+    e.add_argument("--split", default="test")
+    e.add_argument("--max-images", type=int, help="evaluate only the first N images")
+    e.add_argument("--out", required=True, help="JSON with map50, miou (percent), detections")
+    e.set_defaults(func=cmd_eval_detector)
 
     d = sub.add_parser("demo", help="the main job on the built-in default")
     d.add_argument("--out", default="runs/demo", help="output folder (its data is cached)")

@@ -147,3 +147,145 @@ def coco_ap50(results: list[TargetResult]) -> float:
         for c in range(precision.shape[1])
     ]
     return 100.0 * float(np.mean(per_class))
+
+
+def evaluate_detector(
+    data_root,
+    weights,
+    n_templates: int = 10,
+    split: str = "test",
+    template_cfg=None,
+    max_images: int | None = None,
+    progress=None,
+) -> dict:
+    """Runs a detector over a BOP dataset's targets and scores it.
+
+    For every (image, object) target (``test_targets_bop19.json``, or every annotated object
+    with a visible mask when the split has no targets file), the object's ``n_templates``
+    templates spread over the view sphere are matched, the top-1 box and its mask are kept.
+    The method sees only the image and the templates; ground truth is read by the scorer only.
+    Returns ``{"map50", "miou", "coco_ap50", "per_object", "targets", "detections"}``.
+    """
+    import json
+    from pathlib import Path
+
+    import torch
+
+    from ossid.detector import DetectorConfig, TemplateDetector
+    from ossid.detector_train import detect
+    from ossid.templates import TemplateConfig, load_templates
+    from sim.assets import load_object
+    from sim.bop_reader import BopMissingFileError, open_bop
+
+    state = torch.load(weights, map_location="cpu", weights_only=False)
+    if "model" not in state or "detector_config" not in state:
+        raise ValueError(f"{weights}: not detector weights written by `ossid pretrain-detector`")
+    cfg = DetectorConfig(
+        **{k: tuple(v) if isinstance(v, list) else v for k, v in state["detector_config"].items()}
+    )
+    model = TemplateDetector(cfg)
+    try:
+        model.load_state_dict(state["model"])
+    except RuntimeError as err:
+        raise ValueError(f"{weights}: weights of another architecture ({str(err)[:200]})") from None
+    model.eval()
+    obs, gt = open_bop(data_root, split)
+    names = {
+        int(k): v
+        for k, v in json.loads(
+            (Path(data_root) / "models" / "models_names.json").read_text()
+        ).items()
+    }
+    try:
+        targets = [(t.scene_id, t.im_id, t.obj_id) for t in obs.targets()]
+    except BopMissingFileError:
+        targets = sorted(
+            {
+                (s, i, g.obj_id)
+                for s in obs.scene_ids()
+                for i in obs.image_ids(s)
+                for g in gt.instances(s, i)
+                if (g.px_count_visib or 0) > 0
+            }
+        )
+    if max_images is not None:
+        keep = sorted({(s, i) for s, i, _ in targets})[:max_images]
+        targets = [t for t in targets if (t[0], t[1]) in set(keep)]
+    tcfg = template_cfg or TemplateConfig()
+    codes = {}
+    results, detections = [], []
+    image_ids = {}
+    for n, (s, i, obj_id) in enumerate(targets):
+        if obj_id not in codes:
+            if obj_id not in names:
+                raise ValueError(f"{data_root}: object {obj_id} has no name in models_names.json")
+            ts = load_templates(load_object(names[obj_id]), tcfg)
+            if len(ts) == 0:
+                raise ValueError(f"object {obj_id}: no templates")
+            ts = ts.subset(ts.select(n_templates))
+            t = torch.cat(
+                [
+                    torch.from_numpy(ts.rgb).permute(0, 3, 1, 2).float() / 255,
+                    torch.from_numpy(ts.mask)[:, None].float(),
+                ],
+                dim=1,
+            )
+            with torch.no_grad():
+                codes[obj_id] = model.encode_templates(t)
+        o = obs.observation(s, i)
+        h, w = o.rgb.shape[:2]
+        h16, w16 = h // 16 * 16, w // 16 * 16  # the backbone needs multiples of 16
+        scene = (
+            torch.from_numpy(np.ascontiguousarray(o.rgb[:h16, :w16])).permute(2, 0, 1).float() / 255
+        )
+        d = detect(model, scene, codes[obj_id], top_k=1)
+        # ground truth: the visible masks of this object's instances; the best-matching one
+        inst = [g for g in gt.instances(s, i) if g.obj_id == obj_id]
+        gt_masks = [gt.mask_visib(s, i, g.gt_index) for g in inst]
+        gt_boxes = []
+        for m in gt_masks:
+            ys, xs = np.nonzero(m)
+            gt_boxes.append(
+                (xs.min(), ys.min(), xs.max() + 1.0, ys.max() + 1.0) if len(xs) else (0, 0, 0, 0)
+            )
+        image_id = image_ids.setdefault((s, i), len(image_ids))
+        if len(d.boxes) == 0:
+            results.append(TargetResult(image_id, obj_id, gt_boxes[0], None))
+            continue
+        box = tuple(float(v) for v in d.boxes[0])
+        k = int(np.argmax([box_iou(box, b) for b in gt_boxes]))
+        pred_mask = np.zeros((h, w), bool)
+        pred_mask[:h16, :w16] = d.masks[0].numpy()
+        results.append(
+            TargetResult(
+                image_id,
+                obj_id,
+                gt_boxes[k],
+                box,
+                float(d.scores[0]),
+                mask_iou(pred_mask, gt_masks[k]),
+            )
+        )
+        x0, y0, x1, y1 = box
+        detections.append(
+            {
+                "image_id": image_id,
+                "scene_id": s,
+                "im_id": i,
+                "category_id": obj_id,
+                "bbox": [x0, y0, x1 - x0, y1 - y0],
+                "score": float(d.scores[0]),
+            }
+        )
+        if progress:
+            progress(n + 1, len(targets))
+    m = mean_ap(results)
+    return {
+        "map50": m["map50"],
+        "miou": mean_mask_iou(results),
+        "coco_ap50": coco_ap50(results),
+        "per_object": m["per_object"],
+        "targets": len(results),
+        "templates": n_templates,
+        "detections": detections,
+    }

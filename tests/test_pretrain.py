@@ -71,3 +71,34 @@ def test_bad_settings_and_missing_data(tmp_path):
 
     with pytest.raises(BopFormatError):
         PretrainData(tmp_path / "nothing", "train_pbr", CFG)
+
+
+def test_eval_detector_scores_weights_and_rejects_bad_ones(data, tmp_path):
+    from dataclasses import asdict
+
+    from ossid.detector import DetectorConfig, TemplateDetector
+    from ossid.eval_detection import evaluate_detector
+
+    weights = tmp_path / "w.pt"
+    pretrain(data, weights, CFG)
+    root = data.obs.root
+    res = evaluate_detector(
+        root, weights, n_templates=4, split="train_pbr", template_cfg=CFG.templates
+    )
+    assert res["targets"] >= 2 and 0.0 <= res["map50"] <= 100.0 and 0.0 <= res["miou"] <= 100.0
+    assert len(res["detections"]) == res["targets"]
+    other = DetectorConfig(widths=(16, 16, 32, 48), fused=48)
+    wrong = tmp_path / "wrong.pt"
+    torch.save(
+        {
+            "model": TemplateDetector(other).state_dict(),
+            "detector_config": asdict(DetectorConfig()),
+        },
+        wrong,
+    )
+    with pytest.raises(ValueError, match="another architecture"):
+        evaluate_detector(root, wrong, split="train_pbr", template_cfg=CFG.templates)
+    not_weights = tmp_path / "x.pt"
+    torch.save({"something": 1}, not_weights)
+    with pytest.raises(ValueError, match="not detector weights"):
+        evaluate_detector(root, not_weights, split="train_pbr")
