@@ -71,7 +71,14 @@ def detection_loss(
     target = boxes[:, None, None].expand(-1, h16, w16, -1)[pos]
     l_box = giou_loss(pred, target).mean()
     m = F.interpolate(masks[:, None].float(), size=out["mask"].shape[-2:], mode="area")[:, 0]
-    l_mask = F.binary_cross_entropy_with_logits(out["mask"], (m > 0.5).float())
+    # BCE with the object's pixels weighted up to balance the background: an object covers
+    # ~1% of a cluttered frame, and unweighted BCE was minimised by predicting no mask at all
+    # (seen: mIoU 0 after 4 pretraining epochs).
+    target_m = (m > 0.5).float()
+    pos = target_m.sum().clamp(min=1.0)
+    pos_weight = ((target_m.numel() - pos) / pos).clamp(max=100.0)
+    l_mask = F.binary_cross_entropy_with_logits(out["mask"], target_m, pos_weight=pos_weight)
+    l_mask = l_mask / (1 + pos_weight).log()  # keep its scale comparable to the other terms
     total = l_obj + l_box + 5.0 * l_heat + l_mask
     for name, v in (("objectness", l_obj), ("box", l_box), ("heatmap", l_heat), ("mask", l_mask)):
         if not torch.isfinite(v):

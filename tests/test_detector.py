@@ -149,5 +149,10 @@ def test_a_few_dozen_steps_on_one_object_learn_to_find_it():
         opt.step()
         losses.append(float(loss.detach()))
     assert np.mean(losses[-5:]) < 0.5 * np.mean(losses[:5]), losses
-    ious = [float(box_iou(detect(model, s, templates).boxes[0], b)) for s, b in zip(scenes, boxes)]
+    dets = [detect(model, s, templates) for s in scenes]
+    ious = [float(box_iou(d.boxes[0], b)) for d, b in zip(dets, boxes)]
     assert min(ious) > 0.5, ious
+    mask_ious = [
+        float((d.masks[0] & m).sum() / (d.masks[0] | m).sum()) for d, m in zip(dets, masks)
+    ]
+    assert np.median(mask_ious) > 0.5, mask_ious
