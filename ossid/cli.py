@@ -124,17 +124,21 @@ def cmd_pretrain_detector(args) -> int:
     from ossid.pretrain import PretrainConfig, PretrainData, pretrain
     from ossid.templates import TemplateConfig
 
-    cfg = PretrainConfig(
-        epochs=args.epochs,
-        batch=args.batch,
-        lr=args.lr,
-        seed=args.seed,
-        width=args.width,
-        height=args.height,
-        templates=TemplateConfig(n_views=args.views, n_inplane=1),
-    )
-    print(f"pretrain-detector: loading {args.data} ({args.split}) and rendering templates")
-    data = PretrainData(args.data, args.split, cfg)
+    try:
+        cfg = PretrainConfig(
+            epochs=args.epochs,
+            batch=args.batch,
+            lr=args.lr,
+            seed=args.seed,
+            width=args.width,
+            height=args.height,
+            templates=TemplateConfig(n_views=args.views, n_inplane=1),
+        )
+        print(f"pretrain-detector: loading {args.data} ({args.split}) and rendering templates")
+        data = PretrainData(args.data, args.split, cfg)
+    except (ValueError, FileNotFoundError) as err:  # bad settings or dataset
+        print(f"error: {err}", file=sys.stderr)
+        return 2
     print(f"pretrain-detector: {len(data)} samples of {len(data.templates)} objects")
     bar = tqdm(total=cfg.epochs * -(-len(data) // cfg.batch), desc="pretrain", unit="step")
 
@@ -164,14 +168,19 @@ def cmd_eval_detector(args) -> int:
         bar.total = total
         bar.update(done - bar.n)
 
-    result = evaluate_detector(
-        args.data,
-        args.weights,
-        args.templates,
-        args.split,
-        max_images=args.max_images,
-        progress=progress,
-    )
+    try:
+        result = evaluate_detector(
+            args.data,
+            args.weights,
+            args.templates,
+            args.split,
+            max_images=args.max_images,
+            progress=progress,
+        )
+    except (ValueError, FileNotFoundError) as err:  # bad weights, data or templates
+        bar.close()
+        print(f"error: {err}", file=sys.stderr)
+        return 2
     bar.close()
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
