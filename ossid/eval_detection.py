@@ -223,13 +223,7 @@ def evaluate_detector(
             if len(ts) == 0:
                 raise ValueError(f"object {obj_id}: no templates")
             ts = ts.subset(ts.select(n_templates))
-            t = torch.cat(
-                [
-                    torch.from_numpy(ts.rgb).permute(0, 3, 1, 2).float() / 255,
-                    torch.from_numpy(ts.mask)[:, None].float(),
-                ],
-                dim=1,
-            )
+            t = ts.as_tensor()
             with torch.no_grad():
                 codes[obj_id] = model.encode_templates(t)
         o = obs.observation(s, i)

@@ -100,13 +100,7 @@ class PretrainData:
         for obj_id in sorted({s.obj_id for s in self.samples}):
             ts = load_templates(load_object(names[obj_id]), cfg.templates)
             self.templates[obj_id] = ts
-            self.template_tensors[obj_id] = torch.cat(
-                [
-                    torch.from_numpy(ts.rgb).permute(0, 3, 1, 2).float() / 255,
-                    torch.from_numpy(ts.mask)[:, None].float(),
-                ],
-                dim=1,
-            )
+            self.template_tensors[obj_id] = ts.as_tensor()
 
     def __len__(self) -> int:
         return len(self.samples)

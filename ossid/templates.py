@@ -93,6 +93,13 @@ class TemplateSet:
             nearest = np.minimum(nearest, dist[nxt])
         return np.array(sorted(chosen))
 
+    def as_tensor(self):
+        """The detector's input: (N, 4, S, S) float32 torch tensor, RGB then mask, in [0, 1]."""
+        import torch  # lazy: templates themselves do not need torch
+
+        rgb = torch.from_numpy(self.rgb).permute(0, 3, 1, 2).float() / 255
+        return torch.cat([rgb, torch.from_numpy(self.mask)[:, None].float()], dim=1)
+
     def subset(self, indices) -> TemplateSet:
         idx = np.asarray(indices)
         return TemplateSet(

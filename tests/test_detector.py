@@ -125,13 +125,7 @@ def _micro_dataset(n: int = 6, w: int = 256, h: int = 192):
                 torch.tensor([xs.min(), ys.min(), xs.max() + 1, ys.max() + 1], dtype=torch.float32)
             )
     ts = render_templates(asset, TemplateConfig(n_views=12, n_inplane=1, size=64))
-    templates = torch.cat(
-        [
-            torch.from_numpy(ts.rgb).permute(0, 3, 1, 2).float() / 255,
-            torch.from_numpy(ts.mask)[:, None].float(),
-        ],
-        dim=1,
-    )
+    templates = ts.as_tensor()
     return torch.stack(scenes), torch.stack(masks), torch.stack(boxes), templates
 
 
