@@ -106,13 +106,26 @@ def detect(
     top_k: int = 10,
     nms_iou: float = 0.5,
     batch: int = 32,
+    scale: float = 1.0,
 ) -> Detections:
     """Detects one object in ``scene`` (3, H, W) given its templates (N, 4, S, S), or their
     :meth:`~TemplateDetector.encode_templates` code (cache it per object): scene features
-    once, heads per template, per-location best template, NMS, then masks of the winners."""
+    once, heads per template, per-location best template, NMS, then masks of the winners.
+
+    The network sees the scene resized by ``scale`` (to multiples of 16; the shipped weights
+    are trained for 0.5: 640x480 frames run at 320x240); boxes and masks are returned in the
+    input's pixels."""
     model.eval()
     code = templates if isinstance(templates, TemplateCode) else model.encode_templates(templates)
-    f4, f8 = model.scene_features(scene[None])
+    H, W = scene.shape[-2:]
+    h_in = max(16, round(H * scale / STRIDE) * STRIDE)
+    w_in = max(16, round(W * scale / STRIDE) * STRIDE)
+    x = scene[None]
+    if (h_in, w_in) != (H, W):
+        x = F.interpolate(
+            x, size=(h_in, w_in), mode="bilinear", align_corners=False, antialias=True
+        )
+    f4, f8 = model.scene_features(x)
     best_score = best_t = boxes = None
     for start in range(0, len(code), batch):
         out = model.heads(f4, f8, code[start : start + batch], with_mask=False)
@@ -134,10 +147,49 @@ def detect(
     keep = nms(boxes.reshape(-1, 4)[top], flat[top], nms_iou)[:top_k]
     sel = top[keep]
     chosen_t = best_t.flatten()[sel]
-    H, W = scene.shape[-2:]
+    to_input = torch.tensor([W / w_in, H / h_in, W / w_in, H / h_in])
     winners = sorted(set(chosen_t.tolist()))
     logits = model.heads(f4, f8, code[winners])["mask"]
     full = F.interpolate(logits[:, None], size=(H, W), mode="bilinear", align_corners=False)[:, 0]
     row = {w: i for i, w in enumerate(winners)}
     masks = full[[row[t] for t in chosen_t.tolist()]] > 0
-    return Detections(boxes.reshape(-1, 4)[sel], flat[sel], masks, chosen_t)
+    return Detections(boxes.reshape(-1, 4)[sel] * to_input, flat[sel], masks, chosen_t)
+
+
+@dataclass
+class LoadedDetector:
+    """Weights written by ``ossid pretrain-detector`` (or a finetune): the model in eval mode,
+    the input ``scale`` it was trained for, and the file's metadata."""
+
+    model: TemplateDetector
+    scale: float
+    meta: dict
+
+
+def load_detector(path) -> LoadedDetector:
+    """Loads detector weights; raises ValueError naming the file for anything else."""
+    from pathlib import Path
+
+    from ossid.detector import DetectorConfig
+
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"{path}: no such weights file")
+    try:
+        state = torch.load(path, map_location="cpu", weights_only=False)
+    except Exception as err:  # a truncated or foreign file
+        raise ValueError(f"{path}: not a torch weights file ({err})") from None
+    if not isinstance(state, dict) or "model" not in state or "detector_config" not in state:
+        raise ValueError(f"{path}: not detector weights written by `ossid pretrain-detector`")
+    cfg = DetectorConfig(
+        **{k: tuple(v) if isinstance(v, list) else v for k, v in state["detector_config"].items()}
+    )
+    model = TemplateDetector(cfg)
+    try:
+        model.load_state_dict(state["model"])
+    except RuntimeError as err:
+        raise ValueError(f"{path}: weights of another architecture ({str(err)[:200]})") from None
+    model.eval()
+    pc = state.get("pretrain_config", {})
+    scale = float(pc.get("infer_scale", 1.0))
+    return LoadedDetector(model, scale, {k: v for k, v in state.items() if k != "model"})

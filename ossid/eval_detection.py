@@ -171,24 +171,13 @@ def evaluate_detector(
 
     import torch
 
-    from ossid.detector import DetectorConfig, TemplateDetector
-    from ossid.detector_train import detect
+    from ossid.detector_train import detect, load_detector
     from ossid.templates import TemplateConfig, load_templates
     from sim.assets import load_object
     from sim.bop_reader import BopMissingFileError, open_bop
 
-    state = torch.load(weights, map_location="cpu", weights_only=False)
-    if "model" not in state or "detector_config" not in state:
-        raise ValueError(f"{weights}: not detector weights written by `ossid pretrain-detector`")
-    cfg = DetectorConfig(
-        **{k: tuple(v) if isinstance(v, list) else v for k, v in state["detector_config"].items()}
-    )
-    model = TemplateDetector(cfg)
-    try:
-        model.load_state_dict(state["model"])
-    except RuntimeError as err:
-        raise ValueError(f"{weights}: weights of another architecture ({str(err)[:200]})") from None
-    model.eval()
+    det = load_detector(weights)
+    model = det.model
     obs, gt = open_bop(data_root, split)
     names = {
         int(k): v
@@ -227,12 +216,8 @@ def evaluate_detector(
             with torch.no_grad():
                 codes[obj_id] = model.encode_templates(t)
         o = obs.observation(s, i)
-        h, w = o.rgb.shape[:2]
-        h16, w16 = h // 16 * 16, w // 16 * 16  # the backbone needs multiples of 16
-        scene = (
-            torch.from_numpy(np.ascontiguousarray(o.rgb[:h16, :w16])).permute(2, 0, 1).float() / 255
-        )
-        d = detect(model, scene, codes[obj_id], top_k=1)
+        scene = torch.from_numpy(np.ascontiguousarray(o.rgb)).permute(2, 0, 1).float() / 255
+        d = detect(model, scene, codes[obj_id], top_k=1, scale=det.scale)
         # ground truth: the visible masks of this object's instances; the best-matching one
         inst = [g for g in gt.instances(s, i) if g.obj_id == obj_id]
         gt_masks = [gt.mask_visib(s, i, g.gt_index) for g in inst]
@@ -248,8 +233,7 @@ def evaluate_detector(
             continue
         box = tuple(float(v) for v in d.boxes[0])
         k = int(np.argmax([box_iou(box, b) for b in gt_boxes]))
-        pred_mask = np.zeros((h, w), bool)
-        pred_mask[:h16, :w16] = d.masks[0].numpy()
+        pred_mask = d.masks[0].numpy()
         results.append(
             TargetResult(
                 image_id,

@@ -50,7 +50,13 @@ class PretrainConfig:
     contrast: float = 0.3
     blur_prob: float = 0.3
     noise_sigma: float = 0.02
-    crop_scale: tuple[float, float] = (0.7, 1.0)
+    # side of the source window, as a fraction of the frame, resized to width x height; the
+    # window always holds the target's centre. (0.5, 1.0) on 640x480 frames at 320x240 shows
+    # objects at 1x to 0.5x their pixel size: the detector runs on frames halved to 320x240,
+    # and the novel stream's camera (YCB-V, f ~1067 px) sees objects ~1.9x larger than the
+    # pretraining camera (LM-O, f ~573 px) at the same distance.
+    crop_scale: tuple[float, float] = (0.5, 1.0)
+    infer_scale: float = 0.5  # inference resizes frames by this (recorded with the weights)
 
     def __post_init__(self) -> None:
         if self.width % 16 or self.height % 16:
@@ -130,6 +136,7 @@ class PretrainData:
                 size=(self.cfg.height, self.cfg.width),
                 mode="bilinear",
                 align_corners=False,
+                antialias=True,
             )[0]
             m = F.interpolate(
                 torch.from_numpy(mask)[None, None].float(),
@@ -144,16 +151,32 @@ class PretrainData:
 def _random_crop_resize(
     img: torch.Tensor, m: torch.Tensor, cfg: PretrainConfig, gen: torch.Generator
 ):
+    """A window of a random size in ``cfg.crop_scale`` (fraction of the frame side) holding
+    the centre of the target's visible box, resized to ``cfg.width`` x ``cfg.height``."""
     _, h, w = img.shape
     scale = cfg.crop_scale[0] + (cfg.crop_scale[1] - cfg.crop_scale[0]) * float(
         torch.rand(1, generator=gen)
     )
-    ch, cw = int(h * scale), int(w * scale)
-    y0 = int(torch.randint(h - ch + 1, (1,), generator=gen))
-    x0 = int(torch.randint(w - cw + 1, (1,), generator=gen))
+    ch, cw = max(1, int(h * scale)), max(1, int(w * scale))
+    ys, xs = torch.nonzero(m[0] > 0.5, as_tuple=True)
+    u = torch.rand(2, generator=gen)
+    if len(ys):
+        cy = int((ys.min() + ys.max()) // 2)
+        cx = int((xs.min() + xs.max()) // 2)
+        # windows [y0, y0 + ch) with cy inside, and inside the frame
+        lo_y, hi_y = max(0, cy - ch + 1), min(h - ch, cy)
+        lo_x, hi_x = max(0, cx - cw + 1), min(w - cw, cx)
+    else:
+        lo_y, hi_y, lo_x, hi_x = 0, h - ch, 0, w - cw
+    y0 = lo_y + int(u[0] * (hi_y - lo_y + 1 - 1e-6))
+    x0 = lo_x + int(u[1] * (hi_x - lo_x + 1 - 1e-6))
     size = (cfg.height, cfg.width)
     img = F.interpolate(
-        img[None, :, y0 : y0 + ch, x0 : x0 + cw], size=size, mode="bilinear", align_corners=False
+        img[None, :, y0 : y0 + ch, x0 : x0 + cw],
+        size=size,
+        mode="bilinear",
+        align_corners=False,
+        antialias=True,
     )[0]
     m = F.interpolate(m[None, :, y0 : y0 + ch, x0 : x0 + cw], size=size, mode="nearest")[0]
     return img, m
@@ -182,6 +205,17 @@ def _save_atomic(obj, path: Path) -> None:
 
 def checkpoint_path(out: Path) -> Path:
     return out.with_name(out.name + ".ckpt")
+
+
+def loss_log_path(out: Path) -> Path:
+    """``FILE.losses.jsonl``: one line of mean losses and seconds per finished epoch."""
+    return out.with_name(out.name + ".losses.jsonl")
+
+
+def _write_loss_log(history: list[dict], path: Path) -> None:
+    tmp = path.with_name(path.name + f".tmp{os.getpid()}")
+    tmp.write_text("".join(json.dumps(h) + "\n" for h in history))
+    os.replace(tmp, path)
 
 
 def pretrain(
@@ -220,6 +254,8 @@ def pretrain(
     steps = math.ceil(n / cfg.batch)
     for epoch in range(start, cfg.epochs):
         t0 = time.perf_counter()
+        for group in opt.param_groups:  # step decay: lr / 10 for the last fifth of the epochs
+            group["lr"] = cfg.lr * (0.1 if epoch >= math.ceil(0.8 * cfg.epochs) else 1.0)
         order = torch.randperm(n, generator=torch.Generator().manual_seed(cfg.seed * 1000 + epoch))
         sums: dict[str, float] = {}
         model.train()
@@ -244,6 +280,8 @@ def pretrain(
                 "seconds": time.perf_counter() - t0,
             }
         )
+        log.info("epoch %d: %s", epoch, history[-1])
+        _write_loss_log(history, loss_log_path(out))
         _save_atomic(
             {
                 "model": model.state_dict(),
