@@ -229,6 +229,11 @@ class Renderer:
         r._renderer = None
         r._platform = None
 
+    @property
+    def offscreen(self):
+        """The underlying ``pyrender.OffscreenRenderer`` (for depth-only passes elsewhere)."""
+        return self._r
+
     def set_intrinsics(self, K: np.ndarray) -> None:
         """Changes the camera matrix (same image size), e.g. per template crop."""
         self.intrinsics = Intrinsics(

@@ -1,0 +1,202 @@
+"""Point pair feature voting (Drost et al. 2010), vectorised with numpy.
+
+Model: every ordered pair (m_i, m_j) of the downsampled, oriented model cloud gives a feature
+F = (|d|, angle(n_i, d), angle(n_j, d), angle(n_i, n_j)), quantised (distance step =
+``dist_step``, angles in ``n_angle`` bins over 2 pi) into a hash key, stored with the angle
+theta_m of m_j about the x axis once m_i is moved to the origin with n_i along +x.
+
+Scene: for every ``ref_stride``-th scene point s_r, its pairs with scene points within one
+diameter look up the model pairs of the same key; each match votes for (model point i,
+alpha = theta_s - theta_m) in s_r's accumulator. The peak gives the pose
+T_cam_obj = T_s^-1 R_x(alpha) T_m. Poses are then clustered (votes summed over poses within
+a translation and rotation tolerance of a higher-voted one) and ranked.
+
+All lengths in the caller's unit (metres here). Normals: unit, outward for the model,
+towards the camera for the scene.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+def _align_to_x(points: np.ndarray, normals: np.ndarray) -> np.ndarray:
+    """(N, 4, 4) transforms moving each point to the origin with its normal along +x."""
+    x = np.array([1.0, 0.0, 0.0])
+    n = normals / np.linalg.norm(normals, axis=1, keepdims=True).clip(1e-12)
+    axis = np.cross(n, x)
+    s = np.linalg.norm(axis, axis=1)
+    c = n @ x
+    k = np.where(s[:, None] > 1e-9, axis / s.clip(1e-12)[:, None], np.array([0.0, 0.0, 1.0]))
+    # Rodrigues with sin = s, cos = c
+    Kx = np.zeros((len(n), 3, 3))
+    Kx[:, 0, 1], Kx[:, 0, 2] = -k[:, 2], k[:, 1]
+    Kx[:, 1, 0], Kx[:, 1, 2] = k[:, 2], -k[:, 0]
+    Kx[:, 2, 0], Kx[:, 2, 1] = -k[:, 1], k[:, 0]
+    R = np.eye(3) + s[:, None, None] * Kx + (1 - c)[:, None, None] * (Kx @ Kx)
+    T = np.tile(np.eye(4), (len(n), 1, 1))
+    T[:, :3, :3] = R
+    T[:, :3, 3] = -np.einsum("nij,nj->ni", R, points)
+    return T
+
+
+def _features(p1, n1, p2, n2):
+    """(M, 4) PPF of pairs: |d| and three angles in [0, pi]."""
+    d = p2 - p1
+    dist = np.linalg.norm(d, axis=1)
+    du = d / dist.clip(1e-12)[:, None]
+
+    def ang(a, b):
+        return np.arccos(np.clip((a * b).sum(1), -1.0, 1.0))
+
+    return np.stack([dist, ang(n1, du), ang(n2, du), ang(n1, n2)], axis=1)
+
+
+def _theta(T_align: np.ndarray, p2: np.ndarray) -> np.ndarray:
+    """Angle about x of each second point after its pair's alignment transform."""
+    q = np.einsum("mij,mj->mi", T_align[:, :3, :3], p2) + T_align[:, :3, 3]
+    return np.arctan2(q[:, 2], q[:, 1])
+
+
+@dataclass
+class PPFModel:
+    points: np.ndarray  # (N, 3)
+    normals: np.ndarray  # (N, 3)
+    T_align: np.ndarray  # (N, 4, 4)
+    keys: np.ndarray  # (P,) sorted
+    first: np.ndarray  # (P,) model point index i of each pair
+    theta: np.ndarray  # (P,)
+    dist_step: float
+    n_angle: int
+    diameter: float
+
+    def key(self, f: np.ndarray) -> np.ndarray:
+        q = np.floor(f[:, 0] / self.dist_step).astype(np.int64)
+        a = np.floor(f[:, 1:] / (2 * np.pi / self.n_angle)).astype(np.int64)
+        b = self.n_angle
+        return ((q * b + a[:, 0]) * b + a[:, 1]) * b + a[:, 2]
+
+
+def build_model(
+    points: np.ndarray,
+    normals: np.ndarray,
+    diameter: float,
+    dist_step: float,
+    n_angle: int = 30,
+    max_bucket: int = 64,
+    seed: int = 0,
+) -> PPFModel:
+    """Hash table of the ordered point pairs of a (downsampled) oriented model cloud.
+
+    Each key keeps at most ``max_bucket`` pairs (a seeded random subset): on boxes and
+    cylinders most pairs fall into a few keys (two points of one planar face always give
+    (d, 90, 90, 0)), which made a lookup return thousands of pairs and voting take ~40 s on
+    a sugar box; capping the buckets keeps every key's votes but weights the uninformative,
+    frequent ones down, which made voting ~100x faster at no loss on our synthetic check."""
+    n = len(points)
+    i, j = np.nonzero(~np.eye(n, dtype=bool))
+    T_align = _align_to_x(points, normals)
+    f = _features(points[i], normals[i], points[j], normals[j])
+    m = PPFModel(points, normals, T_align, None, i, None, dist_step, n_angle, diameter)
+    keys = m.key(f)
+    theta = _theta(T_align[i], points[j])
+    rng = np.random.default_rng(seed)
+    order = np.lexsort((rng.random(len(keys)), keys))  # by key, random within a key
+    keys, i, theta = keys[order], i[order], theta[order]
+    first_of_key = np.r_[0, np.nonzero(np.diff(keys))[0] + 1]
+    rank = np.arange(len(keys)) - np.repeat(first_of_key, np.diff(np.r_[first_of_key, len(keys)]))
+    keep = rank < max_bucket
+    m.keys, m.first, m.theta = keys[keep], i[keep], theta[keep]
+    return m
+
+
+def rot_x(a: np.ndarray) -> np.ndarray:
+    c, s = np.cos(a), np.sin(a)
+    R = np.tile(np.eye(4), (len(a), 1, 1))
+    R[:, 1, 1], R[:, 1, 2], R[:, 2, 1], R[:, 2, 2] = c, -s, s, c
+    return R
+
+
+def vote(
+    model: PPFModel,
+    scene_pts: np.ndarray,
+    scene_normals: np.ndarray,
+    ref_stride: int = 5,
+    refs_per_chunk: int = 128,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Voting over reference points: (poses (R, 4, 4), votes (R,)) one peak per reference."""
+    from scipy.spatial import cKDTree
+
+    n_s = len(scene_pts)
+    if n_s < 2:
+        return np.zeros((0, 4, 4)), np.zeros(0)
+    refs = np.arange(0, n_s, ref_stride)
+    tree = cKDTree(scene_pts)
+    poses, votes = [], []
+    for c in range(0, len(refs), refs_per_chunk):  # bounds the accumulator's memory
+        p, v = _vote_chunk(model, scene_pts, scene_normals, refs[c : c + refs_per_chunk], tree)
+        poses.append(p)
+        votes.append(v)
+    return np.concatenate(poses), np.concatenate(votes)
+
+
+def _vote_chunk(model, scene_pts, scene_normals, refs, tree):
+    nbrs = tree.query_ball_point(scene_pts[refs], r=model.diameter)
+    r_idx = np.repeat(np.arange(len(refs)), [len(x) for x in nbrs])
+    j_idx = np.concatenate([np.asarray(x, dtype=np.int64) for x in nbrs])
+    keep = j_idx != refs[r_idx]
+    r_idx, j_idx = r_idx[keep], j_idx[keep]
+    s_ref = refs[r_idx]
+    T_s = _align_to_x(scene_pts[refs], scene_normals[refs])
+    f = _features(scene_pts[s_ref], scene_normals[s_ref], scene_pts[j_idx], scene_normals[j_idx])
+    keys = model.key(f)
+    theta_s = _theta(T_s[r_idx], scene_pts[j_idx])
+    lo = np.searchsorted(model.keys, keys, "left")
+    hi = np.searchsorted(model.keys, keys, "right")
+    cnt = hi - lo
+    total = int(cnt.sum())
+    if total == 0:
+        return np.zeros((0, 4, 4)), np.zeros(0)
+    pair = np.repeat(np.arange(len(keys)), cnt)
+    start = np.repeat(np.cumsum(cnt) - cnt, cnt)
+    mi = np.repeat(lo, cnt) + (np.arange(total) - start)
+    alpha = theta_s[pair] - model.theta[mi]
+    na = model.n_angle
+    a_bin = np.floor((alpha + np.pi) / (2 * np.pi) * na).astype(np.int64) % na
+    n_m = len(model.points)
+    cell = (r_idx[pair] * n_m + model.first[mi]) * na + a_bin
+    acc = np.bincount(cell, minlength=len(refs) * n_m * na).reshape(len(refs), n_m * na)
+    best = acc.argmax(1)
+    votes = acc[np.arange(len(refs)), best].astype(float)
+    m_best, a_best = best // na, best % na
+    a_val = (a_best + 0.5) / na * 2 * np.pi - np.pi
+    poses = np.linalg.inv(T_s) @ rot_x(a_val) @ model.T_align[m_best]
+    return poses, votes
+
+
+def cluster_poses(
+    poses: np.ndarray, votes: np.ndarray, dist: float, angle_deg: float, n: int
+) -> tuple[np.ndarray, np.ndarray]:
+    """Greedy clustering by votes (Drost's pose clustering): each pose joins the first,
+    higher-voted cluster centre within ``dist`` and ``angle_deg``; clusters are ranked by
+    summed votes. Returns the top ``n`` centres and their summed votes."""
+    order = np.argsort(-votes, kind="stable")
+    centres: list[int] = []
+    sums: list[float] = []
+    cos_min = np.cos(np.radians(angle_deg))
+    for k in order:
+        if centres:
+            C = poses[centres]
+            dt = np.linalg.norm(C[:, :3, 3] - poses[k, :3, 3], axis=1)
+            cos = (np.einsum("bij,ij->b", C[:, :3, :3], poses[k, :3, :3]) - 1) / 2
+            hit = np.nonzero((dt < dist) & (cos > cos_min))[0]
+            if len(hit):
+                sums[hit[0]] += votes[k]
+                continue
+        centres.append(int(k))
+        sums.append(float(votes[k]))
+    s = np.array(sums)
+    rank = np.argsort(-s, kind="stable")[:n]
+    return poses[np.array(centres, dtype=int)[rank]], s[rank]

@@ -1,0 +1,250 @@
+"""Zero-shot pose estimation: PPF voting, hypotheses on a rendered frame, features, scorer."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import torch
+from scipy.spatial.transform import Rotation
+
+from ossid import ppf
+from ossid.pose_estimate import PoseConfig, PoseEstimator
+from ossid.pose_hypotheses import (
+    HypothesisConfig,
+    Region,
+    free_space_violation,
+    generate_hypotheses,
+)
+from ossid.pose_model import PoseObject, make_pose_object, sample_surface
+from ossid.pose_scorer import FrameContext, PointScorer, point_features, zephyr_loss
+from sim.transforms import make_T
+from tests.helpers import assert_close
+
+W, H = 128, 96
+K = np.array([[160.0, 0, W / 2 - 0.5], [0, 160.0, H / 2 - 0.5], [0, 0, 1]])
+
+
+def l_asset():
+    """An asymmetric L of two boxes (no pose ambiguity), textured, metres."""
+    import trimesh
+
+    from sim.assets import ObjectAsset, geometry_hash, triplanar_uv
+    from sim.textures import object_texture
+
+    a = trimesh.creation.box(extents=(0.08, 0.03, 0.03))
+    b = trimesh.creation.box(extents=(0.03, 0.05, 0.03))
+    b.apply_translation((-0.025, 0.04, 0.0))
+    c = trimesh.creation.box(extents=(0.02, 0.02, 0.04))
+    c.apply_translation((0.03, 0.0, 0.035))
+    mesh = trimesh.util.concatenate([a, b, c])
+    v, f = np.asarray(mesh.vertices, float), np.asarray(mesh.faces, np.int64)
+    v = v - (v.min(0) + v.max(0)) / 2
+    return ObjectAsset(
+        name="test/L",
+        vertices=v,
+        faces=f,
+        uv=triplanar_uv(v, f, False),
+        texture=object_texture("test/L"),
+        collision_parts=[v.copy()],
+        mass_kg=0.1,
+        roughness=0.8,
+        geometry_hash=geometry_hash(v, f),
+    )
+
+
+T_TRUE = make_T(
+    Rotation.from_euler("xyz", [35, -20, 60], degrees=True).as_matrix(), [0.01, -0.005, 0.4]
+)
+
+
+def rot_err_deg(A, B):
+    return float(np.degrees(np.arccos(np.clip((np.trace(A[:3, :3].T @ B[:3, :3]) - 1) / 2, -1, 1))))
+
+
+@pytest.fixture(scope="module")
+def frame():
+    """(rgb, depth_m, asset) of the L alone at T_TRUE, noise off."""
+    from sim.render import Renderer
+    from sim.types import Intrinsics, SceneObject
+    from tests.helpers import black_environment
+
+    asset = l_asset()
+    r = Renderer(Intrinsics(W, H, K), backend="egl")
+    try:
+        r.set_scene([SceneObject(asset.name, 1, T_TRUE)], [asset], black_environment())
+        out = r.render(np.eye(4))
+    finally:
+        r.close()
+    return out.rgb, out.depth_m.astype(np.float32), asset
+
+
+@pytest.fixture(scope="module")
+def obj(frame):
+    return make_pose_object(frame[2], n_points=2000, with_templates=False)
+
+
+def test_align_to_x_moves_point_to_origin_and_normal_to_x():
+    rng = np.random.default_rng(0)
+    p = rng.normal(size=(20, 3))
+    n = rng.normal(size=(20, 3))
+    n /= np.linalg.norm(n, axis=1, keepdims=True)
+    n[0] = [-1.0, 0, 0]  # antiparallel to x: the degenerate axis
+    n[1] = [1.0, 0, 0]
+    T = ppf._align_to_x(p, n)
+    assert_close(np.einsum("nij,nj->ni", T[:, :3, :3], p) + T[:, :3, 3], np.zeros((20, 3)), 1e-9)
+    assert_close(np.einsum("nij,nj->ni", T[:, :3, :3], n), np.tile([1.0, 0, 0], (20, 1)), 1e-9)
+
+
+def test_ppf_voting_recovers_a_known_pose_of_a_point_cloud(frame):
+    pts, nrm, _ = sample_surface(frame[2], 4000)
+    d = 0.1
+    m = ppf.build_model(pts[::4], nrm[::4], d, 0.05 * d)
+    rng = np.random.default_rng(1)
+    sp = pts[1::3] @ T_TRUE[:3, :3].T + T_TRUE[:3, 3]
+    sn = nrm[1::3] @ T_TRUE[:3, :3].T
+    facing = (sp * sn).sum(1) < 0  # what a camera at the origin sees
+    sp = sp[facing] + rng.normal(0, 0.0005, (facing.sum(), 3))
+    poses, votes = ppf.vote(m, sp, sn[facing], ref_stride=3)
+    best, _ = ppf.cluster_poses(poses, votes, 0.01, 12, 5)
+    assert np.linalg.norm(best[0][:3, 3] - T_TRUE[:3, 3]) < 0.01
+    assert rot_err_deg(best[0], T_TRUE) < 5
+
+
+def test_bucket_cap_bounds_every_key():
+    rng = np.random.default_rng(0)
+    p = rng.normal(size=(60, 3))
+    n = np.tile([0.0, 0.0, 1.0], (60, 1))
+    p[:, 2] = 0  # a plane: all pairs share very few keys
+    m = ppf.build_model(p, n, 6.0, 0.3, max_bucket=16)
+    _, counts = np.unique(m.keys, return_counts=True)
+    assert counts.max() <= 16
+    assert len(m.keys) < 60 * 59
+
+
+def test_hypotheses_on_a_rendered_frame_contain_the_true_pose(frame, obj):
+    rgb, depth, _ = frame
+    hyp = generate_hypotheses(rgb, depth, K, obj, HypothesisConfig(), appearance=False)
+    assert len(hyp) > 0
+    dt = np.linalg.norm(hyp.T_cam_obj[:, :3, 3] - T_TRUE[:3, 3], axis=1)
+    dr = np.array([rot_err_deg(T, T_TRUE) for T in hyp.T_cam_obj])
+    assert ((dt < 0.01) & (dr < 5)).any(), (dt.min(), dr.min())
+
+
+def test_region_restricts_the_points_used(frame, obj):
+    rgb, depth, _ = frame
+    full = generate_hypotheses(rgb, depth, K, obj, HypothesisConfig(), appearance=False)
+    assert full.n_scene_points == int((depth > 0).sum())
+    box = (0, 0, W // 2, H)  # left half
+    half = generate_hypotheses(
+        rgb, depth, K, obj, HypothesisConfig(), Region(box=box), appearance=False
+    )
+    assert half.n_scene_points == int((depth[:, : W // 2] > 0).sum()) < full.n_scene_points
+
+
+@pytest.mark.parametrize(
+    "region",
+    [
+        Region(box=(10, 10, 10, 40)),
+        Region(box=(500, 500, 600, 600)),
+        Region(mask=np.zeros((H, W), bool)),
+    ],
+    ids=["empty", "outside", "empty-mask"],
+)
+def test_empty_regions_give_no_pose_not_a_crash(frame, obj, region):
+    rgb, depth, _ = frame
+    est = PoseEstimator(PointScorer(), PoseConfig(appearance=False))
+    obs = type("O", (), {"rgb": rgb, "depth_mm": depth * 1000, "K": K})()
+    r = est.estimate(obs, obj, region)
+    assert r.T_cam_obj is None and r.n_hypotheses == 0 and r.score == float("-inf")
+
+
+def test_no_depth_and_nan_depth(frame, obj):
+    rgb, depth, _ = frame
+    est = PoseEstimator(PointScorer(), PoseConfig(appearance=False))
+    none = type("O", (), {"rgb": rgb, "depth_mm": np.zeros_like(depth), "K": K})()
+    assert est.estimate(none, obj).T_cam_obj is None
+    nan = np.full_like(depth, np.nan)
+    r = est.estimate(type("O", (), {"rgb": rgb, "depth_mm": nan, "K": K})(), obj)
+    assert r.T_cam_obj is None
+    # NaN in part of the frame is missing depth: the rest still gives a finite pose
+    partial = depth * 1000
+    partial[:, :10] = np.nan
+    r = est.estimate(type("O", (), {"rgb": rgb, "depth_mm": partial, "K": K})(), obj)
+    assert r.T_cam_obj is not None and np.isfinite(r.T_cam_obj).all() and np.isfinite(r.score)
+
+
+def test_free_space_violation_of_true_and_too_close_poses(frame, obj):
+    _, depth, _ = frame
+    near = T_TRUE.copy()
+    near[:3, 3] *= 0.8  # 8 cm closer to the camera: in front of the observed surface
+    v = free_space_violation(np.stack([T_TRUE, near]), obj, depth, K, 20.0)
+    assert v[0] < 0.05 and v[1] > 0.8
+
+
+def test_features_of_the_true_pose(frame, obj):
+    rgb, depth, _ = frame
+    ctx = FrameContext.from_frame(rgb, depth, K)
+    f, valid = point_features(T_TRUE[None], obj, ctx, 256)
+    v = valid[0]
+    assert v.sum() > 100
+    assert np.median(np.abs(f[0, v, 5])) < 0.001  # depth difference (m)
+    assert np.median(f[0, v, 6]) > 0.9  # normal agreement
+    assert f[0, v, :2].min() >= 0 and f[0, v, :2].max() <= 1  # normalised u, v
+
+
+def test_scorer_learns_to_rank_the_true_pose_above_a_perturbed_one(frame, obj):
+    rgb, depth, _ = frame
+    ctx = FrameContext.from_frame(rgb, depth, K)
+    rng = np.random.default_rng(0)
+    sets = []
+    for _ in range(6):
+        T = [T_TRUE]
+        for _ in range(7):
+            dR = Rotation.from_rotvec(rng.normal(size=3) * 0.2).as_matrix()
+            T.append(make_T(dR @ T_TRUE[:3, :3], T_TRUE[:3, 3] + rng.normal(0, 0.01, 3)))
+        T = np.stack(T)
+        pts = obj.points_m
+        gt = pts @ T_TRUE[:3, :3].T + T_TRUE[:3, 3]
+        err = np.array(
+            [np.linalg.norm(pts @ t[:3, :3].T + t[:3, 3] - gt, axis=1).mean() for t in T]
+        )
+        f, v = point_features(T, obj, ctx, 128, rng)
+        sets.append((torch.from_numpy(f), torch.from_numpy(v), torch.from_numpy(err)))
+    torch.manual_seed(0)
+    model = PointScorer()
+    opt = torch.optim.Adam(model.parameters(), lr=3e-3)
+    for _ in range(40):
+        loss = sum(zephyr_loss(model(f, v), e) for f, v, e in sets)
+        opt.zero_grad()
+        loss.backward()
+        opt.step()
+    model.eval()
+    test = np.stack(
+        [
+            T_TRUE,
+            make_T(
+                Rotation.from_euler("z", 15, degrees=True).as_matrix() @ T_TRUE[:3, :3],
+                T_TRUE[:3, 3] + [0.01, 0, 0],
+            ),
+        ]
+    )
+    f, v = point_features(test, obj, ctx, 128)
+    s = model(torch.from_numpy(f), torch.from_numpy(v)).detach().numpy()
+    assert s[0] > s[1]
+
+
+def test_pose_object_colours_match_its_texture_through_a_template(frame):
+    """Surface-sample colours (texture lookup at uv) agree with the renderer's colours."""
+    rgb, depth, asset = frame
+    o = PoseObject("x", *sample_surface(asset, 3000), diameter_m=asset.diameter_m)
+    p = o.points_m @ T_TRUE[:3, :3].T + T_TRUE[:3, 3]
+    facing = (o.normals @ T_TRUE[:3, :3].T * p).sum(1) < -0.3 * np.linalg.norm(p, axis=1)
+    u = np.round(p[:, 0] / p[:, 2] * K[0, 0] + K[0, 2]).astype(int)
+    v = np.round(p[:, 1] / p[:, 2] * K[1, 1] + K[1, 2]).astype(int)
+    ok = facing & (u >= 0) & (u < W) & (v >= 0) & (v < H)
+    ok &= np.abs(depth[v.clip(0, H - 1), u.clip(0, W - 1)] - p[:, 2]) < 0.002
+    seen = rgb[v[ok], u[ok]].astype(float) / 255
+    # rendered colour = texture x shading: compare chromaticity, robust to the shading
+    chroma = lambda c: c / c.sum(1, keepdims=True).clip(1e-3)  # noqa: E731
+    diff = np.abs(chroma(seen) - chroma(o.colors[ok])).sum(1)
+    assert np.median(diff) < 0.08
