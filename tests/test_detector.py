@@ -150,3 +150,19 @@ def test_a_few_dozen_steps_on_one_object_learn_to_find_it():
         float((d.masks[0] & m).sum() / (d.masks[0] | m).sum()) for d, m in zip(dets, masks)
     ]
     assert np.median(mask_ious) > 0.5, mask_ious
+
+
+def test_scaled_inference_returns_boxes_and_masks_in_input_pixels():
+    """At scale 0.5 the network runs at half size, but outputs are in the frame's pixels:
+    the same model on a frame upsampled 2x gives (about) twice the boxes of scale 1."""
+    torch.manual_seed(0)
+    model = TemplateDetector().eval()
+    smooth = torch.nn.functional.interpolate  # low-frequency scene: resampling is near-exact
+    scene = smooth(torch.rand(1, 3, 6, 8), size=(H, W), mode="bilinear", align_corners=False)[0]
+    t = torch.rand(4, 4, 64, 64)
+    small = detect(model, scene, t, top_k=2)
+    big_scene = smooth(scene[None], scale_factor=2, mode="bilinear", align_corners=False)[0]
+    big = detect(model, big_scene, t, top_k=2, scale=0.5)
+    assert big.masks.shape == (2, 2 * H, 2 * W)
+    assert_close(big.boxes[0], 2 * small.boxes[0], atol=12.0)  # boxes span ~50-200 px
+    assert_close(big.scores[0], small.scores[0], atol=0.05)

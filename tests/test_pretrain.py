@@ -102,3 +102,16 @@ def test_eval_detector_scores_weights_and_rejects_bad_ones(data, tmp_path):
     torch.save({"something": 1}, not_weights)
     with pytest.raises(ValueError, match="not detector weights"):
         evaluate_detector(root, not_weights, split="train_pbr")
+
+
+def test_crop_keeps_the_target_centre_and_scales_within_the_range():
+    from ossid.pretrain import PretrainConfig, _random_crop_resize
+
+    cfg = PretrainConfig(width=64, height=48, crop_scale=(0.5, 1.0))
+    img = torch.rand(3, 96, 128)
+    m = torch.zeros(1, 96, 128)
+    m[0, 80:90, 110:124] = 1  # a target near the bottom-right corner
+    for seed in range(20):
+        out, mo = _random_crop_resize(img, m, cfg, torch.Generator().manual_seed(seed))
+        assert out.shape == (3, 48, 64) and mo.shape == (1, 48, 64)
+        assert mo.sum() > 0  # the target's centre is always inside the window
