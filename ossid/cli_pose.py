@@ -85,7 +85,147 @@ def _rank(t: dict):
     return np.arange(len(t["errors"]), dtype=float)
 
 
+def cmd_estimate_poses(args) -> int:
+    from tqdm import tqdm
+
+    from ossid.eval_pose import write_results_csv
+    from ossid.pose_estimate import PoseConfig
+    from ossid.pose_run import estimate_dataset, summarise_times
+
+    bar = tqdm(desc=f"estimate-poses ({args.region})", unit="target")
+
+    def progress(done, total):
+        bar.total = total
+        bar.update(done - bar.n)
+
+    try:
+        rows, timing = estimate_dataset(
+            args.data,
+            args.scorer,
+            args.region,
+            args.split,
+            args.detector,
+            PoseConfig(icp=args.icp),
+            args.max_images,
+            args.templates,
+            progress,
+        )
+    except (ValueError, FileNotFoundError) as err:
+        bar.close()
+        print(f"error: {err}", file=sys.stderr)
+        return 2
+    bar.close()
+    out = Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    write_results_csv(out, rows)
+    times = out.with_suffix(".times.json")
+    summary = {"median_s": summarise_times(timing), "targets": timing}
+    tmp = times.with_name(times.name + ".tmp")
+    tmp.write_text(json.dumps(summary, indent=1))
+    tmp.replace(times)
+    med = summary["median_s"]
+    print(
+        f"{len(rows)} estimates for {len(timing)} targets -> {out}; median per target "
+        + ", ".join(f"{k} {1000 * v:.0f} ms" for k, v in med.items() if k != "n_hypotheses")
+        + f"; timings -> {times}"
+    )
+    return 0
+
+
+def cmd_eval_pose(args) -> int:
+    from ossid.eval_pose import evaluate_poses
+
+    try:
+        images = None
+        if args.max_images is not None:  # the same first N images as estimate-poses
+            from sim.bop_reader import open_bop
+
+            ims = sorted(
+                {(t.scene_id, t.im_id) for t in open_bop(args.data, args.split)[0].targets()}
+            )
+            images = set(ims[: args.max_images])
+        res = evaluate_poses(args.data, args.results, args.split, images=images)
+    except (ValueError, FileNotFoundError) as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 2
+    out = Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = out.with_name(out.name + ".tmp")
+    tmp.write_text(json.dumps(res, indent=1, default=float))
+    tmp.replace(out)
+    print(
+        f"AR {res['ar']:.1f} (VSD {res['ar_vsd']:.1f}, MSSD {res['ar_mssd']:.1f}, "
+        f"MSPD {res['ar_mspd']:.1f}) over {res['num_targets']} targets -> {out}"
+    )
+    return 0
+
+
+def cmd_calibrate_scorer(args) -> int:
+    from tqdm import tqdm
+
+    from ossid.pose_calibrate import (
+        calibration_records,
+        choose_threshold,
+        plot_calibration,
+        write_threshold,
+    )
+
+    bar = tqdm(desc="calibrate-scorer", unit="target")
+
+    def progress(done, total):
+        bar.total = total
+        bar.update(done - bar.n)
+
+    try:
+        recs = calibration_records(
+            args.data, args.split, args.scorer, max_targets=args.max_targets, progress=progress
+        )
+    except (ValueError, FileNotFoundError) as err:
+        bar.close()
+        print(f"error: {err}", file=sys.stderr)
+        return 2
+    bar.close()
+    choice = choose_threshold(recs, args.min_precision, args.max_mean_error_mm)
+    plot_calibration(recs, choice, Path(args.plot))
+    write_threshold(args.scorer, choice, recs)
+    shown = {k: v for k, v in choice.items() if k != "records"}
+    print(f"calibration: {json.dumps(shown)}; plot -> {args.plot}; stored in {args.scorer}")
+    return 0 if choice.get("threshold") is not None else 1
+
+
 def add_pose_commands(sub) -> None:
+    c = sub.add_parser("calibrate-scorer", help="choose the scorer's acceptance threshold")
+    c.add_argument("--data", required=True, help="validation BOP dataset of pretrain objects")
+    c.add_argument("--split", default="train_pbr")
+    c.add_argument("--scorer", default="weights/scorer_pretrain.pt")
+    c.add_argument("--max-targets", type=int)
+    c.add_argument("--min-precision", type=float, default=0.9)
+    c.add_argument("--max-mean-error-mm", type=float, default=20.0)
+    c.add_argument("--plot", default="docs/scorer_calibration.png")
+    c.set_defaults(func=cmd_calibrate_scorer)
+
+    e = sub.add_parser("estimate-poses", help="zero-shot poses of a dataset's test targets")
+    e.add_argument("--data", required=True)
+    e.add_argument("--split", default="test")
+    e.add_argument("--scorer", default="weights/scorer_pretrain.pt")
+    e.add_argument("--region", default="full", help="full | gt-box | detector")
+    e.add_argument("--detector", help="detector weights (--region detector)")
+    e.add_argument("--templates", type=int, default=10, help="detector templates per object")
+    e.add_argument("--icp", action="store_true", help="refine the best pose with ICP")
+    e.add_argument("--max-images", type=int, help="only the first N images")
+    e.add_argument("--out", required=True, help="BOP results CSV")
+    e.set_defaults(func=cmd_estimate_poses)
+
+    v = sub.add_parser("eval-pose", help="BOP 2019 AR (VSD, MSSD, MSPD) of a results CSV")
+    v.add_argument("--data", required=True)
+    v.add_argument("--split", default="test")
+    v.add_argument("--results", required=True, help="BOP results CSV")
+    v.add_argument("--out", required=True, help="JSON with ar, ar_vsd, ar_mssd, ar_mspd")
+    v.add_argument(
+        "--max-images", type=int, help="score only the first N images (as estimate-poses)"
+    )
+    v.set_defaults(func=cmd_eval_pose)
+
     s = sub.add_parser("pretrain-scorer", help="pretrain the pose hypothesis scorer")
     s.add_argument("--data", required=True, help="BOP dataset of pretrain objects (with depth)")
     s.add_argument("--split", default="train_pbr")

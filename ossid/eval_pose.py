@@ -292,8 +292,12 @@ def evaluate_poses(
     renderer: DepthRenderer | None = None,
     vsd_delta_mm: float = VSD_DELTA_MM,
     max_sym_disc_step: float = 0.01,
+    images: set[tuple[int, int]] | None = None,
 ) -> dict:
     """BOP 2019 evaluation of a results CSV on ``data_root/split``.
+
+    ``images``: evaluate only the targets of these (scene_id, im_id) (e.g. a run over the
+    first N images); None: every target of the split.
 
     ``renderer``: depth renderer for VSD (None: a :class:`PyrenderDepthRenderer` of the
     dataset's models, closed at the end). Returns ``ar``, ``ar_vsd``, ``ar_mssd``, ``ar_mspd``
@@ -308,6 +312,8 @@ def evaluate_poses(
     t0 = time.perf_counter()
     obs, gt = open_bop(data_root, split)
     targets = obs.targets()
+    if images is not None:
+        targets = [t for t in targets if (t.scene_id, t.im_id) in images]
     ests = read_results_csv(results_csv)
     avg_time = _average_time(ests, results_csv)
     models = obs.models()

@@ -32,7 +32,7 @@ class PoseConfig:
 
 
 @dataclass
-class PoseEstimate:
+class EstimateResult:
     """The best hypothesis: ``T_cam_obj`` (4, 4) metres (None when there was no hypothesis),
     its ``score`` (scorer logit; -inf without a hypothesis), ``n_hypotheses`` scored, and
     ``times`` in seconds per stage (features, ppf, sift, pnp, prune, scoring, icp, total)."""
@@ -128,7 +128,7 @@ class PoseEstimator:
         obj: PoseObject,
         region: Region | None = None,
         ctx: FrameContext | None = None,
-    ) -> PoseEstimate:
+    ) -> EstimateResult:
         """Best pose of ``obj`` in ``observation`` (anything with ``rgb`` (H, W, 3) uint8,
         ``depth_mm`` (H, W) and ``K``), searched inside ``region`` (None: the full frame).
         ``ctx``: the frame's feature context, to share between objects of one frame."""
@@ -154,7 +154,7 @@ class PoseEstimator:
         times["scoring"] = time.perf_counter() - t0
         if len(scores) == 0:
             times["total"] = time.perf_counter() - t_start
-            return PoseEstimate(None, float("-inf"), 0, times, hyp.T_cam_obj, scores)
+            return EstimateResult(None, float("-inf"), 0, times, hyp.T_cam_obj, scores)
         best = int(np.argmax(scores))
         T = hyp.T_cam_obj[best]
         if self.cfg.icp:
@@ -165,7 +165,7 @@ class PoseEstimator:
             T = icp_refine(T, obj, backproject(depth_m, K, m), self.cfg.icp_max_corr_m)
             times["icp"] = time.perf_counter() - t0
         times["total"] = time.perf_counter() - t_start
-        return PoseEstimate(T, float(scores[best]), len(scores), times, hyp.T_cam_obj, scores)
+        return EstimateResult(T, float(scores[best]), len(scores), times, hyp.T_cam_obj, scores)
 
 
 def config_dict(cfg: PoseConfig) -> dict:

@@ -1,0 +1,183 @@
+"""Pose estimation over a dataset's test targets (``ossid estimate-poses``).
+
+Region modes: ``full`` (the whole frame), ``gt-box`` (each ground-truth instance's visible
+box enlarged 1.2x: the upper bound of cropping, and the only mode that reads ground truth,
+through one explicit call), ``detector`` (OSSID's crop from the detector: the union of the
+boxes scoring >= 0.5 plus the top box, each enlarged 1.2x).
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ossid.eval_pose import PoseEstimate as ResultRow
+from ossid.pose_estimate import PoseConfig, PoseEstimator, load_scorer
+from ossid.pose_hypotheses import Region
+from ossid.pose_model import PoseObject, make_pose_object
+from ossid.pose_scorer import FrameContext
+from sim.assets import load_object
+from sim.bop_reader import open_bop
+
+REGION_MODES = ("full", "gt-box", "detector")
+
+
+def enlarge(box, factor: float, shape: tuple[int, int] | None = None):
+    """Box [x0, y0, x1, y1] scaled about its centre (clipped to ``shape`` (H, W) if given)."""
+    x0, y0, x1, y1 = (float(v) for v in box)
+    cx, cy, hw, hh = (x0 + x1) / 2, (y0 + y1) / 2, (x1 - x0) * factor / 2, (y1 - y0) * factor / 2
+    out = [cx - hw, cy - hh, cx + hw, cy + hh]
+    if shape is not None:
+        h, w = shape
+        out = [max(0.0, out[0]), max(0.0, out[1]), min(float(w), out[2]), min(float(h), out[3])]
+    return tuple(out)
+
+
+def ossid_crop(boxes, scores, shape, score_threshold: float = 0.5, factor: float = 1.2):
+    """OSSID's pose region: mask (H, W) bool, union of every box with score >= threshold and
+    the top box (boxes ranked by score), each enlarged ``factor`` about its centre."""
+    h, w = shape
+    m = np.zeros((h, w), bool)
+    for k, (b, s) in enumerate(zip(boxes, scores)):
+        if k == 0 or s >= score_threshold:
+            x0, y0, x1, y1 = enlarge(b, factor, shape)
+            m[int(y0) : int(np.ceil(y1)), int(x0) : int(np.ceil(x1))] = True
+    return m
+
+
+@dataclass
+class ObjectCache:
+    """Pose objects by obj_id, built once from the dataset's model names."""
+
+    names: dict[int, str]
+    objects: dict[int, PoseObject]
+
+    @classmethod
+    def for_dataset(cls, root: str | Path) -> ObjectCache:
+        f = Path(root) / "models" / "models_names.json"
+        if not f.exists():
+            raise FileNotFoundError(f"{f}: needed to load the objects' meshes and templates")
+        return cls({int(k): v for k, v in json.loads(f.read_text()).items()}, {})
+
+    def get(self, obj_id: int) -> PoseObject:
+        if obj_id not in self.objects:
+            if obj_id not in self.names:
+                raise ValueError(f"object {obj_id} has no name in models_names.json")
+            self.objects[obj_id] = make_pose_object(load_object(self.names[obj_id]))
+        return self.objects[obj_id]
+
+
+def distinct_top(T: np.ndarray, scores: np.ndarray, k: int, diameter_m: float) -> list[int]:
+    """Indices of the ``k`` best-scored poses whose centres are >= half a diameter apart
+    (several instances of one object)."""
+    picked: list[int] = []
+    for i in np.argsort(-scores, kind="stable"):
+        if all(np.linalg.norm(T[i, :3, 3] - T[j, :3, 3]) >= 0.5 * diameter_m for j in picked):
+            picked.append(int(i))
+        if len(picked) >= k:
+            break
+    return picked
+
+
+def estimate_dataset(
+    root: str | Path,
+    scorer_path: str | Path,
+    region: str = "full",
+    split: str = "test",
+    detector_path: str | Path | None = None,
+    cfg: PoseConfig | None = None,
+    max_images: int | None = None,
+    n_templates: int = 10,
+    progress=None,
+) -> tuple[list[ResultRow], list[dict]]:
+    """Estimates of every test target: (BOP result rows, one timing record per target)."""
+    if region not in REGION_MODES:
+        raise ValueError(f"--region: {region!r} is not one of {', '.join(REGION_MODES)}")
+    obs, gt = open_bop(root, split)
+    targets = obs.targets()
+    if max_images is not None:
+        keep = sorted({(t.scene_id, t.im_id) for t in targets})[:max_images]
+        targets = [t for t in targets if (t.scene_id, t.im_id) in set(keep)]
+    scorer = load_scorer(scorer_path)
+    estimator = PoseEstimator(scorer.model, cfg or PoseConfig())
+    objects = ObjectCache.for_dataset(root)
+    detector = None
+    if region == "detector":
+        if detector_path is None:
+            raise ValueError("--region detector needs --detector WEIGHTS")
+        from ossid.detector_infer import ObjectDetector
+
+        detector = ObjectDetector(detector_path, n_templates)
+    rows: list[ResultRow] = []
+    timing: list[dict] = []
+    frame_key, ctx, o = None, None, None
+    image_rows: list[ResultRow] = []
+    image_time = 0.0
+
+    def flush():
+        rows.extend(
+            ResultRow(r.scene_id, r.im_id, r.obj_id, r.score, r.R, r.t_mm, image_time)
+            for r in image_rows
+        )
+
+    for n, t in enumerate(targets):
+        if frame_key != (t.scene_id, t.im_id):
+            flush()
+            image_rows, image_time = [], 0.0
+            o = obs.observation(t.scene_id, t.im_id)
+            t0 = time.perf_counter()
+            ctx = FrameContext.from_frame(o.rgb, o.depth_mm.astype(np.float32) / 1000, o.K)
+            image_time += time.perf_counter() - t0
+            frame_key = (t.scene_id, t.im_id)
+        obj = objects.get(t.obj_id)
+        t0 = time.perf_counter()
+        if region == "gt-box":  # the one ground-truth door: the upper bound of cropping
+            regions = [
+                Region(box=enlarge(_xywh(g.bbox_visib), 1.2, o.depth_mm.shape))
+                for g in gt.instances(t.scene_id, t.im_id)
+                if g.obj_id == t.obj_id and g.bbox_visib is not None
+            ][: t.inst_count]
+        elif region == "detector":
+            d = detector.detect(o.rgb, t.obj_id, objects.names[t.obj_id])
+            regions = [Region(mask=ossid_crop(d.boxes.numpy(), d.scores.numpy(), o.rgb.shape[:2]))]
+        else:
+            regions = [None]
+        t_det = time.perf_counter() - t0
+        rec = {"scene_id": t.scene_id, "im_id": t.im_id, "obj_id": t.obj_id, "detector": t_det}
+        for reg in regions:
+            est = estimator.estimate(o, obj, reg, ctx)
+            for k, v in est.times.items():
+                rec[k] = rec.get(k, 0.0) + v
+            rec["n_hypotheses"] = rec.get("n_hypotheses", 0) + est.n_hypotheses
+            if est.T_cam_obj is None:
+                continue
+            k = 1 if (region == "gt-box" or len(regions) > 1) else t.inst_count
+            picks = [0] if k == 1 else distinct_top(est.all_T, est.all_scores, k, obj.diameter_m)
+            for j, i in enumerate(picks):
+                T = est.T_cam_obj if j == 0 else est.all_T[i]
+                s = est.score if j == 0 else float(est.all_scores[i])
+                image_rows.append(
+                    ResultRow(t.scene_id, t.im_id, t.obj_id, s, T[:3, :3], T[:3, 3] * 1000)
+                )
+        rec["total"] = time.perf_counter() - t0
+        image_time += rec["total"]
+        timing.append(rec)
+        if progress:
+            progress(n + 1, len(targets))
+    flush()
+    return rows, timing
+
+
+def _xywh(b):
+    x, y, w, h = b
+    return (x, y, x + w, y + h)
+
+
+def summarise_times(timing: list[dict]) -> dict:
+    """Median seconds per target of each stage, and of the total."""
+    keys = sorted({k for r in timing for k in r if k not in ("scene_id", "im_id", "obj_id")})
+    return {k: float(np.median([r.get(k, 0.0) for r in timing])) for k in keys} if timing else {}

@@ -1,0 +1,79 @@
+"""Crops, multi-instance picking, score calibration and the pose CLI's error handling."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from ossid.cli import main
+from ossid.pose_calibrate import choose_threshold
+from ossid.pose_estimate import load_scorer
+from ossid.pose_run import distinct_top, enlarge, ossid_crop
+from sim.transforms import make_T
+
+
+def test_enlarge_about_the_centre_and_clip():
+    assert enlarge((10, 20, 30, 60), 1.2) == pytest.approx((8, 16, 32, 64))
+    assert enlarge((0, 0, 10, 10), 2.0, (8, 100)) == pytest.approx((0, 0, 15, 8))
+
+
+def test_ossid_crop_is_the_union_of_confident_boxes_and_the_top_one():
+    boxes = np.array([[10, 10, 20, 20], [50, 50, 60, 60], [80, 0, 90, 10]], float)
+    m = ossid_crop(boxes, np.array([0.3, 0.7, 0.2]), (100, 100))
+    # the top box (first, even at 0.3) and the 0.7 box, each 1.2x: 12 x 12 pixels
+    assert m[9:21, 9:21].all() and m[49:61, 49:61].all()
+    assert not m[:, 75:].any()
+    assert m.sum() == 2 * 12 * 12
+
+
+def test_distinct_top_skips_poses_of_the_same_instance():
+    T = np.stack([make_T(np.eye(3), [x, 0, 1]) for x in (0.0, 0.01, 0.2, 0.5)])
+    picked = distinct_top(T, np.array([4.0, 3.0, 2.0, 1.0]), 3, diameter_m=0.1)
+    assert picked == [0, 2, 3]
+
+
+def test_threshold_is_the_lowest_score_meeting_the_precision_bar():
+    # scores 10..1; the top 6 are correct, then wrong, correct, wrong, wrong
+    ok = [1, 1, 1, 1, 1, 1, 0, 1, 0, 0]
+    recs = [
+        {"score": float(10 - k), "mssd_frac": 0.02 if c else 0.5, "t_err_mm": 5.0}
+        for k, c in enumerate(ok)
+    ]
+    c = choose_threshold(recs, min_precision=0.85, min_accepted=3)
+    # accepting 8 gives 7/8 = 0.875 >= 0.85; 9 gives 7/9 < 0.85
+    assert c["threshold"] == 3.0 and c["accepted"] == 8
+    assert c["precision"] == pytest.approx(7 / 8)
+    assert choose_threshold(recs, min_precision=0.99, min_accepted=7)["threshold"] is None
+    big_err = [dict(r, t_err_mm=50.0) for r in recs]
+    assert choose_threshold(big_err, min_precision=0.5)["threshold"] is None
+
+
+def test_bad_scorer_files_are_named(tmp_path):
+    with pytest.raises(FileNotFoundError, match="no such scorer"):
+        load_scorer(tmp_path / "missing.pt")
+    bad = tmp_path / "bad.pt"
+    bad.write_bytes(b"not torch")
+    with pytest.raises(ValueError, match="bad.pt"):
+        load_scorer(bad)
+
+
+def test_cli_reports_bad_region_and_missing_data(tmp_path, capsys):
+    assert (
+        main(["estimate-poses", "--data", str(tmp_path / "none"), "--out", str(tmp_path / "r.csv")])
+        == 2
+    )
+    assert "error" in capsys.readouterr().err
+    assert (
+        main(
+            [
+                "eval-pose",
+                "--data",
+                str(tmp_path / "none"),
+                "--results",
+                str(tmp_path / "r.csv"),
+                "--out",
+                str(tmp_path / "o.json"),
+            ]
+        )
+        == 2
+    )
