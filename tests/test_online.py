@@ -1,0 +1,243 @@
+"""The online loop with scripted components: acceptance, finetune triggers, test-then-train,
+the no-ground-truth guard and resume."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pytest
+import torch
+
+from ossid.detector_train import Detections
+from ossid.finetune import Label
+from ossid.masks import rle
+from ossid.online import AdaptConfig, run_online, run_transductive
+from ossid.pose_estimate import EstimateResult
+from sim.bop_reader import Target
+from sim.transforms import make_T
+
+H, W = 24, 32
+
+
+@dataclass
+class Obs:
+    scene_id: int
+    im_id: int
+    rgb: np.ndarray
+    depth_mm: np.ndarray
+    K: np.ndarray
+
+
+class FakeStream:
+    def __init__(self, n_frames=20, objs=(1, 2)):
+        self._t = [Target(0, i, o, 1) for i in range(n_frames) for o in objs]
+
+    def targets(self):
+        return list(self._t)
+
+    def observation(self, s, i):
+        return Obs(s, i, np.zeros((H, W, 3), np.uint8), np.ones((H, W), np.float32), np.eye(3))
+
+
+class FakeDetector:
+    def __init__(self, log, fail_at=None):
+        self.log, self.fail_at, self.calls = log, fail_at, 0
+
+    def detect(self, rgb, obj_id):
+        if self.fail_at is not None and self.calls == self.fail_at:
+            raise KeyboardInterrupt("killed")
+        self.calls += 1
+        self.log.append(("detect", obj_id))
+        box = torch.tensor([[2.0, 2.0, 10.0, 10.0]])
+        return Detections(
+            box, torch.tensor([0.9]), torch.zeros(1, H, W, dtype=torch.bool), torch.tensor([0])
+        )
+
+    def refresh(self):
+        self.log.append(("refresh",))
+
+
+class ScriptedPose:
+    """Score of target k: scores[k % len(scores)]; the pose encodes k in its translation."""
+
+    def __init__(self, scores):
+        self.scores, self.k = scores, 0
+
+    def estimate(self, o, obj_id, region):
+        s = self.scores[self.k % len(self.scores)]
+        self.k += 1
+        return EstimateResult(make_T(np.eye(3), [0, 0, 1.0]), s, 5, {})
+
+
+class FakeLabeler:
+    def label(self, o, obj_id, T, frame):
+        m = np.zeros((H, W), bool)
+        m[2:10, 2:10] = True
+        return Label(frame, o.scene_id, o.im_id, obj_id, [2, 2, 10, 10], rle(m), 0)
+
+    def gt_label(self, gt, o, obj_id, frame):
+        gt.touch()
+        return self.label(o, obj_id, None, frame)
+
+
+class FakeFinetuner:
+    def __init__(self, log):
+        self.log, self.epochs = log, []
+
+    def epoch(self, labels, round_index):
+        self.epochs.append([lb.frame for lb in labels])
+        self.log.append(("finetune", len(labels)))
+        return {}
+
+    def set_lr(self, lr):
+        pass
+
+    def state_dict(self):
+        return {"epochs": list(self.epochs)}
+
+    def load_state_dict(self, d):
+        self.epochs = list(d["epochs"])
+
+
+class RaisingGT:
+    def __getattr__(self, name):
+        raise AssertionError(f"ground truth touched: {name}")
+
+    def touch(self):
+        raise AssertionError("ground truth touched")
+
+
+def run(variant="ossid", every=4, scores=(30.0,), threshold=10.0, n_frames=20, **kw):
+    log = []
+    ft = FakeFinetuner(log)
+    cfg = AdaptConfig(variant=variant, finetune_every=every, threshold=threshold)
+    state = run_online(
+        FakeStream(n_frames),
+        cfg,
+        FakeDetector(log),
+        ScriptedPose(list(scores)),
+        FakeLabeler(),
+        ft,
+        **kw,
+    )
+    return state, ft, log
+
+
+def test_labels_only_above_the_threshold():
+    state, _, _ = run(scores=[5.0, 15.0, 10.0, 20.0], threshold=10.0)
+    accepted = [r.labelled for r in state.records]
+    assert accepted == [s > 10.0 for s in [5.0, 15.0, 10.0, 20.0] * 10]
+    assert len(state.labels) == sum(accepted)
+
+
+@pytest.mark.parametrize("every", [1, 3, 7, 32])
+def test_finetune_exactly_every_n_new_labels(every):
+    state, ft, _ = run(every=every, n_frames=20)  # 40 targets, all accepted
+    assert len(ft.epochs) == 40 // every
+    assert [len(e) for e in ft.epochs] == [every * (k + 1) for k in range(40 // every)]
+    # rounds recorded on the targets: finetunes completed before each one
+    assert [r.round for r in state.records] == [k // every for k in range(40)]
+
+
+def test_frames_are_evaluated_before_training_on_them():
+    state, ft, log = run(every=5)
+    # every finetune sees only labels of targets already recorded, and a target's detection
+    # happens before any finetune whose labels include its frame
+    events = [e[0] for e in log]
+    n_detect = 0
+    for e in log:
+        if e[0] == "detect":
+            n_detect += 1
+        elif e[0] == "finetune":
+            assert e[1] <= n_detect
+    assert events.count("refresh") == len(ft.epochs)
+    for epoch_frames in ft.epochs:
+        assert max(epoch_frames) < len(state.records)
+
+
+def test_the_ossid_variant_never_touches_ground_truth():
+    state, _, _ = run("ossid", gt=RaisingGT())
+    assert len(state.labels) == 40
+    with pytest.raises(AssertionError, match="ground truth touched"):
+        run("oracle", gt=RaisingGT())
+
+
+def test_baseline_and_zephyr_never_train():
+    for v in ("baseline", "zephyr"):
+        state, ft, log = run(v)
+        assert ft.epochs == [] and state.rounds == 0
+    _, _, log = run("zephyr")
+    assert not any(e[0] == "detect" for e in log)  # zephyr: full frame, no detector
+
+
+def test_conf_filter_crops_only_confident_detections():
+    class Low(FakeDetector):
+        def detect(self, rgb, obj_id):
+            d = super().detect(rgb, obj_id)
+            return Detections(d.boxes, torch.tensor([0.3]), d.masks, d.template)
+
+    regions = []
+
+    class Spy(ScriptedPose):
+        def estimate(self, o, obj_id, region):
+            regions.append(region)
+            return super().estimate(o, obj_id, region)
+
+    for variant, expect_crop in (("ossid_conf_filter", False), ("ossid", True)):
+        regions.clear()
+        run_online(
+            FakeStream(2),
+            AdaptConfig(variant=variant, threshold=1.0),
+            Low([]),
+            Spy([5.0]),
+            FakeLabeler(),
+            FakeFinetuner([]),
+        )
+        assert all((r is not None) == expect_crop for r in regions)
+
+
+def test_a_killed_run_resumes_to_the_same_result(tmp_path):
+    ref, ref_ft, _ = run(every=3, scores=[20.0, 5.0, 30.0])
+    ck = tmp_path / "state.pt"
+    cfg = AdaptConfig(finetune_every=3, threshold=10.0)
+    pose = ScriptedPose([20.0, 5.0, 30.0])
+    ft = FakeFinetuner([])
+    with pytest.raises(KeyboardInterrupt):
+        run_online(
+            FakeStream(20),
+            cfg,
+            FakeDetector([], fail_at=23),
+            pose,
+            FakeLabeler(),
+            ft,
+            checkpoint=ck,
+        )
+    assert ck.exists()
+    # a fresh process: new components, the scripted pose continues from the checkpointed target
+    from ossid.online import _load_state
+
+    resumed_at = _load_state(ck, None).next_target
+    pose2 = ScriptedPose([20.0, 5.0, 30.0])
+    pose2.k = resumed_at
+    ft2 = FakeFinetuner([])
+    state = run_online(
+        FakeStream(20), cfg, FakeDetector([]), pose2, FakeLabeler(), ft2, checkpoint=ck
+    )
+    assert [r.labelled for r in state.records] == [r.labelled for r in ref.records]
+    assert [r.round for r in state.records] == [r.round for r in ref.records]
+    assert ft2.epochs == ref_ft.epochs
+
+
+def test_transductive_labels_everything_first_then_trains_then_evaluates():
+    log = []
+    ft = FakeFinetuner(log)
+    cfg = AdaptConfig(variant="transductive", threshold=10.0, transductive_epochs=5)
+    state = run_transductive(
+        FakeStream(4), cfg, FakeDetector(log), ScriptedPose([20.0]), FakeLabeler(), ft
+    )
+    kinds = [e[0] for e in log]
+    first_ft = kinds.index("finetune")
+    assert kinds[:first_ft].count("detect") == 8  # all frames before any training
+    assert kinds.count("finetune") == 5 and kinds[first_ft + 5 :].count("detect") == 8
+    assert len(state.records) == 8 and all(r.labelled for r in state.records)
