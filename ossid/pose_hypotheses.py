@@ -30,7 +30,10 @@ from sim.transforms import backproject, invert_T
 
 @dataclass(frozen=True)
 class HypothesisConfig:
-    voxel_frac: float = 0.04  # downsampling voxel of model and scene, x object diameter
+    # downsampling voxel of model and scene, x object diameter. On 64 novel-stream targets
+    # (GT box crops): 0.04 put a pose within 0.1 d ADD among the hypotheses for 89% in 1.8 s,
+    # 0.05 for 88% in 0.64 s (2-core machine, loaded): 0.05, as Drost.
+    voxel_frac: float = 0.05
     ppf_dist_frac: float = 0.05  # PPF distance step, x diameter (Drost: 0.05)
     ppf_angle_bins: int = 30  # PPF angle bins over 2 pi (Drost: 30, i.e. 12 degrees)
     ppf_ref_stride: int = 5  # every 5th scene point is a reference point (Drost: 1/5)

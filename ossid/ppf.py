@@ -71,6 +71,7 @@ class PPFModel:
     dist_step: float
     n_angle: int
     diameter: float
+    table_start: np.ndarray | None = None  # (n_keys + 1,) offsets into keys, per key
 
     def key(self, f: np.ndarray) -> np.ndarray:
         q = np.floor(f[:, 0] / self.dist_step).astype(np.int64)
@@ -108,7 +109,11 @@ def build_model(
     first_of_key = np.r_[0, np.nonzero(np.diff(keys))[0] + 1]
     rank = np.arange(len(keys)) - np.repeat(first_of_key, np.diff(np.r_[first_of_key, len(keys)]))
     keep = rank < max_bucket
-    m.keys, m.first, m.theta = keys[keep], i[keep], theta[keep]
+    m.keys, m.first, m.theta = keys[keep], i[keep].astype(np.int32), theta[keep].astype(np.float32)
+    # dense offsets: the pairs of key k are keys[table_start[k]:table_start[k + 1]] (a lookup
+    # by index instead of a binary search: searchsorted was a third of the voting time)
+    n_keys = m.key(np.array([[diameter * 1.5, np.pi, np.pi, np.pi]]))[0] + 1
+    m.table_start = np.searchsorted(m.keys, np.arange(n_keys + 1)).astype(np.int64)
     return m
 
 
@@ -151,22 +156,21 @@ def _vote_chunk(model, scene_pts, scene_normals, refs, tree):
     s_ref = refs[r_idx]
     T_s = _align_to_x(scene_pts[refs], scene_normals[refs])
     f = _features(scene_pts[s_ref], scene_normals[s_ref], scene_pts[j_idx], scene_normals[j_idx])
-    keys = model.key(f)
-    theta_s = _theta(T_s[r_idx], scene_pts[j_idx])
-    lo = np.searchsorted(model.keys, keys, "left")
-    hi = np.searchsorted(model.keys, keys, "right")
-    cnt = hi - lo
+    keys = np.clip(model.key(f), 0, len(model.table_start) - 2)
+    theta_s = _theta(T_s[r_idx], scene_pts[j_idx]).astype(np.float32)
+    lo = model.table_start[keys]
+    cnt = model.table_start[keys + 1] - lo
     total = int(cnt.sum())
     if total == 0:
         return np.zeros((0, 4, 4)), np.zeros(0)
-    pair = np.repeat(np.arange(len(keys)), cnt)
-    start = np.repeat(np.cumsum(cnt) - cnt, cnt)
-    mi = np.repeat(lo, cnt) + (np.arange(total) - start)
-    alpha = theta_s[pair] - model.theta[mi]
+    pair = np.repeat(np.arange(len(keys), dtype=np.int32), cnt)
+    # index of each vote's model pair: lo of its scene pair + its rank within the bucket
+    mi = np.arange(total, dtype=np.int64) + np.repeat(lo - (np.cumsum(cnt) - cnt), cnt)
     na = model.n_angle
-    a_bin = np.floor((alpha + np.pi) / (2 * np.pi) * na).astype(np.int64) % na
+    alpha = theta_s[pair] - model.theta[mi]
+    a_bin = ((alpha + np.float32(np.pi)) * np.float32(na / (2 * np.pi))).astype(np.int32) % na
     n_m = len(model.points)
-    cell = (r_idx[pair] * n_m + model.first[mi]) * na + a_bin
+    cell = (r_idx.astype(np.int32)[pair] * n_m + model.first[mi]) * na + a_bin
     acc = np.bincount(cell, minlength=len(refs) * n_m * na).reshape(len(refs), n_m * na)
     best = acc.argmax(1)
     votes = acc[np.arange(len(refs)), best].astype(float)
@@ -179,24 +183,36 @@ def _vote_chunk(model, scene_pts, scene_normals, refs, tree):
 def cluster_poses(
     poses: np.ndarray, votes: np.ndarray, dist: float, angle_deg: float, n: int
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Greedy clustering by votes (Drost's pose clustering): each pose joins the first,
-    higher-voted cluster centre within ``dist`` and ``angle_deg``; clusters are ranked by
-    summed votes. Returns the top ``n`` centres and their summed votes."""
+    """Drost's pose clustering: in decreasing vote order, each pose joins the first cluster
+    whose seed pose is within ``dist`` and ``angle_deg``, else seeds a new one. Clusters are
+    ranked by summed votes; each returns the vote-weighted mean of its poses (translation,
+    and rotation as the normalised sum of sign-aligned quaternions), which is finer than
+    any single pose (12-degree angle bins). Returns the top ``n`` poses and summed votes."""
+    from scipy.spatial.transform import Rotation
+
     order = np.argsort(-votes, kind="stable")
-    centres: list[int] = []
-    sums: list[float] = []
+    seeds: list[int] = []
+    members: list[list[int]] = []
     cos_min = np.cos(np.radians(angle_deg))
     for k in order:
-        if centres:
-            C = poses[centres]
+        if seeds:
+            C = poses[seeds]
             dt = np.linalg.norm(C[:, :3, 3] - poses[k, :3, 3], axis=1)
             cos = (np.einsum("bij,ij->b", C[:, :3, :3], poses[k, :3, :3]) - 1) / 2
             hit = np.nonzero((dt < dist) & (cos > cos_min))[0]
             if len(hit):
-                sums[hit[0]] += votes[k]
+                members[hit[0]].append(int(k))
                 continue
-        centres.append(int(k))
-        sums.append(float(votes[k]))
-    s = np.array(sums)
-    rank = np.argsort(-s, kind="stable")[:n]
-    return poses[np.array(centres, dtype=int)[rank]], s[rank]
+        seeds.append(int(k))
+        members.append([int(k)])
+    sums = np.array([votes[m].sum() for m in members])
+    rank = np.argsort(-sums, kind="stable")[:n]
+    out = np.tile(np.eye(4), (len(rank), 1, 1))
+    for j, c in enumerate(rank):
+        m = members[c]
+        w = votes[m] / max(votes[m].sum(), 1e-12)
+        q = Rotation.from_matrix(poses[m, :3, :3]).as_quat()
+        q[(q @ q[0]) < 0] *= -1  # one hemisphere
+        out[j, :3, :3] = Rotation.from_quat((w[:, None] * q).sum(0)).as_matrix()
+        out[j, :3, 3] = (w[:, None] * poses[m, :3, 3]).sum(0)
+    return out, sums[rank]
