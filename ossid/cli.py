@@ -239,9 +239,11 @@ def build_parser() -> argparse.ArgumentParser:
     e.add_argument("--out", required=True, help="JSON with map50, miou (percent), detections")
     e.set_defaults(func=cmd_eval_detector)
 
+    from ossid.cli_adapt import add_adapt_commands
     from ossid.cli_pose import add_pose_commands
 
     add_pose_commands(sub)
+    add_adapt_commands(sub)
 
     d = sub.add_parser("demo", help="the main job on the built-in default")
     d.add_argument("--out", default="runs/demo", help="output folder (its data is cached)")

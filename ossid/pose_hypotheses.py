@@ -103,7 +103,9 @@ def _downsample(points: np.ndarray, voxel: float, normals: np.ndarray | None = N
         pcd.estimate_normals(o3d.geometry.KDTreeSearchParamHybrid(radius=2.5 * voxel, max_nn=30))
         pcd.orient_normals_towards_camera_location(np.zeros(3))
     n = np.asarray(pcd.normals)
-    return np.asarray(pcd.points), n / np.linalg.norm(n, axis=1, keepdims=True).clip(1e-12)
+    norm = np.linalg.norm(n, axis=1)
+    ok = norm > 1e-6  # Open3D leaves a zero normal where a point has too few neighbours
+    return np.asarray(pcd.points)[ok], n[ok] / norm[ok, None]
 
 
 def model_ppf(obj: PoseObject, cfg: HypothesisConfig) -> ppf.PPFModel:

@@ -134,6 +134,8 @@ def vote(
     """Voting over reference points: (poses (R, 4, 4), votes (R,)) one peak per reference."""
     from scipy.spatial import cKDTree
 
+    unit = np.abs(np.linalg.norm(scene_normals, axis=1) - 1) < 1e-3  # PPF needs unit normals
+    scene_pts, scene_normals = scene_pts[unit], scene_normals[unit]
     n_s = len(scene_pts)
     if n_s < 2:
         return np.zeros((0, 4, 4)), np.zeros(0)

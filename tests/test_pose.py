@@ -248,3 +248,18 @@ def test_pose_object_colours_match_its_texture_through_a_template(frame):
     chroma = lambda c: c / c.sum(1, keepdims=True).clip(1e-3)  # noqa: E731
     diff = np.abs(chroma(seen) - chroma(o.colors[ok])).sum(1)
     assert np.median(diff) < 0.08
+
+
+def test_points_without_a_normal_are_ignored_by_voting():
+    rng = np.random.default_rng(0)
+    p = rng.normal(size=(50, 3)) * 0.05
+    n = rng.normal(size=(50, 3))
+    n /= np.linalg.norm(n, axis=1, keepdims=True)
+    m = ppf.build_model(p, n, 0.3, 0.015)
+    n_bad = n.copy()
+    n_bad[::3] = 0.0  # as Open3D leaves them for isolated points
+    poses, votes = ppf.vote(m, p, n_bad, ref_stride=1)
+    assert len(poses) == len(p) - len(p[::3])
+    assert np.isfinite(poses).all() and np.allclose(np.linalg.det(poses[:, :3, :3]), 1.0)
+    best, _ = ppf.cluster_poses(poses, votes, 0.03, 12, 3)
+    assert np.isfinite(best).all()
