@@ -1,0 +1,138 @@
+"""The online loop's real parts on a mini dataset: the stream sees no ground truth,
+pseudo-labels of true poses reproduce the visible masks; a slow end-to-end run."""
+
+from __future__ import annotations
+
+import shutil
+
+import numpy as np
+import pytest
+import torch
+
+from ossid.finetune import FinetuneConfig, Finetuner, Label, TemplateBank
+from ossid.masks import unrle
+from ossid.pseudo_label import Labeler
+from ossid.stream import GroundTruthStore, Stream
+from ossid.templates import TemplateConfig
+from sim.generate import generate
+from tests.test_generate import mini_config
+
+SMALL_TEMPLATES = TemplateConfig(n_views=8, n_inplane=1, size=32)
+
+
+@pytest.fixture(scope="module")
+def data(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("online")
+    cfg = mini_config(
+        tmp,
+        scenes=1,
+        frames=3,
+        extra=["sensor.depth.enabled=false", "sensor.rgb.enabled=false", "objects.count=[2, 2]"],
+    )
+    generate(cfg, tmp / "data")
+    return tmp / "data"
+
+
+def test_stream_works_without_any_ground_truth_file(data, tmp_path):
+    blind = tmp_path / "blind"
+    shutil.copytree(data, blind)
+    for scene in (blind / "test").iterdir():
+        for name in ("scene_gt.json", "scene_gt_info.json", "scene_gt_distractors.json"):
+            (scene / name).unlink(missing_ok=True)
+        for folder in ("mask", "mask_visib"):
+            shutil.rmtree(scene / folder, ignore_errors=True)
+    s = Stream(blind)
+    assert len(s.targets()) > 0
+    t = s.targets()[0]
+    o = s.observation(t.scene_id, t.im_id)
+    assert o.rgb.ndim == 3 and o.depth_mm.max() > 0
+    assert set(s.names) >= {t.obj_id for t in s.targets()}
+
+
+def test_pseudo_label_of_the_true_pose_is_the_visible_mask(data):
+    stream = Stream(data)
+    gt = GroundTruthStore(data)
+    labeler = Labeler(stream, TemplateBank(stream.names, SMALL_TEMPLATES))
+    try:
+        for t in stream.targets()[:4]:
+            o = stream.observation(t.scene_id, t.im_id)
+            g = next(g for g in gt.instances(t.scene_id, t.im_id) if g.obj_id == t.obj_id)
+            true = gt.mask_visib(t.scene_id, t.im_id, g.gt_index)
+            lab = labeler.label(o, t.obj_id, g.T_cam_obj_m, frame=0)
+            if true.sum() < labeler.min_px:
+                assert lab is None
+                continue
+            m = unrle(lab.mask_rle)
+            iou = (m & true).sum() / (m | true).sum()
+            assert iou > 0.95, iou
+            ys, xs = np.nonzero(m)
+            assert lab.box == [xs.min(), ys.min(), xs.max() + 1, ys.max() + 1]
+            # the template follows the label's pose: nearest view direction to it
+            view = -g.R.T @ g.t_mm
+            dirs = labeler.bank.set(t.obj_id).view_dirs
+            assert lab.template == int(np.argmax(dirs @ (view / np.linalg.norm(view))))
+    finally:
+        labeler.close()
+
+
+def test_finetune_epoch_changes_weights_and_is_repeatable(data):
+    from ossid.detector import TemplateDetector
+    from ossid.masks import rle
+
+    stream = Stream(data)
+    bank = TemplateBank(stream.names, SMALL_TEMPLATES)
+    t = stream.targets()[0]
+    m = np.zeros(stream.rgb(t.scene_id, t.im_id).shape[:2], bool)
+    m[20:40, 30:60] = True
+    labels = [Label(0, t.scene_id, t.im_id, t.obj_id, [30, 20, 60, 40], rle(m), 0)] * 3
+
+    def one():
+        torch.manual_seed(0)
+        model = TemplateDetector()
+        ft = Finetuner(model, stream.rgb, bank, FinetuneConfig(batch=2, lr=1e-3, scale=1.0))
+        before = [p.detach().clone() for p in model.parameters()]
+        losses = ft.epoch(labels, 0)
+        return before, [p.detach() for p in model.parameters()], losses
+
+    b1, a1, l1 = one()
+    _, a2, l2 = one()
+    assert any(not torch.equal(x, y) for x, y in zip(b1, a1))
+    assert all(torch.equal(x, y) for x, y in zip(a1, a2)) and l1 == l2
+
+
+@pytest.mark.slow
+def test_end_to_end_adapt_on_a_mini_stream(data, tmp_path):
+    """Real detector, estimator, labeler and finetuner through the harness."""
+    from dataclasses import asdict
+
+    from ossid.adapt import ExperimentConfig, evaluate_variant, run_variant, write_variant_outputs
+    from ossid.detector import DetectorConfig, TemplateDetector
+    from ossid.online import AdaptConfig
+    from ossid.pose_pretrain import save_scorer
+    from ossid.pose_scorer import PointScorer
+
+    torch.manual_seed(0)
+    det = tmp_path / "det.pt"
+    torch.save(
+        {
+            "model": TemplateDetector().state_dict(),
+            "detector_config": asdict(DetectorConfig()),
+            "pretrain_config": {"infer_scale": 1.0},
+        },
+        det,
+    )
+    scorer = tmp_path / "scorer.pt"
+    save_scorer(PointScorer(), scorer, {"threshold": -1e9})  # accept every pose
+    exp = ExperimentConfig(
+        data=str(data),
+        detector=str(det),
+        scorer=str(scorer),
+        variants=("ossid",),
+        adapt=AdaptConfig(finetune_every=2, n_templates=4),
+    )
+    res = run_variant(exp, "ossid", tmp_path / "run" / "ossid")
+    write_variant_outputs(tmp_path / "run" / "ossid", res)
+    m = evaluate_variant(exp, tmp_path / "run" / "ossid", res)
+    assert m["rounds"] >= 1 and m["labels"] >= 2
+    assert 0 <= m["det_map50"] <= 100 and 0 <= m["pose_ar"] <= 100
+    assert (tmp_path / "run" / "ossid" / "results.csv").exists()
