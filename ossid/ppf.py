@@ -192,6 +192,8 @@ def cluster_poses(
     any single pose (12-degree angle bins). Returns the top ``n`` poses and summed votes."""
     from scipy.spatial.transform import Rotation
 
+    live = votes > 0  # a reference point whose pairs matched nothing has no pose
+    poses, votes = poses[live], votes[live]
     order = np.argsort(-votes, kind="stable")
     seeds: list[int] = []
     members: list[list[int]] = []
@@ -214,7 +216,7 @@ def cluster_poses(
         m = members[c]
         w = votes[m] / max(votes[m].sum(), 1e-12)
         q = Rotation.from_matrix(poses[m, :3, :3]).as_quat()
-        q[(q @ q[0]) < 0] *= -1  # one hemisphere
+        q[(q @ q[0]) < 0] *= -1  # one hemisphere: the weighted sum cannot cancel out
         out[j, :3, :3] = Rotation.from_quat((w[:, None] * q).sum(0)).as_matrix()
         out[j, :3, 3] = (w[:, None] * poses[m, :3, 3]).sum(0)
     return out, sums[rank]

@@ -263,3 +263,10 @@ def test_points_without_a_normal_are_ignored_by_voting():
     assert np.isfinite(poses).all() and np.allclose(np.linalg.det(poses[:, :3, :3]), 1.0)
     best, _ = ppf.cluster_poses(poses, votes, 0.03, 12, 3)
     assert np.isfinite(best).all()
+
+
+def test_clustering_ignores_poses_without_votes():
+    T = np.tile(np.eye(4), (3, 1, 1))
+    T[1, :3, :3] = 0.0  # what a reference without any vote would carry
+    best, sums = ppf.cluster_poses(T, np.array([2.0, 0.0, 1.0]), 0.01, 10, 5)
+    assert len(best) == 1 and sums[0] == 3.0 and np.allclose(best[0], np.eye(4))
