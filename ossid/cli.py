@@ -101,7 +101,8 @@ def cmd_preview(args) -> int:
 
 
 def cmd_demo(args) -> int:
-    """Until the OSSID loop lands: a small cached stream of the novel objects + a contact sheet."""
+    """The main job: a small cached stream of the novel objects, then OSSID and its baselines
+    on it with the shipped weights (``scenes/adapt_demo.yaml``): table and figures."""
     out = Path(args.out)
     data = out / "data"
     overrides = [f"scenes={args.scenes}", f"frames={args.frames}"]
@@ -115,7 +116,27 @@ def cmd_demo(args) -> int:
 
     sheet = write_contact_sheet(data, out / "contact_sheet.png", split=cfg.output.split)
     print(f"demo: contact sheet -> {sheet}")
-    return 0
+    missing = [
+        w
+        for w in (REPO / "weights/detector_pretrain.pt", REPO / "weights/scorer_pretrain.pt")
+        if not w.exists()
+    ]
+    if missing:
+        print(f"demo: no adaptation run: missing shipped weights {', '.join(map(str, missing))}")
+        return 0
+    from ossid.cli_adapt import cmd_adapt
+
+    print("demo: OSSID and its baselines on the stream (scenes/adapt_demo.yaml)")
+    ns = argparse.Namespace(
+        config=str(REPO / "scenes" / "adapt_demo.yaml"),
+        out=str(out / "adapt"),
+        data=str(data),
+        overrides=[
+            f"detector={REPO / 'weights/detector_pretrain.pt'}",
+            f"scorer={REPO / 'weights/scorer_pretrain.pt'}",
+        ],
+    )
+    return cmd_adapt(ns)
 
 
 def cmd_pretrain_detector(args) -> int:
