@@ -40,6 +40,10 @@ class HypothesisConfig:
     cluster_dist_frac: float = 0.1  # pose clustering tolerance, x diameter
     cluster_deg: float = 12.0
     n_geometric: int = 100
+    # Above this many downsampled scene points (full frames: ~15k on a 1.2 m table for a
+    # 17 cm object, 17-35 s of voting per object), the scene is resampled coarser. Crops
+    # (1-2k points) are never affected.
+    max_scene_points: int = 5000
     n_appearance: int = 100
     sift_ratio: float = 0.8
     min_pnp_matches: int = 6
@@ -127,7 +131,13 @@ def geometric_hypotheses(
     model = model_ppf(obj, cfg)
     if len(scene_pts) < 3:
         return np.zeros((0, 4, 4)), {"features": time.perf_counter() - t0}
-    s_pts, s_nrm = _downsample(scene_pts, cfg.voxel_frac * obj.diameter_m)
+    voxel = cfg.voxel_frac * obj.diameter_m
+    s_pts, s_nrm = _downsample(scene_pts, voxel)
+    for _ in range(3):  # full frames: coarser sampling so voting stays O(cap^2)
+        if len(s_pts) <= cfg.max_scene_points:
+            break
+        voxel *= 1.05 * np.sqrt(len(s_pts) / cfg.max_scene_points)
+        s_pts, s_nrm = _downsample(scene_pts, voxel)
     times = {"features": time.perf_counter() - t0}
     t0 = time.perf_counter()
     poses, votes = ppf.vote(model, s_pts, s_nrm, ref_stride=cfg.ppf_ref_stride)
