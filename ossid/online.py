@@ -309,7 +309,14 @@ def run_transductive(stream, cfg: AdaptConfig, detector, pose, labeler, finetune
     for a, b in zip(state.records, first.records):
         b_lab = b.labelled
         a.labelled, a.label_box = b_lab, b.label_box
-    state.round_log = [{"round": 1, "labels": len(first.labels), "seconds": seconds}]
+    state.round_log = [
+        {
+            "round": 1,
+            "labels": len(first.labels),
+            "seconds": seconds,
+            "after_target": len(state.records) - 1,
+        }
+    ]
     state.rounds = 1
     return state
 
