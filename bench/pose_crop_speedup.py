@@ -31,6 +31,18 @@ def per_frame_ms(rows) -> float:
     return 1000 * statistics.median(times.values()) if times else float("nan")
 
 
+def stage_ms_per_frame(timing: list[dict]) -> dict:
+    """Median over frames of each stage's summed time (ms) over the frame's targets."""
+    frames: dict = {}
+    for r in timing:
+        f = frames.setdefault((r["scene_id"], r["im_id"]), {})
+        for k, v in r.items():
+            if k not in ("scene_id", "im_id", "obj_id", "n_hypotheses"):
+                f[k] = f.get(k, 0.0) + 1000 * v
+    keys = sorted({k for f in frames.values() for k in f})
+    return {k: round(statistics.median(f.get(k, 0.0) for f in frames.values()), 1) for k in keys}
+
+
 def images_of(args) -> set[tuple[int, int]]:
     """The (scene_id, im_id) estimate_dataset visits with ``max_images`` (the first N)."""
     from sim.bop_reader import open_bop
@@ -53,7 +65,7 @@ def main() -> None:
     result = {"machine": f"{platform.node()} {platform.machine()} {os.cpu_count()} cores"}
     with tempfile.TemporaryDirectory() as tmp:
         for name, region in (("crop", args.crop), ("full", "full")):
-            rows, _ = estimate_dataset(
+            rows, timing = estimate_dataset(
                 args.data,
                 args.scorer,
                 region,
@@ -67,6 +79,7 @@ def main() -> None:
             result[f"{name}_ms"] = round(per_frame_ms(rows), 1)
             result[f"{name}_ar"] = round(ev["ar"], 1)
             result[f"{name}_ar_parts"] = [round(ev[k], 1) for k in ("ar_vsd", "ar_mssd", "ar_mspd")]
+            result[f"{name}_stage_ms_per_frame"] = stage_ms_per_frame(timing)
     result["speedup"] = round(result["full_ms"] / result["crop_ms"], 2)
     result["crop"] = args.crop
     result["images"] = args.max_images
