@@ -268,8 +268,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     d = sub.add_parser("demo", help="the main job on the built-in default")
     d.add_argument("--out", default="runs/demo", help="output folder (its data is cached)")
-    d.add_argument("--scenes", type=int, default=2)
-    d.add_argument("--frames", type=int, default=12)
+    d.add_argument("--scenes", type=int, default=1)
+    d.add_argument("--frames", type=int, default=16)
     d.add_argument("--workers", type=int, default=1)
     d.set_defaults(func=cmd_demo)
     return p
