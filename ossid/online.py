@@ -135,7 +135,7 @@ def run_online(
         o = stream.observation(t.scene_id, t.im_id)
         rec = TargetRecord(k, t.scene_id, t.im_id, t.obj_id, round=state.rounds)
         if bg.get("done"):
-            _swap_background(bg, detector, finetuner, state)
+            _swap_background(bg, detector, finetuner, state, checkpoint, on_round)
         region = None
         if cfg.variant != "zephyr":
             t0 = time.perf_counter()
@@ -199,7 +199,7 @@ def run_online(
             progress(k + 1, len(targets))
     if bg.get("thread"):
         bg["thread"].join()
-        _swap_background(bg, detector, finetuner, state)
+        _swap_background(bg, detector, finetuner, state, checkpoint, on_round)
     state.next_target = len(targets)
     return state
 
@@ -233,11 +233,19 @@ def _start_background(bg: dict, finetuner: Finetuner, state: LoopState) -> None:
         bg["seconds"] = time.perf_counter() - t0
         bg["done"] = True
 
-    bg.update({"shadow": shadow, "done": False, "thread": threading.Thread(target=work)})
+    bg.update(
+        {
+            "shadow": shadow,
+            "done": False,
+            "n_labels": len(labels),
+            "thread": threading.Thread(target=work),
+        }
+    )
     bg["thread"].start()
 
 
-def _swap_background(bg: dict, detector, finetuner, state: LoopState) -> None:
+def _swap_background(bg: dict, detector, finetuner, state: LoopState, checkpoint, on_round):
+    """Adopts the finished background round's weights (at a target boundary)."""
     bg["thread"].join()
     finetuner.adopt(bg["shadow"])
     detector.refresh()
@@ -245,13 +253,18 @@ def _swap_background(bg: dict, detector, finetuner, state: LoopState) -> None:
     state.round_log.append(
         {
             "round": state.rounds,
-            "labels": len(state.labels),
+            "labels": bg["n_labels"],
             "seconds": bg["seconds"],
             "background": True,
             "after_target": len(state.records) - 1,
         }
     )
     bg.clear()
+    state.next_target = len(state.records)
+    if checkpoint:
+        _save_state(checkpoint, state, finetuner)
+    if on_round:
+        on_round(state)
 
 
 def _save_state(path: Path, state: LoopState, finetuner: Finetuner) -> None:

@@ -241,3 +241,23 @@ def test_transductive_labels_everything_first_then_trains_then_evaluates():
     assert kinds[:first_ft].count("detect") == 8  # all frames before any training
     assert kinds.count("finetune") == 5 and kinds[first_ft + 5 :].count("detect") == 8
     assert len(state.records) == 8 and all(r.labelled for r in state.records)
+
+
+def test_background_finetune_trains_the_same_number_of_rounds():
+    class CloneableFT(FakeFinetuner):
+        def clone(self):
+            return CloneableFT(self.log)
+
+        def adopt(self, other):
+            self.epochs += other.epochs
+
+    log = []
+    ft = CloneableFT(log)
+    cfg = AdaptConfig(finetune_every=4, threshold=1.0, background_finetune=True)
+    state = run_online(
+        FakeStream(20), cfg, FakeDetector(log), ScriptedPose([5.0]), FakeLabeler(), ft
+    )
+    # a round starts every 4 new labels unless one is still running; all finish by the end
+    assert 1 <= state.rounds <= 10 and len(ft.epochs) == state.rounds
+    assert all(r["background"] for r in state.round_log)
+    assert state.round_log[-1]["after_target"] <= len(state.records) - 1
