@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import json
 import logging
-import os
 import time
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
@@ -20,6 +19,7 @@ import numpy as np
 import torch
 
 from ossid.online import VARIANTS, AdaptConfig
+from sim.bop_writer import atomic_write_text
 
 log = logging.getLogger(__name__)
 
@@ -38,9 +38,11 @@ class ExperimentConfig:
     adapt: AdaptConfig = field(default_factory=AdaptConfig)
 
     def __post_init__(self) -> None:
+        from sim.configlib import ConfigError
+
         bad = [v for v in self.variants if v not in VARIANTS]
         if bad:
-            raise ValueError(f"variants: {bad} not in {', '.join(VARIANTS)}")
+            raise ConfigError("variants", bad, f"not in {', '.join(VARIANTS)}")
 
 
 class LoopDetector:
@@ -82,12 +84,6 @@ class LoopPose:
             model_ppf(obj, self.estimator.cfg.hypotheses)
             if self.estimator.cfg.appearance and obj.templates is not None:
                 template_sift(obj)
-
-
-def _atomic_write(path: Path, text: str) -> None:
-    tmp = path.with_name(path.name + f".tmp{os.getpid()}")
-    tmp.write_text(text)
-    os.replace(tmp, path)
 
 
 def run_variant(exp: ExperimentConfig, variant: str, out: Path, progress=None) -> dict:
@@ -199,8 +195,8 @@ def write_variant_outputs(out: Path, res: dict) -> None:
         for r in state.records
         if r.box is not None
     ]
-    _atomic_write(out / "detections.json", json.dumps(dets))
-    _atomic_write(out / "records.json", json.dumps([asdict(r) for r in state.records]))
+    atomic_write_text(out / "detections.json", json.dumps(dets))
+    atomic_write_text(out / "records.json", json.dumps([asdict(r) for r in state.records]))
 
 
 def evaluate_variant(exp: ExperimentConfig, out: Path, res: dict) -> dict:

@@ -10,16 +10,15 @@ from __future__ import annotations
 
 import numpy as np
 
-from ossid.eval_detection import TargetResult, box_iou, mask_iou, mean_ap, mean_mask_iou
-from ossid.masks import tight_box, unrle
-
-
-def gt_boxes_masks(gt, scene_id: int, im_id: int, obj_id: int):
-    """Visible boxes and masks of an object's instances in one image."""
-    inst = [g for g in gt.instances(scene_id, im_id) if g.obj_id == obj_id]
-    masks = [gt.mask_visib(scene_id, im_id, g.gt_index) for g in inst]
-    boxes = [tight_box(m) or [0.0, 0.0, 0.0, 0.0] for m in masks]
-    return inst, boxes, masks
+from ossid.eval_detection import (
+    TargetResult,
+    box_iou,
+    gt_boxes_masks,
+    mask_iou,
+    mean_ap,
+    mean_mask_iou,
+)
+from ossid.masks import unrle
 
 
 def detection_metrics(records, gt) -> dict:

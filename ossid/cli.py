@@ -181,14 +181,13 @@ def cmd_eval_detector(args) -> int:
 
     from tqdm import tqdm
 
+    from ossid.cli_common import bar_progress
     from ossid.eval_detection import evaluate_detector
+    from sim.bop_writer import atomic_write_text
 
     bar = tqdm(desc="eval-detector", unit="target")
 
-    def progress(done, total):
-        bar.total = total
-        bar.update(done - bar.n)
-
+    progress = bar_progress(bar)
     try:
         result = evaluate_detector(
             args.data,
@@ -205,9 +204,7 @@ def cmd_eval_detector(args) -> int:
     bar.close()
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = out.with_name(out.name + ".tmp")
-    tmp.write_text(json.dumps(result, indent=1))
-    tmp.replace(out)
+    atomic_write_text(out, json.dumps(result, indent=1))
     print(
         f"mAP@0.5 {result['map50']:.1f}  mIoU {result['miou']:.1f}  COCO AP50 "
         f"{result['coco_ap50']:.1f}  ({result['targets']} targets, {args.templates} templates)"

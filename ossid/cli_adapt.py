@@ -14,9 +14,8 @@ def qualitative_panels(exp, out: Path, n_frames: int = 3):
     """Initial, 1/3, 2/3 and final detectors of the ossid run on a few fixed frames."""
     import torch
 
-    from ossid.adapt_eval import gt_boxes_masks
     from ossid.detector_infer import ObjectDetector
-    from ossid.eval_detection import box_iou
+    from ossid.eval_detection import box_iou, gt_boxes_masks
     from ossid.stream import GroundTruthStore, Stream
 
     stream = Stream(exp.data, exp.split, exp.max_frames)
@@ -62,13 +61,14 @@ def cmd_adapt(args) -> int:
     from ossid import adapt_figures as figs
     from ossid.adapt import (
         ExperimentConfig,
-        _atomic_write,
         evaluate_variant,
         run_variant,
         snapshot_curve,
         table_md,
         write_variant_outputs,
     )
+    from ossid.cli_common import bar_progress
+    from sim.bop_writer import atomic_write_text
     from sim.configlib import load_config
 
     exp = load_config(ExperimentConfig, args.config, args.overrides)
@@ -76,20 +76,27 @@ def cmd_adapt(args) -> int:
         from dataclasses import replace
 
         exp = replace(exp, data=args.data)
+    try:  # the dataset and both weights files are readable before anything is written
+        from ossid.detector_train import load_detector
+        from ossid.pose_estimate import load_scorer
+        from ossid.stream import Stream
+
+        Stream(exp.data, exp.split, exp.max_frames)
+        load_detector(exp.detector)
+        load_scorer(exp.scorer)
+    except (ValueError, FileNotFoundError) as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 2
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    _atomic_write(out / "config_resolved.json", json.dumps(asdict(exp), indent=1))
+    atomic_write_text(out / "config_resolved.json", json.dumps(asdict(exp), indent=1))
     metrics, curves, scatter = {}, {}, {}
     t_all = time.perf_counter()
     for v in exp.variants:
         bar = tqdm(desc=f"adapt {v}", unit="target")
 
-        def progress(done, total, bar=bar):
-            bar.total = total
-            bar.update(done - bar.n)
-
         try:
-            res = run_variant(exp, v, out / v, progress)
+            res = run_variant(exp, v, out / v, bar_progress(bar))
         except (ValueError, FileNotFoundError) as err:
             bar.close()
             print(f"error: {err}", file=sys.stderr)
@@ -107,10 +114,10 @@ def cmd_adapt(args) -> int:
             f"{m['ms_per_frame']:.0f} ms/frame  labels {m['labels']} in {m['rounds']} rounds"
         )
     metrics["_total_wall_s"] = time.perf_counter() - t_all
-    _atomic_write(out / "metrics.json", json.dumps(metrics, indent=1, default=float))
+    atomic_write_text(out / "metrics.json", json.dumps(metrics, indent=1, default=float))
     var_metrics = {k: v for k, v in metrics.items() if not k.startswith("_")}
     table = table_md(var_metrics)
-    _atomic_write(out / "table.md", table)
+    atomic_write_text(out / "table.md", table)
     figs.map_vs_images(curves, out / "map_vs_images.png")
     thr = next(
         (m["threshold"] for m in var_metrics.values() if m.get("threshold") is not None), None

@@ -8,6 +8,9 @@ import time
 from dataclasses import asdict
 from pathlib import Path
 
+from ossid.cli_common import bar_progress
+from sim.bop_writer import atomic_write_text
+
 
 def _sets(path: Path, root: str, split: str, cfg, label: str) -> list[dict]:
     """Hypothesis sets of a dataset, cached next to the weights (reused only when the data
@@ -23,10 +26,7 @@ def _sets(path: Path, root: str, split: str, cfg, label: str) -> list[dict]:
         return load_targets(path)
     bar = tqdm(desc=f"{label} hypotheses", unit="target")
 
-    def progress(done, total):
-        bar.total = total
-        bar.update(done - bar.n)
-
+    progress = bar_progress(bar)
     sets = collect_targets(root, split, cfg, progress)
     bar.close()
     save_targets(sets, path)
@@ -94,10 +94,7 @@ def cmd_estimate_poses(args) -> int:
 
     bar = tqdm(desc=f"estimate-poses ({args.region})", unit="target")
 
-    def progress(done, total):
-        bar.total = total
-        bar.update(done - bar.n)
-
+    progress = bar_progress(bar)
     try:
         rows, timing = estimate_dataset(
             args.data,
@@ -120,9 +117,7 @@ def cmd_estimate_poses(args) -> int:
     write_results_csv(out, rows)
     times = out.with_suffix(".times.json")
     summary = {"median_s": summarise_times(timing), "targets": timing}
-    tmp = times.with_name(times.name + ".tmp")
-    tmp.write_text(json.dumps(summary, indent=1))
-    tmp.replace(times)
+    atomic_write_text(times, json.dumps(summary, indent=1))
     med = summary["median_s"]
     print(
         f"{len(rows)} estimates for {len(timing)} targets -> {out}; median per target "
@@ -150,9 +145,7 @@ def cmd_eval_pose(args) -> int:
         return 2
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = out.with_name(out.name + ".tmp")
-    tmp.write_text(json.dumps(res, indent=1, default=float))
-    tmp.replace(out)
+    atomic_write_text(out, json.dumps(res, indent=1, default=float))
     print(
         f"AR {res['ar']:.1f} (VSD {res['ar_vsd']:.1f}, MSSD {res['ar_mssd']:.1f}, "
         f"MSPD {res['ar_mspd']:.1f}) over {res['num_targets']} targets -> {out}"
@@ -172,10 +165,7 @@ def cmd_calibrate_scorer(args) -> int:
 
     bar = tqdm(desc="calibrate-scorer", unit="target")
 
-    def progress(done, total):
-        bar.total = total
-        bar.update(done - bar.n)
-
+    progress = bar_progress(bar)
     try:
         recs = calibration_records(
             args.data, args.split, args.scorer, max_targets=args.max_targets, progress=progress

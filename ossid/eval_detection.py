@@ -117,6 +117,17 @@ def to_coco(results: list[TargetResult]) -> tuple[dict, list[dict]]:
     return gt, dets
 
 
+def gt_boxes_masks(gt, scene_id: int, im_id: int, obj_id: int):
+    """(instances, visible boxes [x0, y0, x1, y1], visible masks) of an object in one image;
+    an instance with an empty mask gets the box [0, 0, 0, 0]."""
+    from ossid.masks import tight_box
+
+    inst = [g for g in gt.instances(scene_id, im_id) if g.obj_id == obj_id]
+    masks = [gt.mask_visib(scene_id, im_id, g.gt_index) for g in inst]
+    boxes = [tight_box(m) or [0.0, 0.0, 0.0, 0.0] for m in masks]
+    return inst, boxes, masks
+
+
 def coco_ap50(results: list[TargetResult]) -> float:
     """COCO AP at IoU 0.5 (percent) via pycocotools: a cross-check of :func:`mean_ap` (it
     interpolates on 101 recall points, so it differs from VOC all-point by a little)."""
@@ -166,25 +177,15 @@ def evaluate_detector(
     The method sees only the image and the templates; ground truth is read by the scorer only.
     Returns ``{"map50", "miou", "coco_ap50", "per_object", "targets", "detections"}``.
     """
-    import json
-    from pathlib import Path
 
-    import torch
-
-    from ossid.detector_train import detect, load_detector
-    from ossid.templates import TemplateConfig, load_templates
-    from sim.assets import load_object
-    from sim.bop_reader import BopMissingFileError, open_bop
+    from ossid.detector_infer import ObjectDetector
+    from ossid.detector_train import load_detector
+    from sim.bop_reader import BopMissingFileError, model_names, open_bop
 
     det = load_detector(weights)
-    model = det.model
+    detector = ObjectDetector(det.model, n_templates, template_cfg, scale=det.scale)
     obs, gt = open_bop(data_root, split)
-    names = {
-        int(k): v
-        for k, v in json.loads(
-            (Path(data_root) / "models" / "models_names.json").read_text()
-        ).items()
-    }
+    names = model_names(data_root)
     try:
         targets = [(t.scene_id, t.im_id, t.obj_id) for t in obs.targets()]
     except BopMissingFileError:
@@ -200,36 +201,17 @@ def evaluate_detector(
     if max_images is not None:
         keep = sorted({(s, i) for s, i, _ in targets})[:max_images]
         targets = [t for t in targets if (t[0], t[1]) in set(keep)]
-    tcfg = template_cfg or TemplateConfig()
-    codes = {}
     results, detections = [], []
     image_ids = {}
     for n, (s, i, obj_id) in enumerate(targets):
-        if obj_id not in codes:
-            if obj_id not in names:
-                raise ValueError(f"{data_root}: object {obj_id} has no name in models_names.json")
-            ts = load_templates(load_object(names[obj_id]), tcfg)
-            if len(ts) == 0:
-                raise ValueError(f"object {obj_id}: no templates")
-            ts = ts.subset(ts.select(n_templates))
-            t = ts.as_tensor()
-            with torch.no_grad():
-                codes[obj_id] = model.encode_templates(t)
-        o = obs.observation(s, i)
-        scene = torch.from_numpy(np.ascontiguousarray(o.rgb)).permute(2, 0, 1).float() / 255
-        d = detect(model, scene, codes[obj_id], top_k=1, scale=det.scale)
+        if obj_id not in names:
+            raise ValueError(f"{data_root}: object {obj_id} has no name in models_names.json")
+        d = detector.detect(obs.observation(s, i).rgb, obj_id, names[obj_id], top_k=1)
         # ground truth: the visible masks of this object's instances; the best-matching one
-        inst = [g for g in gt.instances(s, i) if g.obj_id == obj_id]
-        gt_masks = [gt.mask_visib(s, i, g.gt_index) for g in inst]
-        gt_boxes = []
-        for m in gt_masks:
-            ys, xs = np.nonzero(m)
-            gt_boxes.append(
-                (xs.min(), ys.min(), xs.max() + 1.0, ys.max() + 1.0) if len(xs) else (0, 0, 0, 0)
-            )
+        _, gt_boxes, gt_masks = gt_boxes_masks(gt, s, i, obj_id)
         image_id = image_ids.setdefault((s, i), len(image_ids))
         if len(d.boxes) == 0:
-            results.append(TargetResult(image_id, obj_id, gt_boxes[0], None))
+            results.append(TargetResult(image_id, obj_id, tuple(gt_boxes[0]), None))
             continue
         box = tuple(float(v) for v in d.boxes[0])
         k = int(np.argmax([box_iou(box, b) for b in gt_boxes]))
@@ -238,7 +220,7 @@ def evaluate_detector(
             TargetResult(
                 image_id,
                 obj_id,
-                gt_boxes[k],
+                tuple(gt_boxes[k]),
                 box,
                 float(d.scores[0]),
                 mask_iou(pred_mask, gt_masks[k]),

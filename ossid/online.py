@@ -15,7 +15,6 @@ is handed a ground-truth store, through the one ``gt`` argument of :func:`run_on
 
 from __future__ import annotations
 
-import json
 import logging
 import threading
 import time
@@ -54,10 +53,13 @@ class AdaptConfig:
     seed: int = 0
 
     def __post_init__(self) -> None:
+        from sim.configlib import ConfigError
+
         if self.variant not in VARIANTS:
-            raise ValueError(f"variant: {self.variant!r} is not one of {', '.join(VARIANTS)}")
-        if self.finetune_every < 1 or self.batch < 1 or not self.lr > 0:
-            raise ValueError(f"finetune_every, batch and lr must be positive: {self}")
+            raise ConfigError("variant", self.variant, f"not one of {', '.join(VARIANTS)}")
+        for key in ("finetune_every", "batch", "lr"):
+            if not getattr(self, key) > 0:
+                raise ConfigError(key, getattr(self, key), "must be positive")
 
 
 @dataclass
@@ -332,7 +334,3 @@ def run_transductive(stream, cfg: AdaptConfig, detector, pose, labeler, finetune
     ]
     state.rounds = 1
     return state
-
-
-def records_json(state: LoopState) -> str:
-    return json.dumps([asdict(r) for r in state.records])

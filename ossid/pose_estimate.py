@@ -8,13 +8,13 @@ metres, OpenCV camera.
 from __future__ import annotations
 
 import time
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 import torch
 
-from ossid.pose_hypotheses import HypothesisConfig, Region, generate_hypotheses
+from ossid.pose_hypotheses import HypothesisConfig, Region, enlarge, generate_hypotheses
 from ossid.pose_model import PoseObject
 from ossid.pose_scorer import FrameContext, PointScorer, point_features
 from sim.transforms import backproject
@@ -71,20 +71,15 @@ def load_scorer(path: str | Path) -> LoadedScorer:
     return LoadedScorer(model, {k: v for k, v in state.items() if k != "model"})
 
 
-def region_box(region: Region | None, shape: tuple[int, int], enlarge: float):
+def region_box(region: Region | None, shape: tuple[int, int], factor: float):
     """The region's box (or the mask's tight box) enlarged about its centre, clipped."""
+    from ossid.masks import tight_box
+
     h, w = shape
     if region is None:
         return (0, 0, w, h)
-    if region.box is not None:
-        x0, y0, x1, y1 = region.box
-    else:
-        ys, xs = np.nonzero(region.mask)
-        if len(xs) == 0:
-            return (0, 0, 0, 0)
-        x0, y0, x1, y1 = xs.min(), ys.min(), xs.max() + 1, ys.max() + 1
-    cx, cy, hw, hh = (x0 + x1) / 2, (y0 + y1) / 2, (x1 - x0) * enlarge / 2, (y1 - y0) * enlarge / 2
-    return (max(0, cx - hw), max(0, cy - hh), min(w, cx + hw), min(h, cy + hh))
+    box = region.box if region.box is not None else tight_box(region.mask)
+    return (0, 0, 0, 0) if box is None else enlarge(box, factor, shape)
 
 
 def icp_refine(
@@ -166,7 +161,3 @@ class PoseEstimator:
             times["icp"] = time.perf_counter() - t0
         times["total"] = time.perf_counter() - t_start
         return EstimateResult(T, float(scores[best]), len(scores), times, hyp.T_cam_obj, scores)
-
-
-def config_dict(cfg: PoseConfig) -> dict:
-    return asdict(cfg)

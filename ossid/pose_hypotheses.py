@@ -73,6 +73,17 @@ class Region:
         return m
 
 
+def enlarge(box, factor: float, shape: tuple[int, int] | None = None):
+    """Box [x0, y0, x1, y1] scaled about its centre (clipped to ``shape`` (H, W) if given)."""
+    x0, y0, x1, y1 = (float(v) for v in box)
+    cx, cy, hw, hh = (x0 + x1) / 2, (y0 + y1) / 2, (x1 - x0) * factor / 2, (y1 - y0) * factor / 2
+    out = [cx - hw, cy - hh, cx + hw, cy + hh]
+    if shape is not None:
+        h, w = shape
+        out = [max(0.0, out[0]), max(0.0, out[1]), min(float(w), out[2]), min(float(h), out[3])]
+    return tuple(out)
+
+
 @dataclass
 class Hypotheses:
     """``T_cam_obj`` (N, 4, 4) metres; ``source`` (N,) 0 geometric, 1 appearance;

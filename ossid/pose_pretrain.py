@@ -12,10 +12,9 @@ objects disjoint from the novel ones.
 from __future__ import annotations
 
 import io
-import json
 import logging
 import os
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -26,7 +25,7 @@ from ossid.pose_hypotheses import Region, generate_hypotheses
 from ossid.pose_model import make_pose_object
 from ossid.pose_scorer import FrameContext, PointScorer, add_error, point_features, zephyr_loss
 from sim.assets import load_object
-from sim.bop_reader import open_bop
+from sim.bop_reader import model_names, open_bop
 
 log = logging.getLogger(__name__)
 
@@ -67,10 +66,7 @@ def collect_targets(
     (N, P), ``errors`` (N,) ADD in metres, ``diameter``, ``obj_id``, ``scene_id``, ``im_id``,
     ``scores_input`` (N,) 1 for the estimator's own hypotheses, 0 for the perturbations."""
     obs, gt = open_bop(root, split)
-    names = {
-        int(k): v
-        for k, v in json.loads((Path(root) / "models" / "models_names.json").read_text()).items()
-    }
+    names = model_names(root)
     rng = np.random.default_rng(cfg.seed)
     jobs = [
         (s, i, g)
@@ -203,7 +199,7 @@ def save_scorer(model: PointScorer, path: Path, meta: dict) -> None:
         {
             "kind": "pose_scorer",
             "model": model.state_dict(),
-            "scorer_config": {"width": 128, "dropout": 0.2},
+            "scorer_config": dict(model.config),
             **meta,
         },
         buf,
@@ -212,7 +208,3 @@ def save_scorer(model: PointScorer, path: Path, meta: dict) -> None:
     tmp = path.with_name(path.name + f".tmp{os.getpid()}")
     tmp.write_bytes(buf.getvalue())
     os.replace(tmp, path)
-
-
-def config_dict(cfg: ScorerTrainConfig) -> dict:
-    return asdict(cfg)

@@ -8,7 +8,6 @@ boxes scoring >= 0.5 plus the top box, each enlarged 1.2x).
 
 from __future__ import annotations
 
-import json
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -17,24 +16,13 @@ import numpy as np
 
 from ossid.eval_pose import PoseEstimate as ResultRow
 from ossid.pose_estimate import PoseConfig, PoseEstimator, load_scorer
-from ossid.pose_hypotheses import Region
+from ossid.pose_hypotheses import Region, enlarge  # noqa: F401  (enlarge: part of this API)
 from ossid.pose_model import PoseObject, make_pose_object
 from ossid.pose_scorer import FrameContext
 from sim.assets import load_object
-from sim.bop_reader import open_bop
+from sim.bop_reader import model_names, open_bop
 
 REGION_MODES = ("full", "gt-box", "detector")
-
-
-def enlarge(box, factor: float, shape: tuple[int, int] | None = None):
-    """Box [x0, y0, x1, y1] scaled about its centre (clipped to ``shape`` (H, W) if given)."""
-    x0, y0, x1, y1 = (float(v) for v in box)
-    cx, cy, hw, hh = (x0 + x1) / 2, (y0 + y1) / 2, (x1 - x0) * factor / 2, (y1 - y0) * factor / 2
-    out = [cx - hw, cy - hh, cx + hw, cy + hh]
-    if shape is not None:
-        h, w = shape
-        out = [max(0.0, out[0]), max(0.0, out[1]), min(float(w), out[2]), min(float(h), out[3])]
-    return tuple(out)
 
 
 def ossid_crop(boxes, scores, shape, score_threshold: float = 0.5, factor: float = 1.2):
@@ -58,10 +46,7 @@ class ObjectCache:
 
     @classmethod
     def for_dataset(cls, root: str | Path) -> ObjectCache:
-        f = Path(root) / "models" / "models_names.json"
-        if not f.exists():
-            raise FileNotFoundError(f"{f}: needed to load the objects' meshes and templates")
-        return cls({int(k): v for k, v in json.loads(f.read_text()).items()}, {})
+        return cls(model_names(root), {})
 
     def get(self, obj_id: int) -> PoseObject:
         if obj_id not in self.objects:

@@ -140,6 +140,7 @@ class PointScorer(nn.Module):
 
     def __init__(self, width: int = 128, dropout: float = 0.2):
         super().__init__()
+        self.config = {"width": width, "dropout": dropout}  # saved with the weights
         self.point_mlp = nn.Sequential(
             nn.Linear(N_FEATURES, 32),
             nn.ReLU(True),

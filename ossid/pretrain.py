@@ -28,7 +28,7 @@ from ossid.detector import DetectorConfig, TemplateDetector
 from ossid.detector_train import detection_loss
 from ossid.templates import TemplateConfig, TemplateSet, load_templates
 from sim.assets import load_object
-from sim.bop_reader import open_bop
+from sim.bop_reader import model_names, open_bop
 
 log = logging.getLogger(__name__)
 
@@ -83,13 +83,7 @@ class PretrainData:
     def __init__(self, root: str | Path, split: str, cfg: PretrainConfig):
         self.obs, self.gt = open_bop(root, split)
         self.cfg = cfg
-        names_file = Path(root) / "models" / "models_names.json"
-        if not names_file.exists():
-            raise FileNotFoundError(
-                f"{names_file}: needed to render the objects' templates "
-                "(datasets made by `ossid generate` have it)"
-            )
-        names = {int(k): v for k, v in json.loads(names_file.read_text()).items()}
+        names = model_names(root)
         self.samples = [
             Sample(s, i, g.gt_index, g.obj_id, np.asarray(g.R), np.asarray(g.t_mm))
             for s in self.obs.scene_ids()

@@ -8,10 +8,9 @@ variant only.
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
-from sim.bop_reader import BopObservations, Target
+from sim.bop_reader import BopObservations, Target, model_names
 
 
 class Stream:
@@ -20,10 +19,7 @@ class Stream:
     def __init__(self, root: str | Path, split: str = "test", max_frames: int | None = None):
         self.root, self.split = Path(root), split
         self.obs = BopObservations(self.root, split)
-        names_file = self.root / "models" / "models_names.json"
-        if not names_file.exists():
-            raise FileNotFoundError(f"{names_file}: needed for the objects' meshes and templates")
-        self.names = {int(k): v for k, v in json.loads(names_file.read_text()).items()}
+        self.names = model_names(self.root)
         targets = sorted(self.obs.targets(), key=lambda t: (t.scene_id, t.im_id, t.obj_id))
         frames = sorted({(t.scene_id, t.im_id) for t in targets})
         if max_frames is not None:

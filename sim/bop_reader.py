@@ -385,15 +385,27 @@ class BopGroundTruth:
 # --- models -----------------------------------------------------------------------------
 
 
+def model_names(root: str | Path, required: bool = True) -> dict[int, str]:
+    """obj_id -> object name (an asset URI) from ``models/models_names.json`` (written by
+    ``ossid generate``; methods need it to load meshes and templates). Missing: a
+    :class:`BopMissingFileError` naming the file, or ``{}`` when not ``required``."""
+    path = Path(root) / "models" / "models_names.json"
+    if not path.is_file():
+        if not required:
+            return {}
+        raise BopMissingFileError(
+            path,
+            "needed for the objects' meshes and templates (datasets made by `ossid generate` have it)",
+        )
+    return {k: str(v) for k, v in _int_keyed(path, _load_json(path)).items()}
+
+
 def _load_models(models_dir: Path) -> dict[int, ObjectModel]:
     import trimesh
 
     info_path = models_dir / "models_info.json"
     infos = _int_keyed(info_path, _load_json(info_path))
-    names_path = models_dir / "models_names.json"
-    names = {}
-    if names_path.is_file():
-        names = {k: str(v) for k, v in _int_keyed(names_path, _load_json(names_path)).items()}
+    names = model_names(models_dir.parent, required=False)
     out = {}
     for obj_id in sorted(infos):
         path = models_dir / f"obj_{obj_id:06d}.ply"

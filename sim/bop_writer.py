@@ -109,6 +109,11 @@ def dumps_json(obj, expand: int = 1) -> bytes:
     return (_dumps_nested(_normalise(obj), expand) + "\n").encode("utf-8")
 
 
+def atomic_write_text(path: Path, text: str) -> None:
+    """:func:`atomic_write_bytes` of UTF-8 text."""
+    atomic_write_bytes(path, text.encode("utf-8"))
+
+
 def atomic_write_bytes(path: Path, data: bytes) -> None:
     """Writes ``data`` to ``path`` via a temp file in the same folder and ``os.replace``."""
     path = Path(path)

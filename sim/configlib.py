@@ -109,7 +109,10 @@ def from_dict(cls, data: dict, prefix: str = ""):
         if f.name in data:
             key = f"{prefix}.{f.name}" if prefix else f.name
             kwargs[f.name] = _coerce(data[f.name], hints[f.name], key)
-    obj = cls(**kwargs)
+    try:  # checks in __post_init__ raise ConfigError with the field's own name: locate it
+        obj = cls(**kwargs)
+    except ConfigError as err:
+        raise err.located(prefix) from None
     if hasattr(obj, "validate"):
         try:
             obj.validate()

@@ -77,3 +77,19 @@ def test_cli_reports_bad_region_and_missing_data(tmp_path, capsys):
         )
         == 2
     )
+
+
+def test_adapt_rejects_bad_settings_and_inputs_before_writing(tmp_path, capsys):
+    out = tmp_path / "run"
+    cfg = "scenes/adapt_demo.yaml"
+    from pathlib import Path
+
+    cfg = str(Path(__file__).resolve().parents[1] / cfg)
+    for args, needle in (
+        (["variants=[bogus]"], "key 'variants'"),
+        (["adapt.lr=0"], "key 'adapt.lr'"),
+        (["--data", str(tmp_path / "none")], "models_names.json"),
+    ):
+        assert main(["adapt", cfg, "--out", str(out), *args]) == 2
+        assert needle in capsys.readouterr().err
+        assert not out.exists()
