@@ -34,6 +34,7 @@ class ExperimentConfig:
     detector: str = "weights/detector_pretrain.pt"
     scorer: str = "weights/scorer_pretrain.pt"
     icp: bool = False
+    pose_cache: bool = True  # variants share identical pose searches (RUN_DIR/pose_cache)
     snapshot_eval_stride: int = 3  # snapshot mAP on every 3rd frame of the stream
     adapt: AdaptConfig = field(default_factory=AdaptConfig)
 
@@ -62,18 +63,29 @@ class LoopDetector:
 
 
 class LoopPose:
-    """The pose estimator on the stream's objects, sharing each frame's feature context."""
+    """The pose estimator on the stream's objects, sharing each frame's feature context;
+    with a ``cache`` (:class:`ossid.pose_cache.PoseCache`), identical searches are computed
+    once per run directory."""
 
-    def __init__(self, estimator, objects):
+    def __init__(self, estimator, objects, cache=None):
         self.estimator, self.objects, self._ctx = estimator, objects, (None, None)
+        self.cache = cache
 
     def estimate(self, o, obj_id, region):
         from ossid.pose_scorer import FrameContext
 
+        shape = o.depth_mm.shape
+        if self.cache is not None:
+            hit = self.cache.get(o.scene_id, o.im_id, obj_id, region, shape)
+            if hit is not None:
+                return hit
         key = (o.scene_id, o.im_id)
         if self._ctx[0] != key:
             self._ctx = (key, FrameContext.from_frame(o.rgb, o.depth_mm / 1000.0, o.K))
-        return self.estimator.estimate(o, self.objects.get(obj_id), region, self._ctx[1])
+        est = self.estimator.estimate(o, self.objects.get(obj_id), region, self._ctx[1])
+        if self.cache is not None:
+            self.cache.put(o.scene_id, o.im_id, obj_id, region, shape, est)
+        return est
 
     def warm_up(self, obj_ids) -> None:
         """Per-object model data (surface sample, PPF table, template SIFT) built once."""
@@ -99,15 +111,21 @@ def run_variant(exp: ExperimentConfig, variant: str, out: Path, progress=None) -
     out.mkdir(parents=True, exist_ok=True)
     stream = Stream(exp.data, exp.split, exp.max_frames)
     scorer = load_scorer(exp.scorer)
-    threshold = (
-        exp.adapt.threshold if exp.adapt.threshold is not None else scorer.meta.get("threshold")
+    calibrated = scorer.meta.get(
+        "confidence_threshold" if exp.adapt.accept_on == "confidence" else "threshold"
     )
+    threshold = exp.adapt.threshold if exp.adapt.threshold is not None else calibrated
     cfg = replace(exp.adapt, variant=variant, threshold=threshold)
     od = ObjectDetector(exp.detector, cfg.n_templates)
     detector = LoopDetector(od, stream.names)
-    pose = LoopPose(
-        PoseEstimator(scorer.model, PoseConfig(icp=exp.icp)), ObjectCache.for_dataset(exp.data)
-    )
+    pose_cfg = PoseConfig(icp=exp.icp)
+    cache = None
+    if exp.pose_cache:
+        from ossid.pose_cache import PoseCache, model_digest, settings_key
+
+        key = settings_key(asdict(pose_cfg), model_digest(scorer.model), exp.data, exp.split)
+        cache = PoseCache(out.parent / "pose_cache" / key)
+    pose = LoopPose(PoseEstimator(scorer.model, pose_cfg), ObjectCache.for_dataset(exp.data), cache)
     bank = TemplateBank(stream.names)
     labeler = Labeler(stream, bank, cfg.visib_delta_mm, cfg.min_label_px)
     finetuner = Finetuner(
@@ -223,6 +241,7 @@ def evaluate_variant(exp: ExperimentConfig, out: Path, res: dict) -> dict:
         "rounds": state.rounds,
         "label_rounds": label_precision(state.records, gt, state.round_log),
         "threshold": res["cfg"].threshold,
+        "accept_on": res["cfg"].accept_on,
         "wall_s": res["wall_s"],
         "score_vs_error": pose_error_vs_score(state.records, gt, stream.models()),
     }

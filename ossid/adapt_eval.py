@@ -83,7 +83,14 @@ def pose_error_vs_score(records, gt, models) -> list[dict]:
         R, t = np.reshape(r.R, (3, 3)), np.asarray(r.t_mm)
         g = min(inst, key=lambda g: np.linalg.norm(g.t_mm - t))
         e = mssd(R, t, g.R, g.t_mm, pts, syms[r.obj_id]) / float(m.info["diameter"])
-        out.append({"score": r.pose_score, "mssd_frac": e, "frame": r.frame})
+        out.append(
+            {
+                "score": r.pose_score,
+                "confidence": r.pose_confidence,
+                "mssd_frac": e,
+                "frame": r.frame,
+            }
+        )
     return out
 
 

@@ -40,13 +40,16 @@ def map_vs_images(curves: dict[str, list[dict]], path: Path) -> None:
     plt.close(fig)
 
 
-def score_vs_error(points: dict[str, list[dict]], threshold, path: Path) -> None:
+def score_vs_error(
+    points: dict[str, list[dict]], threshold, path: Path, key: str = "confidence"
+) -> None:
+    """Pose error against the acceptance quantity ``key`` (confidence or score)."""
     plt = _plt()
     fig, ax = plt.subplots(figsize=(5, 3.5), dpi=120)
     for v, pts in points.items():
         if pts:
             ax.scatter(
-                [p["score"] for p in pts],
+                [p[key] for p in pts],
                 [max(p["mssd_frac"], 1e-3) for p in pts],
                 s=5,
                 label=v,
@@ -56,7 +59,7 @@ def score_vs_error(points: dict[str, list[dict]], threshold, path: Path) -> None
         ax.axvline(threshold, color="k", ls="--", lw=1, label="threshold")
     ax.axhline(0.1, color="grey", ls=":", lw=1)
     ax.set_yscale("log")
-    ax.set_xlabel("pose score")
+    ax.set_xlabel("pose " + key)
     ax.set_ylabel("MSSD / diameter")
     ax.legend(fontsize=7)
     fig.tight_layout()

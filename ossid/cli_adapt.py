@@ -92,7 +92,23 @@ def cmd_adapt(args) -> int:
     atomic_write_text(out / "config_resolved.json", json.dumps(asdict(exp), indent=1))
     metrics, curves, scatter = {}, {}, {}
     t_all = time.perf_counter()
+    # a variant finished under the same settings (its VARIANT/metrics.json) is not run again,
+    # so variants can run as separate (parallel) commands and a last one assembles the table
+    settings = {k: v for k, v in asdict(exp).items() if k not in ("name", "variants")}
+    from ossid.pose_cache import settings_key
+
+    run_key = settings_key(settings)
     for v in exp.variants:
+        done = out / v / "metrics.json"
+        if done.is_file():
+            m = json.loads(done.read_text())
+            if m.get("settings_key") == run_key:
+                print(f"{v}: finished before ({done}); not run again")
+                scatter[v] = m.pop("score_vs_error")
+                if "map_curve" in m:
+                    curves[v] = m["map_curve"]
+                metrics[v] = m
+                continue
         bar = tqdm(desc=f"adapt {v}", unit="target")
 
         try:
@@ -108,6 +124,10 @@ def cmd_adapt(args) -> int:
         if v != "zephyr":
             curves[v] = snapshot_curve(exp, out / v)
             m["map_curve"] = curves[v]
+        m["settings_key"] = run_key
+        atomic_write_text(
+            done, json.dumps({**m, "score_vs_error": scatter[v]}, indent=1, default=float)
+        )
         metrics[v] = m
         print(
             f"{v}: mAP {m['det_map50']:.1f}  mIoU {m['seg_miou']:.1f}  AR {m['pose_ar']:.1f}  "
@@ -122,7 +142,7 @@ def cmd_adapt(args) -> int:
     thr = next(
         (m["threshold"] for m in var_metrics.values() if m.get("threshold") is not None), None
     )
-    figs.score_vs_error(scatter, thr, out / "score_vs_error.png")
+    figs.score_vs_error(scatter, thr, out / "score_vs_error.png", exp.adapt.accept_on)
     figs.time_breakdown(var_metrics, out / "time_breakdown.png")
     if "ossid" in exp.variants:
         figs.qualitative_grid(qualitative_panels(exp, out / "ossid"), out / "qualitative.png")

@@ -72,6 +72,7 @@ def cmd_pretrain_scorer(args) -> int:
         "seconds_collect": round(t_collect, 1),
         "seconds_train": round(time.perf_counter() - t1, 1),
         "threshold": None,
+        "confidence_threshold": None,
     }
     save_scorer(model, out, meta)
     print(f"wrote {out}")
@@ -168,19 +169,31 @@ def cmd_calibrate_scorer(args) -> int:
     progress = bar_progress(bar)
     try:
         recs = calibration_records(
-            args.data, args.split, args.scorer, max_targets=args.max_targets, progress=progress
+            args.data,
+            args.split,
+            args.scorer,
+            max_targets=args.max_targets,
+            progress=progress,
+            region_mode=args.region,
+            detector_path=args.detector,
         )
     except (ValueError, FileNotFoundError) as err:
         bar.close()
         print(f"error: {err}", file=sys.stderr)
         return 2
     bar.close()
-    choice = choose_threshold(recs, args.min_precision, args.max_mean_error_mm)
-    plot_calibration(recs, choice, Path(args.plot))
-    write_threshold(args.scorer, choice, recs)
-    shown = {k: v for k, v in choice.items() if k != "records"}
-    print(f"calibration: {json.dumps(shown)}; plot -> {args.plot}; stored in {args.scorer}")
-    return 0 if choice.get("threshold") is not None else 1
+    choices = {
+        key: choose_threshold(
+            recs, args.min_precision, args.max_mean_error_mm, key=key, correct=args.correct
+        )
+        for key in ("score", "confidence")
+    }
+    plot_calibration(recs, choices, Path(args.plot), args.correct)
+    write_threshold(args.scorer, choices, recs)
+    for choice in choices.values():
+        print(f"calibration: {json.dumps(choice)}")
+    print(f"plot -> {args.plot}; stored in {args.scorer}")
+    return 0 if any(c.get("threshold") is not None for c in choices.values()) else 1
 
 
 def add_pose_commands(sub) -> None:
@@ -192,6 +205,19 @@ def add_pose_commands(sub) -> None:
     c.add_argument("--min-precision", type=float, default=0.9)
     c.add_argument("--max-mean-error-mm", type=float, default=20.0)
     c.add_argument("--plot", default="docs/scorer_calibration.png")
+    c.add_argument(
+        "--region",
+        choices=["gt-box", "detector"],
+        default="gt-box",
+        help="search inside the visible box x1.2 or OSSID's crop from --detector",
+    )
+    c.add_argument("--detector", help="detector weights for --region detector")
+    c.add_argument(
+        "--correct",
+        choices=["mssd", "translation"],
+        default="mssd",
+        help="a pose is correct when its MSSD (mssd) or translation error is < 0.1 diameter",
+    )
     c.set_defaults(func=cmd_calibrate_scorer)
 
     e = sub.add_parser("estimate-poses", help="zero-shot poses of a dataset's test targets")

@@ -2,7 +2,9 @@
 
 For each frame in stream order and each target object of the frame: detect with the current
 detector; crop = union of the boxes scoring >= 0.5 plus the top box, each enlarged 1.2x;
-estimate the pose inside the crop; when its score exceeds the calibrated threshold, make a
+estimate the pose inside the crop; when its confidence (depth agreement, comparable across
+targets; or, with ``accept_on: score``, the scorer's score) exceeds the threshold calibrated on
+pretrain objects, make a
 pseudo-label (render the pose; visible mask = rendered depth within 15 mm of the observed
 depth, box = its tight box; template nearest the *pseudo-label's* viewpoint) and add it to
 F; after every ``finetune_every`` new labels, finetune one epoch over all of F. Every
@@ -40,8 +42,12 @@ class AdaptConfig:
     crop_score: float = 0.5  # boxes at or above join the crop (with the top box)
     crop_enlarge: float = 1.2
     conf_filter: float = 0.5  # ossid_conf_filter: crop only when the top score exceeds this
+    accept_on: str = "confidence"  # the pose quantity thresholded: confidence | score
     threshold: float | None = None  # pose acceptance; None: the scorer's calibrated value
     finetune_every: int = 32
+    # the oracle labels every target, so its rounds (one epoch over all labels each) cost
+    # quadratically more than ossid's; None: the same as finetune_every
+    oracle_finetune_every: int | None = None
     batch: int = 8
     lr: float = 1e-4
     weight_decay: float = 1e-6
@@ -57,6 +63,8 @@ class AdaptConfig:
 
         if self.variant not in VARIANTS:
             raise ConfigError("variant", self.variant, f"not one of {', '.join(VARIANTS)}")
+        if self.accept_on not in ("confidence", "score"):
+            raise ConfigError("accept_on", self.accept_on, "not one of confidence, score")
         for key in ("finetune_every", "batch", "lr"):
             if not getattr(self, key) > 0:
                 raise ConfigError(key, getattr(self, key), "must be positive")
@@ -66,7 +74,8 @@ class AdaptConfig:
 class TargetRecord:
     """What the loop output for one (frame, object) target, before training on its frame:
     the top-1 detection (``box`` [x0, y0, x1, y1] pixels, ``score``, ``mask_rle`` COCO RLE),
-    the pose (``R``, ``t_mm``, ``pose_score``; None without one), whether a label was made,
+    the pose (``R``, ``t_mm``, ``pose_score``, ``pose_confidence``; None without one), whether
+    a label was made,
     and seconds spent (detector, pose, finetune charged to this target)."""
 
     frame: int
@@ -79,6 +88,8 @@ class TargetRecord:
     R: list[float] | None = None
     t_mm: list[float] | None = None
     pose_score: float | None = None
+    pose_confidence: float | None = None
+    pose_cached: bool = False
     labelled: bool = False
     label_box: list[float] | None = None
     round: int = 0  # finetune rounds completed before this target
@@ -131,6 +142,9 @@ def run_online(
     )
     targets = stream.targets()
     threshold = cfg.threshold
+    every = cfg.finetune_every
+    if cfg.variant == "oracle" and cfg.oracle_finetune_every is not None:
+        every = cfg.oracle_finetune_every
     bg: dict = {}
     for k in range(state.next_target, len(targets)):
         t = targets[k]
@@ -161,17 +175,21 @@ def run_online(
         t0 = time.perf_counter()
         est = pose.estimate(o, t.obj_id, region)
         rec.t_pose = time.perf_counter() - t0
+        if est.times.get("cached"):  # a shared identical search: its measured time counts
+            rec.t_pose, rec.pose_cached = est.times["total"], True
         label = None
         if est.T_cam_obj is not None:
             T = est.T_cam_obj
             rec.R, rec.t_mm = T[:3, :3].reshape(-1).tolist(), (T[:3, 3] * 1000).tolist()
             rec.pose_score = float(est.score)
+            rec.pose_confidence = float(est.confidence)
+            accept_value = est.confidence if cfg.accept_on == "confidence" else est.score
             if cfg.variant == "zephyr":  # no detector: its box is the projected pose
                 shown = labeler.label(o, t.obj_id, T, frame=k)
                 if shown is not None:
                     rec.box, rec.score, rec.mask_rle = shown.box, float(est.score), shown.mask_rle
             elif cfg.variant in ("ossid", "ossid_conf_filter", "transductive") and (
-                est.score > threshold
+                accept_value > threshold
             ):
                 label = labeler.label(o, t.obj_id, T, frame=k)
         if cfg.variant == "oracle":
@@ -184,7 +202,7 @@ def run_online(
         train_now = (
             finetuner is not None
             and cfg.variant not in ("baseline", "zephyr", "transductive")
-            and state.new_labels >= cfg.finetune_every
+            and state.new_labels >= every
         )
         if train_now:
             state.new_labels = 0

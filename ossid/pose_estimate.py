@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from ossid.pose_confidence import ConfidenceConfig, DepthAgreement, depth_agreement
 from ossid.pose_hypotheses import HypothesisConfig, Region, enlarge, generate_hypotheses
 from ossid.pose_model import PoseObject
 from ossid.pose_scorer import FrameContext, PointScorer, point_features
@@ -29,13 +30,16 @@ class PoseConfig:
     icp_box_enlarge: float = 1.5  # ICP uses the depth inside the region's box x this
     geometric: bool = True
     appearance: bool = True
+    confidence: ConfidenceConfig = field(default_factory=ConfidenceConfig)
 
 
 @dataclass
 class EstimateResult:
     """The best hypothesis: ``T_cam_obj`` (4, 4) metres (None when there was no hypothesis),
-    its ``score`` (scorer logit; -inf without a hypothesis), ``n_hypotheses`` scored, and
-    ``times`` in seconds per stage (features, ppf, sift, pnp, prune, scoring, icp, total)."""
+    its ``score`` (scorer logit; -inf without a hypothesis), ``n_hypotheses`` scored,
+    ``times`` in seconds per stage (features, ppf, sift, pnp, prune, scoring, icp, total), and
+    the best pose's ``confidence`` in [0, 1] (depth agreement, comparable across targets:
+    ``ossid.pose_confidence``; 0 without a pose) with its ``agreement`` counts."""
 
     T_cam_obj: np.ndarray | None
     score: float
@@ -43,6 +47,8 @@ class EstimateResult:
     times: dict
     all_T: np.ndarray | None = None  # (N, 4, 4) every scored hypothesis
     all_scores: np.ndarray | None = None  # (N,)
+    confidence: float = 0.0
+    agreement: DepthAgreement | None = None
 
 
 @dataclass
@@ -159,5 +165,17 @@ class PoseEstimator:
             m[int(y0) : int(np.ceil(y1)), int(x0) : int(np.ceil(x1))] = True
             T = icp_refine(T, obj, backproject(depth_m, K, m), self.cfg.icp_max_corr_m)
             times["icp"] = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        agreement = depth_agreement(T, obj, ctx, self.cfg.confidence)
+        times["confidence"] = time.perf_counter() - t0
         times["total"] = time.perf_counter() - t_start
-        return EstimateResult(T, float(scores[best]), len(scores), times, hyp.T_cam_obj, scores)
+        return EstimateResult(
+            T,
+            float(scores[best]),
+            len(scores),
+            times,
+            hyp.T_cam_obj,
+            scores,
+            agreement.confidence(self.cfg.confidence.occluded_weight),
+            agreement,
+        )

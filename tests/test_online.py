@@ -59,15 +59,16 @@ class FakeDetector:
 
 
 class ScriptedPose:
-    """Score of target k: scores[k % len(scores)]; the pose encodes k in its translation."""
+    """Score of target k: scores[k % len(scores)], confidence likewise (default: the score)."""
 
-    def __init__(self, scores):
-        self.scores, self.k = scores, 0
+    def __init__(self, scores, confidences=None):
+        self.scores, self.confidences, self.k = scores, confidences or scores, 0
 
     def estimate(self, o, obj_id, region):
         s = self.scores[self.k % len(self.scores)]
+        c = self.confidences[self.k % len(self.confidences)]
         self.k += 1
-        return EstimateResult(make_T(np.eye(3), [0, 0, 1.0]), s, 5, {})
+        return EstimateResult(make_T(np.eye(3), [0, 0, 1.0]), s, 5, {}, confidence=c)
 
 
 class FakeLabeler:
@@ -108,15 +109,26 @@ class RaisingGT:
         raise AssertionError("ground truth touched")
 
 
-def run(variant="ossid", every=4, scores=(30.0,), threshold=10.0, n_frames=20, **kw):
+def run(
+    variant="ossid",
+    every=4,
+    scores=(30.0,),
+    threshold=10.0,
+    n_frames=20,
+    confidences=None,
+    accept_on="confidence",
+    **kw,
+):
     log = []
     ft = FakeFinetuner(log)
-    cfg = AdaptConfig(variant=variant, finetune_every=every, threshold=threshold)
+    cfg = AdaptConfig(
+        variant=variant, finetune_every=every, threshold=threshold, accept_on=accept_on
+    )
     state = run_online(
         FakeStream(n_frames),
         cfg,
         FakeDetector(log),
-        ScriptedPose(list(scores)),
+        ScriptedPose(list(scores), confidences and list(confidences)),
         FakeLabeler(),
         ft,
         **kw,
@@ -129,6 +141,22 @@ def test_labels_only_above_the_threshold():
     accepted = [r.labelled for r in state.records]
     assert accepted == [s > 10.0 for s in [5.0, 15.0, 10.0, 20.0] * 10]
     assert len(state.labels) == sum(accepted)
+
+
+@pytest.mark.parametrize("accept_on", ["confidence", "score"])
+def test_acceptance_thresholds_the_configured_quantity(accept_on):
+    scores, confidences = [0.1, 0.9, 0.2, 0.8], [0.9, 0.1, 0.8, 0.2]
+    state, _, _ = run(scores=scores, confidences=confidences, threshold=0.5, accept_on=accept_on)
+    chosen = confidences if accept_on == "confidence" else scores
+    assert [r.labelled for r in state.records] == [v > 0.5 for v in chosen * 10]
+    assert [r.pose_confidence for r in state.records[:4]] == confidences
+
+
+def test_unknown_acceptance_quantity_is_rejected_by_name():
+    from sim.configlib import ConfigError
+
+    with pytest.raises(ConfigError, match="accept_on"):
+        AdaptConfig(accept_on="vibes")
 
 
 @pytest.mark.parametrize("every", [1, 3, 7, 32])
@@ -261,3 +289,71 @@ def test_background_finetune_trains_the_same_number_of_rounds():
     assert 1 <= state.rounds <= 10 and len(ft.epochs) == state.rounds
     assert all(r["background"] for r in state.round_log)
     assert state.round_log[-1]["after_target"] <= len(state.records) - 1
+
+
+class CountingEstimator:
+    """Stands in for PoseEstimator: counts calls, answers a pose that encodes the call."""
+
+    def __init__(self):
+        self.calls = 0
+
+    def estimate(self, o, obj, region, ctx):
+        self.calls += 1
+        T = make_T(np.eye(3), [0, 0, float(self.calls)])
+        return EstimateResult(T, 1.5, 3, {"total": 0.25, "ppf": 0.2}, confidence=0.7)
+
+
+class FakeObjects:
+    def get(self, obj_id):
+        return obj_id
+
+
+def test_pose_cache_computes_identical_searches_once_and_keeps_their_time(tmp_path):
+    from ossid.adapt import LoopPose
+    from ossid.pose_cache import PoseCache
+    from ossid.pose_hypotheses import Region
+
+    est = CountingEstimator()
+    o = FakeStream(1).observation(0, 0)
+    box_a, box_b = Region(box=(2, 2, 10, 10)), Region(box=(3, 2, 10, 10))
+    first = LoopPose(est, FakeObjects(), PoseCache(tmp_path)).estimate(o, 1, box_a)
+    # another variant (a new LoopPose on the same directory) asks the same and a new search
+    other = LoopPose(est, FakeObjects(), PoseCache(tmp_path))
+    again, new, full = other.estimate(o, 1, box_a), other.estimate(o, 1, box_b), None
+    full = other.estimate(o, 1, None)
+    assert est.calls == 3 and other.cache.hits == 1 and other.cache.misses == 2
+    assert np.array_equal(again.T_cam_obj, first.T_cam_obj) and again.confidence == 0.7
+    assert again.times["cached"] and again.times["total"] == 0.25
+    assert new.T_cam_obj[2, 3] == 2.0 and full.T_cam_obj[2, 3] == 3.0
+
+    # the loop charges a hit the time the search took when it was computed
+    cfg = AdaptConfig(variant="baseline", threshold=0.0)
+    state = run_online(FakeStream(2), cfg, FakeDetector([]), other, FakeLabeler(), None)
+    state2 = run_online(FakeStream(2), cfg, FakeDetector([]), other, FakeLabeler(), None)
+    assert [r.pose_cached for r in state.records] == [False] * 4
+    assert all(r.pose_cached and r.t_pose == 0.25 for r in state2.records)
+    assert [r.t_mm for r in state2.records] == [r.t_mm for r in state.records]
+
+
+class PermissiveGT:
+    def touch(self):
+        pass
+
+
+@pytest.mark.parametrize("oracle_every,expected", [(None, 4), (10, 10)])
+def test_oracle_rounds_follow_its_own_schedule(oracle_every, expected):
+    ft = FakeFinetuner([])
+    cfg = AdaptConfig(
+        variant="oracle", finetune_every=4, oracle_finetune_every=oracle_every, threshold=1.0
+    )
+    run_online(
+        FakeStream(20),
+        cfg,
+        FakeDetector([]),
+        ScriptedPose([0.0]),
+        FakeLabeler(),
+        ft,
+        PermissiveGT(),
+    )
+    # the oracle labels all 40 targets, whatever the pose scores
+    assert [len(e) for e in ft.epochs] == [expected * (k + 1) for k in range(40 // expected)]

@@ -122,7 +122,7 @@ def test_end_to_end_adapt_on_a_mini_stream(data, tmp_path):
         det,
     )
     scorer = tmp_path / "scorer.pt"
-    save_scorer(PointScorer(), scorer, {"threshold": -1e9})  # accept every pose
+    save_scorer(PointScorer(), scorer, {"threshold": -1e9, "confidence_threshold": -1.0})
     exp = ExperimentConfig(
         data=str(data),
         detector=str(det),
@@ -136,3 +136,49 @@ def test_end_to_end_adapt_on_a_mini_stream(data, tmp_path):
     assert m["rounds"] >= 1 and m["labels"] >= 2
     assert 0 <= m["det_map50"] <= 100 and 0 <= m["pose_ar"] <= 100
     assert (tmp_path / "run" / "ossid" / "results.csv").exists()
+
+
+def test_adapt_cli_skips_a_finished_variant_and_shares_pose_searches(data, tmp_path, capsys):
+    """Two commands into one run directory: the second finds the first's finished variant
+    (not run again) and a new variant that searches the same regions hits the pose cache."""
+    import json
+    from dataclasses import asdict
+
+    from ossid.cli import main
+    from ossid.detector import DetectorConfig, TemplateDetector
+    from ossid.pose_pretrain import save_scorer
+    from ossid.pose_scorer import PointScorer
+
+    torch.manual_seed(0)
+    det, scorer = tmp_path / "det.pt", tmp_path / "scorer.pt"
+    torch.save(
+        {
+            "model": TemplateDetector().state_dict(),
+            "detector_config": asdict(DetectorConfig()),
+            "pretrain_config": {"infer_scale": 1.0},
+        },
+        det,
+    )
+    save_scorer(PointScorer(), scorer, {"threshold": 0.0, "confidence_threshold": 0.5})
+    cfg = tmp_path / "exp.yaml"
+    cfg.write_text(
+        f"data: {data}\ndetector: {det}\nscorer: {scorer}\nvariants: [baseline]\n"
+        "adapt:\n  n_templates: 4\n"
+    )
+    run = tmp_path / "run"
+    assert main(["adapt", str(cfg), "--out", str(run)]) == 0
+    first = (run / "baseline" / "metrics.json").read_text()
+    # ossid_conf_filter with an impossible crop score searches the full frame, like zephyr;
+    # zephyr then finds every one of its searches in the cache
+    args = ["variants=[baseline, ossid_conf_filter, zephyr]", "adapt.conf_filter=2.0"]
+    assert main(["adapt", str(cfg), "--out", str(run), "adapt.n_templates=4", *args]) == 0
+    out = capsys.readouterr().out
+
+    records = json.loads((run / "zephyr" / "records.json").read_text())
+    assert records and all(r["pose_cached"] for r in records)
+    # baseline ran under other settings (conf_filter is part of them): run again, same result
+    assert "not run again" not in out
+    m1, m2 = json.loads(first), json.loads((run / "baseline" / "metrics.json").read_text())
+    assert m1["det_map50"] == m2["det_map50"] and m1["pose_ar"] == m2["pose_ar"]
+    assert main(["adapt", str(cfg), "--out", str(run), "adapt.n_templates=4", *args]) == 0
+    assert capsys.readouterr().out.count("not run again") == 3

@@ -270,3 +270,42 @@ def test_clustering_ignores_poses_without_votes():
     T[1, :3, :3] = 0.0  # what a reference without any vote would carry
     best, sums = ppf.cluster_poses(T, np.array([2.0, 0.0, 1.0]), 0.01, 10, 5)
     assert len(best) == 1 and sums[0] == 3.0 and np.allclose(best[0], np.eye(4))
+
+
+def test_confidence_of_true_too_close_and_too_far_poses(frame, obj):
+    from ossid.pose_confidence import ConfidenceConfig, depth_agreement
+
+    rgb, depth, _ = frame
+    ctx = FrameContext.from_frame(rgb, depth, K)
+    cfg = ConfidenceConfig()
+    near, far = T_TRUE.copy(), T_TRUE.copy()
+    near[:3, 3] *= 0.8  # floats 8 cm in front of the observed surface
+    far[:3, 3] *= 1.2  # hidden 8 cm behind it
+    a_true, a_near, a_far = (depth_agreement(T, obj, ctx, cfg) for T in (T_TRUE, near, far))
+    c = [a.confidence(cfg.occluded_weight) for a in (a_true, a_near, a_far)]
+    # not 1: the L's camera-facing points include some its own parts hide (counted occluded)
+    assert c[0] > 0.8, c
+    assert c[1] < 0.1 and a_near.in_front > 0.8 * a_near.n_points, a_near
+    assert c[2] < 0.1 and a_far.occluded > 0.8 * a_far.n_points, a_far
+
+
+def test_confidence_of_a_half_occluded_patch_is_hand_computed():
+    """A camera-facing square patch at 0.5 m; the depth image sees it on the left half and an
+    occluder 5 cm in front on the right half: inliers n/2, occluded n/2, so confidence =
+    (n/2) / (n/2 + w * n/2) = 1 / (1 + w)."""
+    from ossid.pose_confidence import ConfidenceConfig, depth_agreement
+
+    g = np.linspace(-0.04, 0.04, 20)
+    xs, ys = np.meshgrid(g, g)
+    pts = np.stack([xs.ravel(), ys.ravel(), np.zeros(xs.size)], 1)
+    patch = PoseObject("patch", pts, np.tile([0.0, 0.0, -1.0], (len(pts), 1)), pts * 0, 0.11)
+    depth = np.full((H, W), 0.5, np.float32)
+    depth[:, W // 2 :] = 0.45
+    normals = np.zeros((H, W, 3), np.float32)
+    normals[..., 2] = -1.0
+    ctx = FrameContext(np.zeros((H, W, 3), np.float32), depth, normals, K)
+    for w in (0.5, 1.0):
+        cfg = ConfidenceConfig(occluded_weight=w)
+        a = depth_agreement(make_T(np.eye(3), [0, 0, 0.5]), patch, ctx, cfg)
+        assert a.n_points == 400 and a.inliers == 200 and a.occluded == 200, a
+        assert a.confidence(w) == pytest.approx(1 / (1 + w))

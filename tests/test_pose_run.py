@@ -48,6 +48,26 @@ def test_threshold_is_the_lowest_score_meeting_the_precision_bar():
     assert choose_threshold(big_err, min_precision=0.5)["threshold"] is None
 
 
+def test_threshold_on_the_confidence_with_translation_correctness():
+    # confidence ranks the other way round from the score; the two wrong-rotation poses
+    # (MSSD 0.5) have right translations (0.02 d), so they count as correct labels
+    recs = [
+        {
+            "score": float(k),
+            "confidence": 1.0 - 0.1 * k,
+            "mssd_frac": 0.5 if k in (1, 2) else (0.02 if k < 6 else 0.5),
+            "t_err_frac": 0.02 if k < 6 else 0.5,
+            "t_err_mm": 5.0,
+        }
+        for k in range(10)
+    ]
+    by_conf = choose_threshold(recs, 0.99, min_accepted=3, key="confidence", correct="translation")
+    assert by_conf["threshold"] == pytest.approx(0.5) and by_conf["accepted"] == 6
+    assert by_conf["on"] == "confidence"
+    # with MSSD correctness the top-3 hold 2 wrong poses: no set reaches 0.99 precision
+    assert choose_threshold(recs, 0.99, min_accepted=3, key="confidence")["threshold"] is None
+
+
 def test_bad_scorer_files_are_named(tmp_path):
     with pytest.raises(FileNotFoundError, match="no such scorer"):
         load_scorer(tmp_path / "missing.pt")

@@ -1,0 +1,91 @@
+"""A disk cache of pose estimates shared by the variants of one experiment run.
+
+The estimator is deterministic: the same frame, object, region and settings give the same
+pose. Variants often ask for exactly that: ``baseline``, ``transductive``'s first pass and
+``ossid`` until its first finetune all search the pretrained detector's crops, and
+``ossid_conf_filter``'s full-frame fallbacks are ``zephyr``'s searches. A cache entry is keyed
+by (scene, image, object, the region's pixels) inside a directory keyed by the estimator's
+settings and scorer weights, so a hit is the identical computation.
+
+Timing stays honest: a hit returns the *measured* per-stage times of the run that computed it,
+so a variant's ms per frame is what it would cost without the cache. (The machine was the
+same; its load may not have been.) Entries hold no hypothesis sets (``all_T``), only what the
+loop reads. Writes are atomic, so two processes may share a directory.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+from dataclasses import asdict
+from pathlib import Path
+
+import numpy as np
+
+from ossid.pose_confidence import DepthAgreement
+from ossid.pose_estimate import EstimateResult
+from ossid.pose_hypotheses import Region
+
+
+def settings_key(*parts) -> str:
+    """A short hash of JSON-able settings (estimator config, scorer file hash, data path)."""
+    return hashlib.sha1(json.dumps(parts, sort_keys=True, default=str).encode()).hexdigest()[:16]
+
+
+def model_digest(model) -> str:
+    """A hash of a module's weights (not of its file: calibration rewrites the file's meta)."""
+    h = hashlib.sha256()
+    for name, tensor in sorted(model.state_dict().items()):
+        h.update(name.encode())
+        h.update(tensor.detach().cpu().contiguous().numpy().tobytes())
+    return h.hexdigest()
+
+
+def region_key(region: Region | None, shape: tuple[int, int]) -> str:
+    if region is None:
+        return "full"
+    pix = region.pixel_mask(shape)
+    return hashlib.sha1(np.packbits(pix).tobytes() + str(pix.shape).encode()).hexdigest()[:20]
+
+
+class PoseCache:
+    """``get(scene, im, obj, region, shape)`` -> EstimateResult | None and ``put(...)``."""
+
+    def __init__(self, root: str | Path):
+        self.root = Path(root)
+        self.root.mkdir(parents=True, exist_ok=True)
+        self.hits = self.misses = 0
+
+    def _path(self, scene_id, im_id, obj_id, region, shape) -> Path:
+        return (
+            self.root / f"{scene_id:06d}_{im_id:06d}_{obj_id:06d}_{region_key(region, shape)}.json"
+        )
+
+    def get(self, scene_id, im_id, obj_id, region, shape) -> EstimateResult | None:
+        path = self._path(scene_id, im_id, obj_id, region, shape)
+        if not path.is_file():
+            self.misses += 1
+            return None
+        d = json.loads(path.read_text())
+        self.hits += 1
+        T = None if d["T_cam_obj"] is None else np.asarray(d["T_cam_obj"], float)
+        agreement = DepthAgreement(**d["agreement"]) if d["agreement"] else None
+        times = dict(d["times"], cached=True)
+        return EstimateResult(
+            T, d["score"], d["n_hypotheses"], times, confidence=d["confidence"], agreement=agreement
+        )
+
+    def put(self, scene_id, im_id, obj_id, region, shape, est: EstimateResult) -> None:
+        d = {
+            "T_cam_obj": None if est.T_cam_obj is None else np.asarray(est.T_cam_obj).tolist(),
+            "score": est.score,
+            "n_hypotheses": est.n_hypotheses,
+            "times": {k: v for k, v in est.times.items() if k != "cached"},
+            "confidence": est.confidence,
+            "agreement": asdict(est.agreement) if est.agreement else None,
+        }
+        path = self._path(scene_id, im_id, obj_id, region, shape)
+        tmp = path.with_name(path.name + f".tmp{os.getpid()}")
+        tmp.write_text(json.dumps(d))
+        os.replace(tmp, path)
