@@ -83,7 +83,7 @@ def cmd_adapt(args) -> int:
 
         Stream(exp.data, exp.split, exp.max_frames)
         load_detector(exp.detector)
-        load_scorer(exp.scorer)
+        scorer_meta = load_scorer(exp.scorer).meta
     except (ValueError, FileNotFoundError) as err:
         print(f"error: {err}", file=sys.stderr)
         return 2
@@ -95,6 +95,8 @@ def cmd_adapt(args) -> int:
     # a variant finished under the same settings (its VARIANT/metrics.json) is not run again,
     # so variants can run as separate (parallel) commands and a last one assembles the table
     settings = {k: v for k, v in asdict(exp).items() if k not in ("name", "variants")}
+    # a recalibrated scorer changes what the loop accepts
+    settings["calibrated"] = [scorer_meta.get(k) for k in ("threshold", "confidence_threshold")]
     from ossid.pose_cache import settings_key
 
     run_key = settings_key(settings)
