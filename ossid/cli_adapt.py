@@ -95,16 +95,22 @@ def cmd_adapt(args) -> int:
     # a variant finished under the same settings (its VARIANT/metrics.json) is not run again,
     # so variants can run as separate (parallel) commands and a last one assembles the table
     settings = {k: v for k, v in asdict(exp).items() if k not in ("name", "variants")}
-    # a recalibrated scorer changes what the loop accepts
-    settings["calibrated"] = [scorer_meta.get(k) for k in ("threshold", "confidence_threshold")]
     from ossid.pose_cache import settings_key
 
-    run_key = settings_key(settings)
+    # a recalibrated scorer changes what the variants that accept poses do
+    calibrated = [scorer_meta.get(k) for k in ("threshold", "confidence_threshold")]
+    accepting = ("ossid", "ossid_conf_filter", "transductive")
+
+    def key_of(variant: str) -> str:
+        if variant in accepting:
+            return settings_key({**settings, "calibrated": calibrated})
+        return settings_key(settings)
+
     for v in exp.variants:
         done = out / v / "metrics.json"
         if done.is_file():
             m = json.loads(done.read_text())
-            if m.get("settings_key") == run_key:
+            if m.get("settings_key") == key_of(v):
                 print(f"{v}: finished before ({done}); not run again")
                 scatter[v] = m.pop("score_vs_error")
                 if "map_curve" in m:
@@ -126,7 +132,7 @@ def cmd_adapt(args) -> int:
         if v != "zephyr":
             curves[v] = snapshot_curve(exp, out / v)
             m["map_curve"] = curves[v]
-        m["settings_key"] = run_key
+        m["settings_key"] = key_of(v)
         atomic_write_text(
             done, json.dumps({**m, "score_vs_error": scatter[v]}, indent=1, default=float)
         )

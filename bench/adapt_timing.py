@@ -1,0 +1,102 @@
+"""OSSID loop timing, alone and side by side: ms per frame of zephyr (full frame), baseline
+and ossid with finetuning in the loop (sync) or in a background thread, on the first frames
+of a stream, with no pose cache (every search computed) and one variant at a time.
+
+Per variant: ms per frame split into detector / pose / finetune (finetune charged to the
+frame that ran it; a background round is charged to no frame, but it shares the CPU with
+inference, which the detector and pose times then show), the wall time and labels. Prints one
+JSON line last: ``ms_zephyr``, ``ms_baseline``, ``ms_ossid_sync``, ``ms_ossid_background``,
+``zephyr_over_ossid`` (ratio, sync), ``wall_sync_s``, ``wall_background_s``.
+
+    python bench/adapt_timing.py --config scenes/adapt_bench.yaml --max-frames 20 \
+        [--finetune-every 16] [--threads 2] [--rows zephyr,baseline,ossid_sync,ossid_background]
+
+Keys of rows not run are absent.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import platform
+import tempfile
+import time
+from dataclasses import replace
+from pathlib import Path
+
+import torch
+
+from ossid.adapt import ExperimentConfig, run_variant
+from ossid.adapt_eval import timing
+from sim.configlib import load_config
+
+
+def one(exp: ExperimentConfig, variant: str, out: Path, background: bool = False) -> dict:
+    exp = replace(exp, adapt=replace(exp.adapt, background_finetune=background))
+    t0 = time.perf_counter()
+    res = run_variant(exp, variant, out)
+    wall = time.perf_counter() - t0
+    state = res["state"]
+    n_frames = len({(r.scene_id, r.im_id) for r in state.records})
+    return {
+        **{f"ms_{k}": round(v, 1) for k, v in timing(state.records, n_frames).items()},
+        "wall_s": round(wall, 1),
+        "frames": n_frames,
+        "targets": len(state.records),
+        "labels": len(state.labels),
+        "rounds": state.rounds,
+    }
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--config", default="scenes/adapt_bench.yaml")
+    ap.add_argument("--data", help="overrides the config's data")
+    ap.add_argument("--max-frames", type=int, default=20)
+    ap.add_argument("--finetune-every", type=int, default=16)
+    ap.add_argument("--threads", type=int, default=2)
+    ap.add_argument("--rows", default="zephyr,baseline,ossid_sync,ossid_background")
+    args = ap.parse_args()
+    torch.set_num_threads(args.threads)
+    exp = load_config(ExperimentConfig, args.config, [])
+    exp = replace(
+        exp,
+        data=args.data or exp.data,
+        max_frames=args.max_frames,
+        pose_cache=False,
+        adapt=replace(exp.adapt, finetune_every=args.finetune_every),
+    )
+    rows = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        tmp = Path(tmp)
+        for name, variant, bg in (
+            ("zephyr", "zephyr", False),
+            ("baseline", "baseline", False),
+            ("ossid_sync", "ossid", False),
+            ("ossid_background", "ossid", True),
+        ):
+            if name not in args.rows.split(","):
+                continue
+            rows[name] = one(exp, variant, tmp / name, bg)
+            print(name, json.dumps(rows[name]), flush=True)
+    summary = {
+        "machine": f"{platform.node()} {platform.processor() or platform.machine()}",
+        "threads": args.threads,
+        "max_frames": args.max_frames,
+        "finetune_every": args.finetune_every,
+        "rows": rows,
+    }
+    for name in rows:
+        summary[f"ms_{name}"] = rows[name]["ms_total"]
+    if "zephyr" in rows and "ossid_sync" in rows:
+        summary["zephyr_over_ossid"] = round(
+            rows["zephyr"]["ms_total"] / rows["ossid_sync"]["ms_total"], 2
+        )
+    for name in ("ossid_sync", "ossid_background"):
+        if name in rows:
+            summary[f"wall_{name.split('_')[1]}_s"] = rows[name]["wall_s"]
+    print(json.dumps(summary))
+
+
+if __name__ == "__main__":
+    main()
