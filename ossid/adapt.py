@@ -98,8 +98,12 @@ class LoopPose:
                 template_sift(obj)
 
 
-def run_variant(exp: ExperimentConfig, variant: str, out: Path, progress=None) -> dict:
-    """Runs one variant (resuming from its checkpoint) and returns its raw outputs."""
+def run_variant(
+    exp: ExperimentConfig, variant: str, out: Path, progress=None, settings_key: str | None = None
+) -> dict:
+    """Runs one variant (resuming from its checkpoint) and returns its raw outputs. With a
+    ``settings_key``, a checkpoint written under other settings is discarded (the variant
+    starts over) instead of being resumed."""
     from ossid.detector_infer import ObjectDetector
     from ossid.finetune import FinetuneConfig, Finetuner, TemplateBank
     from ossid.online import run_online, run_transductive
@@ -109,6 +113,8 @@ def run_variant(exp: ExperimentConfig, variant: str, out: Path, progress=None) -
     from ossid.stream import GroundTruthStore, Stream
 
     out.mkdir(parents=True, exist_ok=True)
+    if settings_key is not None:
+        _discard_stale_checkpoint(out, settings_key)
     stream = Stream(exp.data, exp.split, exp.max_frames)
     scorer = load_scorer(exp.scorer)
     calibrated = scorer.meta.get(
@@ -176,6 +182,17 @@ def run_variant(exp: ExperimentConfig, variant: str, out: Path, progress=None) -
         on_round(state)
     torch.save({"model": od.model.state_dict()}, out / "detector_final.pt")
     return {"state": state, "cfg": cfg, "wall_s": wall, "stream": stream}
+
+
+def _discard_stale_checkpoint(out: Path, key: str) -> None:
+    import shutil
+
+    marker = out / "settings_key"
+    if (out / "state.pt").exists() and (not marker.exists() or marker.read_text() != key):
+        log.warning("%s: checkpoint written under other settings; starting over", out)
+        (out / "state.pt").unlink()
+        shutil.rmtree(out / "snapshots", ignore_errors=True)
+    atomic_write_text(marker, key)
 
 
 def write_variant_outputs(out: Path, res: dict) -> None:

@@ -120,7 +120,7 @@ def cmd_adapt(args) -> int:
         bar = tqdm(desc=f"adapt {v}", unit="target")
 
         try:
-            res = run_variant(exp, v, out / v, bar_progress(bar))
+            res = run_variant(exp, v, out / v, bar_progress(bar), key_of(v))
         except (ValueError, FileNotFoundError) as err:
             bar.close()
             print(f"error: {err}", file=sys.stderr)

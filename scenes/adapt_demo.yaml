@@ -9,5 +9,5 @@ scorer: weights/scorer_pretrain.pt
 snapshot_eval_stride: 2
 adapt:
   n_templates: 10
-  finetune_every: 16   # a short stream: the paper's 32 would finetune only a few times
+  finetune_every: 4   # a short stream (~10 labels): the paper's 32 would never finetune
   seed: 0

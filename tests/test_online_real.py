@@ -182,3 +182,39 @@ def test_adapt_cli_skips_a_finished_variant_and_shares_pose_searches(data, tmp_p
     assert m1["det_map50"] == m2["det_map50"] and m1["pose_ar"] == m2["pose_ar"]
     assert main(["adapt", str(cfg), "--out", str(run), "adapt.n_templates=4", *args]) == 0
     assert capsys.readouterr().out.count("not run again") == 3
+
+
+def test_a_checkpoint_from_other_settings_is_not_resumed(data, tmp_path):
+    from dataclasses import asdict
+
+    from ossid.adapt import ExperimentConfig, run_variant
+    from ossid.detector import DetectorConfig, TemplateDetector
+    from ossid.online import AdaptConfig
+    from ossid.pose_pretrain import save_scorer
+    from ossid.pose_scorer import PointScorer
+
+    torch.manual_seed(0)
+    det, scorer = tmp_path / "det.pt", tmp_path / "scorer.pt"
+    torch.save(
+        {
+            "model": TemplateDetector().state_dict(),
+            "detector_config": asdict(DetectorConfig()),
+            "pretrain_config": {"infer_scale": 1.0},
+        },
+        det,
+    )
+    save_scorer(PointScorer(), scorer, {"threshold": 0.0, "confidence_threshold": 0.5})
+
+    def exp(every):
+        adapt = AdaptConfig(finetune_every=every, n_templates=4)
+        return ExperimentConfig(data=str(data), detector=str(det), scorer=str(scorer), adapt=adapt)
+
+    out = tmp_path / "run" / "oracle"
+    first = run_variant(exp(2), "oracle", out, settings_key="every-2")
+    n = len(first["state"].records)  # the oracle labels every target
+    assert first["state"].rounds == n // 2
+    same = run_variant(exp(2), "oracle", out, settings_key="every-2")  # resumes: nothing to do
+    assert same["state"].rounds == n // 2
+    other = run_variant(exp(3), "oracle", out, settings_key="every-3")
+    assert other["state"].rounds == n // 3
+    assert len(list((out / "snapshots").glob("round_*.pt"))) == n // 3
