@@ -74,17 +74,18 @@ class LoopPose:
     def estimate(self, o, obj_id, region):
         from ossid.pose_scorer import FrameContext
 
-        shape = o.depth_mm.shape
+        entry = None
         if self.cache is not None:
-            hit = self.cache.get(o.scene_id, o.im_id, obj_id, region, shape)
+            entry = self.cache.entry(o.scene_id, o.im_id, obj_id, region, o.depth_mm.shape)
+            hit = self.cache.get(entry)
             if hit is not None:
                 return hit
         key = (o.scene_id, o.im_id)
         if self._ctx[0] != key:
             self._ctx = (key, FrameContext.from_frame(o.rgb, o.depth_mm / 1000.0, o.K))
         est = self.estimator.estimate(o, self.objects.get(obj_id), region, self._ctx[1])
-        if self.cache is not None:
-            self.cache.put(o.scene_id, o.im_id, obj_id, region, shape, est)
+        if entry is not None:
+            self.cache.put(entry, est)
         return est
 
     def warm_up(self, obj_ids) -> None:

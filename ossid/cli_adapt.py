@@ -95,14 +95,14 @@ def cmd_adapt(args) -> int:
     # a variant finished under the same settings (its VARIANT/metrics.json) is not run again,
     # so variants can run as separate (parallel) commands and a last one assembles the table
     settings = {k: v for k, v in asdict(exp).items() if k not in ("name", "variants")}
+    from ossid.online import ACCEPTING
     from ossid.pose_cache import settings_key
 
     # a recalibrated scorer changes what the variants that accept poses do
     calibrated = [scorer_meta.get(k) for k in ("threshold", "confidence_threshold")]
-    accepting = ("ossid", "ossid_conf_filter", "transductive")
 
     def key_of(variant: str) -> str:
-        if variant in accepting:
+        if variant in ACCEPTING:
             return settings_key({**settings, "calibrated": calibrated})
         return settings_key(settings)
 

@@ -33,6 +33,7 @@ from ossid.pose_run import ossid_crop
 log = logging.getLogger(__name__)
 
 VARIANTS = ("baseline", "zephyr", "ossid", "ossid_conf_filter", "oracle", "transductive")
+ACCEPTING = ("ossid", "ossid_conf_filter", "transductive")  # variants that accept poses
 
 
 @dataclass(frozen=True)
@@ -68,6 +69,10 @@ class AdaptConfig:
         for key in ("finetune_every", "batch", "lr"):
             if not getattr(self, key) > 0:
                 raise ConfigError(key, getattr(self, key), "must be positive")
+        if self.oracle_finetune_every is not None and not self.oracle_finetune_every > 0:
+            raise ConfigError(
+                "oracle_finetune_every", self.oracle_finetune_every, "must be positive"
+            )
 
 
 @dataclass
@@ -132,7 +137,7 @@ def run_online(
     round and resumed from. ``on_round(state)`` after each finetune (snapshots)."""
     if cfg.variant == "oracle" and gt is None:
         raise ValueError("the oracle variant needs the ground-truth store")
-    if cfg.threshold is None and cfg.variant in ("ossid", "ossid_conf_filter", "transductive"):
+    if cfg.threshold is None and cfg.variant in ACCEPTING:
         raise ValueError(
             f"variant {cfg.variant} needs a pose acceptance threshold: calibrate the scorer "
             "(ossid calibrate-scorer) or set adapt.threshold"
@@ -188,9 +193,7 @@ def run_online(
                 shown = labeler.label(o, t.obj_id, T, frame=k)
                 if shown is not None:
                     rec.box, rec.score, rec.mask_rle = shown.box, float(est.score), shown.mask_rle
-            elif cfg.variant in ("ossid", "ossid_conf_filter", "transductive") and (
-                accept_value > threshold
-            ):
+            elif cfg.variant in ACCEPTING and (accept_value > threshold):
                 label = labeler.label(o, t.obj_id, T, frame=k)
         if cfg.variant == "oracle":
             label = labeler.gt_label(gt, o, t.obj_id, frame=k)

@@ -50,20 +50,20 @@ def region_key(region: Region | None, shape: tuple[int, int]) -> str:
 
 
 class PoseCache:
-    """``get(scene, im, obj, region, shape)`` -> EstimateResult | None and ``put(...)``."""
+    """``entry(scene, im, obj, region, shape)`` names a search's file (hashing the region once);
+    ``get(entry)`` -> EstimateResult | None and ``put(entry, estimate)``."""
 
     def __init__(self, root: str | Path):
         self.root = Path(root)
         self.root.mkdir(parents=True, exist_ok=True)
         self.hits = self.misses = 0
 
-    def _path(self, scene_id, im_id, obj_id, region, shape) -> Path:
+    def entry(self, scene_id, im_id, obj_id, region, shape) -> Path:
         return (
             self.root / f"{scene_id:06d}_{im_id:06d}_{obj_id:06d}_{region_key(region, shape)}.json"
         )
 
-    def get(self, scene_id, im_id, obj_id, region, shape) -> EstimateResult | None:
-        path = self._path(scene_id, im_id, obj_id, region, shape)
+    def get(self, path: Path) -> EstimateResult | None:
         if not path.is_file():
             self.misses += 1
             return None
@@ -76,7 +76,7 @@ class PoseCache:
             T, d["score"], d["n_hypotheses"], times, confidence=d["confidence"], agreement=agreement
         )
 
-    def put(self, scene_id, im_id, obj_id, region, shape, est: EstimateResult) -> None:
+    def put(self, path: Path, est: EstimateResult) -> None:
         d = {
             "T_cam_obj": None if est.T_cam_obj is None else np.asarray(est.T_cam_obj).tolist(),
             "score": est.score,
@@ -85,7 +85,6 @@ class PoseCache:
             "confidence": est.confidence,
             "agreement": asdict(est.agreement) if est.agreement else None,
         }
-        path = self._path(scene_id, im_id, obj_id, region, shape)
         tmp = path.with_name(path.name + f".tmp{os.getpid()}")
         tmp.write_text(json.dumps(d))
         os.replace(tmp, path)

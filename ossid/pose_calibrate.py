@@ -31,6 +31,9 @@ from ossid.pose_run import ObjectCache, _xywh, enlarge, ossid_crop
 from ossid.pose_scorer import FrameContext
 from sim.bop_reader import open_bop
 
+# ``--correct``: the record field that decides whether a pose is correct (< 0.1 diameter)
+ERROR_FIELDS = {"mssd": "mssd_frac", "translation": "t_err_frac"}
+
 
 def calibration_records(
     root,
@@ -122,8 +125,7 @@ def choose_threshold(
     if not records:
         return {"threshold": None, "reason": "no records"}
     s = np.array([r[key] for r in records])
-    field_ = {"mssd": "mssd_frac", "translation": "t_err_frac"}[correct]
-    ok = np.array([r[field_] < correct_mssd for r in records])
+    ok = np.array([r[ERROR_FIELDS[correct]] < correct_mssd for r in records])
     err = np.array([r["t_err_mm"] for r in records])
     order = np.argsort(-s, kind="stable")
     prec = np.cumsum(ok[order]) / np.arange(1, len(s) + 1)
@@ -161,8 +163,7 @@ def plot_calibration(
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    field_ = {"mssd": "mssd_frac", "translation": "t_err_frac"}[correct]
-    e = np.array([max(r[field_], 1e-3) for r in records])
+    e = np.array([max(r[ERROR_FIELDS[correct]], 1e-3) for r in records])
     ok = e < 0.1
     keys = [k for k in ("score", "confidence") if k in choices]
     fig, axes = plt.subplots(1, len(keys), figsize=(5 * len(keys), 3.6), dpi=120, squeeze=False)

@@ -33,6 +33,29 @@ def data(tmp_path_factory):
     return tmp / "data"
 
 
+def untrained_weights(tmp_path, scorer_meta: dict):
+    """(detector, scorer) weight files of untrained models; the scorer carries ``scorer_meta``
+    (its calibrated thresholds)."""
+    from dataclasses import asdict
+
+    from ossid.detector import DetectorConfig, TemplateDetector
+    from ossid.pose_pretrain import save_scorer
+    from ossid.pose_scorer import PointScorer
+
+    torch.manual_seed(0)
+    det, scorer = tmp_path / "det.pt", tmp_path / "scorer.pt"
+    torch.save(
+        {
+            "model": TemplateDetector().state_dict(),
+            "detector_config": asdict(DetectorConfig()),
+            "pretrain_config": {"infer_scale": 1.0},
+        },
+        det,
+    )
+    save_scorer(PointScorer(), scorer, scorer_meta)
+    return det, scorer
+
+
 def test_stream_works_without_any_ground_truth_file(data, tmp_path):
     blind = tmp_path / "blind"
     shutil.copytree(data, blind)
@@ -103,26 +126,11 @@ def test_finetune_epoch_changes_weights_and_is_repeatable(data):
 @pytest.mark.slow
 def test_end_to_end_adapt_on_a_mini_stream(data, tmp_path):
     """Real detector, estimator, labeler and finetuner through the harness."""
-    from dataclasses import asdict
-
     from ossid.adapt import ExperimentConfig, evaluate_variant, run_variant, write_variant_outputs
-    from ossid.detector import DetectorConfig, TemplateDetector
     from ossid.online import AdaptConfig
-    from ossid.pose_pretrain import save_scorer
-    from ossid.pose_scorer import PointScorer
 
-    torch.manual_seed(0)
-    det = tmp_path / "det.pt"
-    torch.save(
-        {
-            "model": TemplateDetector().state_dict(),
-            "detector_config": asdict(DetectorConfig()),
-            "pretrain_config": {"infer_scale": 1.0},
-        },
-        det,
-    )
-    scorer = tmp_path / "scorer.pt"
-    save_scorer(PointScorer(), scorer, {"threshold": -1e9, "confidence_threshold": -1.0})
+    # thresholds below every value: accept every pose
+    det, scorer = untrained_weights(tmp_path, {"threshold": -1e9, "confidence_threshold": -1.0})
     exp = ExperimentConfig(
         data=str(data),
         detector=str(det),
@@ -142,24 +150,10 @@ def test_adapt_cli_skips_a_finished_variant_and_shares_pose_searches(data, tmp_p
     """Two commands into one run directory: the second finds the first's finished variant
     (not run again) and a new variant that searches the same regions hits the pose cache."""
     import json
-    from dataclasses import asdict
 
     from ossid.cli import main
-    from ossid.detector import DetectorConfig, TemplateDetector
-    from ossid.pose_pretrain import save_scorer
-    from ossid.pose_scorer import PointScorer
 
-    torch.manual_seed(0)
-    det, scorer = tmp_path / "det.pt", tmp_path / "scorer.pt"
-    torch.save(
-        {
-            "model": TemplateDetector().state_dict(),
-            "detector_config": asdict(DetectorConfig()),
-            "pretrain_config": {"infer_scale": 1.0},
-        },
-        det,
-    )
-    save_scorer(PointScorer(), scorer, {"threshold": 0.0, "confidence_threshold": 0.5})
+    det, scorer = untrained_weights(tmp_path, {"threshold": 0.0, "confidence_threshold": 0.5})
     cfg = tmp_path / "exp.yaml"
     cfg.write_text(
         f"data: {data}\ndetector: {det}\nscorer: {scorer}\nvariants: [baseline]\n"
@@ -185,25 +179,10 @@ def test_adapt_cli_skips_a_finished_variant_and_shares_pose_searches(data, tmp_p
 
 
 def test_a_checkpoint_from_other_settings_is_not_resumed(data, tmp_path):
-    from dataclasses import asdict
-
     from ossid.adapt import ExperimentConfig, run_variant
-    from ossid.detector import DetectorConfig, TemplateDetector
     from ossid.online import AdaptConfig
-    from ossid.pose_pretrain import save_scorer
-    from ossid.pose_scorer import PointScorer
 
-    torch.manual_seed(0)
-    det, scorer = tmp_path / "det.pt", tmp_path / "scorer.pt"
-    torch.save(
-        {
-            "model": TemplateDetector().state_dict(),
-            "detector_config": asdict(DetectorConfig()),
-            "pretrain_config": {"infer_scale": 1.0},
-        },
-        det,
-    )
-    save_scorer(PointScorer(), scorer, {"threshold": 0.0, "confidence_threshold": 0.5})
+    det, scorer = untrained_weights(tmp_path, {"threshold": 0.0, "confidence_threshold": 0.5})
 
     def exp(every):
         adapt = AdaptConfig(finetune_every=every, n_templates=4)
