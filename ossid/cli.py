@@ -33,7 +33,7 @@ def _load_generate_config(config: str, overrides: list[str], args) -> object:
     return load_config(GenerateConfig, config, extra)
 
 
-def _run_generate(cfg, out: Path, workers: int) -> None:
+def _run_generate(cfg, out: Path, workers: int, ray_options=None) -> None:
     from tqdm import tqdm
 
     from sim.assets import load_object
@@ -45,7 +45,8 @@ def _run_generate(cfg, out: Path, workers: int) -> None:
     for name in tqdm(targets + distractors, desc="objects", unit="obj", leave=False):
         load_object(name, cfg.objects.face_budget, cfg.physics.density_kg_m3)
     prepare_root(cfg, out)
-    with tqdm(total=cfg.scenes, desc=f"generate {cfg.name}", unit="scene") as bar:
+    backend = "" if ray_options is None else " on Ray"
+    with tqdm(total=cfg.scenes, desc=f"generate {cfg.name}{backend}", unit="scene") as bar:
 
         def done(stats) -> None:
             bar.set_postfix_str(
@@ -55,7 +56,7 @@ def _run_generate(cfg, out: Path, workers: int) -> None:
             )
             bar.update(1)
 
-        stats = generate(cfg, out, workers=workers, on_scene_done=done)
+        stats = generate(cfg, out, workers=workers, on_scene_done=done, ray_options=ray_options)
     made = [s for s in stats if not s.skipped]
     frames = sum(s.frames for s in made)
     wall = time.perf_counter() - t0
@@ -76,12 +77,49 @@ def _check_objects(cfg, source: str) -> None:
         raise err.located(source=source) from None
 
 
+def _ray_options(args):
+    """RayOptions from the generate flags (None for the local backend)."""
+    if args.backend == "local":
+        for flag in ("address", "shared_fs", "ray_cpus_per_task", "ray_retries"):
+            if getattr(args, flag) not in (None, False):
+                raise _config_error(
+                    f"--{flag.replace('_', '-')}", getattr(args, flag), "needs --backend ray"
+                )
+        return None
+    from sim.generate_ray import RayOptions
+
+    try:
+        return RayOptions(
+            address=args.address,
+            # --workers sizes the local instance; an existing cluster brings its own CPUs
+            num_cpus=None if args.address else args.workers_explicit,
+            shared_fs=args.shared_fs,
+            max_retries=2 if args.ray_retries is None else args.ray_retries,
+            cpus_per_task=args.ray_cpus_per_task or 1.0,
+        )
+    except ValueError as err:
+        raise _config_error("--backend ray", args.backend, str(err)) from None
+
+
 def cmd_generate(args) -> int:
-    if args.workers < 1:
-        raise _config_error("--workers", args.workers, "must be >= 1")
+    if args.workers_explicit is not None and args.workers_explicit < 1:
+        raise _config_error("--workers", args.workers_explicit, "must be >= 1")
+    from sim.generate_ray import SceneTaskError, import_ray
+
+    ray_options = _ray_options(args)
+    if ray_options is not None:
+        try:
+            import_ray()  # before any output exists
+        except ImportError as err:
+            print(f"error: {err}", file=sys.stderr)
+            return 2
     cfg = _load_generate_config(args.config, args.overrides, args)
     _check_objects(cfg, args.config)
-    _run_generate(cfg, Path(args.out), args.workers)
+    try:
+        _run_generate(cfg, Path(args.out), args.workers_explicit or 1, ray_options)
+    except SceneTaskError as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 1
     return 0
 
 
@@ -224,7 +262,30 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--scenes", type=int, help="number of scenes (streams)")
     g.add_argument("--frames", type=int, help="frames per scene")
     g.add_argument("--seed", type=int, help="dataset seed")
-    g.add_argument("--workers", type=int, default=1, help="parallel processes (same result as 1)")
+    g.add_argument(
+        "--workers",
+        type=int,
+        dest="workers_explicit",
+        help="parallel processes, or the CPUs of the local Ray instance (default 1 / all)",
+    )
+    g.add_argument(
+        "--backend",
+        choices=["local", "ray"],
+        default="local",
+        help="local processes, or one Ray task per scene (same bytes)",
+    )
+    g.add_argument(
+        "--address",
+        help="Ray cluster to join (auto, HOST:PORT, ray://HOST:10001); default: start a local one",
+    )
+    g.add_argument(
+        "--shared-fs",
+        action="store_true",
+        help="Ray tasks write into --out themselves (same path on every node); "
+        "default: they send the scene files to this command, which writes them",
+    )
+    g.add_argument("--ray-cpus-per-task", type=float, help="CPUs each scene task reserves (1)")
+    g.add_argument("--ray-retries", type=int, help="retries of a failed scene task (2)")
     g.add_argument("overrides", nargs="*", metavar="key=value", help="config overrides")
     g.set_defaults(func=cmd_generate)
 

@@ -58,6 +58,7 @@ class SceneStats:
     write_ms: list[float] = field(default_factory=list)
     removed: int = 0
     skipped: bool = False
+    ray: dict | None = None  # Ray backend: seconds in the task, packing, writing; bytes moved
 
 
 def _split_names(spec: str, key: str) -> list[str]:
@@ -440,14 +441,22 @@ def generate(
     root: str | Path,
     workers: int = 1,
     on_scene_done: Callable[[SceneStats], None] | None = None,
+    ray_options=None,
 ) -> list[SceneStats]:
-    """Generates ``cfg.scenes`` scenes into BOP dataset ``root`` (resuming), then the split index."""
+    """Generates ``cfg.scenes`` scenes into BOP dataset ``root`` (resuming), then the split index.
+
+    ``workers`` local processes, or, given ``ray_options`` (:class:`sim.generate_ray.RayOptions`),
+    one Ray task per scene; every backend writes the same bytes."""
     root = Path(root)
     prepare_root(cfg, root)
     write_json(root / "ossid_config_resolved.json", {"seed": cfg.seed, "config": to_dict(cfg)})
     ids = list(range(cfg.scenes))
     stats: list[SceneStats] = []
-    if workers <= 1:
+    if ray_options is not None:
+        from sim.generate_ray import generate_scenes_ray
+
+        stats = generate_scenes_ray(cfg, root, ids, ray_options, on_scene_done)
+    elif workers <= 1:
         for sid in ids:
             s = generate_scene(cfg, root, sid)
             stats.append(s)
