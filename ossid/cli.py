@@ -177,12 +177,45 @@ def cmd_demo(args) -> int:
     return cmd_adapt(ns)
 
 
-def cmd_pretrain_detector(args) -> int:
+def _pretrain_process(ctx, data_root: str, split: str, cfg, out: str, data=None) -> None:
+    """One process of `ossid pretrain-detector` (all of it when not distributed)."""
     from tqdm import tqdm
 
-    from ossid.pretrain import PretrainConfig, PretrainData, pretrain
+    from ossid.pretrain import PretrainData, pretrain
+
+    if data is None:  # a spawned or torchrun process: templates come from the disk cache
+        data = PretrainData(data_root, split, cfg)
+    bar = None
+    if ctx.is_main:
+        bar = tqdm(total=cfg.epochs * -(-len(data) // cfg.batch), desc="pretrain", unit="step")
+
+    def step(epoch, i, n, losses):
+        bar.total = cfg.epochs * n
+        bar.update(1)
+        bar.set_postfix_str(f"epoch {epoch} loss {losses['total']:.3f}")
+
+    t0 = time.perf_counter()
+    history = pretrain(data, out, cfg, on_step=step if bar else None, ctx=ctx)
+    if bar is None:
+        return
+    bar.close()
+    for h in history:
+        print(f"epoch {h['epoch']}: loss {h['total']:.4f} ({h['seconds']:.0f} s)")
+    where = f" on {ctx.world} processes" if ctx.distributed else ""
+    print(f"wrote {out} in {time.perf_counter() - t0:.0f} s{where}")
+
+
+def cmd_pretrain_detector(args) -> int:
+    import os
+
+    from ossid.distributed import launch
+    from ossid.pretrain import PretrainConfig, PretrainData
     from ossid.templates import TemplateConfig
 
+    if args.nproc < 1:
+        raise _config_error("--nproc", args.nproc, "must be >= 1")
+    torchrun = int(os.environ.get("WORLD_SIZE", 1)) > 1
+    main_process = int(os.environ.get("RANK", 0)) == 0
     try:
         cfg = PretrainConfig(
             epochs=args.epochs,
@@ -193,24 +226,23 @@ def cmd_pretrain_detector(args) -> int:
             height=args.height,
             templates=TemplateConfig(n_views=args.views, n_inplane=1),
         )
-        print(f"pretrain-detector: loading {args.data} ({args.split}) and rendering templates")
+        if main_process:
+            print(f"pretrain-detector: loading {args.data} ({args.split}) and rendering templates")
+        # Loaded here first, also when it then runs in spawned processes: bad data fails
+        # before any process starts, and the templates are rendered once, then cached.
         data = PretrainData(args.data, args.split, cfg)
     except (ValueError, FileNotFoundError) as err:  # bad settings or dataset
         print(f"error: {err}", file=sys.stderr)
         return 2
-    print(f"pretrain-detector: {len(data)} samples of {len(data.templates)} objects")
-    bar = tqdm(total=cfg.epochs * -(-len(data) // cfg.batch), desc="pretrain", unit="step")
-
-    def step(epoch, i, n, losses):
-        bar.update(1)
-        bar.set_postfix_str(f"epoch {epoch} loss {losses['total']:.3f}")
-
-    t0 = time.perf_counter()
-    history = pretrain(data, args.out, cfg, on_step=step)
-    bar.close()
-    for h in history:
-        print(f"epoch {h['epoch']}: loss {h['total']:.4f} ({h['seconds']:.0f} s)")
-    print(f"wrote {args.out} in {time.perf_counter() - t0:.0f} s")
+    if main_process:
+        print(f"pretrain-detector: {len(data)} samples of {len(data.templates)} objects")
+    if args.nproc > 1 and not torchrun:
+        print(f"pretrain-detector: {args.nproc} processes, global batch {cfg.batch}")
+        launch(
+            args.nproc, _pretrain_process, args.data, args.split, cfg, args.out, device=args.device
+        )
+    else:
+        launch(1, _pretrain_process, args.data, args.split, cfg, args.out, data, device=args.device)
     return 0
 
 
@@ -307,6 +339,19 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("--width", type=int, default=320)
     t.add_argument("--height", type=int, default=240)
     t.add_argument("--views", type=int, default=42, help="template view directions per object")
+    t.add_argument(
+        "--nproc",
+        type=int,
+        default=1,
+        help="data-parallel processes on this machine (DDP; the global batch is split among "
+        "them). Several machines: run under torchrun (README)",
+    )
+    t.add_argument(
+        "--device",
+        choices=["cpu", "cuda", "auto"],
+        default="cpu",
+        help="cpu (gloo) or cuda (nccl; one GPU per process)",
+    )
     t.set_defaults(func=cmd_pretrain_detector)
 
     e = sub.add_parser("eval-detector", help="detection mAP@0.5 and mask mIoU on a BOP dataset")

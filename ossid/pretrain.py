@@ -5,8 +5,10 @@ ones, so nothing here touches the test objects). One sample = one visible instan
 scene image, the object's template nearest to its ground-truth viewpoint (with a random
 pick among the few nearest, as DTOID), and its visible box and mask. Colour, blur, noise
 and crop augmentation; AMSGrad; a checkpoint after every epoch, resumed after a kill with the
-same result as an uninterrupted run (every random draw depends on the seed, the epoch and the
-step only).
+same result as an uninterrupted run (every random draw depends on the seed, the epoch, the
+step and the item's place in the batch only). Data-parallel over several processes or
+machines with :mod:`ossid.distributed` (``--nproc`` or torchrun): the same global batches,
+so the same result up to float summation order.
 """
 
 from __future__ import annotations
@@ -26,6 +28,7 @@ import torch.nn.functional as F
 
 from ossid.detector import DetectorConfig, TemplateDetector
 from ossid.detector_train import detection_loss
+from ossid.distributed import DistContext, shard_of_global_batch, steps_per_epoch
 from ossid.templates import TemplateConfig, TemplateSet, load_templates
 from sim.assets import load_object
 from sim.bop_reader import model_names, open_bop
@@ -212,89 +215,148 @@ def _write_loss_log(history: list[dict], path: Path) -> None:
     os.replace(tmp, path)
 
 
+LOSS_TERMS = ("objectness", "box", "heatmap", "mask", "total")
+
+
+def item_generator(cfg: PretrainConfig, epoch: int, step: int, position: int) -> torch.Generator:
+    """The augmentation draws of one item: fixed by the seed, epoch, step and the item's
+    position in the global batch, so they do not depend on which process takes the item."""
+    return torch.Generator().manual_seed(
+        ((cfg.seed * 1000 + epoch) * 100_003 + step) * 1009 + position
+    )
+
+
+def epoch_order(cfg: PretrainConfig, n: int, epoch: int) -> torch.Tensor:
+    return torch.randperm(n, generator=torch.Generator().manual_seed(cfg.seed * 1000 + epoch))
+
+
+def shard_losses(
+    net, data: PretrainData, cfg: PretrainConfig, epoch: int, step: int, order, ctx: DistContext
+) -> dict[str, torch.Tensor]:
+    """This process's share of the losses of global batch ``step`` of ``epoch``: its items of
+    the batch (:func:`~ossid.distributed.shard_of_global_batch`), normalised by the counts of
+    the whole batch; the shares of all processes add up to the global-batch losses."""
+    batch = order[step * cfg.batch : (step + 1) * cfg.batch].tolist()
+    shard = shard_of_global_batch(batch, ctx.world, ctx.rank)
+    items = [data.item(i, item_generator(cfg, epoch, step, pos)) for pos, i in shard]
+    scenes, templates, boxes, masks = (torch.stack(x).to(ctx.device) for x in zip(*items))
+    return detection_loss(net(scenes, templates), boxes, masks, reduce_sum=ctx.all_reduce_sum)
+
+
+def initial_model(cfg: PretrainConfig) -> TemplateDetector:
+    """The untrained detector of ``cfg.seed`` (the same in every process)."""
+    with torch.random.fork_rng():  # weight init from our seed, without touching global state
+        torch.manual_seed(cfg.seed)
+        return TemplateDetector(DetectorConfig())
+
+
+def _load_checkpoint(ckpt: Path, cfg: PretrainConfig, ctx: DistContext):
+    """Rank 0 reads the checkpoint (if any) and every process gets it."""
+    state = None
+    if ctx.is_main and ckpt.exists():
+        state = torch.load(ckpt, map_location="cpu", weights_only=False)
+        if state["config"] != asdict(cfg):
+            state = {"error": f"{ckpt} was made with other settings; delete it to start again"}
+    state = ctx.broadcast_object(state)
+    if state is not None and "error" in state:
+        raise ValueError(state["error"])
+    return state
+
+
 def pretrain(
     data: PretrainData,
     out: str | Path,
     cfg: PretrainConfig,
     stop_after_epoch: int | None = None,
     on_step=None,
+    ctx: DistContext | None = None,
 ) -> list[dict]:
     """Trains and writes ``out`` (weights + config + history); resumes from ``out``.ckpt.
 
     ``stop_after_epoch`` ends the run early (as a kill would, after that epoch's checkpoint);
     ``on_step(epoch, step, n_steps, losses)`` is called after every step (progress bars).
-    Returns the per-epoch history (mean losses, seconds).
+    ``ctx``: this process's place in a data-parallel job (:func:`ossid.distributed.launch`);
+    every process calls this with the same arguments, each takes its share of every global
+    batch of ``cfg.batch``, and only rank 0 writes files and calls ``on_step``.
+    Returns the per-epoch history (mean losses over the global batches, seconds).
     """
+    ctx = ctx or DistContext()
     out = Path(out)
-    out.parent.mkdir(parents=True, exist_ok=True)
     ckpt = checkpoint_path(out)
-    with torch.random.fork_rng():  # weight init from our seed, without touching global state
-        torch.manual_seed(cfg.seed)
-        model = TemplateDetector(DetectorConfig())
+    if ctx.is_main:
+        out.parent.mkdir(parents=True, exist_ok=True)
+    model = initial_model(cfg).to(ctx.device)
     opt = torch.optim.Adam(
         model.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay, amsgrad=True
     )
     history: list[dict] = []
     start = 0
-    if ckpt.exists():
-        state = torch.load(ckpt, map_location="cpu", weights_only=False)
-        if state["config"] != asdict(cfg):
-            raise ValueError(f"{ckpt} was made with other settings; delete it to start again")
+    state = _load_checkpoint(ckpt, cfg, ctx)
+    if state is not None:
         model.load_state_dict(state["model"])
         opt.load_state_dict(state["optim"])
         history, start = state["history"], state["epoch"] + 1
-        log.info("resuming %s after epoch %d", out, state["epoch"])
+        if ctx.is_main:
+            log.info("resuming %s after epoch %d", out, state["epoch"])
+    net = model
+    if ctx.distributed:
+        from torch.nn.parallel import DistributedDataParallel
+
+        cuda = ctx.device.startswith("cuda")
+        net = DistributedDataParallel(model, device_ids=[ctx.local_rank] if cuda else None)
     n = len(data)
-    steps = math.ceil(n / cfg.batch)
+    steps = steps_per_epoch(n, cfg.batch, ctx.world)
     for epoch in range(start, cfg.epochs):
         t0 = time.perf_counter()
         for group in opt.param_groups:  # step decay: lr / 10 for the last fifth of the epochs
             group["lr"] = cfg.lr * (0.1 if epoch >= math.ceil(0.8 * cfg.epochs) else 1.0)
-        order = torch.randperm(n, generator=torch.Generator().manual_seed(cfg.seed * 1000 + epoch))
-        sums: dict[str, float] = {}
-        model.train()
+        order = epoch_order(cfg, n, epoch)
+        sums = torch.zeros(len(LOSS_TERMS))
+        net.train()
         for step in range(steps):
-            gen = torch.Generator().manual_seed((cfg.seed * 1000 + epoch) * 100_003 + step)
-            items = [
-                data.item(int(i), gen) for i in order[step * cfg.batch : (step + 1) * cfg.batch]
-            ]
-            scenes, templates, boxes, masks = (torch.stack(x) for x in zip(*items))
-            losses = detection_loss(model(scenes, templates), boxes, masks)
+            losses = shard_losses(net, data, cfg, epoch, step, order, ctx)
             opt.zero_grad()
-            losses["total"].backward()
+            # DDP averages the gradients over the processes; each loss is a share of the sum
+            (losses["total"] * ctx.world).backward()
             opt.step()
-            for k, v in losses.items():
-                sums[k] = sums.get(k, 0.0) + float(v.detach())
-            if on_step:
-                on_step(epoch, step, steps, {k: float(v.detach()) for k, v in losses.items()})
+            step_losses = ctx.all_reduce_sum(
+                torch.stack([losses[k].detach().cpu() for k in LOSS_TERMS])
+            )
+            sums += step_losses
+            if on_step and ctx.is_main:
+                on_step(epoch, step, steps, dict(zip(LOSS_TERMS, step_losses.tolist())))
         history.append(
             {
                 "epoch": epoch,
-                **{k: v / steps for k, v in sums.items()},
+                **dict(zip(LOSS_TERMS, (sums / steps).tolist())),
                 "seconds": time.perf_counter() - t0,
+                "processes": ctx.world,
             }
         )
-        log.info("epoch %d: %s", epoch, history[-1])
-        _write_loss_log(history, loss_log_path(out))
+        if ctx.is_main:
+            log.info("epoch %d: %s", epoch, history[-1])
+            _write_loss_log(history, loss_log_path(out))
+            _save_atomic(
+                {
+                    "model": model.state_dict(),
+                    "optim": opt.state_dict(),
+                    "epoch": epoch,
+                    "history": history,
+                    "config": asdict(cfg),
+                },
+                ckpt,
+            )
+        if stop_after_epoch is not None and epoch >= stop_after_epoch:
+            return history
+    if ctx.is_main:
         _save_atomic(
             {
                 "model": model.state_dict(),
-                "optim": opt.state_dict(),
-                "epoch": epoch,
+                "detector_config": asdict(DetectorConfig()),
+                "pretrain_config": asdict(cfg),
                 "history": history,
-                "config": asdict(cfg),
             },
-            ckpt,
+            out,
         )
-        if stop_after_epoch is not None and epoch >= stop_after_epoch:
-            return history
-    _save_atomic(
-        {
-            "model": model.state_dict(),
-            "detector_config": asdict(DetectorConfig()),
-            "pretrain_config": asdict(cfg),
-            "history": history,
-        },
-        out,
-    )
+    ctx.barrier()  # the weights exist when any process returns
     return history
