@@ -4,13 +4,13 @@ gradients and the weights of 1 process on the same global batches."""
 from __future__ import annotations
 
 import os
+from dataclasses import replace
 
 import pytest
 import torch
 
 from ossid.distributed import DistContext, launch, shard_of_global_batch, steps_per_epoch
 from ossid.pretrain import (
-    PretrainConfig,
     PretrainData,
     checkpoint_path,
     epoch_order,
@@ -18,19 +18,12 @@ from ossid.pretrain import (
     pretrain,
     shard_losses,
 )
-from ossid.templates import TemplateConfig
 from sim.generate import generate
+from tests import test_pretrain
 from tests.helpers import assert_close
 from tests.test_generate import mini_config
 
-CFG = PretrainConfig(
-    epochs=2,
-    batch=4,
-    width=128,
-    height=96,
-    lr=2e-3,
-    templates=TemplateConfig(n_views=8, n_inplane=1, size=32),
-)
+CFG = replace(test_pretrain.CFG, batch=4)  # a global batch of 4: 2 items per process
 
 
 @pytest.fixture(scope="module")
