@@ -79,26 +79,37 @@ def _check_objects(cfg, source: str) -> None:
 
 def _ray_options(args):
     """RayOptions from the generate flags (None for the local backend)."""
+    ray_flags = {
+        "--address": args.address,
+        "--shared-fs": args.shared_fs or None,
+        "--ray-cpus-per-task": args.ray_cpus_per_task,
+        "--ray-retries": args.ray_retries,
+    }
     if args.backend == "local":
-        for flag in ("address", "shared_fs", "ray_cpus_per_task", "ray_retries"):
-            if getattr(args, flag) not in (None, False):
-                raise _config_error(
-                    f"--{flag.replace('_', '-')}", getattr(args, flag), "needs --backend ray"
-                )
+        for flag, value in ray_flags.items():
+            if value is not None:
+                raise _config_error(flag, value, "needs --backend ray")
         return None
     from sim.generate_ray import RayOptions
 
-    try:
-        return RayOptions(
-            address=args.address,
-            # --workers sizes the local instance; an existing cluster brings its own CPUs
-            num_cpus=None if args.address else args.workers_explicit,
-            shared_fs=args.shared_fs,
-            max_retries=2 if args.ray_retries is None else args.ray_retries,
-            cpus_per_task=args.ray_cpus_per_task or 1.0,
+    if args.address and args.workers_explicit is not None:
+        raise _config_error(
+            "--workers",
+            args.workers_explicit,
+            "sizes a local Ray instance; with --address "
+            "the cluster's CPUs decide (see --ray-cpus-per-task)",
         )
-    except ValueError as err:
-        raise _config_error("--backend ray", args.backend, str(err)) from None
+    if args.ray_retries is not None and args.ray_retries < 0:
+        raise _config_error("--ray-retries", args.ray_retries, "must be >= 0")
+    if args.ray_cpus_per_task is not None and not args.ray_cpus_per_task > 0:
+        raise _config_error("--ray-cpus-per-task", args.ray_cpus_per_task, "must be > 0")
+    return RayOptions(
+        address=args.address,
+        num_cpus=args.workers_explicit,
+        shared_fs=args.shared_fs,
+        max_retries=2 if args.ray_retries is None else args.ray_retries,
+        cpus_per_task=1.0 if args.ray_cpus_per_task is None else args.ray_cpus_per_task,
+    )
 
 
 def cmd_generate(args) -> int:
@@ -209,13 +220,21 @@ def cmd_pretrain_detector(args) -> int:
     import os
 
     from ossid.distributed import launch
-    from ossid.pretrain import PretrainConfig, PretrainData
+    from ossid.pretrain import PretrainConfig, PretrainData, check_world
     from ossid.templates import TemplateConfig
 
     if args.nproc < 1:
         raise _config_error("--nproc", args.nproc, "must be >= 1")
     torchrun = int(os.environ.get("WORLD_SIZE", 1)) > 1
     main_process = int(os.environ.get("RANK", 0)) == 0
+    world = int(os.environ["WORLD_SIZE"]) if torchrun else args.nproc
+    if args.batch < world:
+        where = "torchrun's WORLD_SIZE" if torchrun else "--nproc"
+        raise _config_error(
+            "--batch",
+            args.batch,
+            f"the global batch must be >= {where} ({world}): each process takes a share of it",
+        )
     try:
         cfg = PretrainConfig(
             epochs=args.epochs,
@@ -231,6 +250,7 @@ def cmd_pretrain_detector(args) -> int:
         # Loaded here first, also when it then runs in spawned processes: bad data fails
         # before any process starts, and the templates are rendered once, then cached.
         data = PretrainData(args.data, args.split, cfg)
+        check_world(cfg.batch, len(data), world)
     except (ValueError, FileNotFoundError) as err:  # bad settings or dataset
         print(f"error: {err}", file=sys.stderr)
         return 2

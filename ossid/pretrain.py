@@ -243,6 +243,15 @@ def shard_losses(
     return detection_loss(net(scenes, templates), boxes, masks, reduce_sum=ctx.all_reduce_sum)
 
 
+def check_world(batch: int, n: int, world: int) -> None:
+    """Every process needs a sample of every global batch: raises ValueError (on every
+    process alike, before any collective) when the batch or the data is too small."""
+    if batch < world:
+        raise ValueError(f"global batch {batch} is smaller than the {world} processes")
+    if steps_per_epoch(n, batch, world) == 0:
+        raise ValueError(f"{n} samples cannot give each of {world} processes one")
+
+
 def initial_model(cfg: PretrainConfig) -> TemplateDetector:
     """The untrained detector of ``cfg.seed`` (the same in every process)."""
     with torch.random.fork_rng():  # weight init from our seed, without touching global state
@@ -306,6 +315,7 @@ def pretrain(
         net = DistributedDataParallel(model, device_ids=[ctx.local_rank] if cuda else None)
     n = len(data)
     steps = steps_per_epoch(n, cfg.batch, ctx.world)
+    check_world(cfg.batch, n, ctx.world)
     for epoch in range(start, cfg.epochs):
         t0 = time.perf_counter()
         for group in opt.param_groups:  # step decay: lr / 10 for the last fifth of the epochs
@@ -319,9 +329,10 @@ def pretrain(
             # DDP averages the gradients over the processes; each loss is a share of the sum
             (losses["total"] * ctx.world).backward()
             opt.step()
+            # on the device: nccl reduces CUDA tensors only
             step_losses = ctx.all_reduce_sum(
-                torch.stack([losses[k].detach().cpu() for k in LOSS_TERMS])
-            )
+                torch.stack([losses[k].detach() for k in LOSS_TERMS])
+            ).cpu()
             sums += step_losses
             if on_step and ctx.is_main:
                 on_step(epoch, step, steps, dict(zip(LOSS_TERMS, step_losses.tolist())))

@@ -124,6 +124,20 @@ def remove_scene_leftovers(final: Path) -> None:
         shutil.rmtree(leftover, ignore_errors=True)
 
 
+_TASK_DIR_PREFIX = "ossid-ray-scene-"
+
+
+def _remove_dead_task_folders() -> None:
+    """Removes this node's temp folders of scene tasks whose worker died mid-scene (named
+    ``ossid-ray-scene-<pid>-*``; a killed process cannot clean up after itself)."""
+    from sim.generate import _pid_alive
+
+    for folder in Path(tempfile.gettempdir()).glob(f"{_TASK_DIR_PREFIX}*-*"):
+        pid = folder.name[len(_TASK_DIR_PREFIX) :].split("-", 1)[0]
+        if pid.isdigit() and not _pid_alive(int(pid)):
+            shutil.rmtree(folder, ignore_errors=True)
+
+
 def run_scene_task(
     cfg: GenerateConfig,
     root: str,
@@ -141,7 +155,8 @@ def run_scene_task(
     if shared_fs:
         stats = scene_fn(cfg, Path(root), scene_id)
         return SceneTaskResult(stats, None, time.perf_counter() - t0, 0.0)
-    with tempfile.TemporaryDirectory(prefix="ossid-ray-scene-") as local:
+    _remove_dead_task_folders()
+    with tempfile.TemporaryDirectory(prefix=f"{_TASK_DIR_PREFIX}{os.getpid()}-") as local:
         stats = scene_fn(cfg, Path(local), scene_id)
         t1 = time.perf_counter()
         files = pack_folder(scene_dir(Path(local), cfg, scene_id))
@@ -162,6 +177,21 @@ def _describe(err: BaseException) -> str:
     return f"{type(err).__name__}: {text[-1] if text else ''}"[:300]
 
 
+def _check_feasible(ray, opts: RayOptions) -> None:
+    """A task asking for more CPUs than any node has would wait forever: refuse it."""
+    from sim.configlib import ConfigError
+
+    largest = max(
+        (n["Resources"].get("CPU", 0.0) for n in ray.nodes() if n.get("Alive")), default=0.0
+    )
+    if opts.cpus_per_task > largest:
+        raise ConfigError(
+            "--ray-cpus-per-task",
+            opts.cpus_per_task,
+            f"no Ray node has that many CPUs (the largest has {largest:g})",
+        )
+
+
 class RaySession:
     """Connects to (or starts) Ray for a ``with`` block; leaves a caller's Ray as it found it."""
 
@@ -179,6 +209,7 @@ class RaySession:
                 ray.init(address=self.opts.address, logging_level=logging.WARNING)
             else:
                 ray.init(
+                    address="local",  # a new private instance, even if a cluster runs here
                     num_cpus=self.opts.num_cpus,
                     include_dashboard=False,
                     logging_level=logging.WARNING,
@@ -223,6 +254,7 @@ def generate_scenes_ray(
         return stats
     with RaySession(opts) as session:
         ray = session.ray
+        _check_feasible(ray, opts)
         task = ray.remote(
             num_cpus=opts.cpus_per_task, max_retries=opts.max_retries, retry_exceptions=True
         )(run_scene_task)
@@ -249,6 +281,12 @@ def generate_scenes_ray(
                 t0 = time.perf_counter()
                 if result.files is not None:
                     unpack_scene(result.files, scene_dir(root, cfg, sid))
+                elif not scene_dir(root, cfg, sid).is_dir():
+                    failures[sid] = (
+                        f"written by its task but not visible here under {root}: "
+                        "is --out on a file system shared by every node (--shared-fs)?"
+                    )
+                    continue
                 s = result.stats
                 s.ray = {  # where the scene's time went, for benchmarks
                     "scene_s": result.scene_s,

@@ -3,10 +3,13 @@ failed tasks retried, a scene failing every retry reported by id with nothing pa
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import json
 import os
+import shutil
 import sys
+import tempfile
 from pathlib import Path
 
 import pytest
@@ -80,7 +83,8 @@ def test_ray_backend_writes_the_same_bytes_as_the_local_backend(local_dataset, t
     assert [s.skipped for s in again] == [True, True, True]
 
 
-def test_a_failed_or_crashed_task_is_retried(local_dataset, tmp_path):
+@pytest.mark.parametrize("shared_fs", [False, True], ids=["files_via_driver", "shared_fs"])
+def test_a_failed_or_crashed_task_is_retried(local_dataset, tmp_path, shared_fs):
     from sim.generate import prepare_root
     from sim.generate_ray import RaySession, generate_scenes_ray
 
@@ -94,16 +98,24 @@ def test_a_failed_or_crashed_task_is_retried(local_dataset, tmp_path):
         assert session.owned
         assert len(ray.nodes()) == 1, "a private single-node instance on this machine"
         stats = generate_scenes_ray(
-            cfg, root, [0, 1, 2], RayOptions(max_retries=2), scene_fn=scene_fn
+            cfg,
+            root,
+            [0, 1, 2],
+            RayOptions(max_retries=2, shared_fs=shared_fs),
+            scene_fn=scene_fn,
         )
         assert ray.is_initialized(), "a caller's Ray instance is left running"
     assert not ray.is_initialized()
     assert [_attempts(markers, s) for s in (0, 1, 2)] == [1, 2, 2]
+    crashed_pid = int(sorted(markers.glob("scene2_1_*"))[0].name.rsplit("_", 1)[1])
+    assert not list(Path(tempfile.gettempdir()).glob(f"ossid-ray-scene-{crashed_pid}-*")), (
+        "the crashed worker's temp folder is removed by a later task on the node"
+    )
     assert sorted(s.scene_id for s in stats) == [0, 1, 2]
     from sim.bop_writer import write_split_index
 
     write_split_index(root, cfg.output.split, cfg.output.min_visib_fract)
-    _no_partial_scenes(root)
+    _no_partial_scenes(root)  # with --shared-fs the first attempt's half scene was in --out
     expected = tree_hashes(local_root)
     expected.pop("ossid_config_resolved.json")  # written by generate(), not called here
     assert tree_hashes(root) == expected
@@ -165,9 +177,12 @@ def test_cli_joins_an_existing_ray_head(local_dataset, tmp_path):
     ray_cli = Path(sys.executable).with_name("ray")
     port = _free_port()
     env = {**os.environ, "RAY_USAGE_STATS_ENABLED": "0"}
+    # its own short temp dir (Ray's socket paths must stay short), by which its processes
+    # are found and stopped afterwards: `ray stop` would stop every Ray of this user
+    temp_dir = tempfile.mkdtemp(prefix="ossid-ray-", dir="/tmp")
     start = [str(ray_cli), "start", "--head", f"--port={port}", "--num-cpus=2"]
     subprocess.run(
-        start + ["--include-dashboard=false", "--node-ip-address=127.0.0.1"],
+        start + ["--include-dashboard=false", f"--temp-dir={temp_dir}"],
         check=True,
         env=env,
         capture_output=True,
@@ -188,8 +203,33 @@ def test_cli_joins_an_existing_ray_head(local_dataset, tmp_path):
         )
         assert status.returncode == 0, "the cluster is still up after the command"
     finally:
-        subprocess.run([str(ray_cli), "stop", "--force"], env=env, capture_output=True)
+        left = _stop_processes_using(temp_dir)
+        shutil.rmtree(temp_dir, ignore_errors=True)
+    assert left == [], f"Ray processes of the test head still running: {left}"
     assert tree_hashes(tmp_path / "d") == tree_hashes(local_root)
+
+
+def _stop_processes_using(path: str, timeout_s: float = 10.0) -> list[int]:
+    """Terminates (then kills) the processes whose command line names ``path``; returns
+    those still alive after that."""
+    import psutil
+
+    procs = []
+    for p in psutil.process_iter(["cmdline"]):
+        try:
+            if p.pid != os.getpid() and path in " ".join(p.info["cmdline"] or ()):
+                procs.append(p)
+        except psutil.Error:
+            continue
+    for p in procs:
+        with contextlib.suppress(psutil.Error):
+            p.terminate()
+    _, alive = psutil.wait_procs(procs, timeout=timeout_s)
+    for p in alive:
+        with contextlib.suppress(psutil.Error):
+            p.kill()
+    _, alive = psutil.wait_procs(alive, timeout=timeout_s)
+    return [p.pid for p in alive]
 
 
 def _flat(d: dict, prefix: str = "") -> dict:
@@ -208,12 +248,50 @@ def test_missing_ray_names_the_extra(monkeypatch):
         import_ray()
 
 
-def test_ray_flags_need_the_ray_backend(tmp_path, capsys):
+def elsewhere_scene(cfg, root, scene_id, other_disk):
+    """A task on a node whose --out is not the driver's: writes the scene somewhere else."""
+    return generate_scene(cfg, Path(other_disk), scene_id)
+
+
+def test_shared_fs_scenes_the_driver_cannot_see_are_failures(local_dataset, tmp_path):
+    from sim.generate import prepare_root
+    from sim.generate_ray import generate_scenes_ray
+
+    cfg, _ = local_dataset
+    root = tmp_path / "ray"
+    prepare_root(cfg, root)
+    scene_fn = functools.partial(elsewhere_scene, other_disk=str(tmp_path / "node_disk"))
+    with pytest.raises(SceneTaskError, match="not visible here") as err:
+        generate_scenes_ray(
+            cfg, root, [0], RayOptions(num_cpus=1, shared_fs=True), scene_fn=scene_fn
+        )
+    assert list(err.value.failures) == [0]
+
+
+def test_tasks_no_node_can_run_are_refused(local_dataset, tmp_path):
+    from sim.configlib import ConfigError
+
+    cfg, _ = local_dataset
+    with pytest.raises(ConfigError, match="--ray-cpus-per-task"):
+        generate(cfg, tmp_path / "ray", ray_options=RayOptions(num_cpus=1, cpus_per_task=2))
+    assert not ray.is_initialized()
+
+
+@pytest.mark.parametrize(
+    "flags, key",
+    [
+        (["--address", "auto"], "--address"),
+        (["--ray-retries", "0"], "--ray-retries"),
+        (["--shared-fs"], "--shared-fs"),
+        (["--backend", "ray", "--ray-retries", "-1"], "--ray-retries"),
+        (["--backend", "ray", "--ray-cpus-per-task", "0"], "--ray-cpus-per-task"),
+        (["--backend", "ray", "--address", "auto", "--workers", "2"], "--workers"),
+    ],
+)
+def test_bad_ray_flags_are_refused_by_name(tmp_path, capsys, flags, key):
     from ossid.cli import main
 
-    rc = main(
-        ["generate", "scenes/ycbv_novel.yaml", "--out", str(tmp_path / "d"), "--address", "auto"]
-    )
+    rc = main(["generate", "scenes/ycbv_novel.yaml", "--out", str(tmp_path / "d"), *flags])
     assert rc == 2
-    assert "--address" in capsys.readouterr().err
+    assert f"'{key}'" in capsys.readouterr().err
     assert not (tmp_path / "d").exists()

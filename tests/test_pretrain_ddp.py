@@ -92,9 +92,9 @@ def test_two_gloo_processes_average_the_gradients_of_one_global_batch(micro, tmp
         assert_close(two["grads"][k].numpy(), g.numpy(), atol=1e-5 * scale, what=f"grad {k}")
 
 
-def _pretrain_worker(ctx: DistContext, root: str, out: str, stop_after_epoch) -> None:
-    data = PretrainData(root, "train_pbr", CFG)
-    pretrain(data, out, CFG, stop_after_epoch=stop_after_epoch, ctx=ctx)
+def _pretrain_worker(ctx: DistContext, root: str, out: str, stop_after_epoch, cfg=CFG) -> None:
+    data = PretrainData(root, "train_pbr", cfg)
+    pretrain(data, out, cfg, stop_after_epoch=stop_after_epoch, ctx=ctx)
 
 
 def test_two_process_pretraining_gives_the_weights_of_one_and_resumes(micro, tmp_path):
@@ -108,15 +108,17 @@ def test_two_process_pretraining_gives_the_weights_of_one_and_resumes(micro, tmp
         history_one = pretrain(data, one, CFG)
     finally:
         torch.set_num_threads(threads)
-    # 2 processes for the first epoch ("killed" after it), resumed by 1 process
+    # 2 processes for the first epoch ("killed" after it), resumed by 2 processes: rank 0
+    # reads the checkpoint and sends it to rank 1
     two = tmp_path / "two" / "w.pt"
     launch(2, _pretrain_worker, str(root), str(two), 0)
     assert checkpoint_path(two).exists() and not two.exists()
     assert sorted(p.name for p in two.parent.iterdir()) == ["w.pt.ckpt", "w.pt.losses.jsonl"], (
         "only rank 0 writes, and only its files"
     )
-    history_two = pretrain(data, two, CFG)
-    assert [h["processes"] for h in history_two] == [2, 1]
+    launch(2, _pretrain_worker, str(root), str(two), None)
+    history_two = torch.load(two, weights_only=False)["history"]
+    assert [h["processes"] for h in history_two] == [2, 2]
     assert_close(
         [h["total"] for h in history_two],
         [h["total"] for h in history_one],
@@ -202,3 +204,31 @@ def test_cli_nproc_and_torchrun_train_the_same_weights(micro, tmp_path):
     assert [h["processes"] for h in a["history"]] == [h["processes"] for h in b["history"]] == [2]
     for k in a["model"]:
         assert torch.equal(a["model"][k], b["model"][k]), k
+
+
+def test_a_checkpoint_of_other_settings_stops_every_process(micro, tmp_path):
+    root, data = micro
+    out = tmp_path / "w.pt"
+    pretrain(data, out, CFG, stop_after_epoch=0)
+    other = replace(CFG, lr=CFG.lr / 2)
+    # rank 0 finds the mismatch and sends it: both processes raise, none waits forever
+    with pytest.raises(Exception, match="other settings"):
+        launch(2, _pretrain_worker, str(root), str(out), None, other)
+
+
+def test_a_batch_or_dataset_too_small_for_the_processes_is_refused(micro, tmp_path, capsys):
+    from ossid.cli import main
+    from ossid.pretrain import check_world
+
+    with pytest.raises(ValueError, match="smaller than the 4 processes"):
+        check_world(2, 100, 4)
+    with pytest.raises(ValueError, match="3 samples"):
+        check_world(8, 3, 4)
+    check_world(8, 4, 4)
+    root, _ = micro
+    rc = main(
+        ["pretrain-detector", "--data", str(root), "--out", str(tmp_path / "w.pt")]
+        + ["--nproc", "2", "--batch", "1"]
+    )
+    assert rc == 2 and "'--batch'" in capsys.readouterr().err
+    assert not list(tmp_path.iterdir())
