@@ -83,7 +83,8 @@ def steps_per_epoch(n: int, batch: int, world: int) -> int:
     return steps - 1 if steps and tail < world else steps
 
 
-def _free_port() -> int:
+def free_port() -> int:
+    """A TCP port free on loopback now (for a rendezvous)."""
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
         return s.getsockname()[1]
@@ -139,7 +140,7 @@ def launch(nproc: int, fn: Callable, *args, device: str = "cpu") -> None:
     threads = max(1, (os.cpu_count() or 1) // nproc)
     mp.spawn(
         _spawned,
-        args=(nproc, _free_port(), device, threads, fn, args),
+        args=(nproc, free_port(), device, threads, fn, args),
         nprocs=nproc,
         join=True,
     )

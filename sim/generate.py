@@ -286,6 +286,17 @@ def _renderer_for(cfg: GenerateConfig):
     return _RENDERERS[key]
 
 
+def publish_scene(tmp: Path, final: Path) -> None:
+    """Renames a complete scene folder ``tmp`` to ``final``. If another process made the same
+    scene meanwhile (same config and seed, so the same bytes), its copy is kept."""
+    try:
+        os.replace(tmp, final)
+    except OSError:
+        if not final.is_dir():
+            raise
+        log.info("%s was completed by another process", final)
+
+
 def generate_scene(cfg: GenerateConfig, root: Path, scene_id: int) -> SceneStats:
     """Makes and writes one complete scene (skipped if already complete)."""
     final = scene_dir(root, cfg, scene_id)
@@ -306,13 +317,7 @@ def generate_scene(cfg: GenerateConfig, root: Path, scene_id: int) -> SceneStats
             writer.add_frame(frame)
             write_ms.append((time.perf_counter() - tw) * 1e3)
         writer.finish({"scene_sim.json": scene_record(scene)})
-        try:
-            os.replace(tmp, final)
-        except OSError:
-            if not final.is_dir():
-                raise
-            # another process made the same scene meanwhile: same config and seed, same bytes
-            log.info("scene %d was completed by another process", scene_id)
+        publish_scene(tmp, final)
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
     return SceneStats(

@@ -70,6 +70,10 @@ class RayOptions:
             raise ValueError(f"max_retries must be >= 0, got {self.max_retries}")
         if not self.cpus_per_task > 0:
             raise ValueError(f"cpus_per_task must be > 0, got {self.cpus_per_task}")
+        local_cpus = self.num_cpus or os.cpu_count() or 1
+        if self.address is None and self.cpus_per_task > local_cpus:
+            # refused here, before any output exists; a cluster's nodes are checked on joining
+            _refuse_cpus_per_task(self.cpus_per_task, local_cpus)
 
 
 def import_ray():
@@ -100,6 +104,8 @@ def pack_folder(folder: Path) -> dict[str, bytes]:
 
 def unpack_scene(files: dict[str, bytes], final: Path) -> None:
     """Writes a scene's files into ``.tmp_<name>_<pid>`` beside ``final``, then renames it."""
+    from sim.generate import publish_scene
+
     tmp = final.parent / f".tmp_{final.name}_{os.getpid()}"
     shutil.rmtree(tmp, ignore_errors=True)
     try:
@@ -107,12 +113,7 @@ def unpack_scene(files: dict[str, bytes], final: Path) -> None:
             path = tmp / rel
             path.parent.mkdir(parents=True, exist_ok=True)
             path.write_bytes(data)
-        try:
-            os.replace(tmp, final)
-        except OSError:
-            if not final.is_dir():
-                raise
-            log.info("%s was completed by another run meanwhile", final)
+        publish_scene(tmp, final)
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
 
@@ -177,19 +178,23 @@ def _describe(err: BaseException) -> str:
     return f"{type(err).__name__}: {text[-1] if text else ''}"[:300]
 
 
-def _check_feasible(ray, opts: RayOptions) -> None:
-    """A task asking for more CPUs than any node has would wait forever: refuse it."""
+def _refuse_cpus_per_task(cpus_per_task: float, largest: float):
     from sim.configlib import ConfigError
 
+    raise ConfigError(
+        "--ray-cpus-per-task",
+        cpus_per_task,
+        f"no Ray node has that many CPUs (the largest has {largest:g})",
+    )
+
+
+def _check_feasible(ray, opts: RayOptions) -> None:
+    """A task asking for more CPUs than any node has would wait forever: refuse it."""
     largest = max(
         (n["Resources"].get("CPU", 0.0) for n in ray.nodes() if n.get("Alive")), default=0.0
     )
     if opts.cpus_per_task > largest:
-        raise ConfigError(
-            "--ray-cpus-per-task",
-            opts.cpus_per_task,
-            f"no Ray node has that many CPUs (the largest has {largest:g})",
-        )
+        _refuse_cpus_per_task(opts.cpus_per_task, largest)
 
 
 class RaySession:

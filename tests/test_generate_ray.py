@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import contextlib
 import functools
-import json
 import os
 import shutil
 import sys
@@ -13,6 +12,7 @@ import tempfile
 from pathlib import Path
 
 import pytest
+import yaml
 
 from sim.generate import generate, generate_scene
 from sim.generate_ray import RayOptions, SceneTaskError, import_ray
@@ -160,14 +160,6 @@ def test_a_scene_failing_every_retry_is_reported_by_id_and_nothing_partial_stays
     assert tree_hashes(root) == tree_hashes(local_root)
 
 
-def _free_port() -> int:
-    import socket
-
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
 def test_cli_joins_an_existing_ray_head(local_dataset, tmp_path):
     """`ray start --head` as a cluster would run it, then `ossid generate --address` joins it,
     leaves it running, and writes the local backend's bytes."""
@@ -175,7 +167,9 @@ def test_cli_joins_an_existing_ray_head(local_dataset, tmp_path):
 
     cfg, local_root = local_dataset
     ray_cli = Path(sys.executable).with_name("ray")
-    port = _free_port()
+    from ossid.distributed import free_port
+
+    port = free_port()
     env = {**os.environ, "RAY_USAGE_STATS_ENABLED": "0"}
     # its own short temp dir (Ray's socket paths must stay short), by which its processes
     # are found and stopped afterwards: `ray stop` would stop every Ray of this user
@@ -191,11 +185,11 @@ def test_cli_joins_an_existing_ray_head(local_dataset, tmp_path):
         from ossid.cli import main
         from sim.configlib import to_dict
 
-        overrides = [f"{k}={v}" for k, v in _flat(to_dict(cfg)).items()]
+        config = tmp_path / "mini.yaml"
+        config.write_text(yaml.safe_dump(to_dict(cfg)))
         rc = main(
-            ["generate", "scenes/ycbv_novel.yaml", "--out", str(tmp_path / "d")]
+            ["generate", str(config), "--out", str(tmp_path / "d")]
             + ["--backend", "ray", "--address", f"127.0.0.1:{port}"]
-            + overrides
         )
         assert rc == 0
         status = subprocess.run(
@@ -230,16 +224,6 @@ def _stop_processes_using(path: str, timeout_s: float = 10.0) -> list[int]:
             p.kill()
     _, alive = psutil.wait_procs(alive, timeout=timeout_s)
     return [p.pid for p in alive]
-
-
-def _flat(d: dict, prefix: str = "") -> dict:
-    out = {}
-    for k, v in d.items():
-        if isinstance(v, dict):
-            out.update(_flat(v, f"{prefix}{k}."))
-        else:
-            out[f"{prefix}{k}"] = json.dumps(v)
-    return out
 
 
 def test_missing_ray_names_the_extra(monkeypatch):

@@ -20,14 +20,19 @@ CFG = PretrainConfig(
 )
 
 
-@pytest.fixture(scope="module")
-def data(tmp_path_factory):
-    tmp = tmp_path_factory.mktemp("pretrain")
+def micro_pretrain_dataset(tmp, frames: int):
+    """A one-scene ``train_pbr`` dataset of 2 objects x ``frames`` frames under ``tmp``."""
     cfg = mini_config(
-        tmp, scenes=1, frames=2, extra=["objects.count=[2, 2]", "output.split=train_pbr"]
+        tmp, scenes=1, frames=frames, extra=["objects.count=[2, 2]", "output.split=train_pbr"]
     )
     generate(cfg, tmp / "data")
-    return PretrainData(tmp / "data", "train_pbr", CFG)
+    return tmp / "data"
+
+
+@pytest.fixture(scope="module")
+def data(tmp_path_factory):
+    root = micro_pretrain_dataset(tmp_path_factory.mktemp("pretrain"), frames=2)
+    return PretrainData(root, "train_pbr", CFG)
 
 
 def test_samples_and_templates(data):

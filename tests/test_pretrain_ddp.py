@@ -18,24 +18,18 @@ from ossid.pretrain import (
     pretrain,
     shard_losses,
 )
-from sim.generate import generate
 from tests import test_pretrain
 from tests.helpers import assert_close
-from tests.test_generate import mini_config
 
 CFG = replace(test_pretrain.CFG, batch=4)  # a global batch of 4: 2 items per process
 
 
 @pytest.fixture(scope="module")
 def micro(tmp_path_factory):
-    tmp = tmp_path_factory.mktemp("ddp")
-    cfg = mini_config(
-        tmp, scenes=1, frames=4, extra=["objects.count=[2, 2]", "output.split=train_pbr"]
-    )
-    generate(cfg, tmp / "data")
-    data = PretrainData(tmp / "data", "train_pbr", CFG)  # renders and caches the templates
+    root = test_pretrain.micro_pretrain_dataset(tmp_path_factory.mktemp("ddp"), frames=4)
+    data = PretrainData(root, "train_pbr", CFG)  # renders and caches the templates
     assert len(data) >= 6, "enough samples for two global batches"
-    return tmp / "data", data
+    return root, data
 
 
 def test_shards_are_what_torch_distributed_sampler_deals():
