@@ -26,8 +26,9 @@ from pathlib import Path
 
 import torch
 
-from ossid.adapt import ExperimentConfig, run_variant
-from ossid.adapt_eval import timing
+from ossid.experiment.config import ExperimentConfig
+from ossid.experiment.metrics import timing
+from ossid.experiment.runner import run_variant
 from sim.configlib import load_config
 
 

@@ -27,9 +27,9 @@ from pathlib import Path
 
 import torch
 
-from ossid.detector_train import detection_loss
-from ossid.distributed import DistContext, launch, shard_of_global_batch
-from ossid.pretrain import PretrainConfig, initial_model
+from ossid.detection.distributed import DistContext, launch, shard_of_global_batch
+from ossid.detection.losses import detection_loss
+from ossid.detection.pretrain import PretrainConfig, initial_model
 
 
 def synthetic_batch(cfg: PretrainConfig, template_size: int, seed: int):

@@ -21,8 +21,9 @@ import time
 
 import torch
 
-from ossid.detector import TemplateDetector
-from ossid.detector_train import detect, load_detector
+from ossid.detection.inference import detect
+from ossid.detection.model import TemplateDetector
+from ossid.detection.weights import load_detector
 
 
 def main() -> None:

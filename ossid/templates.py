@@ -17,8 +17,11 @@ import logging
 from dataclasses import asdict, dataclass, replace
 
 import numpy as np
+import torch
 
-from sim.assets import ObjectAsset, cache_dir, save_npz_atomic
+from sim.assets import ObjectAsset, cache_dir, load_object, save_npz_atomic
+from sim.configlib import ConfigError
+from sim.render import OBJECTS_ONLY, Renderer
 from sim.transforms import invert_T, look_at, make_T
 from sim.types import Intrinsics, Light, SceneObject
 
@@ -41,12 +44,15 @@ class TemplateConfig:
     headlight: float = 1.6  # intensity of a point light at the camera
 
     def __post_init__(self) -> None:
-        if self.n_views < 1 or self.n_inplane < 1:
-            raise ValueError(
-                f"n_views and n_inplane must be >= 1, got {self.n_views}, {self.n_inplane}"
-            )
-        if self.distance_factor <= 0.6 or self.size < 16 or not 0 <= self.margin < 0.5:
-            raise ValueError(f"bad template settings: {self}")
+        for key in ("n_views", "n_inplane"):
+            if getattr(self, key) < 1:
+                raise ConfigError(key, getattr(self, key), "must be >= 1")
+        if self.distance_factor <= 0.6:
+            raise ConfigError("distance_factor", self.distance_factor, "must be > 0.6")
+        if self.size < 16:
+            raise ConfigError("size", self.size, "must be >= 16")
+        if not 0 <= self.margin < 0.5:
+            raise ConfigError("margin", self.margin, "must be in [0, 0.5)")
 
 
 @dataclass
@@ -156,7 +162,6 @@ def render_templates(
     asset: ObjectAsset, cfg: TemplateConfig = TemplateConfig(), renderer=None
 ) -> TemplateSet:
     """Renders the templates of ``asset`` (its own appearance, no jitter)."""
-    from sim.render import OBJECTS_ONLY, Renderer
 
     S = cfg.size
     own = renderer is None
@@ -247,3 +252,30 @@ def load_templates(
             inplane_deg=ts.inplane_deg,
         )
     return ts
+
+
+class TemplateBank:
+    """Training templates per object (42 views, no in-plane rotation, like pretraining) and
+    the nearest-viewpoint choice for a rotation."""
+
+    def __init__(self, names: dict[int, str], cfg: TemplateConfig | None = None):
+        self.names = names
+        self.cfg = cfg or TemplateConfig(n_inplane=1)
+        self._sets: dict[int, TemplateSet] = {}
+        self._tensors: dict[int, torch.Tensor] = {}
+
+    def set(self, obj_id: int) -> TemplateSet:
+        if obj_id not in self._sets:
+            self._sets[obj_id] = load_templates(load_object(self.names[obj_id]), self.cfg)
+            self._tensors[obj_id] = self._sets[obj_id].as_tensor()
+        return self._sets[obj_id]
+
+    def nearest(self, obj_id: int, R: np.ndarray, t: np.ndarray) -> int:
+        """Template whose view direction is nearest the camera direction of pose (R, t)."""
+        view = -np.asarray(R).T @ np.asarray(t, float)
+        view = view / max(np.linalg.norm(view), 1e-12)
+        return int(np.argmax(self.set(obj_id).view_dirs @ view))
+
+    def tensor(self, obj_id: int, index: int) -> torch.Tensor:
+        self.set(obj_id)
+        return self._tensors[obj_id][index]

@@ -29,6 +29,7 @@ from pathlib import Path
 import numpy as np
 import trimesh
 
+from sim.atomic import atomic_path
 from sim.textures import object_texture, stable_seed
 
 log = logging.getLogger(__name__)
@@ -326,16 +327,8 @@ def cache_dir() -> Path:
 
 def save_npz_atomic(path: Path, compressed: bool = False, **arrays) -> None:
     """Writes an .npz via a temporary file and a rename (no half-written cache entries)."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".npz.tmp")
-    os.close(fd)
-    try:
-        with open(tmp, "wb") as fh:
-            (np.savez_compressed if compressed else np.savez)(fh, **arrays)
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
+    with atomic_path(path) as tmp, open(tmp, "wb") as fh:
+        (np.savez_compressed if compressed else np.savez)(fh, **arrays)
 
 
 def process_object(

@@ -30,7 +30,7 @@ def _check_range(key: str, rng: tuple, lo: float | None = None, hi: float | None
 
 @dataclass(frozen=True)
 class ObjectsConfig:
-    """Target objects: ``split`` is a named split of scenes/splits.yaml, ``bop:<models dir>``
+    """Target objects: ``split`` is a named split of sim/data/splits.yaml, ``bop:<models dir>``
     or ``meshes:<folder>``; ``count`` objects per scene, drawn without replacement."""
 
     split: str = "ycbv"

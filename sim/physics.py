@@ -8,14 +8,13 @@ from __future__ import annotations
 
 import hashlib
 import logging
-import os
-import tempfile
 from dataclasses import dataclass, replace
 
 import numpy as np
 import trimesh
 
 from sim.assets import ObjectAsset, cache_dir
+from sim.atomic import atomic_write_text
 from sim.config import PhysicsConfig
 from sim.transforms import T_from_pybullet, T_to_pybullet, make_T, random_rotation
 from sim.types import SceneObject
@@ -42,10 +41,7 @@ def _collision_file(asset: ObjectAsset) -> str:
             lines += [f"v {x:.9f} {y:.9f} {z:.9f}" for x, y, z in hull.vertices]
             lines += [f"f {a + offset} {b + offset} {c + offset}" for a, b, c in hull.faces]
             offset += len(hull.vertices)
-        fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".obj.tmp")
-        with os.fdopen(fd, "w") as fh:
-            fh.write("\n".join(lines) + "\n")
-        os.replace(tmp, path)
+        atomic_write_text(path, "\n".join(lines) + "\n")
     return str(path)
 
 

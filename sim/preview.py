@@ -10,7 +10,8 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from sim.bop_reader import open_bop
+from sim.atomic import atomic_path
+from sim.bop.reader import open_bop
 
 
 def _colorize_depth(depth_mm: np.ndarray) -> np.ndarray:
@@ -98,9 +99,7 @@ def write_contact_sheet(
 ) -> Path:
     sheet = contact_sheet(root, split, max_frames)
     out_png = Path(out_png)
-    out_png.parent.mkdir(parents=True, exist_ok=True)
-    tmp = out_png.with_name(out_png.name + ".tmp.png")
-    if not cv2.imwrite(str(tmp), sheet[..., ::-1]):
-        raise OSError(f"cannot write {tmp}")
-    tmp.replace(out_png)
+    with atomic_path(out_png) as tmp:
+        if not cv2.imwrite(str(tmp), sheet[..., ::-1]):
+            raise OSError(f"cannot write {tmp}")
     return out_png

@@ -12,6 +12,7 @@ from __future__ import annotations
 import hashlib
 import logging
 import os
+import sys
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -67,7 +68,6 @@ class RenderOutput:
 def _import_pyrender(backend: str):
     """Imports pyrender for ``backend``; the platform must be chosen before OpenGL loads."""
     current = os.environ.get("PYOPENGL_PLATFORM")
-    import sys
 
     if "OpenGL" in sys.modules and current not in (None, backend):
         raise RuntimeError(

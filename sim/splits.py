@@ -1,8 +1,8 @@
-"""Named object splits (``scenes/splits.yaml``) and user object folders.
+"""Named object splits (``sim/data/splits.yaml``) and user object folders.
 
 A split spec is one of:
 
-* a name in ``scenes/splits.yaml`` (``ycbv``: the 21 YCB-Video objects, our novel objects;
+* a name in ``sim/data/splits.yaml`` (``ycbv``: the 21 YCB-Video objects, our novel objects;
   ``pretrain``: everything else, disjoint from ``ycbv``);
 * ``bop:<models dir>``: every ``obj_XXXXXX.ply`` of a BOP ``models/`` folder (mm);
 * ``meshes:<folder>``: every mesh file (.obj .ply .stl .off .glb) in a folder (metres).
@@ -18,7 +18,7 @@ import yaml
 
 from sim.assets import AssetError
 
-SPLITS_FILE = Path(__file__).resolve().parents[1] / "scenes" / "splits.yaml"
+SPLITS_FILE = Path(__file__).resolve().parent / "data" / "splits.yaml"  # package data
 MESH_SUFFIXES = {".obj", ".ply", ".stl", ".off", ".glb", ".gltf"}
 
 

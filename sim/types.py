@@ -105,7 +105,8 @@ class Scene:
 
 @dataclass
 class InstanceGT:
-    """Ground truth of one object instance in one frame.
+    """Ground truth of one object instance in one frame, as the simulator made it (what the
+    BOP writer writes; a dataset read back gives :class:`sim.bop.reader.AnnotatedInstance`).
 
     ``T_cam_obj``: (4, 4) metres, OpenCV camera. ``mask``: (H, W) bool, the object's full
     silhouette ignoring occluders, inside the image. ``mask_visib``: (H, W) bool, its visible

@@ -10,10 +10,10 @@ import trimesh
 from scipy.spatial.distance import pdist
 
 import sim.assets as assets
-from sim.assets import AssetError, geometry_hash, object_texture, process_object, raw_mesh
-from sim.bop_writer import ModelRecord, write_models
+from sim.assets import AssetError, geometry_hash, process_object, raw_mesh
+from sim.bop.writer import ModelRecord, write_models
 from sim.splits import resolve_split
-from sim.textures import TABLE_PATTERNS, shift_hsv, table_texture
+from sim.textures import TABLE_PATTERNS, object_texture, shift_hsv, table_texture
 from tests.helpers import assert_close
 
 # The 21 YCB-Video objects (shared/reference/reference-systems.md, "Simulation anchors").

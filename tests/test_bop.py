@@ -9,8 +9,8 @@ import cv2
 import numpy as np
 import pytest
 
-from sim.bop_reader import BopFormatError, BopObservations, open_bop
-from sim.bop_writer import (
+from sim.bop.reader import BopFormatError, BopObservations, open_bop
+from sim.bop.writer import (
     ModelRecord,
     SceneWriter,
     write_camera_json,

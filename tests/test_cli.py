@@ -225,7 +225,7 @@ def test_preview_writes_a_contact_sheet_png(dataset, capsys, tmp_path):
     # 2 frames of 128x96, each row RGB | depth | masks (384 x 96) scaled to 960 wide
     assert h == round(2 * 96 * 960 / (3 * 128))
     assert img.std() > 5, "the sheet is not blank"
-    assert not list(png.parent.glob("*.tmp.png"))
+    assert not list(png.parent.glob(".*.tmp*"))
 
 
 def test_preview_of_a_missing_folder_exits_2(capsys, tmp_path):

@@ -12,16 +12,8 @@ import numpy as np
 import pytest
 import trimesh
 
-from ossid.eval_pose import (
-    PoseEstimate,
-    ResultsFormatError,
-    evaluate_poses,
-    match_poses,
-    read_results_csv,
-    write_results_csv,
-)
-from ossid.pose_errors import (
-    PyrenderDepthRenderer,
+from ossid.evaluation.pose import evaluate_poses, match_poses
+from ossid.evaluation.pose_errors import (
     mspd,
     mssd,
     rotation_about_axis,
@@ -29,6 +21,13 @@ from ossid.pose_errors import (
     vsd,
     vsd_from_depths,
 )
+from ossid.evaluation.results_csv import (
+    ResultRow,
+    ResultsFormatError,
+    read_results_csv,
+    write_results_csv,
+)
+from sim.render_depth import PyrenderDepthRenderer
 from sim.transforms import make_T, random_rotation
 from tests.helpers import assert_close
 
@@ -231,7 +230,7 @@ PLATE_HALF = 21.0
 def toy_dataset(tmp_path_factory):
     """One 64 x 48 image with two GT instances of a 40 mm cube (diameter 40 sqrt 3 mm);
     the test depth shows their fake plates (9 x 9 px each)."""
-    from sim.bop_writer import (
+    from sim.bop.writer import (
         ModelRecord,
         SceneWriter,
         write_camera_json,
@@ -261,7 +260,7 @@ def toy_dataset(tmp_path_factory):
 
 
 def est(t, score, time_s=0.25):
-    return PoseEstimate(0, 0, 1, score, np.eye(3), np.asarray(t, float), time_s)
+    return ResultRow(0, 0, 1, score, np.eye(3), np.asarray(t, float), time_s)
 
 
 def test_evaluate_toy_case_with_hand_computed_average_recalls(toy_dataset, tmp_path):
@@ -304,7 +303,7 @@ def test_evaluate_gt_as_results_is_100_and_no_results_is_0(toy_dataset, tmp_path
 def test_results_csv_round_trip(tmp_path):
     rng = np.random.default_rng(4)
     rows = [
-        PoseEstimate(s, i, o, float(rng.random()), random_rotation(rng), rng.normal(size=3) * 300, 0.1)
+        ResultRow(s, i, o, float(rng.random()), random_rotation(rng), rng.normal(size=3) * 300, 0.1)
         for s, i, o in [(0, 0, 1), (0, 0, 5), (2, 17, 3)]
     ]  # fmt: skip
     path = tmp_path / "sub" / "res_lmo-test.csv"

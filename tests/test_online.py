@@ -9,12 +9,12 @@ import numpy as np
 import pytest
 import torch
 
-from ossid.detector_train import Detections
-from ossid.finetune import Label
-from ossid.masks import rle
-from ossid.online import AdaptConfig, run_online, run_transductive
-from ossid.pose_estimate import EstimateResult
-from sim.bop_reader import Target
+from ossid.common.masks import rle
+from ossid.detection.inference import Detections
+from ossid.online.labels import Label
+from ossid.online.loop import AdaptConfig, run_online, run_transductive
+from ossid.pose.estimator import EstimateResult
+from sim.bop.reader import Target
 from sim.transforms import make_T
 
 H, W = 24, 32
@@ -243,7 +243,7 @@ def test_a_killed_run_resumes_to_the_same_result(tmp_path):
         )
     assert ck.exists()
     # a fresh process: new components, the scripted pose continues from the checkpointed target
-    from ossid.online import _load_state
+    from ossid.online.loop import _load_state
 
     resumed_at = _load_state(ck, None).next_target
     pose2 = ScriptedPose([20.0, 5.0, 30.0])
@@ -309,9 +309,9 @@ class FakeObjects:
 
 
 def test_pose_cache_computes_identical_searches_once_and_keeps_their_time(tmp_path):
-    from ossid.adapt import LoopPose
-    from ossid.pose_cache import PoseCache
-    from ossid.pose_hypotheses import Region
+    from ossid.online.adapters import LoopPose
+    from ossid.pose.cache import PoseCache
+    from ossid.pose.region import Region
 
     est = CountingEstimator()
     o = FakeStream(1).observation(0, 0)

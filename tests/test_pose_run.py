@@ -6,9 +6,10 @@ import numpy as np
 import pytest
 
 from ossid.cli import main
-from ossid.pose_calibrate import choose_threshold
-from ossid.pose_estimate import load_scorer
-from ossid.pose_run import distinct_top, enlarge, ossid_crop
+from ossid.pose.calibrate import choose_threshold
+from ossid.pose.estimate_poses import distinct_top
+from ossid.pose.estimator import load_scorer
+from ossid.pose.region import enlarge, ossid_crop
 from sim.transforms import make_T
 
 

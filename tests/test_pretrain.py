@@ -5,9 +5,9 @@ from __future__ import annotations
 import pytest
 import torch
 
-from ossid.pretrain import PretrainConfig, PretrainData, checkpoint_path, pretrain
+from ossid.detection.pretrain import PretrainConfig, PretrainData, checkpoint_path, pretrain
 from ossid.templates import TemplateConfig
-from sim.generate import generate
+from sim.generate.driver import generate
 from tests.test_generate import mini_config
 
 CFG = PretrainConfig(
@@ -72,7 +72,7 @@ def test_checkpoint_of_other_settings_is_refused(data, tmp_path):
 def test_bad_settings_and_missing_data(tmp_path):
     with pytest.raises(ValueError):
         PretrainConfig(width=100)
-    from sim.bop_reader import BopFormatError
+    from sim.bop.reader import BopFormatError
 
     with pytest.raises(BopFormatError):
         PretrainData(tmp_path / "nothing", "train_pbr", CFG)
@@ -81,8 +81,8 @@ def test_bad_settings_and_missing_data(tmp_path):
 def test_eval_detector_scores_weights_and_rejects_bad_ones(data, tmp_path):
     from dataclasses import asdict
 
-    from ossid.detector import DetectorConfig, TemplateDetector
-    from ossid.eval_detection import evaluate_detector
+    from ossid.detection.evaluate import evaluate_detector
+    from ossid.detection.model import DetectorConfig, TemplateDetector
 
     weights = tmp_path / "w.pt"
     pretrain(data, weights, CFG)
@@ -110,13 +110,14 @@ def test_eval_detector_scores_weights_and_rejects_bad_ones(data, tmp_path):
 
 
 def test_crop_keeps_the_target_centre_and_scales_within_the_range():
-    from ossid.pretrain import PretrainConfig, _random_crop_resize
+    from ossid.detection.augment import random_crop_resize
+    from ossid.detection.pretrain import PretrainConfig
 
     cfg = PretrainConfig(width=64, height=48, crop_scale=(0.5, 1.0))
     img = torch.rand(3, 96, 128)
     m = torch.zeros(1, 96, 128)
     m[0, 80:90, 110:124] = 1  # a target near the bottom-right corner
     for seed in range(20):
-        out, mo = _random_crop_resize(img, m, cfg, torch.Generator().manual_seed(seed))
+        out, mo = random_crop_resize(img, m, cfg, torch.Generator().manual_seed(seed))
         assert out.shape == (3, 48, 64) and mo.shape == (1, 48, 64)
         assert mo.sum() > 0  # the target's centre is always inside the window

@@ -9,8 +9,8 @@ from dataclasses import replace
 import pytest
 import torch
 
-from ossid.distributed import DistContext, launch, shard_of_global_batch, steps_per_epoch
-from ossid.pretrain import (
+from ossid.detection.distributed import DistContext, launch, shard_of_global_batch, steps_per_epoch
+from ossid.detection.pretrain import (
     PretrainData,
     checkpoint_path,
     epoch_order,
@@ -132,7 +132,7 @@ def test_two_process_pretraining_gives_the_weights_of_one_and_resumes(micro, tmp
 
 
 def test_loss_shares_with_global_counts_add_up_to_the_batch_loss():
-    from ossid.detector_train import detection_loss
+    from ossid.detection.losses import detection_loss
 
     g = torch.Generator().manual_seed(0)
     B, h, w = 4, 6, 8
@@ -212,7 +212,7 @@ def test_a_checkpoint_of_other_settings_stops_every_process(micro, tmp_path):
 
 def test_a_batch_or_dataset_too_small_for_the_processes_is_refused(micro, tmp_path, capsys):
     from ossid.cli import main
-    from ossid.pretrain import check_world
+    from ossid.detection.pretrain import check_world
 
     with pytest.raises(ValueError, match="smaller than the 4 processes"):
         check_world(2, 100, 4)

@@ -1,0 +1,58 @@
+"""``ossid adapt`` (the experiment harness) and ``ossid compare``."""
+
+from __future__ import annotations
+
+import json
+import sys
+from dataclasses import replace
+from pathlib import Path
+
+
+def cmd_adapt(args) -> int:
+    from ossid.cli.common import progress_bar
+    from ossid.experiment.config import ExperimentConfig
+    from ossid.experiment.runner import run_experiment
+    from sim.configlib import load_config
+
+    exp = load_config(ExperimentConfig, args.config, args.overrides)
+    if args.data:
+        exp = replace(exp, data=args.data)
+    out = Path(args.out)
+    metrics = run_experiment(exp, out, lambda v: progress_bar(f"adapt {v}"), echo=print)
+    print((out / "table.md").read_text(), end="")
+    print()
+    print(f"wrote {out} ({metrics['_total_wall_s']:.0f} s)")
+    return 0
+
+
+def cmd_compare(args) -> int:
+    rows = []
+    for run in args.runs:
+        f = Path(run) / "metrics.json"
+        if not f.exists():
+            print(f"error: {f}: no metrics (run `ossid adapt` first)", file=sys.stderr)
+            return 2
+        for v, m in json.loads(f.read_text()).items():
+            if not v.startswith("_"):
+                rows.append((run, v, m))
+    print(
+        f"{'run':30s} {'variant':18s} {'mAP':>6s} {'mIoU':>6s} {'AR':>6s} {'ms/frame':>9s} {'labels':>7s}"
+    )
+    for run, v, m in rows:
+        print(
+            f"{run[-30:]:30s} {v:18s} {m['det_map50']:6.1f} {m['seg_miou']:6.1f} "
+            f"{m['pose_ar']:6.1f} {m['ms_per_frame']:9.0f} {m['labels']:7d}"
+        )
+    return 0
+
+
+def add_adapt_commands(sub) -> None:
+    a = sub.add_parser("adapt", help="run OSSID and its variants on a stream (experiment)")
+    a.add_argument("config", help="experiment YAML (e.g. scenes/adapt_bench.yaml)")
+    a.add_argument("--out", required=True, help="run folder (resumed when re-run)")
+    a.add_argument("--data", help="dataset folder (overrides the config's)")
+    a.add_argument("overrides", nargs="*", metavar="key=value", help="config overrides")
+    a.set_defaults(func=cmd_adapt)
+    c = sub.add_parser("compare", help="print runs of `ossid adapt` side by side")
+    c.add_argument("runs", nargs="+")
+    c.set_defaults(func=cmd_compare)

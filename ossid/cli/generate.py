@@ -1,0 +1,229 @@
+"""``ossid generate``, ``ossid preview`` and ``ossid demo``."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+from ossid.cli.common import config_error
+
+REPO = Path(__file__).resolve().parents[2]
+
+
+DEFAULT_DEMO_CONFIG = REPO / "scenes" / "ycbv_novel.yaml"
+
+
+def _load_generate_config(config: str, overrides: list[str], args) -> object:
+    from sim.config import GenerateConfig
+    from sim.configlib import load_config
+
+    extra = list(overrides)
+    for flag in ("scenes", "frames", "seed"):
+        value = getattr(args, flag, None)
+        if value is not None:
+            extra.append(f"{flag}={value}")
+    return load_config(GenerateConfig, config, extra)
+
+
+def _run_generate(cfg, out: Path, workers: int, ray_options=None) -> None:
+    from tqdm import tqdm
+
+    from sim.assets import load_object
+    from sim.generate.driver import generate
+    from sim.generate.identity import prepare_root
+    from sim.generate.sampling import object_table
+
+    t0 = time.perf_counter()
+    targets, distractors = object_table(cfg)
+    # Process every object up front (meshes, collision shapes: cached, slow only the first time).
+    for name in tqdm(targets + distractors, desc="objects", unit="obj", leave=False):
+        load_object(name, cfg.objects.face_budget, cfg.physics.density_kg_m3)
+    prepare_root(cfg, out)
+    backend = "" if ray_options is None else " on Ray"
+    with tqdm(total=cfg.scenes, desc=f"generate {cfg.name}{backend}", unit="scene") as bar:
+
+        def done(stats) -> None:
+            bar.set_postfix_str(
+                "skipped (complete)"
+                if stats.skipped
+                else f"scene {stats.scene_id}: {stats.frames} frames, {stats.removed} removed"
+            )
+            bar.update(1)
+
+        stats = generate(cfg, out, workers=workers, on_scene_done=done, ray_options=ray_options)
+    made = [s for s in stats if not s.skipped]
+    frames = sum(s.frames for s in made)
+    wall = time.perf_counter() - t0
+    print(
+        f"{out}: {len(stats)} scenes ({len(stats) - len(made)} already complete), "
+        f"{frames} new frames in {wall:.1f} s"
+    )
+
+
+def _check_objects(cfg, source: str) -> None:
+    """Resolves the object splits before any output exists, naming the config file on error."""
+    from sim.configlib import ConfigError
+    from sim.generate.sampling import object_table
+
+    try:
+        object_table(cfg)
+    except ConfigError as err:
+        raise err.located(source=source) from None
+
+
+def _ray_options(args):
+    """RayOptions from the generate flags (None for the local backend)."""
+    ray_flags = {
+        "--address": args.address,
+        "--shared-fs": args.shared_fs or None,
+        "--ray-cpus-per-task": args.ray_cpus_per_task,
+        "--ray-retries": args.ray_retries,
+    }
+    if args.backend == "local":
+        for flag, value in ray_flags.items():
+            if value is not None:
+                raise config_error(flag, value, "needs --backend ray")
+        return None
+    from sim.generate.ray import RayOptions
+
+    if args.address and args.workers_explicit is not None:
+        raise config_error(
+            "--workers",
+            args.workers_explicit,
+            "sizes a local Ray instance; with --address "
+            "the cluster's CPUs decide (see --ray-cpus-per-task)",
+        )
+    if args.ray_retries is not None and args.ray_retries < 0:
+        raise config_error("--ray-retries", args.ray_retries, "must be >= 0")
+    if args.ray_cpus_per_task is not None and not args.ray_cpus_per_task > 0:
+        raise config_error("--ray-cpus-per-task", args.ray_cpus_per_task, "must be > 0")
+    return RayOptions(
+        address=args.address,
+        num_cpus=args.workers_explicit,
+        shared_fs=args.shared_fs,
+        max_retries=2 if args.ray_retries is None else args.ray_retries,
+        cpus_per_task=1.0 if args.ray_cpus_per_task is None else args.ray_cpus_per_task,
+    )
+
+
+def cmd_generate(args) -> int:
+    if args.workers_explicit is not None and args.workers_explicit < 1:
+        raise config_error("--workers", args.workers_explicit, "must be >= 1")
+    from sim.generate.ray import SceneTaskError, import_ray
+
+    ray_options = _ray_options(args)
+    if ray_options is not None:
+        try:
+            import_ray()  # before any output exists
+        except ImportError as err:
+            print(f"error: {err}", file=sys.stderr)
+            return 2
+    cfg = _load_generate_config(args.config, args.overrides, args)
+    _check_objects(cfg, args.config)
+    try:
+        _run_generate(cfg, Path(args.out), args.workers_explicit or 1, ray_options)
+    except SceneTaskError as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 1
+    return 0
+
+
+def cmd_preview(args) -> int:
+    from sim.preview import write_contact_sheet
+
+    out = Path(args.out) if args.out else Path(args.data) / f"contact_sheet_{args.split}.png"
+    write_contact_sheet(args.data, out, split=args.split, max_frames=args.frames)
+    print(f"wrote {out}")
+    return 0
+
+
+def cmd_demo(args) -> int:
+    """The main job: a small cached stream of the novel objects, then OSSID and its baselines
+    on it with the shipped weights (``scenes/adapt_demo.yaml``): table and figures."""
+    out = Path(args.out)
+    data = out / "data"
+    overrides = [f"scenes={args.scenes}", f"frames={args.frames}"]
+    cfg = _load_generate_config(str(DEFAULT_DEMO_CONFIG), overrides, argparse.Namespace())
+    print(
+        f"demo: {cfg.scenes} stream(s) x {cfg.frames} frames of the 21 novel YCB-Video objects "
+        f"({DEFAULT_DEMO_CONFIG.relative_to(REPO)}) -> {data}"
+    )
+    _run_generate(cfg, data, workers=args.workers)
+    from sim.preview import write_contact_sheet
+
+    sheet = write_contact_sheet(data, out / "contact_sheet.png", split=cfg.output.split)
+    print(f"demo: contact sheet -> {sheet}")
+    missing = [
+        w
+        for w in (REPO / "weights/detector_pretrain.pt", REPO / "weights/scorer_pretrain.pt")
+        if not w.exists()
+    ]
+    if missing:
+        print(f"demo: no adaptation run: missing shipped weights {', '.join(map(str, missing))}")
+        return 0
+    from ossid.cli.adapt import cmd_adapt
+
+    print("demo: OSSID and its baselines on the stream (scenes/adapt_demo.yaml)")
+    ns = argparse.Namespace(
+        config=str(REPO / "scenes" / "adapt_demo.yaml"),
+        out=str(out / "adapt"),
+        data=str(data),
+        overrides=[
+            f"detector={REPO / 'weights/detector_pretrain.pt'}",
+            f"scorer={REPO / 'weights/scorer_pretrain.pt'}",
+        ],
+    )
+    return cmd_adapt(ns)
+
+
+def add_generate_commands(sub) -> None:
+    g = sub.add_parser("generate", help="generate a BOP dataset of simulated RGB-D streams")
+    g.add_argument("config", help="scene config YAML (e.g. scenes/ycbv_novel.yaml)")
+    g.add_argument("--out", required=True, help="dataset folder (resumed if it holds this dataset)")
+    g.add_argument("--scenes", type=int, help="number of scenes (streams)")
+    g.add_argument("--frames", type=int, help="frames per scene")
+    g.add_argument("--seed", type=int, help="dataset seed")
+    g.add_argument(
+        "--workers",
+        type=int,
+        dest="workers_explicit",
+        help="parallel processes, or the CPUs of the local Ray instance (default 1 / all)",
+    )
+    g.add_argument(
+        "--backend",
+        choices=["local", "ray"],
+        default="local",
+        help="local processes, or one Ray task per scene (same bytes)",
+    )
+    g.add_argument(
+        "--address",
+        help="Ray cluster to join (auto, HOST:PORT, ray://HOST:10001); default: start a local one",
+    )
+    g.add_argument(
+        "--shared-fs",
+        action="store_true",
+        help="Ray tasks write into --out themselves (same path on every node); "
+        "default: they send the scene files to this command, which writes them",
+    )
+    g.add_argument("--ray-cpus-per-task", type=float, help="CPUs each scene task reserves (1)")
+    g.add_argument("--ray-retries", type=int, help="retries of a failed scene task (2)")
+    g.add_argument("overrides", nargs="*", metavar="key=value", help="config overrides")
+    g.set_defaults(func=cmd_generate)
+
+    v = sub.add_parser("preview", help="write a contact sheet PNG of a BOP dataset")
+    v.add_argument("data", help="BOP dataset folder")
+    v.add_argument("--split", default="test")
+    v.add_argument("--out", help="PNG path (default: DATA/contact_sheet_SPLIT.png)")
+    v.add_argument("--frames", type=int, default=6, help="frames on the sheet")
+    v.set_defaults(func=cmd_preview)
+
+
+def add_demo_command(sub) -> None:
+    d = sub.add_parser("demo", help="the main job on the built-in default")
+    d.add_argument("--out", default="runs/demo", help="output folder (its data is cached)")
+    d.add_argument("--scenes", type=int, default=1)
+    d.add_argument("--frames", type=int, default=16)
+    d.add_argument("--workers", type=int, default=1)
+    d.set_defaults(func=cmd_demo)

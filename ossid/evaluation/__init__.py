@@ -1,0 +1,78 @@
+"""Metrics against ground truth: detection mAP and mask IoU, BOP pose errors and AR, the BOP
+results CSV format. Needs only :mod:`ossid.common` and :mod:`sim` (no torch)."""
+
+from ossid.evaluation.detection import (
+    TargetResult,
+    average_precision,
+    box_iou,
+    coco_ap50,
+    gt_boxes_masks,
+    mask_iou,
+    mean_ap,
+    mean_mask_iou,
+    to_coco,
+    voc_ap,
+)
+from ossid.evaluation.pose import (
+    MSPD_THRESHOLDS,
+    MSSD_THRESHOLDS,
+    VSD_DELTA_MM,
+    VSD_TAUS,
+    VSD_THRESHOLDS,
+    evaluate_poses,
+    match_poses,
+)
+from ossid.evaluation.pose_errors import (
+    DepthRenderer,
+    Symmetries,
+    depth_to_distance,
+    identity_symmetries,
+    mspd,
+    mssd,
+    rotation_about_axis,
+    symmetry_transforms,
+    vsd,
+    vsd_from_depths,
+)
+from ossid.evaluation.results_csv import (
+    RESULTS_HEADER,
+    ResultRow,
+    ResultsFormatError,
+    read_results_csv,
+    write_results_csv,
+)
+
+__all__ = [
+    "DepthRenderer",
+    "MSPD_THRESHOLDS",
+    "MSSD_THRESHOLDS",
+    "RESULTS_HEADER",
+    "ResultRow",
+    "ResultsFormatError",
+    "Symmetries",
+    "TargetResult",
+    "VSD_DELTA_MM",
+    "VSD_TAUS",
+    "VSD_THRESHOLDS",
+    "average_precision",
+    "box_iou",
+    "coco_ap50",
+    "depth_to_distance",
+    "evaluate_poses",
+    "gt_boxes_masks",
+    "identity_symmetries",
+    "mask_iou",
+    "match_poses",
+    "mean_ap",
+    "mean_mask_iou",
+    "mspd",
+    "mssd",
+    "read_results_csv",
+    "rotation_about_axis",
+    "symmetry_transforms",
+    "to_coco",
+    "voc_ap",
+    "vsd",
+    "vsd_from_depths",
+    "write_results_csv",
+]

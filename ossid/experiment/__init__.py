@@ -1,0 +1,42 @@
+"""The experiment harness (``ossid adapt``): config, variant runner, metrics, snapshots, report."""
+
+from ossid.experiment.config import ExperimentConfig
+from ossid.experiment.metrics import detection_metrics, label_precision, pose_error_vs_score, timing
+from ossid.experiment.report import (
+    map_vs_images,
+    qualitative_grid,
+    qualitative_panels,
+    score_vs_error,
+    table_md,
+    time_breakdown,
+)
+from ossid.experiment.runner import (
+    check_inputs,
+    evaluate_variant,
+    run_experiment,
+    run_variant,
+    variant_key,
+    write_variant_outputs,
+)
+from ossid.experiment.snapshots import snapshot_curve
+
+__all__ = [
+    "ExperimentConfig",
+    "check_inputs",
+    "detection_metrics",
+    "evaluate_variant",
+    "label_precision",
+    "map_vs_images",
+    "pose_error_vs_score",
+    "qualitative_grid",
+    "qualitative_panels",
+    "run_experiment",
+    "run_variant",
+    "score_vs_error",
+    "snapshot_curve",
+    "table_md",
+    "time_breakdown",
+    "timing",
+    "variant_key",
+    "write_variant_outputs",
+]

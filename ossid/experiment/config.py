@@ -1,0 +1,29 @@
+"""What ``ossid adapt CONFIG`` reads: the experiment's data, weights, variants and settings."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from ossid.online.loop import VARIANTS, AdaptConfig
+from sim.configlib import ConfigError
+
+
+@dataclass(frozen=True)
+class ExperimentConfig:
+    name: str = "adapt"
+    data: str = "runs/demo/data"
+    split: str = "test"
+    max_frames: int | None = None
+    variants: tuple[str, ...] = ("baseline", "zephyr", "ossid", "oracle")
+    detector: str = "weights/detector_pretrain.pt"
+    scorer: str = "weights/scorer_pretrain.pt"
+    icp: bool = False
+    pose_cache: bool = True  # variants share identical pose searches (RUN_DIR/pose_cache)
+    snapshot_eval_stride: int = 3  # snapshot mAP on every 3rd frame of the stream
+    adapt: AdaptConfig = field(default_factory=AdaptConfig)
+
+    def __post_init__(self) -> None:
+
+        bad = [v for v in self.variants if v not in VARIANTS]
+        if bad:
+            raise ConfigError("variants", bad, f"not in {', '.join(VARIANTS)}")

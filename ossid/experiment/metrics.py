@@ -1,0 +1,104 @@
+"""Scoring an online run against the simulation's ground truth (after the loop, never in it).
+
+Detection: mAP@0.5 and mask mIoU of the recorded top-1 detections (the ones made before any
+finetune that included their frame). Pose: BOP AR of the recorded poses. Labels: per finetune
+round, how many were accepted and their precision (label box IoU >= 0.5 with the visible box
+of the best-matching instance). Pose error against score for every recorded pose.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ossid.common.masks import unrle
+from ossid.evaluation.detection import (
+    TargetResult,
+    box_iou,
+    gt_boxes_masks,
+    mask_iou,
+    mean_ap,
+    mean_mask_iou,
+)
+from ossid.evaluation.pose_errors import mssd, symmetry_transforms
+
+
+def detection_metrics(records, gt) -> dict:
+    """``map50``, ``miou`` (percent) and the per-target results of recorded detections."""
+    results, image_ids = [], {}
+    for r in records:
+        _, boxes, masks = gt_boxes_masks(gt, r.scene_id, r.im_id, r.obj_id)
+        if not boxes:
+            continue
+        image_id = image_ids.setdefault((r.scene_id, r.im_id), len(image_ids))
+        if r.box is None:
+            results.append(TargetResult(image_id, r.obj_id, tuple(boxes[0]), None))
+            continue
+        k = int(np.argmax([box_iou(r.box, b) for b in boxes]))
+        m_iou = mask_iou(unrle(r.mask_rle), masks[k]) if r.mask_rle else 0.0
+        results.append(
+            TargetResult(image_id, r.obj_id, tuple(boxes[k]), tuple(r.box), r.score, m_iou)
+        )
+    m = mean_ap(results)
+    return {"map50": m["map50"], "miou": mean_mask_iou(results), "per_object": m["per_object"]}
+
+
+def label_precision(records, gt, round_log) -> list[dict]:
+    """Per finetune round: labels accepted since the previous round and their precision."""
+    bounds = [r.get("after_target", -1) for r in round_log]
+    rows, start = [], 0
+    for rnd, end in enumerate(bounds + [len(records) - 1]):
+        span = [r for r in records[start : end + 1] if r.labelled]
+        ok = 0
+        for r in span:
+            _, boxes, _ = gt_boxes_masks(gt, r.scene_id, r.im_id, r.obj_id)
+            ok += bool(boxes) and max(box_iou(r.label_box, b) for b in boxes) >= 0.5
+        if span or rnd < len(bounds):
+            rows.append(
+                {
+                    "round": rnd + 1,
+                    "targets": [start, end],
+                    "labels": len(span),
+                    "precision": 100.0 * ok / len(span) if span else float("nan"),
+                    "trained": rnd < len(bounds),
+                }
+            )
+        start = end + 1
+    return rows
+
+
+def pose_error_vs_score(records, gt, models) -> list[dict]:
+    """(score, MSSD / diameter) of each recorded pose against the nearest instance."""
+
+    out, syms = [], {}
+    for r in records:
+        if r.R is None:
+            continue
+        inst = [g for g in gt.instances(r.scene_id, r.im_id) if g.obj_id == r.obj_id]
+        if not inst:
+            continue
+        m = models[r.obj_id]
+        if r.obj_id not in syms:
+            syms[r.obj_id] = symmetry_transforms(m.info)
+        pts = m.vertices_mm[:: max(1, len(m.vertices_mm) // 500)]
+        R, t = np.reshape(r.R, (3, 3)), np.asarray(r.t_mm)
+        g = min(inst, key=lambda g: np.linalg.norm(g.t_mm - t))
+        e = mssd(R, t, g.R, g.t_mm, pts, syms[r.obj_id]) / float(m.info["diameter"])
+        out.append(
+            {
+                "score": r.pose_score,
+                "confidence": r.pose_confidence,
+                "mssd_frac": e,
+                "frame": r.frame,
+            }
+        )
+    return out
+
+
+def timing(records, n_frames: int) -> dict:
+    """Milliseconds per frame of each stage (finetune charged to the frame that ran it)."""
+    tot = {
+        k: 1000.0 * sum(getattr(r, f"t_{k}") for r in records) / max(n_frames, 1)
+        for k in ("detector", "pose", "finetune")
+    }
+    tot["total"] = sum(tot.values())
+    return tot

@@ -1,0 +1,189 @@
+"""Figures of an ``ossid adapt`` run (matplotlib, written atomically as PNG)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from ossid.detection.inference import ObjectDetector
+from ossid.evaluation.detection import box_iou, gt_boxes_masks
+from ossid.online.loop import VARIANTS
+from ossid.online.stream import GroundTruthStore, Stream
+from sim.atomic import atomic_path
+
+
+def _plt():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _save(fig, path: Path) -> None:
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp)
+
+
+def map_vs_images(curves: dict[str, list[dict]], path: Path) -> None:
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(5, 3.5), dpi=120)
+    for v, c in curves.items():
+        if c:
+            ax.plot(
+                [p["frames_seen"] for p in c], [p["map50"] for p in c], marker="o", ms=3, label=v
+            )
+    ax.set_xlabel("images seen")
+    ax.set_ylabel("detection mAP@0.5 (whole stream)")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    _save(fig, path)
+    plt.close(fig)
+
+
+def score_vs_error(
+    points: dict[str, list[dict]], threshold, path: Path, key: str = "confidence"
+) -> None:
+    """Pose error against the acceptance quantity ``key`` (confidence or score)."""
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(5, 3.5), dpi=120)
+    for v, pts in points.items():
+        if pts:
+            ax.scatter(
+                [p[key] for p in pts],
+                [max(p["mssd_frac"], 1e-3) for p in pts],
+                s=5,
+                label=v,
+                alpha=0.6,
+            )
+    if threshold is not None:
+        ax.axvline(threshold, color="k", ls="--", lw=1, label="threshold")
+    ax.axhline(0.1, color="grey", ls=":", lw=1)
+    ax.set_yscale("log")
+    ax.set_xlabel("pose " + key)
+    ax.set_ylabel("MSSD / diameter")
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    _save(fig, path)
+    plt.close(fig)
+
+
+def time_breakdown(metrics: dict, path: Path) -> None:
+    plt = _plt()
+    vs = list(metrics)
+    fig, ax = plt.subplots(figsize=(5, 3.5), dpi=120)
+    bottom = np.zeros(len(vs))
+    for k in ("detector", "pose", "finetune"):
+        vals = np.array([metrics[v]["ms_breakdown"][k] for v in vs])
+        ax.bar(vs, vals, bottom=bottom, label=k)
+        bottom += vals
+    ax.set_ylabel("ms per frame (CPU)")
+    ax.tick_params(axis="x", labelsize=7, rotation=20)
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    _save(fig, path)
+    plt.close(fig)
+
+
+def qualitative_grid(panels: list[tuple[str, list[tuple[np.ndarray, list]]]], path: Path) -> None:
+    """``panels``: (title, [(rgb, [(box, gt_box, correct)...]) per frame]) per column:
+    green = correct detection, blue = false detection, red = the missed ground truth."""
+    plt = _plt()
+    n_col, n_row = len(panels), max(len(p[1]) for p in panels)
+    fig, axes = plt.subplots(
+        n_row, n_col, figsize=(2.6 * n_col, 2.0 * n_row), dpi=110, squeeze=False
+    )
+    for c, (title, frames) in enumerate(panels):
+        for r in range(n_row):
+            ax = axes[r][c]
+            ax.axis("off")
+            if r >= len(frames):
+                continue
+            rgb, dets = frames[r]
+            ax.imshow(rgb)
+            for box, gt_box, ok in dets:
+                if box is not None:
+                    x0, y0, x1, y1 = box
+                    ax.add_patch(
+                        plt.Rectangle(
+                            (x0, y0),
+                            x1 - x0,
+                            y1 - y0,
+                            fill=False,
+                            lw=1,
+                            ec="lime" if ok else "blue",
+                        )
+                    )
+                if not ok and gt_box is not None:
+                    x0, y0, x1, y1 = gt_box
+                    ax.add_patch(
+                        plt.Rectangle((x0, y0), x1 - x0, y1 - y0, fill=False, lw=1, ec="red")
+                    )
+            if r == 0:
+                ax.set_title(title, fontsize=8)
+    fig.tight_layout()
+    _save(fig, path)
+    plt.close(fig)
+
+
+def table_md(metrics: dict) -> str:
+    """The paper's Table I layout: rows are metrics, columns the variants."""
+    names = {
+        "baseline": "DTOID-like (pretrained)",
+        "zephyr": "ZePHyR-like (full frame)",
+        "ossid": "OSSID",
+        "ossid_conf_filter": "OSSID conf. filter",
+        "oracle": "Oracle",
+        "transductive": "Transductive",
+    }
+    vs = [v for v in VARIANTS if v in metrics]
+    lines = ["| | " + " | ".join(names[v] for v in vs) + " |", "|---" * (len(vs) + 1) + "|"]
+    for key, label, fmt in (
+        ("det_map50", "Detection mAP@0.5", "{:.1f}"),
+        ("seg_miou", "Mask mIoU", "{:.1f}"),
+        ("pose_ar", "Pose AR", "{:.1f}"),
+        ("ms_per_frame", "Time per frame (ms, CPU)", "{:.0f}"),
+    ):
+        lines.append(f"| {label} | " + " | ".join(fmt.format(metrics[v][key]) for v in vs) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def qualitative_panels(exp, out: Path, n_frames: int = 3):
+    """Initial, 1/3, 2/3 and final detectors of the ossid run on a few fixed frames."""
+    stream = Stream(exp.data, exp.split, exp.max_frames)
+    gt = GroundTruthStore(exp.data, exp.split)
+    frames = stream.frames()
+    picks = [frames[int(k)] for k in np.linspace(0, len(frames) - 1, n_frames)]
+    snaps = sorted((out / "snapshots").glob("round_*.pt"))
+    chosen = [("initial", None)]
+    for frac, label in ((1 / 3, "after 1/3"), (2 / 3, "after 2/3"), (1.0, "after all")):
+        if snaps:
+            chosen.append((label, snaps[min(len(snaps) - 1, int(round(frac * len(snaps))) - 1)]))
+    od = ObjectDetector(exp.detector, exp.adapt.n_templates)
+    panels = []
+    for title, path in chosen:
+        if path is not None:
+            od.model.load_state_dict(torch.load(path, weights_only=False)["model"])
+            od.refresh()
+        cells = []
+        for s, i in picks:
+            rgb = stream.rgb(s, i)
+            dets = []
+            for t in [t for t in stream.targets() if (t.scene_id, t.im_id) == (s, i)]:
+                d = od.detect(rgb, t.obj_id, stream.names[t.obj_id], 1)
+                _, boxes, _ = gt_boxes_masks(gt, s, i, t.obj_id)
+                box = [float(v) for v in d.boxes[0]] if len(d.boxes) else None
+                best = (
+                    max(boxes, key=lambda b: box_iou(box, b))
+                    if (boxes and box)
+                    else (boxes or [None])[0]
+                )
+                ok = box is not None and best is not None and box_iou(box, best) >= 0.5
+                dets.append((box, best, ok))
+            cells.append((rgb, dets))
+        panels.append((title, cells))
+    return panels

@@ -1,0 +1,284 @@
+"""The experiment harness: ``ossid adapt CONFIG --out RUN_DIR [key=value ...]``.
+
+Runs the variants a config names on one dataset and writes, under RUN_DIR:
+``config_resolved.json``; per variant ``VARIANT/results.csv`` (BOP), ``VARIANT/detections.json``
+(COCO-style), ``VARIANT/records.json``, a checkpoint ``VARIANT/state.pt`` (a killed run
+resumes from it), ``VARIANT/snapshots/`` (detector weights after each round); then
+``metrics.json``, ``table.md`` (the paper's Table I layout) and the figures.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import shutil
+import time
+from collections.abc import Callable
+from contextlib import AbstractContextManager, nullcontext
+from dataclasses import asdict, replace
+from pathlib import Path
+
+import numpy as np
+
+from ossid.common.hashing import model_digest, settings_key
+from ossid.detection.inference import ObjectDetector
+from ossid.detection.weights import load_detector
+from ossid.evaluation.pose import evaluate_poses
+from ossid.evaluation.results_csv import ResultRow, write_results_csv
+from ossid.experiment.config import ExperimentConfig
+from ossid.experiment.metrics import detection_metrics, label_precision, pose_error_vs_score, timing
+from ossid.experiment.report import (
+    map_vs_images,
+    qualitative_grid,
+    qualitative_panels,
+    score_vs_error,
+    table_md,
+    time_breakdown,
+)
+from ossid.experiment.snapshots import snapshot_curve
+from ossid.online.adapters import LoopDetector, LoopPose
+from ossid.online.finetune import FinetuneConfig, Finetuner
+from ossid.online.labels import Labeler
+from ossid.online.loop import ACCEPTING, run_online, run_transductive
+from ossid.online.stream import GroundTruthStore, Stream
+from ossid.pose.cache import PoseCache
+from ossid.pose.estimator import PoseConfig, PoseEstimator, load_scorer
+from ossid.pose.objects import ObjectCache
+from ossid.templates import TemplateBank
+from sim.atomic import atomic_torch_save, atomic_write_text
+
+log = logging.getLogger(__name__)
+
+
+def run_variant(
+    exp: ExperimentConfig, variant: str, out: Path, progress=None, resume_key: str | None = None
+) -> dict:
+    """Runs one variant (resuming from its checkpoint) and returns its raw outputs. With a
+    ``resume_key`` (:func:`variant_key`), a checkpoint written under other settings is discarded (the variant
+    starts over) instead of being resumed."""
+    out.mkdir(parents=True, exist_ok=True)
+    if resume_key is not None:
+        _discard_stale_checkpoint(out, resume_key)
+    stream = Stream(exp.data, exp.split, exp.max_frames)
+    scorer = load_scorer(exp.scorer)
+    calibrated = scorer.meta.get(
+        "confidence_threshold" if exp.adapt.accept_on == "confidence" else "threshold"
+    )
+    threshold = exp.adapt.threshold if exp.adapt.threshold is not None else calibrated
+    cfg = replace(exp.adapt, variant=variant, threshold=threshold)
+    od = ObjectDetector(exp.detector, cfg.n_templates)
+    detector = LoopDetector(od, stream.names)
+    pose_cfg = PoseConfig(icp=exp.icp)
+    cache = None
+    if exp.pose_cache:
+        key = settings_key(asdict(pose_cfg), model_digest(scorer.model), exp.data, exp.split)
+        cache = PoseCache(out.parent / "pose_cache" / key)
+    pose = LoopPose(PoseEstimator(scorer.model, pose_cfg), ObjectCache.for_dataset(exp.data), cache)
+    bank = TemplateBank(stream.names)
+    labeler = Labeler(stream, bank, cfg.visib_delta_mm, cfg.min_label_px)
+    finetuner = Finetuner(
+        od.model,
+        stream.rgb,
+        bank,
+        FinetuneConfig(cfg.batch, cfg.lr, cfg.weight_decay, od.scale, cfg.seed),
+    )
+    snaps = out / "snapshots"
+    snaps.mkdir(exist_ok=True)
+    frames_seen = {}
+
+    def on_round(state):
+        seen = len({(r.scene_id, r.im_id) for r in state.records})
+        frames_seen[state.rounds] = seen
+        atomic_torch_save(
+            {"model": od.model.state_dict(), "round": state.rounds, "frames_seen": seen},
+            snaps / f"round_{state.rounds:03d}.pt",
+        )
+
+    gt = GroundTruthStore(exp.data, exp.split) if variant == "oracle" else None
+    obj_ids = sorted({t.obj_id for t in stream.targets()})
+    detector.warm_up(obj_ids)
+    pose.warm_up(obj_ids)
+    for o in obj_ids:
+        bank.set(o)
+    t0 = time.perf_counter()
+    try:
+        if variant == "transductive":
+            state = run_transductive(stream, cfg, detector, pose, labeler, finetuner, progress)
+        else:
+            state = run_online(
+                stream,
+                cfg,
+                detector,
+                pose,
+                labeler,
+                finetuner,
+                gt,
+                out / "state.pt",
+                progress,
+                on_round,
+            )
+    finally:
+        labeler.close()
+    wall = time.perf_counter() - t0
+    if variant == "transductive":
+        on_round(state)
+    atomic_torch_save({"model": od.model.state_dict()}, out / "detector_final.pt")
+    return {"state": state, "cfg": cfg, "wall_s": wall, "stream": stream}
+
+
+def _discard_stale_checkpoint(out: Path, key: str) -> None:
+
+    marker = out / "settings_key"
+    if (out / "state.pt").exists() and (not marker.exists() or marker.read_text() != key):
+        log.warning("%s: checkpoint written under other settings; starting over", out)
+        (out / "state.pt").unlink()
+        shutil.rmtree(out / "snapshots", ignore_errors=True)
+    atomic_write_text(marker, key)
+
+
+def write_variant_outputs(out: Path, res: dict) -> None:
+
+    state = res["state"]
+    per_image: dict = {}
+    for r in state.records:
+        per_image[(r.scene_id, r.im_id)] = per_image.get((r.scene_id, r.im_id), 0.0) + (
+            r.t_detector + r.t_pose + r.t_finetune
+        )
+    rows = [
+        ResultRow(
+            r.scene_id,
+            r.im_id,
+            r.obj_id,
+            r.pose_score,
+            np.reshape(r.R, (3, 3)),
+            np.asarray(r.t_mm),
+            per_image[(r.scene_id, r.im_id)],
+        )
+        for r in state.records
+        if r.R is not None
+    ]
+    write_results_csv(out / "results.csv", rows)
+    dets = [
+        {
+            "scene_id": r.scene_id,
+            "im_id": r.im_id,
+            "category_id": r.obj_id,
+            "bbox": [r.box[0], r.box[1], r.box[2] - r.box[0], r.box[3] - r.box[1]],
+            "score": r.score,
+            "segmentation": r.mask_rle,
+        }
+        for r in state.records
+        if r.box is not None
+    ]
+    atomic_write_text(out / "detections.json", json.dumps(dets))
+    atomic_write_text(out / "records.json", json.dumps([asdict(r) for r in state.records]))
+
+
+def evaluate_variant(exp: ExperimentConfig, out: Path, res: dict) -> dict:
+    """Metrics of one variant against the ground truth (after its run)."""
+
+    state, stream = res["state"], res["stream"]
+    gt = GroundTruthStore(exp.data, exp.split)
+    det = detection_metrics(state.records, gt)
+    pose = evaluate_poses(exp.data, out / "results.csv", exp.split, images=set(stream.frames()))
+    t = timing(state.records, len(stream.frames()))
+    return {
+        "det_map50": det["map50"],
+        "seg_miou": det["miou"],
+        "pose_ar": pose["ar"],
+        "pose_ar_parts": {k: pose[k] for k in ("ar_vsd", "ar_mssd", "ar_mspd")},
+        "ms_per_frame": t["total"],
+        "ms_breakdown": t,
+        "frames": len(stream.frames()),
+        "targets": len(state.records),
+        "labels": len(state.labels),
+        "rounds": state.rounds,
+        "label_rounds": label_precision(state.records, gt, state.round_log),
+        "threshold": res["cfg"].threshold,
+        "accept_on": res["cfg"].accept_on,
+        "wall_s": res["wall_s"],
+        "score_vs_error": pose_error_vs_score(state.records, gt, stream.models()),
+    }
+
+
+def check_inputs(exp: ExperimentConfig) -> dict:
+    """Reads the dataset and both weights files before anything is written (ValueError or
+    FileNotFoundError naming the file); returns the scorer's metadata."""
+    Stream(exp.data, exp.split, exp.max_frames)
+    load_detector(exp.detector)
+    return load_scorer(exp.scorer).meta
+
+
+def variant_key(exp: ExperimentConfig, variant: str, scorer_meta: dict) -> str:
+    """The settings a variant's finished outputs depend on, hashed: every setting but the
+    name and the variant list, and, for the variants that accept poses, the scorer's
+    calibrated thresholds (a recalibrated scorer changes what they do)."""
+    settings = {k: v for k, v in asdict(exp).items() if k not in ("name", "variants")}
+    if variant in ACCEPTING:
+        calibrated = [scorer_meta.get(k) for k in ("threshold", "confidence_threshold")]
+        return settings_key({**settings, "calibrated": calibrated})
+    return settings_key(settings)
+
+
+def run_experiment(
+    exp: ExperimentConfig,
+    out: Path,
+    progress_for: Callable[[str], AbstractContextManager] | None = None,
+    echo: Callable[[str], None] = log.info,
+) -> dict:
+    """Runs every variant of ``exp`` into ``out`` and writes ``config_resolved.json``,
+    ``metrics.json``, ``table.md`` and the figures; returns the metrics by variant.
+
+    A variant finished under the same settings (its ``VARIANT/metrics.json`` holds the same
+    :func:`variant_key`) is not run again, so variants can run as separate (parallel)
+    commands and a last one assembles the table. ``progress_for(variant)`` is a context
+    manager giving a ``progress(done, total)`` callback; ``echo`` receives one line per
+    variant."""
+    scorer_meta = check_inputs(exp)
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    atomic_write_text(out / "config_resolved.json", json.dumps(asdict(exp), indent=1))
+    metrics, curves, scatter = {}, {}, {}
+    t_all = time.perf_counter()
+    for v in exp.variants:
+        key = variant_key(exp, v, scorer_meta)
+        done = out / v / "metrics.json"
+        if done.is_file():
+            m = json.loads(done.read_text())
+            if m.get("settings_key") == key:
+                echo(f"{v}: finished before ({done}); not run again")
+                scatter[v] = m.pop("score_vs_error")
+                if "map_curve" in m:
+                    curves[v] = m["map_curve"]
+                metrics[v] = m
+                continue
+        with progress_for(v) if progress_for else nullcontext(None) as progress:
+            res = run_variant(exp, v, out / v, progress, key)
+        write_variant_outputs(out / v, res)
+        m = evaluate_variant(exp, out / v, res)
+        scatter[v] = m.pop("score_vs_error")
+        if v != "zephyr":
+            curves[v] = snapshot_curve(exp, out / v)
+            m["map_curve"] = curves[v]
+        m["settings_key"] = key
+        atomic_write_text(
+            done, json.dumps({**m, "score_vs_error": scatter[v]}, indent=1, default=float)
+        )
+        metrics[v] = m
+        echo(
+            f"{v}: mAP {m['det_map50']:.1f}  mIoU {m['seg_miou']:.1f}  AR {m['pose_ar']:.1f}  "
+            f"{m['ms_per_frame']:.0f} ms/frame  labels {m['labels']} in {m['rounds']} rounds"
+        )
+    metrics["_total_wall_s"] = time.perf_counter() - t_all
+    atomic_write_text(out / "metrics.json", json.dumps(metrics, indent=1, default=float))
+    var_metrics = {k: v for k, v in metrics.items() if not k.startswith("_")}
+    atomic_write_text(out / "table.md", table_md(var_metrics))
+    map_vs_images(curves, out / "map_vs_images.png")
+    thr = next(
+        (m["threshold"] for m in var_metrics.values() if m.get("threshold") is not None), None
+    )
+    score_vs_error(scatter, thr, out / "score_vs_error.png", exp.adapt.accept_on)
+    time_breakdown(var_metrics, out / "time_breakdown.png")
+    if "ossid" in exp.variants:
+        qualitative_grid(qualitative_panels(exp, out / "ossid"), out / "qualitative.png")
+    return metrics

@@ -1,0 +1,51 @@
+"""The detector snapshots of a run (after each finetune round) scored on the stream."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import torch
+
+from ossid.common.masks import rle
+from ossid.detection.inference import ObjectDetector
+from ossid.experiment.config import ExperimentConfig
+from ossid.experiment.metrics import detection_metrics
+from ossid.online.loop import TargetRecord
+from ossid.online.stream import GroundTruthStore, Stream
+
+
+def snapshot_curve(exp: ExperimentConfig, out: Path) -> list[dict]:
+    """mAP@0.5 of the detector snapshots (initial, after each round) on every
+    ``snapshot_eval_stride``-th frame of the stream (the paper's progress figure)."""
+
+    stream = Stream(exp.data, exp.split, exp.max_frames)
+    gt = GroundTruthStore(exp.data, exp.split)
+    frames = set(stream.frames()[:: exp.snapshot_eval_stride])
+    targets = [t for t in stream.targets() if (t.scene_id, t.im_id) in frames]
+    od = ObjectDetector(exp.detector, exp.adapt.n_templates)
+    snaps = [(0, None)] + [
+        (torch.load(p, weights_only=False)["frames_seen"], p)
+        for p in sorted((out / "snapshots").glob("round_*.pt"))
+    ]
+    curve = []
+    for seen, path in snaps:
+        if path is not None:
+            od.model.load_state_dict(torch.load(path, weights_only=False)["model"])
+            od.refresh()
+        recs = []
+        for k, t in enumerate(targets):
+            d = od.detect(stream.rgb(t.scene_id, t.im_id), t.obj_id, stream.names[t.obj_id], 1)
+            recs.append(
+                TargetRecord(
+                    k,
+                    t.scene_id,
+                    t.im_id,
+                    t.obj_id,
+                    [float(v) for v in d.boxes[0]] if len(d.boxes) else None,
+                    float(d.scores[0]) if len(d.boxes) else 0.0,
+                    rle(d.masks[0].numpy()) if len(d.boxes) else None,
+                )
+            )
+        m = detection_metrics(recs, gt)
+        curve.append({"frames_seen": seen, "map50": m["map50"], "miou": m["miou"]})
+    return curve

@@ -1,0 +1,34 @@
+"""OSSID's online loop (Algorithm 1) and what it calls: the stream, labels, the finetuner and
+the adapters of the detector and the pose estimator."""
+
+from ossid.online.adapters import LoopDetector, LoopPose
+from ossid.online.finetune import FinetuneConfig, Finetuner
+from ossid.online.labels import Label, Labeler
+from ossid.online.loop import (
+    ACCEPTING,
+    VARIANTS,
+    AdaptConfig,
+    LoopState,
+    TargetRecord,
+    run_online,
+    run_transductive,
+)
+from ossid.online.stream import GroundTruthStore, Stream
+
+__all__ = [
+    "ACCEPTING",
+    "AdaptConfig",
+    "FinetuneConfig",
+    "Finetuner",
+    "GroundTruthStore",
+    "Label",
+    "Labeler",
+    "LoopDetector",
+    "LoopPose",
+    "LoopState",
+    "Stream",
+    "TargetRecord",
+    "VARIANTS",
+    "run_online",
+    "run_transductive",
+]

@@ -1,0 +1,57 @@
+"""Adapters the online loop calls: the detector and the pose estimator on a stream's objects."""
+
+from __future__ import annotations
+
+from ossid.pose.features import FrameContext
+from ossid.pose.hypotheses import model_ppf, template_sift
+
+
+class LoopDetector:
+    def __init__(self, object_detector, names):
+        self.od, self.names = object_detector, names
+
+    def detect(self, rgb, obj_id):
+        return self.od.detect(rgb, obj_id, self.names[obj_id])
+
+    def refresh(self):
+        self.od.refresh()
+
+    def warm_up(self, obj_ids) -> None:
+        """Templates rendered or read once before the stream (not charged to frames)."""
+        for o in obj_ids:
+            self.od.template_set(o, self.names[o])
+
+
+class LoopPose:
+    """The pose estimator on the stream's objects, sharing each frame's feature context;
+    with a ``cache`` (:class:`ossid.pose.cache.PoseCache`), identical searches are computed
+    once per run directory."""
+
+    def __init__(self, estimator, objects, cache=None):
+        self.estimator, self.objects, self._ctx = estimator, objects, (None, None)
+        self.cache = cache
+
+    def estimate(self, o, obj_id, region):
+
+        entry = None
+        if self.cache is not None:
+            entry = self.cache.entry(o.scene_id, o.im_id, obj_id, region, o.depth_mm.shape)
+            hit = self.cache.get(entry)
+            if hit is not None:
+                return hit
+        key = (o.scene_id, o.im_id)
+        if self._ctx[0] != key:
+            self._ctx = (key, FrameContext.from_frame(o.rgb, o.depth_mm / 1000.0, o.K))
+        est = self.estimator.estimate(o, self.objects.get(obj_id), region, self._ctx[1])
+        if entry is not None:
+            self.cache.put(entry, est)
+        return est
+
+    def warm_up(self, obj_ids) -> None:
+        """Per-object model data (surface sample, PPF table, template SIFT) built once."""
+
+        for o in obj_ids:
+            obj = self.objects.get(o)
+            model_ppf(obj, self.estimator.cfg.hypotheses)
+            if self.estimator.cfg.appearance and obj.templates is not None:
+                template_sift(obj)

@@ -1,0 +1,120 @@
+"""Labels (pseudo or oracle) and the detector finetuner of the online loop.
+
+A label is one (frame, object): the visible mask (COCO RLE), its tight box, and the index of
+the training template (in the object's 42-view, no-in-plane set, as in pretraining) nearest
+the label's viewpoint. Finetuning is OSSID's: one epoch over all labels so far, batch 8,
+Adam with AMSGrad, lr 1e-4, weight decay 1e-6, optimizer state kept between rounds, frames
+resized to the detector's input scale, the pretraining's photometric augmentation; every
+draw seeded by (seed, round) so a resumed run repeats it exactly.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+import torch.nn.functional as F
+
+from ossid.common.masks import unrle
+from ossid.detection.augment import PhotometricConfig, photometric
+from ossid.detection.losses import detection_loss
+from ossid.detection.model import TemplateDetector
+from ossid.online.labels import Label
+from ossid.templates import TemplateBank
+
+
+@dataclass(frozen=True)
+class FinetuneConfig:
+    batch: int = 8
+    lr: float = 1e-4
+    weight_decay: float = 1e-6
+    scale: float = 0.5  # frames resized to the detector's input scale
+    seed: int = 0
+    photometric: bool = True
+
+
+class Finetuner:
+    """Finetunes ``model`` in place on labels; ``frames(scene_id, im_id)`` gives the rgb."""
+
+    def __init__(self, model: TemplateDetector, frames, bank: TemplateBank, cfg: FinetuneConfig):
+        self.model, self.frames, self.bank, self.cfg = model, frames, bank, cfg
+        self.opt = torch.optim.Adam(
+            model.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay, amsgrad=True
+        )
+        self.steps = 0
+
+    def set_lr(self, lr: float) -> None:
+        for g in self.opt.param_groups:
+            g["lr"] = lr
+
+    def _item(self, lb: Label, gen: torch.Generator):
+
+        rgb = self.frames(lb.scene_id, lb.im_id)
+        h, w = rgb.shape[:2]
+        hi = max(16, round(h * self.cfg.scale / 16) * 16)
+        wi = max(16, round(w * self.cfg.scale / 16) * 16)
+        img = torch.from_numpy(np.ascontiguousarray(rgb)).permute(2, 0, 1)[None].float() / 255
+        img = F.interpolate(
+            img, size=(hi, wi), mode="bilinear", align_corners=False, antialias=True
+        )[0]
+        if self.cfg.photometric:
+            img = photometric(img, PhotometricConfig(), gen)
+        m = torch.from_numpy(unrle(lb.mask_rle))[None, None].float()
+        m = F.interpolate(m, size=(hi, wi), mode="nearest")[0, 0] > 0.5
+        sx, sy = wi / w, hi / h
+        x0, y0, x1, y1 = lb.box
+        box = torch.tensor([x0 * sx, y0 * sy, x1 * sx, y1 * sy])
+        return img, self.bank.tensor(lb.obj_id, lb.template), box, m
+
+    def epoch(self, labels: list[Label], round_index: int) -> dict:
+        """One pass over ``labels`` in a seeded random order; returns the mean losses."""
+        if not labels:
+            return {}
+        gen = torch.Generator().manual_seed(self.cfg.seed * 1_000_003 + round_index)
+        order = torch.randperm(len(labels), generator=gen).tolist()
+        self.model.train()
+        sums: dict[str, float] = {}
+        n = math.ceil(len(order) / self.cfg.batch)
+        for b in range(n):
+            items = [
+                self._item(labels[i], gen)
+                for i in order[b * self.cfg.batch : (b + 1) * self.cfg.batch]
+            ]
+            scenes, templates, boxes, masks = (torch.stack(x) for x in zip(*items))
+            losses = detection_loss(self.model(scenes, templates), boxes, masks)
+            self.opt.zero_grad()
+            losses["total"].backward()
+            self.opt.step()
+            self.steps += 1
+            for k, v in losses.items():
+                sums[k] = sums.get(k, 0.0) + float(v.detach())
+        self.model.eval()
+        return {k: v / n for k, v in sums.items()}
+
+    def clone(self) -> Finetuner:
+        """An independent copy (model and optimizer) for background training."""
+        other = Finetuner(copy.deepcopy(self.model), self.frames, self.bank, self.cfg)
+        other.opt.load_state_dict(copy.deepcopy(self.opt.state_dict()))
+        other.steps = self.steps
+        return other
+
+    def adopt(self, other: Finetuner) -> None:
+        """Takes over another finetuner's weights and optimizer state (in place)."""
+        self.model.load_state_dict(other.model.state_dict())
+        self.opt.load_state_dict(other.opt.state_dict())
+        self.steps = other.steps
+
+    def state_dict(self) -> dict:
+        return {
+            "model": self.model.state_dict(),
+            "optim": self.opt.state_dict(),
+            "steps": self.steps,
+        }
+
+    def load_state_dict(self, d: dict) -> None:
+        self.model.load_state_dict(d["model"])
+        self.opt.load_state_dict(d["optim"])
+        self.steps = d["steps"]

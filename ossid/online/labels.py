@@ -1,0 +1,96 @@
+"""Pseudo-labels from poses, and the oracle's ground-truth labels.
+
+Pseudo-label (OSSID): render the object model at the estimated pose; the visible mask is
+where the rendered surface is no more than ``delta_mm`` behind the observed depth (BOP's
+visibility rule: observed depth present and d_rendered - d_observed <= delta); the box is
+the mask's tight box; the training template is the one nearest the *estimated* pose's
+viewpoint. Only the oracle's labels come from the ground truth, via :meth:`gt_label`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from ossid.common.masks import rle, tight_box
+from ossid.templates import TemplateBank
+from sim.render_depth import PyrenderDepthRenderer
+
+
+class Labeler:
+    def __init__(self, stream, bank: TemplateBank, delta_mm: float = 15.0, min_px: int = 100):
+
+        self.stream, self.bank = stream, bank
+        self.delta_mm, self.min_px = delta_mm, min_px
+        self.renderer = PyrenderDepthRenderer(stream.models())
+
+    def close(self) -> None:
+        self.renderer.close()
+
+    def visible_mask(self, observation, obj_id: int, T_cam_obj: np.ndarray) -> np.ndarray:
+        """(H, W) bool: rendered at T_cam_obj (metres) and consistent with observed depth."""
+        d_obs = np.asarray(observation.depth_mm, np.float32)
+        d_ren = self.renderer.render(
+            obj_id, T_cam_obj[:3, :3], T_cam_obj[:3, 3] * 1000.0, observation.K, d_obs.shape
+        )
+        return (d_ren > 0) & (d_obs > 0) & (d_ren - d_obs <= self.delta_mm)
+
+    def label(self, observation, obj_id: int, T_cam_obj: np.ndarray, frame: int) -> Label | None:
+        mask = self.visible_mask(observation, obj_id, T_cam_obj)
+        if mask.sum() < self.min_px:
+            return None
+        template = self.bank.nearest(obj_id, T_cam_obj[:3, :3], T_cam_obj[:3, 3])
+        return Label(
+            frame,
+            observation.scene_id,
+            observation.im_id,
+            obj_id,
+            tight_box(mask),
+            rle(mask),
+            template,
+            "pseudo",
+        )
+
+    def gt_label(self, gt, observation, obj_id: int, frame: int) -> Label | None:
+        """The oracle's label: the most visible ground-truth instance of the object."""
+        inst = [
+            g for g in gt.instances(observation.scene_id, observation.im_id) if g.obj_id == obj_id
+        ]
+        if not inst:
+            return None
+        g = max(inst, key=lambda g: g.visib_fract or 0.0)
+        mask = gt.mask_visib(observation.scene_id, observation.im_id, g.gt_index)
+        box = tight_box(mask)
+        if box is None or mask.sum() < self.min_px:
+            return None
+        template = self.bank.nearest(obj_id, g.R, g.t_mm)
+        return Label(
+            frame,
+            observation.scene_id,
+            observation.im_id,
+            obj_id,
+            box,
+            rle(mask),
+            template,
+            "oracle",
+        )
+
+
+@dataclass
+class Label:
+    frame: int
+    scene_id: int
+    im_id: int
+    obj_id: int
+    box: list[float]  # [x0, y0, x1, y1] pixels of the frame
+    mask_rle: dict
+    template: int
+    source: str = "pseudo"  # or "oracle"
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+    @classmethod
+    def from_dict(cls, d: dict) -> Label:
+        return cls(**d)

@@ -1,0 +1,352 @@
+"""OSSID's online self-supervised adaptation (the paper's Algorithm 1) and its variants.
+
+For each frame in stream order and each target object of the frame: detect with the current
+detector; crop = union of the boxes scoring >= 0.5 plus the top box, each enlarged 1.2x;
+estimate the pose inside the crop; when its confidence (depth agreement, comparable across
+targets; or, with ``accept_on: score``, the scorer's score) exceeds the threshold calibrated on
+pretrain objects, make a
+pseudo-label (render the pose; visible mask = rendered depth within 15 mm of the observed
+depth, box = its tight box; template nearest the *pseudo-label's* viewpoint) and add it to
+F; after every ``finetune_every`` new labels, finetune one epoch over all of F. Every
+target's detection and pose are recorded before any finetune that includes its frame.
+
+The loop sees a :class:`Stream` (images, intrinsics, target object ids, object models and
+templates: what a robot would have) and never the ground truth; only the ``oracle`` variant
+is handed a ground-truth store, through the one ``gt`` argument of :func:`run_online`.
+"""
+
+from __future__ import annotations
+
+import logging
+import threading
+import time
+from dataclasses import asdict, dataclass, field, replace
+from pathlib import Path
+
+import torch
+
+from ossid.common.masks import rle
+from ossid.online.finetune import Finetuner
+from ossid.online.labels import Label
+from ossid.pose.region import Region, ossid_crop
+from sim.atomic import atomic_torch_save
+from sim.configlib import ConfigError
+
+log = logging.getLogger(__name__)
+
+VARIANTS = ("baseline", "zephyr", "ossid", "ossid_conf_filter", "oracle", "transductive")
+ACCEPTING = ("ossid", "ossid_conf_filter", "transductive")  # variants that accept poses
+
+
+@dataclass(frozen=True)
+class AdaptConfig:
+    variant: str = "ossid"
+    n_templates: int = 10
+    crop_score: float = 0.5  # boxes at or above join the crop (with the top box)
+    crop_enlarge: float = 1.2
+    conf_filter: float = 0.5  # ossid_conf_filter: crop only when the top score exceeds this
+    accept_on: str = "confidence"  # the pose quantity thresholded: confidence | score
+    threshold: float | None = None  # pose acceptance; None: the scorer's calibrated value
+    finetune_every: int = 32
+    # the oracle labels every target, so its rounds (one epoch over all labels each) cost
+    # quadratically more than ossid's; None: the same as finetune_every
+    oracle_finetune_every: int | None = None
+    batch: int = 8
+    lr: float = 1e-4
+    weight_decay: float = 1e-6
+    visib_delta_mm: float = 15.0
+    min_label_px: int = 100  # smaller pseudo-label masks are dropped
+    background_finetune: bool = False
+    transductive_epochs: int = 50
+    transductive_lr_drops: tuple[int, ...] = (20, 40)
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+
+        if self.variant not in VARIANTS:
+            raise ConfigError("variant", self.variant, f"not one of {', '.join(VARIANTS)}")
+        if self.accept_on not in ("confidence", "score"):
+            raise ConfigError("accept_on", self.accept_on, "not one of confidence, score")
+        for key in ("finetune_every", "batch", "lr"):
+            if not getattr(self, key) > 0:
+                raise ConfigError(key, getattr(self, key), "must be positive")
+        if self.oracle_finetune_every is not None and not self.oracle_finetune_every > 0:
+            raise ConfigError(
+                "oracle_finetune_every", self.oracle_finetune_every, "must be positive"
+            )
+
+
+@dataclass
+class TargetRecord:
+    """What the loop output for one (frame, object) target, before training on its frame:
+    the top-1 detection (``box`` [x0, y0, x1, y1] pixels, ``score``, ``mask_rle`` COCO RLE),
+    the pose (``R``, ``t_mm``, ``pose_score``, ``pose_confidence``; None without one), whether
+    a label was made,
+    and seconds spent (detector, pose, finetune charged to this target)."""
+
+    frame: int
+    scene_id: int
+    im_id: int
+    obj_id: int
+    box: list[float] | None = None
+    score: float = 0.0
+    mask_rle: dict | None = None
+    R: list[float] | None = None
+    t_mm: list[float] | None = None
+    pose_score: float | None = None
+    pose_confidence: float | None = None
+    pose_cached: bool = False
+    labelled: bool = False
+    label_box: list[float] | None = None
+    round: int = 0  # finetune rounds completed before this target
+    t_detector: float = 0.0
+    t_pose: float = 0.0
+    t_finetune: float = 0.0
+
+
+@dataclass
+class LoopState:
+    """Everything a resumed run needs (saved after every finetune round)."""
+
+    next_target: int = 0
+    records: list[TargetRecord] = field(default_factory=list)
+    labels: list[Label] = field(default_factory=list)
+    new_labels: int = 0
+    rounds: int = 0
+    round_log: list[dict] = field(default_factory=list)
+
+
+def run_online(
+    stream,
+    cfg: AdaptConfig,
+    detector,
+    pose,
+    labeler,
+    finetuner: Finetuner | None,
+    gt=None,
+    checkpoint: Path | None = None,
+    progress=None,
+    on_round=None,
+) -> LoopState:
+    """Runs one variant over ``stream`` (see :class:`ossid.online.stream.Stream`).
+
+    ``detector``: ``.detect(rgb, obj_id) -> Detections`` and ``.refresh()``; ``pose``:
+    ``.estimate(observation, obj_id, region) -> EstimateResult``; ``labeler``:
+    ``.label(observation, obj_id, T_cam_obj) -> Label | None`` (pseudo-labels) and, for the
+    oracle only, ``.gt_labels(gt, frame, obj_id)``; ``finetuner``: one-epoch finetunes over
+    the labels (None: no training). ``checkpoint``: a file the state is saved to after every
+    round and resumed from. ``on_round(state)`` after each finetune (snapshots)."""
+    if cfg.variant == "oracle" and gt is None:
+        raise ValueError("the oracle variant needs the ground-truth store")
+    if cfg.threshold is None and cfg.variant in ACCEPTING:
+        raise ValueError(
+            f"variant {cfg.variant} needs a pose acceptance threshold: calibrate the scorer "
+            "(ossid calibrate-scorer) or set adapt.threshold"
+        )
+    state = (
+        _load_state(checkpoint, finetuner) if checkpoint and checkpoint.exists() else LoopState()
+    )
+    targets = stream.targets()
+    threshold = cfg.threshold
+    every = cfg.finetune_every
+    if cfg.variant == "oracle" and cfg.oracle_finetune_every is not None:
+        every = cfg.oracle_finetune_every
+    bg: dict = {}
+    for k in range(state.next_target, len(targets)):
+        t = targets[k]
+        o = stream.observation(t.scene_id, t.im_id)
+        rec = TargetRecord(k, t.scene_id, t.im_id, t.obj_id, round=state.rounds)
+        if bg.get("done"):
+            _swap_background(bg, detector, finetuner, state, checkpoint, on_round)
+        region = None
+        if cfg.variant != "zephyr":
+            t0 = time.perf_counter()
+            d = detector.detect(o.rgb, t.obj_id)
+            rec.t_detector = time.perf_counter() - t0
+            if len(d.boxes):
+                rec.box = [float(v) for v in d.boxes[0]]
+                rec.score = float(d.scores[0])
+                rec.mask_rle = rle(d.masks[0].numpy())
+                crop = cfg.variant != "ossid_conf_filter" or rec.score > cfg.conf_filter
+                if crop:
+                    region = Region(
+                        mask=ossid_crop(
+                            d.boxes.numpy(),
+                            d.scores.numpy(),
+                            o.rgb.shape[:2],
+                            cfg.crop_score,
+                            cfg.crop_enlarge,
+                        )
+                    )
+        t0 = time.perf_counter()
+        est = pose.estimate(o, t.obj_id, region)
+        rec.t_pose = time.perf_counter() - t0
+        if est.times.get("cached"):  # a shared identical search: its measured time counts
+            rec.t_pose, rec.pose_cached = est.times["total"], True
+        label = None
+        if est.T_cam_obj is not None:
+            T = est.T_cam_obj
+            rec.R, rec.t_mm = T[:3, :3].reshape(-1).tolist(), (T[:3, 3] * 1000).tolist()
+            rec.pose_score = float(est.score)
+            rec.pose_confidence = float(est.confidence)
+            accept_value = est.confidence if cfg.accept_on == "confidence" else est.score
+            if cfg.variant == "zephyr":  # no detector: its box is the projected pose
+                shown = labeler.label(o, t.obj_id, T, frame=k)
+                if shown is not None:
+                    rec.box, rec.score, rec.mask_rle = shown.box, float(est.score), shown.mask_rle
+            elif cfg.variant in ACCEPTING and (accept_value > threshold):
+                label = labeler.label(o, t.obj_id, T, frame=k)
+        if cfg.variant == "oracle":
+            label = labeler.gt_label(gt, o, t.obj_id, frame=k)
+        if label is not None and cfg.variant != "baseline":
+            rec.labelled, rec.label_box = True, list(label.box)
+            state.labels.append(label)
+            state.new_labels += 1
+        state.records.append(rec)
+        train_now = (
+            finetuner is not None
+            and cfg.variant not in ("baseline", "zephyr", "transductive")
+            and state.new_labels >= every
+        )
+        if train_now:
+            state.new_labels = 0
+            if cfg.background_finetune:
+                if not bg.get("thread"):
+                    _start_background(bg, finetuner, state)
+            else:
+                t0 = time.perf_counter()
+                finetuner.epoch(state.labels, state.rounds)
+                detector.refresh()
+                rec.t_finetune = time.perf_counter() - t0
+                _finish_round(state, rec, finetuner, checkpoint, on_round, k)
+        if progress:
+            progress(k + 1, len(targets))
+    if bg.get("thread"):
+        bg["thread"].join()
+        _swap_background(bg, detector, finetuner, state, checkpoint, on_round)
+    state.next_target = len(targets)
+    return state
+
+
+def _finish_round(state: LoopState, rec: TargetRecord, finetuner, checkpoint, on_round, k):
+    state.rounds += 1
+    state.round_log.append(
+        {
+            "round": state.rounds,
+            "labels": len(state.labels),
+            "after_target": k,
+            "seconds": rec.t_finetune,
+        }
+    )
+    state.next_target = k + 1
+    if checkpoint:
+        _save_state(checkpoint, state, finetuner)
+    if on_round:
+        on_round(state)
+
+
+def _start_background(bg: dict, finetuner: Finetuner, state: LoopState) -> None:
+    """Finetunes a copy of the model in a thread; inference keeps the old weights meanwhile."""
+    shadow = finetuner.clone()
+    labels = list(state.labels)
+    rnd = state.rounds
+
+    def work():
+        t0 = time.perf_counter()
+        shadow.epoch(labels, rnd)
+        bg["seconds"] = time.perf_counter() - t0
+        bg["done"] = True
+
+    bg.update(
+        {
+            "shadow": shadow,
+            "done": False,
+            "n_labels": len(labels),
+            "thread": threading.Thread(target=work),
+        }
+    )
+    bg["thread"].start()
+
+
+def _swap_background(bg: dict, detector, finetuner, state: LoopState, checkpoint, on_round):
+    """Adopts the finished background round's weights (at a target boundary)."""
+    bg["thread"].join()
+    finetuner.adopt(bg["shadow"])
+    detector.refresh()
+    state.rounds += 1
+    state.round_log.append(
+        {
+            "round": state.rounds,
+            "labels": bg["n_labels"],
+            "seconds": bg["seconds"],
+            "background": True,
+            "after_target": len(state.records) - 1,
+        }
+    )
+    bg.clear()
+    state.next_target = len(state.records)
+    if checkpoint:
+        _save_state(checkpoint, state, finetuner)
+    if on_round:
+        on_round(state)
+
+
+def _save_state(path: Path, state: LoopState, finetuner: Finetuner) -> None:
+
+    blob = {
+        "state": {
+            "next_target": state.next_target,
+            "records": [asdict(r) for r in state.records],
+            "labels": [lb.to_dict() for lb in state.labels],
+            "new_labels": state.new_labels,
+            "rounds": state.rounds,
+            "round_log": state.round_log,
+        },
+        "finetuner": finetuner.state_dict() if finetuner else None,
+    }
+    atomic_torch_save(blob, path)
+
+
+def _load_state(path: Path, finetuner: Finetuner | None) -> LoopState:
+    blob = torch.load(path, map_location="cpu", weights_only=False)
+    s = blob["state"]
+    if finetuner is not None and blob["finetuner"] is not None:
+        finetuner.load_state_dict(blob["finetuner"])
+    log.info("resuming %s at target %d (round %d)", path, s["next_target"], s["rounds"])
+    return LoopState(
+        next_target=s["next_target"],
+        records=[TargetRecord(**r) for r in s["records"]],
+        labels=[Label.from_dict(d) for d in s["labels"]],
+        new_labels=s["new_labels"],
+        rounds=s["rounds"],
+        round_log=s["round_log"],
+    )
+
+
+def run_transductive(stream, cfg: AdaptConfig, detector, pose, labeler, finetuner, progress=None):
+    """Pose on every frame first (pretrained detector's crops), then ``transductive_epochs``
+    epochs over the accepted labels (lr / 10 at each drop), then the evaluation pass."""
+    first = run_online(stream, cfg, detector, pose, labeler, None, progress=progress)
+    t0 = time.perf_counter()
+    for epoch in range(cfg.transductive_epochs):
+        drops = sum(epoch >= e for e in cfg.transductive_lr_drops)
+        finetuner.set_lr(cfg.lr * 0.1**drops)
+        finetuner.epoch(first.labels, epoch)
+    detector.refresh()
+    seconds = time.perf_counter() - t0
+    final_cfg = replace(cfg, variant="baseline")
+    state = run_online(stream, final_cfg, detector, pose, labeler, None, progress=progress)
+    state.labels = first.labels
+    for a, b in zip(state.records, first.records):
+        b_lab = b.labelled
+        a.labelled, a.label_box = b_lab, b.label_box
+    state.round_log = [
+        {
+            "round": 1,
+            "labels": len(first.labels),
+            "seconds": seconds,
+            "after_target": len(state.records) - 1,
+        }
+    ]
+    state.rounds = 1
+    return state

@@ -1,0 +1,203 @@
+"""Score calibration (``ossid calibrate-scorer``): pose error against score on pretrain-object
+validation data (the paper's Fig. 2), and the acceptance threshold the OSSID loop uses.
+
+Each validation instance is estimated inside its visible box enlarged 1.2x (``gt-box``) or
+inside OSSID's crop from the pretrained detector (``detector``: the crops the loop feeds the
+estimator, wrong objects included); its best pose's MSSD (symmetry-aware, / diameter) and
+translation error are recorded with its score and its depth-agreement confidence. A threshold
+is the lowest value above which the accepted poses are reliably correct: precision >=
+``min_precision`` and mean translation error < ``max_mean_error_mm``, with at least
+``min_accepted`` poses, where *correct* is MSSD < 0.1 diameter (``mssd``: a right pose) or
+translation error < 0.1 diameter (``translation``: a right pseudo-label; the label is the
+rendered mask, which a pose flipped about a near-symmetry still gets right). Thresholds on
+the score and on the confidence are written into the scorer's weights file, where the loop
+reads them. Validation data are pretrain objects, never the test objects.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from ossid.detection.inference import ObjectDetector
+from ossid.evaluation.pose_errors import mssd, symmetry_transforms
+from ossid.pose.estimator import PoseConfig, PoseEstimator, load_scorer
+from ossid.pose.features import FrameContext
+from ossid.pose.objects import ObjectCache
+from ossid.pose.region import Region, enlarge, ossid_crop, xywh_to_xyxy
+from sim.atomic import atomic_path, atomic_torch_save
+from sim.bop.reader import open_bop
+from sim.configlib import ConfigError
+
+# ``--correct``: the record field that decides whether a pose is correct (< 0.1 diameter)
+ERROR_FIELDS = {"mssd": "mssd_frac", "translation": "t_err_frac"}
+
+
+def calibration_records(
+    root,
+    split: str,
+    scorer_path,
+    cfg: PoseConfig | None = None,
+    max_targets=None,
+    progress=None,
+    region_mode: str = "gt-box",
+    detector_path=None,
+    n_templates: int = 10,
+) -> list[dict]:
+    """One record per instance (visib_fract >= 0.3): score, confidence (and its depth-agreement
+    counts), mssd_frac, t_err_mm, t_err_frac (/ diameter), obj_id."""
+    if region_mode not in ("gt-box", "detector"):
+        raise ConfigError("--region", region_mode, "not one of gt-box, detector")
+    obs, gt = open_bop(root, split)
+    models = obs.models()
+    estimator = PoseEstimator(load_scorer(scorer_path).model, cfg or PoseConfig())
+    objects = ObjectCache.for_dataset(root)
+    detector = None
+    if region_mode == "detector":
+        if detector_path is None:
+            raise ConfigError("--detector", None, "--region detector needs detector weights")
+        detector = ObjectDetector(detector_path, n_templates)
+    jobs = [
+        (s, i, g)
+        for s in obs.scene_ids()
+        for i in obs.image_ids(s)
+        for g in gt.instances(s, i)
+        if (g.visib_fract or 0) >= 0.3 and g.bbox_visib is not None
+    ][:max_targets]
+    recs, key, ctx, syms = [], None, None, {}
+    for n, (s, i, g) in enumerate(jobs):
+        if key != (s, i):
+            o = obs.observation(s, i)
+            ctx, key = FrameContext.from_frame(o.rgb, o.depth_mm / 1000.0, o.K), (s, i)
+        obj = objects.get(g.obj_id)
+        if detector is None:
+            region = Region(box=enlarge(xywh_to_xyxy(g.bbox_visib), 1.2, o.depth_mm.shape))
+        else:
+            d = detector.detect(o.rgb, g.obj_id, objects.names[g.obj_id])
+            if len(d.boxes) == 0:
+                continue
+            crop = ossid_crop(d.boxes.numpy(), d.scores.numpy(), o.depth_mm.shape[:2])
+            region = Region(mask=crop)
+        est = estimator.estimate(o, obj, region, ctx)
+        if est.T_cam_obj is None:
+            continue
+        model = models[g.obj_id]
+        if g.obj_id not in syms:
+            syms[g.obj_id] = symmetry_transforms(model.info)
+        pts = model.vertices_mm[:: max(1, len(model.vertices_mm) // 1000)]
+        e = mssd(
+            est.T_cam_obj[:3, :3], est.T_cam_obj[:3, 3] * 1000, g.R, g.t_mm, pts, syms[g.obj_id]
+        )
+        t_err = float(np.linalg.norm(est.T_cam_obj[:3, 3] * 1000 - g.t_mm))
+        recs.append(
+            {
+                "scene_id": s,
+                "im_id": i,
+                "obj_id": g.obj_id,
+                "score": est.score,
+                "confidence": est.confidence,
+                "agreement": dataclasses.asdict(est.agreement),
+                "mssd_frac": e / float(model.info["diameter"]),
+                "t_err_mm": t_err,
+                "t_err_frac": t_err / float(model.info["diameter"]),
+            }
+        )
+        if progress:
+            progress(n + 1, len(jobs))
+    return recs
+
+
+def choose_threshold(
+    records: list[dict],
+    min_precision: float = 0.9,
+    max_mean_error_mm: float = 20.0,
+    min_accepted: int = 10,
+    correct_mssd: float = 0.1,
+    key: str = "score",
+    correct: str = "mssd",
+) -> dict:
+    """Lowest threshold on ``records[i][key]`` ("score" or "confidence") whose accepted set
+    meets the bars; ``threshold`` None if none."""
+    if not records:
+        return {"threshold": None, "reason": "no records"}
+    s = np.array([r[key] for r in records])
+    ok = np.array([r[ERROR_FIELDS[correct]] < correct_mssd for r in records])
+    err = np.array([r["t_err_mm"] for r in records])
+    order = np.argsort(-s, kind="stable")
+    prec = np.cumsum(ok[order]) / np.arange(1, len(s) + 1)
+    mean_err = np.cumsum(err[order]) / np.arange(1, len(s) + 1)
+    good = (prec >= min_precision) & (mean_err < max_mean_error_mm)
+    good &= np.arange(1, len(s) + 1) >= min_accepted
+    out = {
+        "on": key,
+        "n": len(s),
+        "overall_precision": float(ok.mean()),
+        "min_precision": min_precision,
+        "max_mean_error_mm": max_mean_error_mm,
+        "correct": f"{correct} error < {correct_mssd} x diameter",
+    }
+    if not good.any():
+        return {**out, "threshold": None}
+    k = int(np.nonzero(good)[0].max())  # the largest accepted set meeting the bars
+    return {
+        **out,
+        "threshold": float(s[order][k]),
+        "precision": float(prec[k]),
+        "mean_t_err_mm": float(mean_err[k]),
+        "accepted": k + 1,
+        "accepted_fraction": (k + 1) / len(s),
+    }
+
+
+def plot_calibration(
+    records: list[dict], choices: dict[str, dict], path: Path, correct: str = "mssd"
+) -> None:
+    """Pose error (MSSD or translation, / diameter) against the scorer's score and against the
+    confidence, with thresholds."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    e = np.array([max(r[ERROR_FIELDS[correct]], 1e-3) for r in records])
+    ok = e < 0.1
+    keys = [k for k in ("score", "confidence") if k in choices]
+    fig, axes = plt.subplots(1, len(keys), figsize=(5 * len(keys), 3.6), dpi=120, squeeze=False)
+    for ax, key in zip(axes[0], keys):
+        s = np.array([r[key] for r in records])
+        choice = choices[key]
+        ax.scatter(s[ok], e[ok], s=6, c="tab:green", label=f"{correct} error < 0.1 d")
+        ax.scatter(s[~ok], e[~ok], s=6, c="tab:red", label=f"{correct} error >= 0.1 d")
+        if choice.get("threshold") is not None:
+            ax.axvline(choice["threshold"], color="k", ls="--", lw=1)
+            ax.set_title(
+                f"{key} >= {choice['threshold']:.2f}: precision "
+                f"{100 * choice['precision']:.0f}% of {choice['accepted']}/{choice['n']}",
+                fontsize=9,
+            )
+        else:
+            ax.set_title(f"{key}: no threshold meets the bars", fontsize=9)
+        ax.set_yscale("log")
+        ax.set_xlabel("scorer score" if key == "score" else "depth-agreement confidence")
+        ax.set_ylabel(f"{correct} error / diameter")
+        ax.legend(fontsize=7)
+    fig.tight_layout()
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp)
+    plt.close(fig)
+
+
+def write_threshold(scorer_path, choices: dict[str, dict], records: list[dict]) -> None:
+    """Stores the thresholds (``threshold`` on the score, ``confidence_threshold`` on the
+    confidence) and the calibration summary in the scorer weights (atomic)."""
+    path = Path(scorer_path)
+    state = torch.load(path, map_location="cpu", weights_only=False)
+    if "score" in choices:
+        state["threshold"] = choices["score"].get("threshold")
+    if "confidence" in choices:
+        state["confidence_threshold"] = choices["confidence"].get("threshold")
+    state["calibration"] = {**choices, "records": records}
+    atomic_torch_save(state, path)

@@ -1,0 +1,172 @@
+"""Zero-shot pose estimation: hypotheses, scoring, optional ICP (``estimate``).
+
+The estimator sees what a robot sees: an RGB-D frame, its intrinsics, the object's model
+(surface sample, templates) and optionally a region to search. Poses ``T_cam_obj`` are 4x4 in
+metres, OpenCV camera.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from ossid.pose.confidence import ConfidenceConfig, DepthAgreement, depth_agreement
+from ossid.pose.features import FrameContext
+from ossid.pose.hypotheses import HypothesisConfig, generate_hypotheses
+from ossid.pose.objects import PoseObject
+from ossid.pose.region import Region, region_box
+from ossid.pose.scorer import PointScorer, point_features
+from sim.transforms import backproject
+
+
+@dataclass(frozen=True)
+class PoseConfig:
+    hypotheses: HypothesisConfig = field(default_factory=HypothesisConfig)
+    n_points: int = 256  # model points per hypothesis fed to the scorer
+    icp: bool = False
+    icp_max_corr_m: float = 0.01  # ZePHyR: point-to-point, 1 cm
+    icp_box_enlarge: float = 1.5  # ICP uses the depth inside the region's box x this
+    geometric: bool = True
+    appearance: bool = True
+    confidence: ConfidenceConfig = field(default_factory=ConfidenceConfig)
+
+
+@dataclass
+class EstimateResult:
+    """The best hypothesis: ``T_cam_obj`` (4, 4) metres (None when there was no hypothesis),
+    its ``score`` (scorer logit; -inf without a hypothesis), ``n_hypotheses`` scored,
+    ``times`` in seconds per stage (features, ppf, sift, pnp, prune, scoring, icp, total), and
+    the best pose's ``confidence`` in [0, 1] (depth agreement, comparable across targets:
+    ``ossid.pose.confidence``; 0 without a pose) with its ``agreement`` counts."""
+
+    T_cam_obj: np.ndarray | None
+    score: float
+    n_hypotheses: int
+    times: dict
+    all_T: np.ndarray | None = None  # (N, 4, 4) every scored hypothesis
+    all_scores: np.ndarray | None = None  # (N,)
+    confidence: float = 0.0
+    agreement: DepthAgreement | None = None
+
+
+@dataclass
+class LoadedScorer:
+    model: PointScorer
+    meta: dict  # pretrain settings, metrics, and "threshold" once calibrated
+
+
+def load_scorer(path: str | Path) -> LoadedScorer:
+    """Scorer weights written by ``ossid pretrain-scorer``; clear errors for anything else."""
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"{path}: no such scorer weights file")
+    try:
+        state = torch.load(path, map_location="cpu", weights_only=False)
+    except Exception as err:
+        raise ValueError(f"{path}: not a torch weights file ({err})") from None
+    if not isinstance(state, dict) or state.get("kind") != "pose_scorer":
+        raise ValueError(f"{path}: not pose scorer weights written by `ossid pretrain-scorer`")
+    model = PointScorer(**state["scorer_config"])
+    try:
+        model.load_state_dict(state["model"])
+    except RuntimeError as err:
+        raise ValueError(f"{path}: weights of another architecture ({str(err)[:200]})") from None
+    model.eval()
+    return LoadedScorer(model, {k: v for k, v in state.items() if k != "model"})
+
+
+def icp_refine(
+    T_init: np.ndarray, obj: PoseObject, scene_pts: np.ndarray, max_corr_m: float
+) -> np.ndarray:
+    """Open3D point-to-point ICP of the model surface sample onto scene points (metres)."""
+    import open3d as o3d
+
+    if len(scene_pts) < 10:
+        return T_init
+    src = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(obj.points_m))
+    dst = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(scene_pts))
+    res = o3d.pipelines.registration.registration_icp(
+        src,
+        dst,
+        max_corr_m,
+        T_init,
+        o3d.pipelines.registration.TransformationEstimationPointToPoint(),
+        o3d.pipelines.registration.ICPConvergenceCriteria(max_iteration=30),
+    )
+    return np.asarray(res.transformation) if res.fitness > 0 else T_init
+
+
+class PoseEstimator:
+    """``estimate(observation, obj, region)`` with a trained scorer."""
+
+    def __init__(self, scorer: PointScorer, cfg: PoseConfig = PoseConfig()):
+        self.scorer = scorer.eval()
+        self.cfg = cfg
+
+    @torch.no_grad()
+    def score(self, T: np.ndarray, obj: PoseObject, ctx: FrameContext) -> np.ndarray:
+        if len(T) == 0:
+            return np.zeros(0)
+        f, v = point_features(T, obj, ctx, self.cfg.n_points)
+        return self.scorer(torch.from_numpy(f), torch.from_numpy(v)).numpy().astype(float)
+
+    def estimate(
+        self,
+        observation,
+        obj: PoseObject,
+        region: Region | None = None,
+        ctx: FrameContext | None = None,
+    ) -> EstimateResult:
+        """Best pose of ``obj`` in ``observation`` (anything with ``rgb`` (H, W, 3) uint8,
+        ``depth_mm`` (H, W) and ``K``), searched inside ``region`` (None: the full frame).
+        ``ctx``: the frame's feature context, to share between objects of one frame."""
+        t_start = time.perf_counter()
+        depth_m = np.asarray(observation.depth_mm, np.float32) / 1000.0
+        depth_m = np.where(np.isfinite(depth_m), depth_m, np.float32(0))  # NaN = missing
+        K = np.asarray(observation.K, np.float64)
+        hyp = generate_hypotheses(
+            observation.rgb,
+            depth_m,
+            K,
+            obj,
+            self.cfg.hypotheses,
+            region,
+            geometric=self.cfg.geometric,
+            appearance=self.cfg.appearance,
+        )
+        times = dict(hyp.times)
+        t0 = time.perf_counter()
+        if ctx is None:
+            ctx = FrameContext.from_frame(observation.rgb, depth_m, K)
+        scores = self.score(hyp.T_cam_obj, obj, ctx)
+        times["scoring"] = time.perf_counter() - t0
+        if len(scores) == 0:
+            times["total"] = time.perf_counter() - t_start
+            return EstimateResult(None, float("-inf"), 0, times, hyp.T_cam_obj, scores)
+        best = int(np.argmax(scores))
+        T = hyp.T_cam_obj[best]
+        if self.cfg.icp:
+            t0 = time.perf_counter()
+            x0, y0, x1, y1 = region_box(region, depth_m.shape, self.cfg.icp_box_enlarge)
+            m = np.zeros(depth_m.shape, bool)
+            m[int(y0) : int(np.ceil(y1)), int(x0) : int(np.ceil(x1))] = True
+            T = icp_refine(T, obj, backproject(depth_m, K, m), self.cfg.icp_max_corr_m)
+            times["icp"] = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        agreement = depth_agreement(T, obj, ctx, self.cfg.confidence)
+        times["confidence"] = time.perf_counter() - t0
+        times["total"] = time.perf_counter() - t_start
+        return EstimateResult(
+            T,
+            float(scores[best]),
+            len(scores),
+            times,
+            hyp.T_cam_obj,
+            scores,
+            agreement.confidence(self.cfg.confidence.occluded_weight),
+            agreement,
+        )

@@ -1,0 +1,447 @@
+"""Reads any BOP dataset (ours or a real one such as LM-O or YCB-V).
+
+What a method may see (:class:`BopObservations`: images, depth, intrinsics, object models,
+test targets) and the ground truth (:class:`BopGroundTruth`: poses, masks, visibility,
+camera poses) are separate objects, so a method cannot read ground truth by accident::
+
+    obs, gt = open_bop("data/ycbv_sim", split="test")
+    for t in obs.targets():
+        o = obs.observation(t.scene_id, t.im_id)
+
+Units follow BOP's files (millimetres) except where a name says ``_m``. Scene JSON files are
+read lazily, once per scene, and cached. Missing or malformed files raise
+:class:`BopFormatError` naming the path (:class:`BopMissingFileError`, also a
+``FileNotFoundError``, when a file or folder is absent).
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import re
+from dataclasses import dataclass
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+from sim.transforms import T_from_bop, invert_T
+
+logger = logging.getLogger(__name__)
+
+_SCENE_DIR_RE = re.compile(r"^\d{6}$")
+_RGB_EXTS = (".png", ".jpg", ".jpeg", ".tif")
+_DEPTH_EXTS = (".png", ".tif")
+
+
+class BopFormatError(ValueError):
+    """A BOP dataset file or folder is missing or malformed; ``path`` names it."""
+
+    def __init__(self, path: Path | str, reason: str):
+        self.path = Path(path)
+        self.reason = reason
+        super().__init__(f"{self.path}: {reason}")
+
+
+class BopMissingFileError(BopFormatError, FileNotFoundError):
+    """A required BOP file or folder does not exist."""
+
+    def __init__(self, path: Path | str, reason: str = "does not exist"):
+        BopFormatError.__init__(self, path, reason)
+
+
+# --- records ----------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Observation:
+    """What a method sees of one image: ``rgb`` (H, W, 3) uint8 RGB, ``depth_mm`` (H, W)
+    float32 millimetres (0 = missing), ``K`` (3, 3) float64."""
+
+    scene_id: int
+    im_id: int
+    rgb: np.ndarray
+    depth_mm: np.ndarray
+    K: np.ndarray
+
+
+@dataclass(frozen=True)
+class ObjectModel:
+    """An object model from ``models/``: ``vertices_mm`` (N, 3) float64, ``faces`` (F, 3),
+    ``vertex_colors`` (N, 3) uint8 or None (e.g. textured models), ``info``: its
+    ``models_info.json`` entry (diameter, extents, symmetries in mm)."""
+
+    obj_id: int
+    name: str
+    vertices_mm: np.ndarray
+    faces: np.ndarray
+    vertex_colors: np.ndarray | None
+    info: dict
+
+
+@dataclass(frozen=True)
+class Target:
+    """One BOP test target: ``inst_count`` instances of ``obj_id`` to find in an image."""
+
+    scene_id: int
+    im_id: int
+    obj_id: int
+    inst_count: int
+
+
+@dataclass(frozen=True)
+class AnnotatedInstance:
+    """What a BOP dataset's files say about one instance (``gt_index``: its position in
+    ``scene_gt``): the reader's view of any BOP dataset, ours or not. (The simulator's own
+    truth, with its masks, before it is written, is :class:`sim.types.InstanceGT`.)
+
+    ``R`` (3, 3) and ``t_mm`` (3,) map model to camera (BOP ``cam_R_m2c``, ``cam_t_m2c``).
+    Boxes ``(x, y, w, h)``, pixel counts and ``visib_fract`` come from ``scene_gt_info.json``
+    and are None where the dataset has none.
+    """
+
+    obj_id: int
+    R: np.ndarray
+    t_mm: np.ndarray
+    bbox_obj: tuple[int, int, int, int] | None
+    bbox_visib: tuple[int, int, int, int] | None
+    px_count_all: int | None
+    px_count_valid: int | None
+    px_count_visib: int | None
+    visib_fract: float | None
+    gt_index: int
+
+    @property
+    def T_cam_obj_m(self) -> np.ndarray:
+        """4x4 model-to-camera pose in metres."""
+        return T_from_bop(self.R, self.t_mm)
+
+
+# --- file access ------------------------------------------------------------------------
+
+
+def _load_json(path: Path):
+    if not path.is_file():
+        raise BopMissingFileError(path)
+    try:
+        with open(path, "rb") as f:
+            return json.load(f)
+    except (json.JSONDecodeError, UnicodeDecodeError) as e:
+        raise BopFormatError(path, f"invalid JSON ({e})") from e
+
+
+def _int_keyed(path: Path, data) -> dict:
+    if not isinstance(data, dict):
+        raise BopFormatError(path, f"expected a JSON object, got {type(data).__name__}")
+    try:
+        return {int(k): v for k, v in data.items()}
+    except ValueError as e:
+        raise BopFormatError(path, f"keys must be integer ids ({e})") from e
+
+
+def _find_image(folder: Path, im_id: int, exts: tuple[str, ...]) -> Path:
+    stem = f"{im_id:06d}"
+    for ext in exts:
+        p = folder / f"{stem}{ext}"
+        if p.is_file():
+            return p
+    raise BopMissingFileError(
+        folder / f"{stem}{exts[0]}", f"does not exist (tried {', '.join(exts)})"
+    )
+
+
+def _imread(path: Path, flags: int) -> np.ndarray:
+    im = cv2.imread(str(path), flags)
+    if im is None:
+        raise BopFormatError(path, "cannot be decoded as an image")
+    return im
+
+
+class _SplitFiles:
+    """Per-split path logic and a lazy per-scene JSON cache (one per public object)."""
+
+    def __init__(self, root: Path, split: str):
+        self.root = root
+        self.split = split
+        self.split_dir = root / split
+        self._json: dict[tuple[int, str], dict | None] = {}
+        self._scene_ids: list[int] | None = None
+
+    def scene_ids(self) -> list[int]:
+        if self._scene_ids is None:
+            self._scene_ids = sorted(
+                int(p.name)
+                for p in self.split_dir.iterdir()
+                if p.is_dir() and _SCENE_DIR_RE.match(p.name)
+            )
+        return list(self._scene_ids)
+
+    def scene_dir(self, scene_id: int) -> Path:
+        d = self.split_dir / f"{int(scene_id):06d}"
+        if not d.is_dir():
+            raise BopMissingFileError(d, "scene folder does not exist")
+        return d
+
+    def scene_json(self, scene_id: int, name: str, required: bool = True) -> dict | None:
+        key = (int(scene_id), name)
+        if key not in self._json:
+            path = self.scene_dir(scene_id) / name
+            if not required and not path.is_file():
+                self._json[key] = None
+            else:
+                self._json[key] = _int_keyed(path, _load_json(path))
+        data = self._json[key]
+        if data is None and required:
+            raise BopMissingFileError(self.scene_dir(scene_id) / name)
+        return data
+
+    def image_entry(self, scene_id: int, name: str, im_id: int, required: bool = True):
+        data = self.scene_json(scene_id, name, required)
+        if data is None:
+            return None
+        if int(im_id) not in data:
+            path = self.scene_dir(scene_id) / name
+            raise BopFormatError(path, f"no entry for im_id {im_id}")
+        return data[int(im_id)]
+
+
+# --- public objects ---------------------------------------------------------------------
+
+
+class BopObservations:
+    """Method-visible side of a BOP split: images, intrinsics, object models, targets."""
+
+    def __init__(self, root: Path, split: str):
+        self.root = Path(root)
+        self.split = split
+        self._files = _SplitFiles(self.root, split)
+        self._camera_json: dict | None = None
+        self._models: dict[int, ObjectModel] | None = None
+        self._targets: list[Target] | None = None
+
+    def __repr__(self) -> str:
+        return f"BopObservations(root={str(self.root)!r}, split={self.split!r})"
+
+    def scene_ids(self) -> list[int]:
+        return self._files.scene_ids()
+
+    def image_ids(self, scene_id: int) -> list[int]:
+        return sorted(self._files.scene_json(scene_id, "scene_camera.json"))
+
+    def _dataset_depth_scale(self) -> float:
+        if self._camera_json is None:
+            self._camera_json = _load_json(self.root / "camera.json")
+        if "depth_scale" not in self._camera_json:
+            raise BopFormatError(self.root / "camera.json", "no depth_scale")
+        return float(self._camera_json["depth_scale"])
+
+    def observation(self, scene_id: int, im_id: int) -> Observation:
+        cam = self._files.image_entry(scene_id, "scene_camera.json", im_id)
+        scene_dir = self._files.scene_dir(scene_id)
+        cam_path = scene_dir / "scene_camera.json"
+        if "cam_K" not in cam:
+            raise BopFormatError(cam_path, f"im_id {im_id} has no cam_K")
+        K = np.asarray(cam["cam_K"], dtype=np.float64).reshape(3, 3)
+        depth_scale = (
+            float(cam["depth_scale"]) if "depth_scale" in cam else self._dataset_depth_scale()
+        )
+
+        rgb_path = _find_image(scene_dir / "rgb", im_id, _RGB_EXTS)
+        bgr = _imread(rgb_path, cv2.IMREAD_COLOR)
+        rgb = cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB)
+        depth_path = _find_image(scene_dir / "depth", im_id, _DEPTH_EXTS)
+        raw = _imread(depth_path, cv2.IMREAD_ANYDEPTH)
+        if raw.ndim != 2:
+            raise BopFormatError(depth_path, f"depth must be single-channel, got {raw.shape}")
+        if raw.shape != rgb.shape[:2]:
+            raise BopFormatError(depth_path, f"depth {raw.shape} != rgb {rgb.shape[:2]}")
+        depth_mm = (raw.astype(np.float64) * depth_scale).astype(np.float32)
+        return Observation(int(scene_id), int(im_id), rgb, depth_mm, K)
+
+    def models(self) -> dict[int, ObjectModel]:
+        """All object models of ``models/`` keyed by obj_id (loaded once)."""
+        if self._models is None:
+            self._models = _load_models(self.root / "models")
+        return dict(self._models)
+
+    def targets(self) -> list[Target]:
+        """Targets of ``test_targets_bop19.json`` (restricted to this split's scenes)."""
+        if self._targets is None:
+            path = self.root / "test_targets_bop19.json"
+            if not path.is_file():
+                raise BopMissingFileError(
+                    path, "test targets file does not exist (write it with write_split_index)"
+                )
+            data = _load_json(path)
+            if not isinstance(data, list):
+                raise BopFormatError(path, "expected a JSON list")
+            scenes = set(self.scene_ids())
+            try:
+                targets = [
+                    Target(
+                        int(t["scene_id"]), int(t["im_id"]), int(t["obj_id"]), int(t["inst_count"])
+                    )
+                    for t in data
+                ]
+            except (KeyError, TypeError, ValueError) as e:
+                raise BopFormatError(path, f"malformed target ({e!r})") from e
+            self._targets = [t for t in targets if t.scene_id in scenes]
+            if len(self._targets) < len(targets):
+                logger.warning(
+                    "%s: %d targets name scenes absent from %s",
+                    path,
+                    len(targets) - len(self._targets),
+                    self.root / self.split,
+                )
+        return list(self._targets)
+
+
+class BopGroundTruth:
+    """Ground-truth side of a BOP split (evaluators and oracles only)."""
+
+    def __init__(self, root: Path, split: str):
+        self.root = Path(root)
+        self.split = split
+        self._files = _SplitFiles(self.root, split)
+        self._instances: dict[tuple[int, int], list[AnnotatedInstance]] = {}
+
+    def __repr__(self) -> str:
+        return f"BopGroundTruth(root={str(self.root)!r}, split={self.split!r})"
+
+    def instances(self, scene_id: int, im_id: int) -> list[AnnotatedInstance]:
+        key = (int(scene_id), int(im_id))
+        if key not in self._instances:
+            self._instances[key] = self._load_instances(*key)
+        return list(self._instances[key])
+
+    def _load_instances(self, scene_id: int, im_id: int) -> list[AnnotatedInstance]:
+        gts = self._files.image_entry(scene_id, "scene_gt.json", im_id)
+        scene_dir = self._files.scene_dir(scene_id)
+        infos = self._files.scene_json(scene_id, "scene_gt_info.json", required=False)
+        info_list = None
+        if infos is not None:
+            info_list = infos.get(im_id)
+            if info_list is None or len(info_list) != len(gts):
+                raise BopFormatError(
+                    scene_dir / "scene_gt_info.json",
+                    f"im_id {im_id}: entries do not match scene_gt.json ({len(gts)} instances)",
+                )
+        out = []
+        for i, gt in enumerate(gts):
+            try:
+                R = np.asarray(gt["cam_R_m2c"], dtype=np.float64).reshape(3, 3)
+                t = np.asarray(gt["cam_t_m2c"], dtype=np.float64).reshape(3)
+                obj_id = int(gt["obj_id"])
+            except (KeyError, TypeError, ValueError) as e:
+                raise BopFormatError(
+                    scene_dir / "scene_gt.json", f"im_id {im_id}, gt {i}: malformed ({e!r})"
+                ) from e
+            info = info_list[i] if info_list is not None else {}
+
+            def _get(k, conv, info=info):
+                return conv(info[k]) if k in info else None
+
+            def _box(v):
+                return tuple(int(x) for x in v)
+
+            out.append(
+                AnnotatedInstance(
+                    obj_id=obj_id,
+                    R=R,
+                    t_mm=t,
+                    bbox_obj=_get("bbox_obj", _box),
+                    bbox_visib=_get("bbox_visib", _box),
+                    px_count_all=_get("px_count_all", int),
+                    px_count_valid=_get("px_count_valid", int),
+                    px_count_visib=_get("px_count_visib", int),
+                    visib_fract=_get("visib_fract", float),
+                    gt_index=i,
+                )
+            )
+        return out
+
+    def _mask(self, folder: str, scene_id: int, im_id: int, gt_index: int) -> np.ndarray:
+        path = (
+            self._files.scene_dir(scene_id) / folder / f"{int(im_id):06d}_{int(gt_index):06d}.png"
+        )
+        if not path.is_file():
+            raise BopMissingFileError(path)
+        return _imread(path, cv2.IMREAD_GRAYSCALE) > 0
+
+    def mask(self, scene_id: int, im_id: int, gt_index: int) -> np.ndarray:
+        """Full silhouette of instance ``gt_index`` (H, W) bool."""
+        return self._mask("mask", scene_id, im_id, gt_index)
+
+    def mask_visib(self, scene_id: int, im_id: int, gt_index: int) -> np.ndarray:
+        """Visible part of instance ``gt_index`` (H, W) bool."""
+        return self._mask("mask_visib", scene_id, im_id, gt_index)
+
+    def camera_pose(self, scene_id: int, im_id: int) -> np.ndarray | None:
+        """``T_world_cam`` (4x4, metres, OpenCV camera) or None when the dataset has none."""
+        cam = self._files.image_entry(scene_id, "scene_camera.json", im_id)
+        if "cam_R_w2c" not in cam or "cam_t_w2c" not in cam:
+            return None
+        return invert_T(T_from_bop(cam["cam_R_w2c"], cam["cam_t_w2c"]))
+
+
+# --- models -----------------------------------------------------------------------------
+
+
+def model_names(root: str | Path, required: bool = True) -> dict[int, str]:
+    """obj_id -> object name (an asset URI) from ``models/models_names.json`` (written by
+    ``ossid generate``; methods need it to load meshes and templates). Missing: a
+    :class:`BopMissingFileError` naming the file, or ``{}`` when not ``required``."""
+    path = Path(root) / "models" / "models_names.json"
+    if not path.is_file():
+        if not required:
+            return {}
+        raise BopMissingFileError(
+            path,
+            "needed for the objects' meshes and templates (datasets made by `ossid generate` have it)",
+        )
+    return {k: str(v) for k, v in _int_keyed(path, _load_json(path)).items()}
+
+
+def _load_models(models_dir: Path) -> dict[int, ObjectModel]:
+    import trimesh
+
+    info_path = models_dir / "models_info.json"
+    infos = _int_keyed(info_path, _load_json(info_path))
+    names = model_names(models_dir.parent, required=False)
+    out = {}
+    for obj_id in sorted(infos):
+        path = models_dir / f"obj_{obj_id:06d}.ply"
+        if not path.is_file():
+            raise BopMissingFileError(path, "model listed in models_info.json does not exist")
+        try:
+            geom = trimesh.load(path, process=False, force=None)
+        except Exception as e:  # trimesh raises many types on bad files
+            raise BopFormatError(path, f"cannot be read as a mesh ({e})") from e
+        vertices = np.asarray(geom.vertices, dtype=np.float64)
+        faces = np.asarray(getattr(geom, "faces", np.zeros((0, 3))), dtype=np.int64).reshape(-1, 3)
+        colors = None
+        visual = getattr(geom, "visual", None)
+        if visual is not None and getattr(visual, "kind", None) == "vertex":
+            colors = np.asarray(visual.vertex_colors)[:, :3].astype(np.uint8)
+        elif isinstance(geom, trimesh.PointCloud) and geom.colors is not None and len(geom.colors):
+            colors = np.asarray(geom.colors)[:, :3].astype(np.uint8)
+        out[obj_id] = ObjectModel(
+            obj_id=obj_id,
+            name=names.get(obj_id, str(obj_id)),
+            vertices_mm=vertices,
+            faces=faces,
+            vertex_colors=colors,
+            info=dict(infos[obj_id]),
+        )
+    logger.debug("loaded %d models from %s", len(out), models_dir)
+    return out
+
+
+def open_bop(root: str | Path, split: str = "test") -> tuple[BopObservations, BopGroundTruth]:
+    """Opens ``root/split``; returns the method-visible and the ground-truth views."""
+    root = Path(root)
+    if not root.is_dir():
+        raise BopMissingFileError(root, "dataset root does not exist")
+    if not (root / split).is_dir():
+        raise BopMissingFileError(root / split, f"split folder '{split}' does not exist")
+    return BopObservations(root, split), BopGroundTruth(root, split)
