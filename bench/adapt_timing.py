@@ -26,9 +26,7 @@ from pathlib import Path
 
 import torch
 
-from ossid.experiment.config import ExperimentConfig
-from ossid.experiment.metrics import timing
-from ossid.experiment.runner import run_variant
+from ossid.experiment import ExperimentConfig, run_variant, timing
 from sim.configlib import load_config
 
 

@@ -27,9 +27,14 @@ from pathlib import Path
 
 import torch
 
-from ossid.detection.distributed import DistContext, launch, shard_of_global_batch
-from ossid.detection.losses import detection_loss
-from ossid.detection.pretrain import PretrainConfig, initial_model
+from ossid.detection import (
+    DistContext,
+    PretrainConfig,
+    detection_loss,
+    initial_model,
+    launch,
+    shard_of_global_batch,
+)
 
 
 def synthetic_batch(cfg: PretrainConfig, template_size: int, seed: int):

@@ -21,9 +21,7 @@ import time
 
 import torch
 
-from ossid.detection.inference import detect
-from ossid.detection.model import TemplateDetector
-from ossid.detection.weights import load_detector
+from ossid.detection import TemplateDetector, detect, load_detector
 
 
 def main() -> None:

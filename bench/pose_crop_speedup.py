@@ -22,9 +22,8 @@ from pathlib import Path
 
 import torch
 
-from ossid.evaluation.pose import evaluate_poses
-from ossid.evaluation.results_csv import write_results_csv
-from ossid.pose.estimate_poses import estimate_dataset
+from ossid.evaluation import evaluate_poses, write_results_csv
+from ossid.pose import estimate_dataset
 
 
 def per_frame_ms(rows) -> float:
@@ -46,7 +45,7 @@ def stage_ms_per_frame(timing: list[dict]) -> dict:
 
 def images_of(args) -> set[tuple[int, int]]:
     """The (scene_id, im_id) estimate_dataset visits with ``max_images`` (the first N)."""
-    from sim.bop.reader import open_bop
+    from sim.bop import open_bop
 
     obs, _ = open_bop(args.data, args.split)
     ims = sorted({(t.scene_id, t.im_id) for t in obs.targets()})

@@ -35,8 +35,7 @@ from pathlib import Path
 
 from sim.config import GenerateConfig
 from sim.configlib import load_config
-from sim.generate.driver import generate
-from sim.generate.identity import prepare_root
+from sim.generate import generate, prepare_root
 
 
 def _overrides(args, scenes: int, frames: int) -> list[str]:
@@ -104,7 +103,7 @@ def child(args) -> None:
     prepare_root(cfg, Path(args.child))
     result = {}
     if args.backend == "ray":
-        from sim.generate.ray import RayOptions, RaySession
+        from sim.generate import RayOptions, RaySession
 
         opts = RayOptions(num_cpus=args.workers, shared_fs=args.shared_fs)
         t0 = time.perf_counter()

@@ -7,7 +7,8 @@ diameter, like DTOID's YCB-V templates. Each template is rendered directly at
 square (no resampling: masks, depth and pose are exact at template resolution).
 
 Template sets are deterministic and cached on disk, keyed by the processed mesh, the texture
-and the settings.
+and the settings. A :class:`TemplateSet` is one object's templates; a :class:`TemplateBank`
+holds the training template set of each object of a stream (what labels point into).
 """
 
 from __future__ import annotations

@@ -11,7 +11,7 @@ import cv2
 import numpy as np
 
 from sim.atomic import atomic_path
-from sim.bop.reader import open_bop
+from sim.bop import open_bop
 
 
 def _colorize_depth(depth_mm: np.ndarray) -> np.ndarray:

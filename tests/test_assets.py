@@ -11,7 +11,7 @@ from scipy.spatial.distance import pdist
 
 import sim.assets as assets
 from sim.assets import AssetError, geometry_hash, process_object, raw_mesh
-from sim.bop.writer import ModelRecord, write_models
+from sim.bop import ModelRecord, write_models
 from sim.splits import resolve_split
 from sim.textures import TABLE_PATTERNS, object_texture, shift_hsv, table_texture
 from tests.helpers import assert_close

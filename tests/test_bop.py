@@ -9,10 +9,12 @@ import cv2
 import numpy as np
 import pytest
 
-from sim.bop.reader import BopFormatError, BopObservations, open_bop
-from sim.bop.writer import (
+from sim.bop import (
+    BopFormatError,
+    BopObservations,
     ModelRecord,
     SceneWriter,
+    open_bop,
     write_camera_json,
     write_models,
     write_split_index,

@@ -234,3 +234,40 @@ def test_preview_of_a_missing_folder_exits_2(capsys, tmp_path):
     err = _run_bad(capsys, ["preview", str(missing), "--out", str(png)])
     assert str(missing) in err
     assert not png.exists() and not missing.exists()
+
+
+# --- the one error path: every command's bad input ends in main's "error: ...", exit 2 -----------
+
+
+@pytest.mark.parametrize(
+    "args, expected",
+    [
+        (["pretrain-detector", "--data", "{tmp}/none", "--out", "{tmp}/w.pt"], ["none"]),
+        (
+            ["pretrain-detector", "--data", "{tmp}/none", "--out", "{tmp}/w.pt", "--width", "100"],
+            ["'width'", "100", "multiple of 16"],
+        ),
+        (
+            [
+                "eval-detector",
+                "--data",
+                "{tmp}",
+                "--weights",
+                "{tmp}/none.pt",
+                "--out",
+                "{tmp}/e.json",
+            ],
+            ["none.pt"],
+        ),
+        (
+            ["estimate-poses", "--data", "{tmp}", "--region", "diagonal", "--out", "{tmp}/r.csv"],
+            ["--region", "diagonal"],
+        ),
+    ],
+    ids=["missing-data", "bad-width", "missing-weights", "bad-region"],
+)
+def test_other_commands_share_the_error_path(capsys, tmp_path, args, expected):
+    err = _run_bad(capsys, [a.format(tmp=tmp_path) for a in args])
+    for part in expected:
+        assert part in err
+    assert sorted(p.name for p in tmp_path.iterdir()) == []

@@ -6,9 +6,16 @@ import numpy as np
 import pytest
 import torch
 
-from ossid.detection.inference import detect
-from ossid.detection.losses import detection_loss, make_targets
-from ossid.detection.model import TemplateDetector, box_iou, decode_boxes, giou_loss, nms
+from ossid.detection import (
+    TemplateDetector,
+    box_iou,
+    decode_boxes,
+    detect,
+    detection_loss,
+    giou_loss,
+    make_targets,
+    nms,
+)
 from ossid.templates import TemplateConfig, render_templates
 from sim.render import Renderer
 from sim.transforms import look_at, make_T, random_rotation

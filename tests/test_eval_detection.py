@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from ossid.evaluation.detection import (
+from ossid.evaluation import (
     TargetResult,
     average_precision,
     box_iou,

@@ -12,19 +12,18 @@ import numpy as np
 import pytest
 import trimesh
 
-from ossid.evaluation.pose import evaluate_poses, match_poses
-from ossid.evaluation.pose_errors import (
+from ossid.evaluation import (
+    ResultRow,
+    ResultsFormatError,
+    evaluate_poses,
+    match_poses,
     mspd,
     mssd,
+    read_results_csv,
     rotation_about_axis,
     symmetry_transforms,
     vsd,
     vsd_from_depths,
-)
-from ossid.evaluation.results_csv import (
-    ResultRow,
-    ResultsFormatError,
-    read_results_csv,
     write_results_csv,
 )
 from sim.render_depth import PyrenderDepthRenderer
@@ -230,13 +229,7 @@ PLATE_HALF = 21.0
 def toy_dataset(tmp_path_factory):
     """One 64 x 48 image with two GT instances of a 40 mm cube (diameter 40 sqrt 3 mm);
     the test depth shows their fake plates (9 x 9 px each)."""
-    from sim.bop.writer import (
-        ModelRecord,
-        SceneWriter,
-        write_camera_json,
-        write_models,
-        write_split_index,
-    )
+    from sim.bop import ModelRecord, SceneWriter, write_camera_json, write_models, write_split_index
     from sim.types import Frame, InstanceGT
 
     root = tmp_path_factory.mktemp("bop_pose")

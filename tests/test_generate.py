@@ -16,10 +16,10 @@ import pytest
 import trimesh
 
 from sim.assets import load_object
-from sim.bop.reader import open_bop
+from sim.bop import open_bop
 from sim.config import GenerateConfig
 from sim.configlib import load_config
-from sim.generate.driver import generate
+from sim.generate import generate
 from sim.render import Renderer
 from sim.transforms import backproject, invert_T, transform_points
 from sim.types import Intrinsics, SceneObject
@@ -240,7 +240,7 @@ def test_resume_after_a_kill_gives_the_uninterrupted_result(tmp_path):
 
 
 def test_a_changed_object_set_is_a_different_dataset(tmp_path):
-    from sim.generate.identity import DatasetMismatchError, prepare_root
+    from sim.generate import DatasetMismatchError, prepare_root
 
     meshes = tmp_path / "objects"
     meshes.mkdir()

@@ -14,9 +14,7 @@ from pathlib import Path
 import pytest
 import yaml
 
-from sim.generate.driver import generate
-from sim.generate.local import generate_scene
-from sim.generate.ray import RayOptions, SceneTaskError, import_ray
+from sim.generate import RayOptions, SceneTaskError, generate, generate_scene, import_ray
 from tests.test_generate import mini_config, tree_hashes
 
 ray = pytest.importorskip("ray", reason="the Ray backend's tests need `pip install ray`")
@@ -86,8 +84,7 @@ def test_ray_backend_writes_the_same_bytes_as_the_local_backend(local_dataset, t
 
 @pytest.mark.parametrize("shared_fs", [False, True], ids=["files_via_driver", "shared_fs"])
 def test_a_failed_or_crashed_task_is_retried(local_dataset, tmp_path, shared_fs):
-    from sim.generate.identity import prepare_root
-    from sim.generate.ray import RaySession, generate_scenes_ray
+    from sim.generate import RaySession, generate_scenes_ray, prepare_root
 
     cfg, local_root = local_dataset
     markers = tmp_path / "markers"
@@ -113,7 +110,7 @@ def test_a_failed_or_crashed_task_is_retried(local_dataset, tmp_path, shared_fs)
         "the crashed worker's temp folder is removed by a later task on the node"
     )
     assert sorted(s.scene_id for s in stats) == [0, 1, 2]
-    from sim.bop.writer import write_split_index
+    from sim.bop import write_split_index
 
     write_split_index(root, cfg.output.split, cfg.output.min_visib_fract)
     _no_partial_scenes(root)  # with --shared-fs the first attempt's half scene was in --out
@@ -134,7 +131,7 @@ def test_a_scene_failing_every_retry_is_reported_by_id_and_nothing_partial_stays
     import sim.generate.ray as gr
 
     # generate() has no scene_fn seam: run the same steps it runs, with the failing function
-    from sim.generate.identity import prepare_root
+    from sim.generate import prepare_root
 
     prepare_root(cfg, root)
     with pytest.raises(SceneTaskError) as err:
@@ -168,7 +165,7 @@ def test_cli_joins_an_existing_ray_head(local_dataset, tmp_path):
 
     cfg, local_root = local_dataset
     ray_cli = Path(sys.executable).with_name("ray")
-    from ossid.detection.distributed import free_port
+    from ossid.detection import free_port
 
     port = free_port()
     env = {**os.environ, "RAY_USAGE_STATS_ENABLED": "0"}
@@ -239,8 +236,7 @@ def elsewhere_scene(cfg, root, scene_id, other_disk):
 
 
 def test_shared_fs_scenes_the_driver_cannot_see_are_failures(local_dataset, tmp_path):
-    from sim.generate.identity import prepare_root
-    from sim.generate.ray import generate_scenes_ray
+    from sim.generate import generate_scenes_ray, prepare_root
 
     cfg, _ = local_dataset
     root = tmp_path / "ray"

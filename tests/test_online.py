@@ -9,12 +9,11 @@ import numpy as np
 import pytest
 import torch
 
-from ossid.common.masks import rle
-from ossid.detection.inference import Detections
-from ossid.online.labels import Label
-from ossid.online.loop import AdaptConfig, run_online, run_transductive
-from ossid.pose.estimator import EstimateResult
-from sim.bop.reader import Target
+from ossid.common import rle
+from ossid.detection import Detections
+from ossid.online import AdaptConfig, Label, run_online, run_transductive
+from ossid.pose import EstimateResult
+from sim.bop import Target
 from sim.transforms import make_T
 
 H, W = 24, 32
@@ -309,9 +308,8 @@ class FakeObjects:
 
 
 def test_pose_cache_computes_identical_searches_once_and_keeps_their_time(tmp_path):
-    from ossid.online.adapters import LoopPose
-    from ossid.pose.cache import PoseCache
-    from ossid.pose.region import Region
+    from ossid.online import LoopPose
+    from ossid.pose import PoseCache, Region
 
     est = CountingEstimator()
     o = FakeStream(1).observation(0, 0)

@@ -9,12 +9,10 @@ import numpy as np
 import pytest
 import torch
 
-from ossid.common.masks import unrle
-from ossid.online.finetune import FinetuneConfig, Finetuner
-from ossid.online.labels import Label, Labeler
-from ossid.online.stream import GroundTruthStore, Stream
+from ossid.common import unrle
+from ossid.online import FinetuneConfig, Finetuner, GroundTruthStore, Label, Labeler, Stream
 from ossid.templates import TemplateBank, TemplateConfig
-from sim.generate.driver import generate
+from sim.generate import generate
 from tests.test_generate import mini_config
 
 SMALL_TEMPLATES = TemplateConfig(n_views=8, n_inplane=1, size=32)
@@ -38,9 +36,8 @@ def untrained_weights(tmp_path, scorer_meta: dict):
     (its calibrated thresholds)."""
     from dataclasses import asdict
 
-    from ossid.detection.model import DetectorConfig, TemplateDetector
-    from ossid.pose.pretrain_scorer import save_scorer
-    from ossid.pose.scorer import PointScorer
+    from ossid.detection import DetectorConfig, TemplateDetector
+    from ossid.pose import PointScorer, save_scorer
 
     torch.manual_seed(0)
     det, scorer = tmp_path / "det.pt", tmp_path / "scorer.pt"
@@ -99,8 +96,8 @@ def test_pseudo_label_of_the_true_pose_is_the_visible_mask(data):
 
 
 def test_finetune_epoch_changes_weights_and_is_repeatable(data):
-    from ossid.common.masks import rle
-    from ossid.detection.model import TemplateDetector
+    from ossid.common import rle
+    from ossid.detection import TemplateDetector
 
     stream = Stream(data)
     bank = TemplateBank(stream.names, SMALL_TEMPLATES)
@@ -126,9 +123,13 @@ def test_finetune_epoch_changes_weights_and_is_repeatable(data):
 @pytest.mark.slow
 def test_end_to_end_adapt_on_a_mini_stream(data, tmp_path):
     """Real detector, estimator, labeler and finetuner through the harness."""
-    from ossid.experiment.config import ExperimentConfig
-    from ossid.experiment.runner import evaluate_variant, run_variant, write_variant_outputs
-    from ossid.online.loop import AdaptConfig
+    from ossid.experiment import (
+        ExperimentConfig,
+        evaluate_variant,
+        run_variant,
+        write_variant_outputs,
+    )
+    from ossid.online import AdaptConfig
 
     # thresholds below every value: accept every pose
     det, scorer = untrained_weights(tmp_path, {"threshold": -1e9, "confidence_threshold": -1.0})
@@ -180,9 +181,8 @@ def test_adapt_cli_skips_a_finished_variant_and_shares_pose_searches(data, tmp_p
 
 
 def test_a_checkpoint_from_other_settings_is_not_resumed(data, tmp_path):
-    from ossid.experiment.config import ExperimentConfig
-    from ossid.experiment.runner import run_variant
-    from ossid.online.loop import AdaptConfig
+    from ossid.experiment import ExperimentConfig, run_variant
+    from ossid.online import AdaptConfig
 
     det, scorer = untrained_weights(tmp_path, {"threshold": 0.0, "confidence_threshold": 0.5})
 

@@ -7,13 +7,22 @@ import pytest
 import torch
 from scipy.spatial.transform import Rotation
 
-from ossid.pose import ppf
-from ossid.pose.estimator import PoseConfig, PoseEstimator
-from ossid.pose.features import FrameContext
-from ossid.pose.hypotheses import HypothesisConfig, free_space_violation, generate_hypotheses
-from ossid.pose.objects import PoseObject, make_pose_object, sample_surface
-from ossid.pose.region import Region
-from ossid.pose.scorer import PointScorer, point_features, zephyr_loss
+from ossid.pose import (
+    FrameContext,
+    HypothesisConfig,
+    PointScorer,
+    PoseConfig,
+    PoseEstimator,
+    PoseObject,
+    Region,
+    free_space_violation,
+    generate_hypotheses,
+    make_pose_object,
+    point_features,
+    ppf,
+    sample_surface,
+    zephyr_loss,
+)
 from sim.transforms import make_T
 from tests.helpers import assert_close
 
@@ -270,7 +279,7 @@ def test_clustering_ignores_poses_without_votes():
 
 
 def test_confidence_of_true_too_close_and_too_far_poses(frame, obj):
-    from ossid.pose.confidence import ConfidenceConfig, depth_agreement
+    from ossid.pose import ConfidenceConfig, depth_agreement
 
     rgb, depth, _ = frame
     ctx = FrameContext.from_frame(rgb, depth, K)
@@ -290,7 +299,7 @@ def test_confidence_of_a_half_occluded_patch_is_hand_computed():
     """A camera-facing square patch at 0.5 m; the depth image sees it on the left half and an
     occluder 5 cm in front on the right half: inliers n/2, occluded n/2, so confidence =
     (n/2) / (n/2 + w * n/2) = 1 / (1 + w)."""
-    from ossid.pose.confidence import ConfidenceConfig, depth_agreement
+    from ossid.pose import ConfidenceConfig, depth_agreement
 
     g = np.linspace(-0.04, 0.04, 20)
     xs, ys = np.meshgrid(g, g)

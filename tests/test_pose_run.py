@@ -6,10 +6,7 @@ import numpy as np
 import pytest
 
 from ossid.cli import main
-from ossid.pose.calibrate import choose_threshold
-from ossid.pose.estimate_poses import distinct_top
-from ossid.pose.estimator import load_scorer
-from ossid.pose.region import enlarge, ossid_crop
+from ossid.pose import choose_threshold, distinct_top, enlarge, load_scorer, ossid_crop
 from sim.transforms import make_T
 
 

@@ -5,9 +5,9 @@ from __future__ import annotations
 import pytest
 import torch
 
-from ossid.detection.pretrain import PretrainConfig, PretrainData, checkpoint_path, pretrain
+from ossid.detection import PretrainConfig, PretrainData, checkpoint_path, pretrain
 from ossid.templates import TemplateConfig
-from sim.generate.driver import generate
+from sim.generate import generate
 from tests.test_generate import mini_config
 
 CFG = PretrainConfig(
@@ -52,8 +52,8 @@ def test_resume_after_a_kill_gives_the_same_weights(data, tmp_path):
     pretrain(data, killed, CFG, stop_after_epoch=0)  # "killed" after the first epoch
     assert checkpoint_path(killed).exists() and not killed.exists()
     resumed = pretrain(data, killed, CFG)
-    a = torch.load(full, weights_only=False)
-    b = torch.load(killed, weights_only=False)
+    a = torch.load(full, weights_only=True)
+    b = torch.load(killed, weights_only=True)
     for k in a["model"]:
         assert torch.equal(a["model"][k], b["model"][k]), k
     assert [h["total"] for h in resumed] == [h["total"] for h in history]
@@ -72,7 +72,7 @@ def test_checkpoint_of_other_settings_is_refused(data, tmp_path):
 def test_bad_settings_and_missing_data(tmp_path):
     with pytest.raises(ValueError):
         PretrainConfig(width=100)
-    from sim.bop.reader import BopFormatError
+    from sim.bop import BopFormatError
 
     with pytest.raises(BopFormatError):
         PretrainData(tmp_path / "nothing", "train_pbr", CFG)
@@ -81,8 +81,7 @@ def test_bad_settings_and_missing_data(tmp_path):
 def test_eval_detector_scores_weights_and_rejects_bad_ones(data, tmp_path):
     from dataclasses import asdict
 
-    from ossid.detection.evaluate import evaluate_detector
-    from ossid.detection.model import DetectorConfig, TemplateDetector
+    from ossid.detection import DetectorConfig, TemplateDetector, evaluate_detector
 
     weights = tmp_path / "w.pt"
     pretrain(data, weights, CFG)
@@ -110,8 +109,7 @@ def test_eval_detector_scores_weights_and_rejects_bad_ones(data, tmp_path):
 
 
 def test_crop_keeps_the_target_centre_and_scales_within_the_range():
-    from ossid.detection.augment import random_crop_resize
-    from ossid.detection.pretrain import PretrainConfig
+    from ossid.detection import PretrainConfig, random_crop_resize
 
     cfg = PretrainConfig(width=64, height=48, crop_scale=(0.5, 1.0))
     img = torch.rand(3, 96, 128)

@@ -9,14 +9,17 @@ from dataclasses import replace
 import pytest
 import torch
 
-from ossid.detection.distributed import DistContext, launch, shard_of_global_batch, steps_per_epoch
-from ossid.detection.pretrain import (
+from ossid.detection import (
+    DistContext,
     PretrainData,
     checkpoint_path,
     epoch_order,
     initial_model,
+    launch,
     pretrain,
     shard_losses,
+    shard_of_global_batch,
+    steps_per_epoch,
 )
 from tests import test_pretrain
 from tests.helpers import assert_close
@@ -75,7 +78,7 @@ def test_two_gloo_processes_average_the_gradients_of_one_global_batch(micro, tmp
     root, _ = micro
     launch(1, _gradients_worker, str(root), str(tmp_path / "one.pt"))
     launch(2, _gradients_worker, str(root), str(tmp_path / "two.pt"))
-    one, two = (torch.load(tmp_path / f, weights_only=False) for f in ("one.pt", "two.pt"))
+    one, two = (torch.load(tmp_path / f, weights_only=True) for f in ("one.pt", "two.pt"))
     assert_close(float(two["loss"]), float(one["loss"]), atol=1e-5, what="global-batch loss")
     assert float(one["share"]) == float(one["loss"])
     assert 0 < float(two["share"]) < 0.9 * float(two["loss"]), "rank 0 took only its share"
@@ -111,7 +114,7 @@ def test_two_process_pretraining_gives_the_weights_of_one_and_resumes(micro, tmp
         "only rank 0 writes, and only its files"
     )
     launch(2, _pretrain_worker, str(root), str(two), None)
-    history_two = torch.load(two, weights_only=False)["history"]
+    history_two = torch.load(two, weights_only=True)["history"]
     assert [h["processes"] for h in history_two] == [2, 2]
     assert_close(
         [h["total"] for h in history_two],
@@ -119,8 +122,8 @@ def test_two_process_pretraining_gives_the_weights_of_one_and_resumes(micro, tmp
         atol=2e-5,
         what="epoch losses",
     )
-    a = torch.load(one, weights_only=False)["model"]
-    b = torch.load(two, weights_only=False)["model"]
+    a = torch.load(one, weights_only=True)["model"]
+    b = torch.load(two, weights_only=True)["model"]
     diff = torch.cat([(a[k].float() - b[k].float()).abs().flatten() for k in a])
     # Float noise, measured: median 2e-8, 99.9th percentile 3e-5 (lr 2e-3), a few elements
     # whose tiny gradients flipped sign in Adam ~1 lr. A real difference in data or gradient
@@ -132,7 +135,7 @@ def test_two_process_pretraining_gives_the_weights_of_one_and_resumes(micro, tmp
 
 
 def test_loss_shares_with_global_counts_add_up_to_the_batch_loss():
-    from ossid.detection.losses import detection_loss
+    from ossid.detection import detection_loss
 
     g = torch.Generator().manual_seed(0)
     B, h, w = 4, 6, 8
@@ -194,7 +197,7 @@ def test_cli_nproc_and_torchrun_train_the_same_weights(micro, tmp_path):
         env=env,
         capture_output=True,
     )
-    a, b = (torch.load(p, weights_only=False) for p in (spawned, torchrun))
+    a, b = (torch.load(p, weights_only=True) for p in (spawned, torchrun))
     assert [h["processes"] for h in a["history"]] == [h["processes"] for h in b["history"]] == [2]
     for k in a["model"]:
         assert torch.equal(a["model"][k], b["model"][k]), k
@@ -212,7 +215,7 @@ def test_a_checkpoint_of_other_settings_stops_every_process(micro, tmp_path):
 
 def test_a_batch_or_dataset_too_small_for_the_processes_is_refused(micro, tmp_path, capsys):
     from ossid.cli import main
-    from ossid.detection.pretrain import check_world
+    from ossid.detection import check_world
 
     with pytest.raises(ValueError, match="smaller than the 4 processes"):
         check_world(2, 100, 4)

@@ -10,8 +10,7 @@ from pathlib import Path
 
 def cmd_adapt(args) -> int:
     from ossid.cli.common import progress_bar
-    from ossid.experiment.config import ExperimentConfig
-    from ossid.experiment.runner import run_experiment
+    from ossid.experiment import ExperimentConfig, run_experiment
     from sim.configlib import load_config
 
     exp = load_config(ExperimentConfig, args.config, args.overrides)

@@ -12,7 +12,7 @@ def _pretrain_process(ctx, data_root: str, split: str, cfg, out: str, data=None)
     """One process of `ossid pretrain-detector` (all of it when not distributed)."""
     from tqdm import tqdm
 
-    from ossid.detection.pretrain import PretrainData, pretrain
+    from ossid.detection import PretrainData, pretrain
 
     if data is None:  # a spawned or torchrun process: templates come from the disk cache
         data = PretrainData(data_root, split, cfg)
@@ -39,8 +39,7 @@ def _pretrain_process(ctx, data_root: str, split: str, cfg, out: str, data=None)
 def cmd_pretrain_detector(args) -> int:
     import os
 
-    from ossid.detection.distributed import launch
-    from ossid.detection.pretrain import PretrainConfig, PretrainData, check_world
+    from ossid.detection import PretrainConfig, PretrainData, check_world, launch
     from ossid.templates import TemplateConfig
 
     if args.nproc < 1:
@@ -86,7 +85,7 @@ def cmd_eval_detector(args) -> int:
     import json
 
     from ossid.cli.common import progress_bar
-    from ossid.detection.evaluate import evaluate_detector
+    from ossid.detection import evaluate_detector
     from sim.atomic import atomic_write_text
 
     with progress_bar("eval-detector") as progress:

@@ -31,9 +31,7 @@ def _run_generate(cfg, out: Path, workers: int, ray_options=None) -> None:
     from tqdm import tqdm
 
     from sim.assets import load_object
-    from sim.generate.driver import generate
-    from sim.generate.identity import prepare_root
-    from sim.generate.sampling import object_table
+    from sim.generate import generate, object_table, prepare_root
 
     t0 = time.perf_counter()
     targets, distractors = object_table(cfg)
@@ -65,7 +63,7 @@ def _run_generate(cfg, out: Path, workers: int, ray_options=None) -> None:
 def _check_objects(cfg, source: str) -> None:
     """Resolves the object splits before any output exists, naming the config file on error."""
     from sim.configlib import ConfigError
-    from sim.generate.sampling import object_table
+    from sim.generate import object_table
 
     try:
         object_table(cfg)
@@ -86,7 +84,7 @@ def _ray_options(args):
             if value is not None:
                 raise config_error(flag, value, "needs --backend ray")
         return None
-    from sim.generate.ray import RayOptions
+    from sim.generate import RayOptions
 
     if args.address and args.workers_explicit is not None:
         raise config_error(
@@ -111,7 +109,7 @@ def _ray_options(args):
 def cmd_generate(args) -> int:
     if args.workers_explicit is not None and args.workers_explicit < 1:
         raise config_error("--workers", args.workers_explicit, "must be >= 1")
-    from sim.generate.ray import SceneTaskError, import_ray
+    from sim.generate import SceneTaskError, import_ray
 
     ray_options = _ray_options(args)
     if ray_options is not None:

@@ -16,7 +16,7 @@ def _sets(path: Path, root: str, split: str, cfg, label: str) -> list[dict]:
     """Hypothesis sets of a dataset, cached next to the weights (reused only when the data
     and settings are the same)."""
 
-    from ossid.pose.pretrain_scorer import collect_targets, load_targets, save_targets
+    from ossid.pose import collect_targets, load_targets, save_targets
 
     stamp = json.dumps({"root": str(Path(root).resolve()), "split": split, "cfg": asdict(cfg)})
     meta = path.with_name(path.name + ".json")
@@ -31,12 +31,7 @@ def _sets(path: Path, root: str, split: str, cfg, label: str) -> list[dict]:
 
 
 def cmd_pretrain_scorer(args) -> int:
-    from ossid.pose.pretrain_scorer import (
-        ScorerTrainConfig,
-        save_scorer,
-        top1_metrics,
-        train_scorer,
-    )
+    from ossid.pose import ScorerTrainConfig, save_scorer, top1_metrics, train_scorer
 
     cfg = ScorerTrainConfig(epochs=args.epochs, seed=args.seed, max_targets=args.max_targets)
     out = Path(args.out)
@@ -85,9 +80,8 @@ def _rank(t: dict):
 
 def cmd_estimate_poses(args) -> int:
 
-    from ossid.evaluation.results_csv import write_results_csv
-    from ossid.pose.estimate_poses import estimate_dataset, summarise_times
-    from ossid.pose.estimator import PoseConfig
+    from ossid.evaluation import write_results_csv
+    from ossid.pose import PoseConfig, estimate_dataset, summarise_times
 
     with progress_bar(f"estimate-poses ({args.region})") as progress:
         rows, timing = estimate_dataset(
@@ -117,11 +111,11 @@ def cmd_estimate_poses(args) -> int:
 
 
 def cmd_eval_pose(args) -> int:
-    from ossid.evaluation.pose import evaluate_poses
+    from ossid.evaluation import evaluate_poses
 
     images = None
     if args.max_images is not None:  # the same first N images as estimate-poses
-        from sim.bop.reader import open_bop
+        from sim.bop import open_bop
 
         ims = sorted({(t.scene_id, t.im_id) for t in open_bop(args.data, args.split)[0].targets()})
         images = set(ims[: args.max_images])
@@ -138,12 +132,7 @@ def cmd_eval_pose(args) -> int:
 
 def cmd_calibrate_scorer(args) -> int:
 
-    from ossid.pose.calibrate import (
-        calibration_records,
-        choose_threshold,
-        plot_calibration,
-        write_threshold,
-    )
+    from ossid.pose import calibration_records, choose_threshold, plot_calibration, write_threshold
 
     with progress_bar("calibrate-scorer") as progress:
         recs = calibration_records(

@@ -6,7 +6,7 @@ import numpy as np
 
 from ossid.detection.inference import ObjectDetector
 from ossid.detection.weights import load_detector
-from ossid.evaluation.detection import (
+from ossid.evaluation import (
     TargetResult,
     box_iou,
     coco_ap50,
@@ -15,7 +15,7 @@ from ossid.evaluation.detection import (
     mean_ap,
     mean_mask_iou,
 )
-from sim.bop.reader import BopMissingFileError, model_names, open_bop
+from sim.bop import BopMissingFileError, model_names, open_bop
 
 
 def evaluate_detector(

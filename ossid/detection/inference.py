@@ -1,4 +1,6 @@
-"""Detector inference on frames: weights + per-object template codes, cached.
+"""Detector inference on frames: :func:`detect` pools the predictions over an object's
+template set (each location keeps its best template), then NMS; :class:`ObjectDetector` holds
+the weights and per-object template codes, cached.
 
 The template codes (encoded local and global templates) depend only on the weights and the
 object, so they are computed once per object and reused every frame; ``refresh()`` drops

@@ -1,8 +1,7 @@
-"""Training targets, losses and inference for :mod:`ossid.detector`.
+"""Training targets and losses of :mod:`ossid.detection.model`.
 
 Losses follow OSSID's port of DTOID: focal loss on objectness, a box loss (GIoU here), L1 on
-the centre heatmap and BCE on the mask. Inference pools the predictions over an object's
-template set (each location keeps its best template), then NMS.
+the centre heatmap and BCE on the mask. (Inference: :mod:`ossid.detection.inference`.)
 """
 
 from __future__ import annotations

@@ -31,7 +31,7 @@ from ossid.detection.model import DetectorConfig, TemplateDetector
 from ossid.templates import TemplateConfig, TemplateSet, load_templates
 from sim.assets import load_object
 from sim.atomic import atomic_torch_save, atomic_write_text
-from sim.bop.reader import model_names, open_bop
+from sim.bop import model_names, open_bop
 from sim.configlib import ConfigError
 
 log = logging.getLogger(__name__)
@@ -207,7 +207,7 @@ def _load_checkpoint(ckpt: Path, cfg: PretrainConfig, ctx: DistContext):
     """Rank 0 reads the checkpoint (if any) and every process gets it."""
     state = None
     if ctx.is_main and ckpt.exists():
-        state = torch.load(ckpt, map_location="cpu", weights_only=False)
+        state = torch.load(ckpt, map_location="cpu", weights_only=True)
         if state["config"] != asdict(cfg):
             state = {"error": f"{ckpt} was made with other settings; delete it to start again"}
     state = ctx.broadcast_object(state)

@@ -30,7 +30,7 @@ def load_detector(path) -> LoadedDetector:
     if not path.is_file():
         raise FileNotFoundError(f"{path}: no such weights file")
     try:
-        state = torch.load(path, map_location="cpu", weights_only=False)
+        state = torch.load(path, map_location="cpu", weights_only=True)
     except Exception as err:  # a truncated or foreign file
         raise ValueError(f"{path}: not a torch weights file ({err})") from None
     if not isinstance(state, dict) or "model" not in state or "detector_config" not in state:

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ossid.common.masks import tight_box
+from ossid.common import tight_box
 
 
 @dataclass(frozen=True)

@@ -1,4 +1,5 @@
-"""BOP 2019 pose evaluation: results CSV I/O, greedy matching, recalls and average recalls.
+"""BOP 2019 pose evaluation: greedy matching, recalls and average recalls (the results CSV
+format: :mod:`ossid.evaluation.results_csv`).
 
 Follows the BOP toolkit's ``eval_bop19_pose.py`` (``eval_calc_errors.py``,
 ``eval_calc_scores.py``, ``pose_matching.py``, ``score.py``) for the 6D localisation task:
@@ -37,7 +38,7 @@ from ossid.evaluation.pose_errors import (
     vsd_from_depths,
 )
 from ossid.evaluation.results_csv import ResultRow, ResultsFormatError, read_results_csv
-from sim.bop.reader import open_bop
+from sim.bop import open_bop
 from sim.render_depth import PyrenderDepthRenderer
 
 logger = logging.getLogger(__name__)

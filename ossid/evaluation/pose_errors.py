@@ -1,8 +1,8 @@
-"""BOP 2019 pose errors (MSSD, MSPD, VSD), the symmetry transforms they minimise over, and a
-depth-only renderer for VSD.
+"""BOP 2019 pose errors (MSSD, MSPD, VSD) and the symmetry transforms they minimise over (the
+depth renderer VSD uses: :mod:`sim.render_depth`).
 
 The definitions follow the BOP toolkit (thodan/bop_toolkit: ``pose_error.py``,
-``visibility.py``, ``misc.get_symmetry_transformations``); ``ossid/eval_pose.py`` builds the
+``visibility.py``, ``misc.get_symmetry_transformations``); :mod:`ossid.evaluation.pose` builds the
 BOP 2019 recalls and average recalls on top of them.
 
 Conventions: a pose ``(R, t)`` maps model points to the OpenCV camera frame (x right, y down,

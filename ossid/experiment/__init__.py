@@ -18,7 +18,7 @@ from ossid.experiment.runner import (
     variant_key,
     write_variant_outputs,
 )
-from ossid.experiment.snapshots import snapshot_curve
+from ossid.experiment.snapshots import load_snapshot, snapshot_curve, snapshot_files
 
 __all__ = [
     "ExperimentConfig",
@@ -26,6 +26,7 @@ __all__ = [
     "detection_metrics",
     "evaluate_variant",
     "label_precision",
+    "load_snapshot",
     "map_vs_images",
     "pose_error_vs_score",
     "qualitative_grid",
@@ -34,6 +35,7 @@ __all__ = [
     "run_variant",
     "score_vs_error",
     "snapshot_curve",
+    "snapshot_files",
     "table_md",
     "time_breakdown",
     "timing",

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from ossid.online.loop import VARIANTS, AdaptConfig
+from ossid.online import VARIANTS, AdaptConfig
 from sim.configlib import ConfigError
 
 

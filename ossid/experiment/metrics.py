@@ -10,16 +10,17 @@ from __future__ import annotations
 
 import numpy as np
 
-from ossid.common.masks import unrle
-from ossid.evaluation.detection import (
+from ossid.common import unrle
+from ossid.evaluation import (
     TargetResult,
     box_iou,
     gt_boxes_masks,
     mask_iou,
     mean_ap,
     mean_mask_iou,
+    mssd,
+    symmetry_transforms,
 )
-from ossid.evaluation.pose_errors import mssd, symmetry_transforms
 
 
 def detection_metrics(records, gt) -> dict:

@@ -1,16 +1,17 @@
-"""Figures of an ``ossid adapt`` run (matplotlib, written atomically as PNG)."""
+"""The report of an ``ossid adapt`` run: the paper's Table I layout (:func:`table_md`) and the
+figures (matplotlib, written atomically as PNG): mAP against images seen, pose error against
+score, the time breakdown and the qualitative grid of the detector's snapshots."""
 
 from __future__ import annotations
 
 from pathlib import Path
 
 import numpy as np
-import torch
 
-from ossid.detection.inference import ObjectDetector
-from ossid.evaluation.detection import box_iou, gt_boxes_masks
-from ossid.online.loop import VARIANTS
-from ossid.online.stream import GroundTruthStore, Stream
+from ossid.detection import ObjectDetector
+from ossid.evaluation import box_iou, gt_boxes_masks
+from ossid.experiment.snapshots import load_snapshot, snapshot_files
+from ossid.online import VARIANTS, GroundTruthStore, Stream
 from sim.atomic import atomic_path
 
 
@@ -158,7 +159,7 @@ def qualitative_panels(exp, out: Path, n_frames: int = 3):
     gt = GroundTruthStore(exp.data, exp.split)
     frames = stream.frames()
     picks = [frames[int(k)] for k in np.linspace(0, len(frames) - 1, n_frames)]
-    snaps = sorted((out / "snapshots").glob("round_*.pt"))
+    snaps = snapshot_files(out)
     chosen = [("initial", None)]
     for frac, label in ((1 / 3, "after 1/3"), (2 / 3, "after 2/3"), (1.0, "after all")):
         if snaps:
@@ -167,8 +168,7 @@ def qualitative_panels(exp, out: Path, n_frames: int = 3):
     panels = []
     for title, path in chosen:
         if path is not None:
-            od.model.load_state_dict(torch.load(path, weights_only=False)["model"])
-            od.refresh()
+            load_snapshot(od, path)
         cells = []
         for s, i in picks:
             rgb = stream.rgb(s, i)

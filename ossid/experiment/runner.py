@@ -1,6 +1,6 @@
-"""The experiment harness: ``ossid adapt CONFIG --out RUN_DIR [key=value ...]``.
+"""The experiment harness behind ``ossid adapt CONFIG --out RUN_DIR [key=value ...]``.
 
-Runs the variants a config names on one dataset and writes, under RUN_DIR:
+:func:`run_experiment` runs the variants a config names on one dataset and writes, under RUN_DIR:
 ``config_resolved.json``; per variant ``VARIANT/results.csv`` (BOP), ``VARIANT/detections.json``
 (COCO-style), ``VARIANT/records.json``, a checkpoint ``VARIANT/state.pt`` (a killed run
 resumes from it), ``VARIANT/snapshots/`` (detector weights after each round); then
@@ -20,11 +20,9 @@ from pathlib import Path
 
 import numpy as np
 
-from ossid.common.hashing import model_digest, settings_key
-from ossid.detection.inference import ObjectDetector
-from ossid.detection.weights import load_detector
-from ossid.evaluation.pose import evaluate_poses
-from ossid.evaluation.results_csv import ResultRow, write_results_csv
+from ossid.common import model_digest, settings_key
+from ossid.detection import ObjectDetector, load_detector
+from ossid.evaluation import ResultRow, evaluate_poses, write_results_csv
 from ossid.experiment.config import ExperimentConfig
 from ossid.experiment.metrics import detection_metrics, label_precision, pose_error_vs_score, timing
 from ossid.experiment.report import (
@@ -36,14 +34,19 @@ from ossid.experiment.report import (
     time_breakdown,
 )
 from ossid.experiment.snapshots import snapshot_curve
-from ossid.online.adapters import LoopDetector, LoopPose
-from ossid.online.finetune import FinetuneConfig, Finetuner
-from ossid.online.labels import Labeler
-from ossid.online.loop import ACCEPTING, run_online, run_transductive
-from ossid.online.stream import GroundTruthStore, Stream
-from ossid.pose.cache import PoseCache
-from ossid.pose.estimator import PoseConfig, PoseEstimator, load_scorer
-from ossid.pose.objects import ObjectCache
+from ossid.online import (
+    ACCEPTING,
+    FinetuneConfig,
+    Finetuner,
+    GroundTruthStore,
+    Labeler,
+    LoopDetector,
+    LoopPose,
+    Stream,
+    run_online,
+    run_transductive,
+)
+from ossid.pose import ObjectCache, PoseCache, PoseConfig, PoseEstimator, load_scorer
 from ossid.templates import TemplateBank
 from sim.atomic import atomic_torch_save, atomic_write_text
 

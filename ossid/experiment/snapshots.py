@@ -6,12 +6,22 @@ from pathlib import Path
 
 import torch
 
-from ossid.common.masks import rle
-from ossid.detection.inference import ObjectDetector
+from ossid.common import rle
+from ossid.detection import ObjectDetector
 from ossid.experiment.config import ExperimentConfig
 from ossid.experiment.metrics import detection_metrics
-from ossid.online.loop import TargetRecord
-from ossid.online.stream import GroundTruthStore, Stream
+from ossid.online import GroundTruthStore, Stream, TargetRecord
+
+
+def snapshot_files(variant_dir: Path) -> list[Path]:
+    """A variant's detector snapshots ``snapshots/round_NNN.pt``, in round order."""
+    return sorted((Path(variant_dir) / "snapshots").glob("round_*.pt"))
+
+
+def load_snapshot(od: ObjectDetector, path: Path) -> None:
+    """Puts a snapshot's weights into ``od`` (and drops its cached template codes)."""
+    od.model.load_state_dict(torch.load(path, weights_only=True)["model"])
+    od.refresh()
 
 
 def snapshot_curve(exp: ExperimentConfig, out: Path) -> list[dict]:
@@ -24,14 +34,12 @@ def snapshot_curve(exp: ExperimentConfig, out: Path) -> list[dict]:
     targets = [t for t in stream.targets() if (t.scene_id, t.im_id) in frames]
     od = ObjectDetector(exp.detector, exp.adapt.n_templates)
     snaps = [(0, None)] + [
-        (torch.load(p, weights_only=False)["frames_seen"], p)
-        for p in sorted((out / "snapshots").glob("round_*.pt"))
+        (torch.load(p, weights_only=True)["frames_seen"], p) for p in snapshot_files(out)
     ]
     curve = []
     for seen, path in snaps:
         if path is not None:
-            od.model.load_state_dict(torch.load(path, weights_only=False)["model"])
-            od.refresh()
+            load_snapshot(od, path)
         recs = []
         for k, t in enumerate(targets):
             d = od.detect(stream.rgb(t.scene_id, t.im_id), t.obj_id, stream.names[t.obj_id], 1)

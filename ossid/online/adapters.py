@@ -2,8 +2,7 @@
 
 from __future__ import annotations
 
-from ossid.pose.features import FrameContext
-from ossid.pose.hypotheses import model_ppf, template_sift
+from ossid.pose import FrameContext, model_ppf, template_sift
 
 
 class LoopDetector:

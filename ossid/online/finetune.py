@@ -1,8 +1,6 @@
-"""Labels (pseudo or oracle) and the detector finetuner of the online loop.
+"""The detector finetuner of the online loop (its labels: :mod:`ossid.online.labels`).
 
-A label is one (frame, object): the visible mask (COCO RLE), its tight box, and the index of
-the training template (in the object's 42-view, no-in-plane set, as in pretraining) nearest
-the label's viewpoint. Finetuning is OSSID's: one epoch over all labels so far, batch 8,
+Finetuning is OSSID's: one epoch over all labels so far, batch 8,
 Adam with AMSGrad, lr 1e-4, weight decay 1e-6, optimizer state kept between rounds, frames
 resized to the detector's input scale, the pretraining's photometric augmentation; every
 draw seeded by (seed, round) so a resumed run repeats it exactly.
@@ -18,10 +16,8 @@ import numpy as np
 import torch
 import torch.nn.functional as F
 
-from ossid.common.masks import unrle
-from ossid.detection.augment import PhotometricConfig, photometric
-from ossid.detection.losses import detection_loss
-from ossid.detection.model import TemplateDetector
+from ossid.common import unrle
+from ossid.detection import PhotometricConfig, TemplateDetector, detection_loss, photometric
 from ossid.online.labels import Label
 from ossid.templates import TemplateBank
 

@@ -1,4 +1,8 @@
-"""Pseudo-labels from poses, and the oracle's ground-truth labels.
+"""Labels of the online loop: pseudo-labels from poses, and the oracle's ground-truth labels.
+
+A :class:`Label` is one (frame, object): the visible mask (COCO RLE), its tight box, and the
+index of the training template (in the object's 42-view, no-in-plane set of
+:class:`~ossid.templates.TemplateBank`, as in pretraining) nearest the label's viewpoint.
 
 Pseudo-label (OSSID): render the object model at the estimated pose; the visible mask is
 where the rendered surface is no more than ``delta_mm`` behind the observed depth (BOP's
@@ -13,7 +17,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from ossid.common.masks import rle, tight_box
+from ossid.common import rle, tight_box
 from ossid.templates import TemplateBank
 from sim.render_depth import PyrenderDepthRenderer
 

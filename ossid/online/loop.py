@@ -25,10 +25,10 @@ from pathlib import Path
 
 import torch
 
-from ossid.common.masks import rle
+from ossid.common import rle
 from ossid.online.finetune import Finetuner
 from ossid.online.labels import Label
-from ossid.pose.region import Region, ossid_crop
+from ossid.pose import Region, ossid_crop
 from sim.atomic import atomic_torch_save
 from sim.configlib import ConfigError
 
@@ -308,7 +308,7 @@ def _save_state(path: Path, state: LoopState, finetuner: Finetuner) -> None:
 
 
 def _load_state(path: Path, finetuner: Finetuner | None) -> LoopState:
-    blob = torch.load(path, map_location="cpu", weights_only=False)
+    blob = torch.load(path, map_location="cpu", weights_only=True)
     s = blob["state"]
     if finetuner is not None and blob["finetuner"] is not None:
         finetuner.load_state_dict(blob["finetuner"])

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from sim.bop.reader import BopGroundTruth, BopObservations, Target, model_names
+from sim.bop import BopGroundTruth, BopObservations, Target, model_names
 
 
 class Stream:

@@ -11,7 +11,12 @@ from ossid.pose.calibrate import (
     write_threshold,
 )
 from ossid.pose.confidence import ConfidenceConfig, DepthAgreement, depth_agreement, pose_confidence
-from ossid.pose.estimate_poses import distinct_top, estimate_dataset, summarise_times
+from ossid.pose.estimate_poses import (
+    distinct_top,
+    estimate_dataset,
+    region_detector,
+    summarise_times,
+)
 from ossid.pose.estimator import (
     EstimateResult,
     LoadedScorer,
@@ -91,6 +96,7 @@ __all__ = [
     "point_features",
     "pose_confidence",
     "region_box",
+    "region_detector",
     "region_key",
     "rot_x",
     "sample_surface",

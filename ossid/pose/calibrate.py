@@ -22,14 +22,14 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from ossid.detection.inference import ObjectDetector
-from ossid.evaluation.pose_errors import mssd, symmetry_transforms
+from ossid.evaluation import mssd, symmetry_transforms
+from ossid.pose.estimate_poses import region_detector
 from ossid.pose.estimator import PoseConfig, PoseEstimator, load_scorer
 from ossid.pose.features import FrameContext
 from ossid.pose.objects import ObjectCache
 from ossid.pose.region import Region, enlarge, ossid_crop, xywh_to_xyxy
 from sim.atomic import atomic_path, atomic_torch_save
-from sim.bop.reader import open_bop
+from sim.bop import open_bop
 from sim.configlib import ConfigError
 
 # ``--correct``: the record field that decides whether a pose is correct (< 0.1 diameter)
@@ -55,11 +55,7 @@ def calibration_records(
     models = obs.models()
     estimator = PoseEstimator(load_scorer(scorer_path).model, cfg or PoseConfig())
     objects = ObjectCache.for_dataset(root)
-    detector = None
-    if region_mode == "detector":
-        if detector_path is None:
-            raise ConfigError("--detector", None, "--region detector needs detector weights")
-        detector = ObjectDetector(detector_path, n_templates)
+    detector = region_detector(region_mode, detector_path, n_templates)
     jobs = [
         (s, i, g)
         for s in obs.scene_ids()
@@ -194,7 +190,7 @@ def write_threshold(scorer_path, choices: dict[str, dict], records: list[dict]) 
     """Stores the thresholds (``threshold`` on the score, ``confidence_threshold`` on the
     confidence) and the calibration summary in the scorer weights (atomic)."""
     path = Path(scorer_path)
-    state = torch.load(path, map_location="cpu", weights_only=False)
+    state = torch.load(path, map_location="cpu", weights_only=True)
     if "score" in choices:
         state["threshold"] = choices["score"].get("threshold")
     if "confidence" in choices:

@@ -13,14 +13,23 @@ from pathlib import Path
 
 import numpy as np
 
-from ossid.detection.inference import ObjectDetector
-from ossid.evaluation.results_csv import ResultRow
+from ossid.detection import ObjectDetector
+from ossid.evaluation import ResultRow
 from ossid.pose.estimator import PoseConfig, PoseEstimator, load_scorer
 from ossid.pose.features import FrameContext
 from ossid.pose.objects import ObjectCache
 from ossid.pose.region import REGION_MODES, Region, enlarge, ossid_crop, xywh_to_xyxy
-from sim.bop.reader import open_bop
+from sim.bop import open_bop
 from sim.configlib import ConfigError
+
+
+def region_detector(region: str, detector_path, n_templates: int) -> ObjectDetector | None:
+    """The detector whose crops the ``detector`` region mode searches (None for the others)."""
+    if region != "detector":
+        return None
+    if detector_path is None:
+        raise ConfigError("--detector", None, "--region detector needs detector weights")
+    return ObjectDetector(detector_path, n_templates)
 
 
 def distinct_top(T: np.ndarray, scores: np.ndarray, k: int, diameter_m: float) -> list[int]:
@@ -57,12 +66,7 @@ def estimate_dataset(
     scorer = load_scorer(scorer_path)
     estimator = PoseEstimator(scorer.model, cfg or PoseConfig())
     objects = ObjectCache.for_dataset(root)
-    detector = None
-    if region == "detector":
-        if detector_path is None:
-            raise ConfigError("--detector", None, "--region detector needs detector weights")
-
-        detector = ObjectDetector(detector_path, n_templates)
+    detector = region_detector(region, detector_path, n_templates)
     rows: list[ResultRow] = []
     timing: list[dict] = []
     frame_key, ctx, o = None, None, None

@@ -65,7 +65,7 @@ def load_scorer(path: str | Path) -> LoadedScorer:
     if not path.is_file():
         raise FileNotFoundError(f"{path}: no such scorer weights file")
     try:
-        state = torch.load(path, map_location="cpu", weights_only=False)
+        state = torch.load(path, map_location="cpu", weights_only=True)
     except Exception as err:
         raise ValueError(f"{path}: not a torch weights file ({err})") from None
     if not isinstance(state, dict) or state.get("kind") != "pose_scorer":

@@ -15,7 +15,7 @@ import numpy as np
 
 from ossid.templates import TemplateConfig, TemplateSet, load_templates
 from sim.assets import ObjectAsset, load_object
-from sim.bop.reader import model_names
+from sim.bop import model_names
 
 log = logging.getLogger(__name__)
 

@@ -27,7 +27,7 @@ from ossid.pose.region import Region
 from ossid.pose.scorer import PointScorer, add_error, point_features, zephyr_loss
 from sim.assets import load_object
 from sim.atomic import atomic_write_bytes
-from sim.bop.reader import model_names, open_bop
+from sim.bop import model_names, open_bop
 
 log = logging.getLogger(__name__)
 

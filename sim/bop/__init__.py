@@ -1,5 +1,7 @@
 """BOP datasets: the reader (any BOP dataset) and the writer (ours)."""
 
+from sim.bop.index import complete_scene_dirs, write_split_index
+from sim.bop.models import ModelRecord, model_diameter, write_models, write_ply
 from sim.bop.reader import (
     AnnotatedInstance,
     BopFormatError,
@@ -15,18 +17,12 @@ from sim.bop.reader import (
 from sim.bop.writer import (
     SCENE_DIR_RE,
     SCENE_FILES,
-    ModelRecord,
     SceneWriter,
-    complete_scene_dirs,
     depth_to_png_units,
     dumps_json,
     mask_bbox,
-    model_diameter,
     write_camera_json,
     write_json,
-    write_models,
-    write_ply,
-    write_split_index,
 )
 
 __all__ = [

@@ -9,6 +9,8 @@ Layout written::
                      scene_gt_distractors.json (our extension)
     ROOT/test_targets_bop19.json, ROOT/SPLIT_gt_coco.json
 
+(models: :mod:`sim.bop.models`; the split-level index files: :mod:`sim.bop.index`.)
+
 Units in the files are BOP's: millimetres, row-wise rotations, OpenCV cameras. Depth PNGs hold
 ``depth_mm / depth_scale`` as uint16 (0 = missing).
 
@@ -18,7 +20,7 @@ Format decisions (beyond the BOP documentation):
   (as pycocotools' ``toBbox``); bop_toolkit's ``calc_2d_bbox`` omits the ``+ 1``. Empty mask:
   ``[-1, -1, -1, -1]``.
 * JSON is byte-deterministic: integer keys as strings in numeric order, floats via ``repr``,
-  one top-level entry per line, written atomically (temp file + ``os.replace``).
+  one top-level entry per line, written atomically (:mod:`sim.atomic`).
 * ``scene_gt.json`` is written last by :meth:`SceneWriter.finish`, so a scene folder holding
   ``scene_gt.json``, ``scene_gt_info.json`` and ``scene_camera.json`` is complete.
 * COCO annotation ids start at 1 (pycocotools' COCOeval treats a matched gt id 0 as no match);
@@ -30,9 +32,7 @@ from __future__ import annotations
 import json
 import logging
 import re
-import struct
 from concurrent.futures import ThreadPoolExecutor
-from dataclasses import dataclass, field
 from pathlib import Path
 
 import cv2
@@ -129,149 +129,6 @@ def _imwrite(path: Path, image: np.ndarray, flags: list[int]) -> None:
 
 
 # --- object models ----------------------------------------------------------------------
-
-
-@dataclass
-class ModelRecord:
-    """One object model for ``models/``: geometry in metres in the object frame.
-
-    ``symmetries_discrete``: 4x4 transforms (translation in metres);
-    ``symmetries_continuous``: ``{"axis": [x, y, z], "offset_m": [x, y, z]}``.
-    """
-
-    obj_id: int
-    name: str
-    vertices_m: np.ndarray
-    faces: np.ndarray
-    vertex_colors: np.ndarray
-    symmetries_discrete: list[np.ndarray] = field(default_factory=list)
-    symmetries_continuous: list[dict] = field(default_factory=list)
-
-
-def _max_pairwise_distance(points: np.ndarray, chunk: int = 1024) -> float:
-    """Exact max distance between any two of ``points`` (N, 3), in bounded memory."""
-    n = len(points)
-    if n < 2:
-        return 0.0
-    best = 0.0
-    for i in range(0, n, chunk):
-        block = points[i : i + chunk]
-        d2 = ((block[:, None, :] - points[None, i:, :]) ** 2).sum(-1)
-        best = max(best, float(d2.max()))
-    return float(np.sqrt(best))
-
-
-def model_diameter(vertices: np.ndarray) -> float:
-    """Max distance between any two vertices (same unit as ``vertices``), exact: the farthest
-    pair lies on the convex hull, so only hull vertices are compared."""
-    from scipy.spatial import ConvexHull, QhullError
-
-    pts = np.unique(np.asarray(vertices, dtype=np.float64), axis=0)
-    if len(pts) >= 4:
-        try:
-            pts = pts[ConvexHull(pts).vertices]
-        except QhullError:  # flat or degenerate model: compare all vertices
-            logger.debug("degenerate convex hull (%d vertices): exhaustive diameter", len(pts))
-    return _max_pairwise_distance(pts)
-
-
-def _vertex_normals(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
-    if len(faces) == 0:
-        return np.zeros_like(vertices)
-    import trimesh
-
-    mesh = trimesh.Trimesh(vertices=vertices, faces=faces, process=False)
-    return np.asarray(mesh.vertex_normals, dtype=np.float64)
-
-
-def write_ply(path: Path, vertices: np.ndarray, faces: np.ndarray, colors: np.ndarray) -> None:
-    """Binary little-endian PLY: ``x y z nx ny nz red green blue`` (float32, uchar) + faces."""
-    vertices = np.asarray(vertices, dtype=np.float64).reshape(-1, 3)
-    faces = np.asarray(faces, dtype=np.int64).reshape(-1, 3)
-    colors = np.asarray(colors).reshape(-1, 3)
-    if len(colors) != len(vertices):
-        raise ValueError(f"{path}: {len(colors)} vertex colours for {len(vertices)} vertices")
-    if len(faces) and (faces.min() < 0 or faces.max() >= len(vertices)):
-        raise ValueError(f"{path}: face index out of range [0, {len(vertices)})")
-    normals = _vertex_normals(vertices, faces)
-    vdt = np.dtype(
-        [(c, "<f4") for c in ("x", "y", "z", "nx", "ny", "nz")]
-        + [(c, "u1") for c in ("red", "green", "blue")]
-    )
-    v = np.empty(len(vertices), dtype=vdt)
-    for i, c in enumerate("xyz"):
-        v[c] = vertices[:, i]
-        v["n" + c] = normals[:, i]
-    for i, c in enumerate(("red", "green", "blue")):
-        v[c] = colors[:, i]
-    fdt = np.dtype([("n", "u1"), ("idx", "<i4", (3,))])
-    f = np.empty(len(faces), dtype=fdt)
-    f["n"] = 3
-    f["idx"] = faces
-    header = (
-        "ply\nformat binary_little_endian 1.0\n"
-        f"element vertex {len(vertices)}\n"
-        + "".join(f"property float {c}\n" for c in ("x", "y", "z", "nx", "ny", "nz"))
-        + "".join(f"property uchar {c}\n" for c in ("red", "green", "blue"))
-        + f"element face {len(faces)}\nproperty list uchar int vertex_indices\nend_header\n"
-    )
-    atomic_write_bytes(Path(path), header.encode("ascii") + v.tobytes() + f.tobytes())
-
-
-def _model_info(model: ModelRecord) -> dict:
-    v_mm = np.asarray(model.vertices_m, dtype=np.float64).reshape(-1, 3) * MM_PER_M
-    if len(v_mm) == 0:
-        raise ValueError(f"model {model.obj_id} ({model.name}) has no vertices")
-    lo, hi = v_mm.min(axis=0), v_mm.max(axis=0)
-    size = hi - lo
-    info = {"diameter": model_diameter(v_mm)}
-    for i, c in enumerate("xyz"):
-        info[f"min_{c}"] = float(lo[i])
-    for i, c in enumerate("xyz"):
-        info[f"size_{c}"] = float(size[i])
-    if model.symmetries_discrete:
-        syms = []
-        for S in model.symmetries_discrete:
-            S = np.array(S, dtype=np.float64).reshape(4, 4)
-            S[:3, 3] *= MM_PER_M
-            syms.append([float(x) for x in S.reshape(-1)])
-        info["symmetries_discrete"] = syms
-    if model.symmetries_continuous:
-        info["symmetries_continuous"] = [
-            {
-                "axis": [float(x) for x in np.asarray(s["axis"], dtype=np.float64).reshape(3)],
-                "offset": [
-                    float(x)
-                    for x in np.asarray(
-                        s.get("offset_m", (0.0, 0.0, 0.0)), dtype=np.float64
-                    ).reshape(3)
-                    * MM_PER_M
-                ],
-            }
-            for s in model.symmetries_continuous
-        ]
-    return info
-
-
-def write_models(root: Path, models: list[ModelRecord]) -> None:
-    """Writes ``models/obj_XXXXXX.ply`` (mm), ``models_info.json`` and ``models_names.json``."""
-    models_dir = Path(root) / "models"
-    models_dir.mkdir(parents=True, exist_ok=True)
-    ids = [int(m.obj_id) for m in models]
-    if len(set(ids)) != len(ids):
-        raise ValueError(f"duplicate obj_id in models: {sorted(ids)}")
-    infos, names = {}, {}
-    for m in models:
-        obj_id = int(m.obj_id)
-        if obj_id < 1:
-            raise ValueError(f"obj_id must be >= 1 (BOP ids are 1-based), got {obj_id}")
-        v_mm = np.asarray(m.vertices_m, dtype=np.float64).reshape(-1, 3) * MM_PER_M
-        write_ply(models_dir / f"obj_{obj_id:06d}.ply", v_mm, m.faces, m.vertex_colors)
-        infos[obj_id] = _model_info(m)
-        names[obj_id] = m.name
-    write_json(models_dir / "models_info.json", infos)
-    write_json(models_dir / "models_names.json", names)
-    logger.info("wrote %d models to %s", len(models), models_dir)
 
 
 def write_camera_json(
@@ -447,135 +304,3 @@ class SceneWriter:
 
 
 # --- split-level index files ------------------------------------------------------------
-
-
-def _read_json(path: Path):
-    with open(path, "rb") as f:
-        return json.load(f)
-
-
-def _image_size(path: Path) -> tuple[int, int]:
-    """(width, height) of an image: from the PNG header when possible."""
-    with open(path, "rb") as f:
-        head = f.read(24)
-    if head[:8] == b"\x89PNG\r\n\x1a\n" and head[12:16] == b"IHDR":
-        w, h = struct.unpack(">II", head[16:24])
-        return int(w), int(h)
-    im = cv2.imread(str(path), cv2.IMREAD_UNCHANGED)
-    if im is None:
-        raise OSError(f"cannot read image {path}")
-    return int(im.shape[1]), int(im.shape[0])
-
-
-def _rgb_path(scene_dir: Path, im_id: int) -> Path:
-    for ext in (".png", ".jpg", ".jpeg", ".tif"):
-        p = scene_dir / "rgb" / f"{im_id:06d}{ext}"
-        if p.exists():
-            return p
-    raise FileNotFoundError(f"no rgb image for im_id {im_id} in {scene_dir / 'rgb'}")
-
-
-def complete_scene_dirs(split_dir: Path) -> list[Path]:
-    """Scene folders (6-digit names) holding all scene JSON files, in scene id order."""
-    out = []
-    if not split_dir.is_dir():
-        raise FileNotFoundError(f"split folder {split_dir} does not exist")
-    for p in sorted(split_dir.iterdir()):
-        if not (p.is_dir() and SCENE_DIR_RE.match(p.name)):
-            continue
-        if all((p / f).is_file() for f in SCENE_FILES):
-            out.append(p)
-        else:
-            logger.warning("skipping incomplete scene folder %s", p)
-    return out
-
-
-def write_split_index(root: Path, split: str, min_visib_fract: float = 0.1) -> None:
-    """Writes ``test_targets_bop19.json`` (test splits) and ``{split}_gt_coco.json`` for
-    all complete scenes of ``root/split``."""
-    import pycocotools.mask as mask_util
-
-    root = Path(root)
-    names: dict[int, str] = {}
-    names_path = root / "models" / "models_names.json"
-    if names_path.is_file():
-        names = {int(k): str(v) for k, v in _read_json(names_path).items()}
-    cat_ids: set[int] = set()
-    info_path = root / "models" / "models_info.json"
-    if info_path.is_file():
-        cat_ids.update(int(k) for k in _read_json(info_path))
-
-    targets, images, annotations = [], [], []
-    for scene_dir in complete_scene_dirs(root / split):
-        scene_id = int(scene_dir.name)
-        scene_gt = {int(k): v for k, v in _read_json(scene_dir / "scene_gt.json").items()}
-        gt_info = {int(k): v for k, v in _read_json(scene_dir / "scene_gt_info.json").items()}
-        for im_id in sorted(scene_gt):
-            gts, infos = scene_gt[im_id], gt_info.get(im_id)
-            if infos is None or len(infos) != len(gts):
-                raise ValueError(f"{scene_dir}: scene_gt_info does not match scene_gt at {im_id}")
-            rgb = _rgb_path(scene_dir, im_id)
-            width, height = _image_size(rgb)
-            image_id = len(images)
-            images.append(
-                {
-                    "id": image_id,
-                    "file_name": rgb.relative_to(root).as_posix(),
-                    "width": width,
-                    "height": height,
-                    "scene_id": scene_id,
-                    "im_id": im_id,
-                }
-            )
-            counts: dict[int, int] = {}
-            for gt_idx, (gt, info) in enumerate(zip(gts, infos)):
-                obj_id = int(gt["obj_id"])
-                cat_ids.add(obj_id)
-                visib_fract = float(info["visib_fract"])
-                if visib_fract >= min_visib_fract:
-                    counts[obj_id] = counts.get(obj_id, 0) + 1
-                if int(info["px_count_visib"]) <= 0:
-                    continue
-                mpath = scene_dir / "mask_visib" / f"{im_id:06d}_{gt_idx:06d}.png"
-                m = cv2.imread(str(mpath), cv2.IMREAD_GRAYSCALE)
-                if m is None:
-                    raise FileNotFoundError(f"cannot read mask {mpath}")
-                rle = mask_util.encode(np.asfortranarray((m > 0).astype(np.uint8)))
-                annotations.append(
-                    {
-                        "id": len(annotations) + 1,
-                        "image_id": image_id,
-                        "category_id": obj_id,
-                        "bbox": [int(x) for x in info["bbox_visib"]],
-                        "area": int(info["px_count_visib"]),
-                        "segmentation": {
-                            "size": [int(s) for s in rle["size"]],
-                            "counts": rle["counts"].decode("ascii"),
-                        },
-                        "iscrowd": 0,
-                        "ignore": int(visib_fract < min_visib_fract),
-                    }
-                )
-            for obj_id in sorted(counts):
-                targets.append(
-                    {
-                        "im_id": im_id,
-                        "inst_count": counts[obj_id],
-                        "obj_id": obj_id,
-                        "scene_id": scene_id,
-                    }
-                )
-
-    if split.startswith("test"):
-        write_json(root / "test_targets_bop19.json", targets)
-    categories = [{"id": c, "name": names.get(c, str(c))} for c in sorted(cat_ids)]
-    coco = {"images": images, "annotations": annotations, "categories": categories}
-    write_json(root / f"{split}_gt_coco.json", coco, expand=2)
-    logger.info(
-        "indexed %s/%s: %d images, %d annotations, %d targets",
-        root,
-        split,
-        len(images),
-        len(annotations),
-        len(targets),
-    )

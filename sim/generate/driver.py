@@ -5,10 +5,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from pathlib import Path
 
-from sim.bop.writer import (
-    write_json,
-    write_split_index,
-)
+from sim.bop import write_json, write_split_index
 from sim.config import GenerateConfig
 from sim.configlib import to_dict
 from sim.generate.identity import prepare_root

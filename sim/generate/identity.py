@@ -10,12 +10,7 @@ import shutil
 from pathlib import Path
 
 from sim.assets import ASSET_VERSION, load_object
-from sim.bop.writer import (
-    ModelRecord,
-    write_camera_json,
-    write_json,
-    write_models,
-)
+from sim.bop import ModelRecord, write_camera_json, write_json, write_models
 from sim.cameras import intrinsics_from_config
 from sim.config import GenerateConfig
 from sim.configlib import to_dict

@@ -1,4 +1,5 @@
-"""Dataset generation: config -> scenes (plain data) -> physics -> renderer -> BOP writer.
+"""Local generation of scenes: a scene (plain data, :mod:`sim.generate.sampling`) -> renderer
+-> sensor -> BOP writer, in this process or a pool of spawned processes.
 
 Each scene is independent and seeded by ``(seed, scene_id)``, so scenes can be made in any
 order and in parallel processes with byte-identical results. A scene is written to a hidden
@@ -20,9 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from sim.assets import ObjectAsset
-from sim.bop.writer import (
-    SceneWriter,
-)
+from sim.bop import SceneWriter
 from sim.cameras import intrinsics_from_config
 from sim.config import GenerateConfig
 from sim.generate.identity import publish_scene, scene_dir

@@ -1,0 +1,148 @@
+"""Split-level index files, written once every scene of a split is complete:
+``test_targets_bop19.json`` and the COCO annotations of the split."""
+
+from __future__ import annotations
+
+import json
+import logging
+import struct
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+from sim.bop.writer import SCENE_DIR_RE, SCENE_FILES, write_json
+
+logger = logging.getLogger(__name__)
+
+
+def _read_json(path: Path):
+    with open(path, "rb") as f:
+        return json.load(f)
+
+
+def _image_size(path: Path) -> tuple[int, int]:
+    """(width, height) of an image: from the PNG header when possible."""
+    with open(path, "rb") as f:
+        head = f.read(24)
+    if head[:8] == b"\x89PNG\r\n\x1a\n" and head[12:16] == b"IHDR":
+        w, h = struct.unpack(">II", head[16:24])
+        return int(w), int(h)
+    im = cv2.imread(str(path), cv2.IMREAD_UNCHANGED)
+    if im is None:
+        raise OSError(f"cannot read image {path}")
+    return int(im.shape[1]), int(im.shape[0])
+
+
+def _rgb_path(scene_dir: Path, im_id: int) -> Path:
+    for ext in (".png", ".jpg", ".jpeg", ".tif"):
+        p = scene_dir / "rgb" / f"{im_id:06d}{ext}"
+        if p.exists():
+            return p
+    raise FileNotFoundError(f"no rgb image for im_id {im_id} in {scene_dir / 'rgb'}")
+
+
+def complete_scene_dirs(split_dir: Path) -> list[Path]:
+    """Scene folders (6-digit names) holding all scene JSON files, in scene id order."""
+    out = []
+    if not split_dir.is_dir():
+        raise FileNotFoundError(f"split folder {split_dir} does not exist")
+    for p in sorted(split_dir.iterdir()):
+        if not (p.is_dir() and SCENE_DIR_RE.match(p.name)):
+            continue
+        if all((p / f).is_file() for f in SCENE_FILES):
+            out.append(p)
+        else:
+            logger.warning("skipping incomplete scene folder %s", p)
+    return out
+
+
+def write_split_index(root: Path, split: str, min_visib_fract: float = 0.1) -> None:
+    """Writes ``test_targets_bop19.json`` (test splits) and ``{split}_gt_coco.json`` for
+    all complete scenes of ``root/split``."""
+    import pycocotools.mask as mask_util
+
+    root = Path(root)
+    names: dict[int, str] = {}
+    names_path = root / "models" / "models_names.json"
+    if names_path.is_file():
+        names = {int(k): str(v) for k, v in _read_json(names_path).items()}
+    cat_ids: set[int] = set()
+    info_path = root / "models" / "models_info.json"
+    if info_path.is_file():
+        cat_ids.update(int(k) for k in _read_json(info_path))
+
+    targets, images, annotations = [], [], []
+    for scene_dir in complete_scene_dirs(root / split):
+        scene_id = int(scene_dir.name)
+        scene_gt = {int(k): v for k, v in _read_json(scene_dir / "scene_gt.json").items()}
+        gt_info = {int(k): v for k, v in _read_json(scene_dir / "scene_gt_info.json").items()}
+        for im_id in sorted(scene_gt):
+            gts, infos = scene_gt[im_id], gt_info.get(im_id)
+            if infos is None or len(infos) != len(gts):
+                raise ValueError(f"{scene_dir}: scene_gt_info does not match scene_gt at {im_id}")
+            rgb = _rgb_path(scene_dir, im_id)
+            width, height = _image_size(rgb)
+            image_id = len(images)
+            images.append(
+                {
+                    "id": image_id,
+                    "file_name": rgb.relative_to(root).as_posix(),
+                    "width": width,
+                    "height": height,
+                    "scene_id": scene_id,
+                    "im_id": im_id,
+                }
+            )
+            counts: dict[int, int] = {}
+            for gt_idx, (gt, info) in enumerate(zip(gts, infos)):
+                obj_id = int(gt["obj_id"])
+                cat_ids.add(obj_id)
+                visib_fract = float(info["visib_fract"])
+                if visib_fract >= min_visib_fract:
+                    counts[obj_id] = counts.get(obj_id, 0) + 1
+                if int(info["px_count_visib"]) <= 0:
+                    continue
+                mpath = scene_dir / "mask_visib" / f"{im_id:06d}_{gt_idx:06d}.png"
+                m = cv2.imread(str(mpath), cv2.IMREAD_GRAYSCALE)
+                if m is None:
+                    raise FileNotFoundError(f"cannot read mask {mpath}")
+                rle = mask_util.encode(np.asfortranarray((m > 0).astype(np.uint8)))
+                annotations.append(
+                    {
+                        "id": len(annotations) + 1,
+                        "image_id": image_id,
+                        "category_id": obj_id,
+                        "bbox": [int(x) for x in info["bbox_visib"]],
+                        "area": int(info["px_count_visib"]),
+                        "segmentation": {
+                            "size": [int(s) for s in rle["size"]],
+                            "counts": rle["counts"].decode("ascii"),
+                        },
+                        "iscrowd": 0,
+                        "ignore": int(visib_fract < min_visib_fract),
+                    }
+                )
+            for obj_id in sorted(counts):
+                targets.append(
+                    {
+                        "im_id": im_id,
+                        "inst_count": counts[obj_id],
+                        "obj_id": obj_id,
+                        "scene_id": scene_id,
+                    }
+                )
+
+    if split.startswith("test"):
+        write_json(root / "test_targets_bop19.json", targets)
+    categories = [{"id": c, "name": names.get(c, str(c))} for c in sorted(cat_ids)]
+    coco = {"images": images, "annotations": annotations, "categories": categories}
+    write_json(root / f"{split}_gt_coco.json", coco, expand=2)
+    logger.info(
+        "indexed %s/%s: %d images, %d annotations, %d targets",
+        root,
+        split,
+        len(images),
+        len(annotations),
+        len(targets),
+    )
