@@ -7,8 +7,8 @@ diameter, like DTOID's YCB-V templates. Each template is rendered directly at
 square (no resampling: masks, depth and pose are exact at template resolution).
 
 Template sets are deterministic and cached on disk, keyed by the processed mesh, the texture
-and the settings. A :class:`TemplateSet` is one object's templates; a :class:`TemplateBank`
-holds the training template set of each object of a stream (what labels point into).
+and the settings. A :class:`TemplateSet` is one object's templates (the online loop's
+:class:`~ossid.online.labels.TemplateBank` holds the training set of each object of a stream).
 """
 
 from __future__ import annotations
@@ -18,9 +18,8 @@ import logging
 from dataclasses import asdict, dataclass, replace
 
 import numpy as np
-import torch
 
-from sim.assets import ObjectAsset, cache_dir, load_object, save_npz_atomic
+from sim.assets import ObjectAsset, cache_dir, save_npz_atomic
 from sim.configlib import ConfigError
 from sim.render import OBJECTS_ONLY, Renderer
 from sim.transforms import invert_T, look_at, make_T
@@ -253,30 +252,3 @@ def load_templates(
             inplane_deg=ts.inplane_deg,
         )
     return ts
-
-
-class TemplateBank:
-    """Training templates per object (42 views, no in-plane rotation, like pretraining) and
-    the nearest-viewpoint choice for a rotation."""
-
-    def __init__(self, names: dict[int, str], cfg: TemplateConfig | None = None):
-        self.names = names
-        self.cfg = cfg or TemplateConfig(n_inplane=1)
-        self._sets: dict[int, TemplateSet] = {}
-        self._tensors: dict[int, torch.Tensor] = {}
-
-    def set(self, obj_id: int) -> TemplateSet:
-        if obj_id not in self._sets:
-            self._sets[obj_id] = load_templates(load_object(self.names[obj_id]), self.cfg)
-            self._tensors[obj_id] = self._sets[obj_id].as_tensor()
-        return self._sets[obj_id]
-
-    def nearest(self, obj_id: int, R: np.ndarray, t: np.ndarray) -> int:
-        """Template whose view direction is nearest the camera direction of pose (R, t)."""
-        view = -np.asarray(R).T @ np.asarray(t, float)
-        view = view / max(np.linalg.norm(view), 1e-12)
-        return int(np.argmax(self.set(obj_id).view_dirs @ view))
-
-    def tensor(self, obj_id: int, index: int) -> torch.Tensor:
-        self.set(obj_id)
-        return self._tensors[obj_id][index]

@@ -46,7 +46,6 @@ class PyrenderDepthRenderer:
         self._geometry[int(obj_id)] = (v, f)
 
     def _setup(self, K: np.ndarray, shape: tuple[int, int]) -> None:
-
         h, w = shape
         self._gl = Renderer(
             Intrinsics(w, h, K), self.backend, self.znear_mm / 1e3, self.zfar_mm / 1e3
@@ -70,7 +69,6 @@ class PyrenderDepthRenderer:
 
     def render(self, obj_id: int, R, t_mm, K, shape: tuple[int, int]) -> np.ndarray:
         """Depth (H, W) float32 in mm of model ``obj_id`` at ``(R, t_mm)``, 0 where empty."""
-
         K = np.asarray(K, dtype=np.float64).reshape(3, 3)
         h, w = int(shape[0]), int(shape[1])
         if self._gl is None:

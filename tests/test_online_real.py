@@ -10,8 +10,16 @@ import pytest
 import torch
 
 from ossid.common import unrle
-from ossid.online import FinetuneConfig, Finetuner, GroundTruthStore, Label, Labeler, Stream
-from ossid.templates import TemplateBank, TemplateConfig
+from ossid.online import (
+    FinetuneConfig,
+    Finetuner,
+    GroundTruthStore,
+    Label,
+    Labeler,
+    Stream,
+    TemplateBank,
+)
+from ossid.templates import TemplateConfig
 from sim.generate import generate
 from tests.test_generate import mini_config
 

@@ -6,7 +6,11 @@ from __future__ import annotations
 from collections.abc import Iterator
 from contextlib import contextmanager
 
+from ossid.evaluation import ResultsFormatError
+from sim.assets import AssetError
+from sim.bop import BopFormatError
 from sim.configlib import ConfigError
+from sim.generate import DatasetMismatchError
 
 
 def bar_progress(bar):
@@ -34,8 +38,15 @@ def config_error(key: str, value, reason: str) -> ConfigError:
     return ConfigError(key, value, reason)
 
 
-#: Errors that are the user's input, not a bug: ``main`` prints them and returns 2. Every
-#: error class of the project about bad input derives from ValueError (ConfigError,
-#: BopFormatError, DatasetMismatchError, AssetError, ResultsFormatError); FileNotFoundError
-#: is a missing dataset or weights file.
+#: Errors about bad input that the project raises by name (all ValueErrors).
+PROJECT_ERRORS: tuple[type[BaseException], ...] = (
+    ConfigError,
+    BopFormatError,
+    DatasetMismatchError,
+    AssetError,
+    ResultsFormatError,
+)
+#: What ``main`` prints as ``error: ...`` with exit code 2 instead of a traceback: the named
+#: errors, a missing file, and any other ValueError (bad weights files and settings deeper
+#: in a command; those messages also say how to get the traceback, ``-v``).
 USER_ERRORS: tuple[type[BaseException], ...] = (ValueError, FileNotFoundError)

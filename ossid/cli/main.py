@@ -7,7 +7,7 @@ import logging
 import sys
 
 from ossid.cli.adapt import add_adapt_commands
-from ossid.cli.common import USER_ERRORS
+from ossid.cli.common import PROJECT_ERRORS, USER_ERRORS
 from ossid.cli.detector import add_detector_commands
 from ossid.cli.generate import add_demo_command, add_generate_commands
 from ossid.cli.pose import add_pose_commands
@@ -47,7 +47,8 @@ def main(argv: list[str] | None = None) -> int:
     except USER_ERRORS as err:
         if args.verbose:
             logging.getLogger(__name__).exception("%s failed", args.command)
-        print(f"error: {err}", file=sys.stderr)
+        hint = "" if args.verbose or isinstance(err, PROJECT_ERRORS) else " (-v: traceback)"
+        print(f"error: {err}{hint}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("interrupted: re-run the same command to resume", file=sys.stderr)

@@ -79,7 +79,6 @@ def _rank(t: dict):
 
 
 def cmd_estimate_poses(args) -> int:
-
     from ossid.evaluation import write_results_csv
     from ossid.pose import PoseConfig, estimate_dataset, summarise_times
 
@@ -131,7 +130,6 @@ def cmd_eval_pose(args) -> int:
 
 
 def cmd_calibrate_scorer(args) -> int:
-
     from ossid.pose import calibration_records, choose_threshold, plot_calibration, write_threshold
 
     with progress_bar("calibrate-scorer") as progress:

@@ -2,15 +2,18 @@
 
 from ossid.common.hashing import model_digest, settings_key
 from ossid.common.masks import rle, tight_box, unrle
+from ossid.common.numerics import TINY_WEIGHT, flush_tiny_weights
 from sim.atomic import atomic_path, atomic_torch_save, atomic_write_bytes, atomic_write_text
 from sim.configlib import ConfigError
 
 __all__ = [
     "ConfigError",
+    "TINY_WEIGHT",
     "atomic_path",
     "atomic_torch_save",
     "atomic_write_bytes",
     "atomic_write_text",
+    "flush_tiny_weights",
     "model_digest",
     "rle",
     "settings_key",

@@ -9,7 +9,13 @@ from ossid.detection.distributed import (
     steps_per_epoch,
 )
 from ossid.detection.evaluate import evaluate_detector
-from ossid.detection.inference import Detections, ObjectDetector, detect
+from ossid.detection.inference import (
+    Detections,
+    ObjectDetector,
+    SceneFeatures,
+    detect,
+    scene_features,
+)
 from ossid.detection.losses import detection_loss, focal_loss, make_targets
 from ossid.detection.model import (
     STRIDE,
@@ -52,6 +58,7 @@ __all__ = [
     "PretrainData",
     "STRIDE",
     "Sample",
+    "SceneFeatures",
     "TemplateCode",
     "TemplateDetector",
     "TemplateEncoder",
@@ -77,6 +84,7 @@ __all__ = [
     "photometric",
     "pretrain",
     "random_crop_resize",
+    "scene_features",
     "shard_losses",
     "shard_of_global_batch",
     "steps_per_epoch",

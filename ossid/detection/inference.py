@@ -48,6 +48,7 @@ class ObjectDetector:
         self.template_cfg = template_cfg or TemplateConfig()
         self.templates: dict[int, TemplateSet] = {}
         self._codes: dict[int, object] = {}
+        self._scene: tuple[np.ndarray, SceneFeatures] | None = None  # the last frame's
 
     def template_set(self, obj_id: int, name: str) -> TemplateSet:
         """The object's selected templates (``n_templates`` spread over the sphere)."""
@@ -59,19 +60,31 @@ class ObjectDetector:
         return self.templates[obj_id]
 
     def refresh(self) -> None:
-        """Forget the template codes (call after the weights changed)."""
+        """Forget the template codes and scene features (call after the weights changed)."""
         self._codes.clear()
+        self._scene = None
+
+    def frame_features(self, rgb: np.ndarray) -> SceneFeatures:
+        """The scene backbone's features of ``rgb``, computed once per frame: the same array
+        object asked again (the targets of one frame) reuses them. Frames are not changed in
+        place (a stream hands out each frame's array once)."""
+        if self._scene is None or self._scene[0] is not rgb:
+            scene = torch.from_numpy(np.ascontiguousarray(rgb)).permute(2, 0, 1).float() / 255
+            self._scene = (rgb, scene_features(self.model, scene, self.scale))
+        return self._scene[1]
 
     @torch.no_grad()
     def detect(self, rgb: np.ndarray, obj_id: int, name: str, top_k: int = 10) -> Detections:
-        """Ranked detections of one object in an (H, W, 3) uint8 frame (input pixels)."""
+        """Ranked detections of one object in an (H, W, 3) uint8 frame (input pixels); the
+        scene backbone runs once per frame (:meth:`frame_features`), the correlation and
+        heads once per object."""
         if obj_id not in self._codes:
             self.model.eval()
             self._codes[obj_id] = self.model.encode_templates(
                 self.template_set(obj_id, name).as_tensor()
             )
-        scene = torch.from_numpy(np.ascontiguousarray(rgb)).permute(2, 0, 1).float() / 255
-        return detect(self.model, scene, self._codes[obj_id], top_k=top_k, scale=self.scale)
+        feats = self.frame_features(rgb)
+        return detect(self.model, feats, self._codes[obj_id], top_k=top_k)
 
 
 @dataclass
@@ -86,25 +99,23 @@ class Detections:
     template: torch.Tensor
 
 
-@torch.no_grad()
-def detect(
-    model: TemplateDetector,
-    scene: torch.Tensor,
-    templates: torch.Tensor | TemplateCode,
-    top_k: int = 10,
-    nms_iou: float = 0.5,
-    batch: int = 32,
-    scale: float = 1.0,
-) -> Detections:
-    """Detects one object in ``scene`` (3, H, W) given its templates (N, 4, S, S), or their
-    :meth:`~TemplateDetector.encode_templates` code (cache it per object): scene features
-    once, heads per template, per-location best template, NMS, then masks of the winners.
+@dataclass
+class SceneFeatures:
+    """The scene backbone's output for one frame, shared by every object detected in it:
+    ``f4``, ``f8`` feature maps of the frame resized to ``input_hw``, and the frame's own
+    ``frame_hw`` (H, W) pixels."""
 
-    The network sees the scene resized by ``scale`` (to multiples of 16; the shipped weights
-    are trained for 0.5: 640x480 frames run at 320x240); boxes and masks are returned in the
-    input's pixels."""
+    f4: torch.Tensor
+    f8: torch.Tensor
+    frame_hw: tuple[int, int]
+    input_hw: tuple[int, int]
+
+
+@torch.no_grad()
+def scene_features(model: TemplateDetector, scene: torch.Tensor, scale: float = 1.0):
+    """Runs the scene backbone once on ``scene`` (3, H, W) in [0, 1], resized by ``scale`` to
+    multiples of 16 (the shipped weights are trained for 0.5: 640x480 frames run at 320x240)."""
     model.eval()
-    code = templates if isinstance(templates, TemplateCode) else model.encode_templates(templates)
     H, W = scene.shape[-2:]
     h_in = max(16, round(H * scale / STRIDE) * STRIDE)
     w_in = max(16, round(W * scale / STRIDE) * STRIDE)
@@ -114,6 +125,31 @@ def detect(
             x, size=(h_in, w_in), mode="bilinear", align_corners=False, antialias=True
         )
     f4, f8 = model.scene_features(x)
+    return SceneFeatures(f4, f8, (H, W), (h_in, w_in))
+
+
+@torch.no_grad()
+def detect(
+    model: TemplateDetector,
+    scene: torch.Tensor | SceneFeatures,
+    templates: torch.Tensor | TemplateCode,
+    top_k: int = 10,
+    nms_iou: float = 0.5,
+    batch: int = 32,
+    scale: float = 1.0,
+) -> Detections:
+    """Detects one object in ``scene`` (3, H, W), or in its :func:`scene_features` (computed
+    once per frame, shared by its objects), given the object's templates (N, 4, S, S) or their
+    :meth:`~TemplateDetector.encode_templates` code (cache it per object): heads per template,
+    per-location best template, NMS, then masks of the winners.
+
+    The network sees the scene resized by ``scale`` (see :func:`scene_features`); boxes and
+    masks are returned in the input's pixels."""
+    model.eval()
+    code = templates if isinstance(templates, TemplateCode) else model.encode_templates(templates)
+    feats = scene if isinstance(scene, SceneFeatures) else scene_features(model, scene, scale)
+    f4, f8 = feats.f4, feats.f8
+    (H, W), (h_in, w_in) = feats.frame_hw, feats.input_hw
     best_score = best_t = boxes = None
     for start in range(0, len(code), batch):
         out = model.heads(f4, f8, code[start : start + batch], with_mask=False)

@@ -25,7 +25,6 @@ class LoadedDetector:
 
 def load_detector(path) -> LoadedDetector:
     """Loads detector weights; raises ValueError naming the file for anything else."""
-
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"{path}: no such weights file")

@@ -23,7 +23,6 @@ class ExperimentConfig:
     adapt: AdaptConfig = field(default_factory=AdaptConfig)
 
     def __post_init__(self) -> None:
-
         bad = [v for v in self.variants if v not in VARIANTS]
         if bad:
             raise ConfigError("variants", bad, f"not in {', '.join(VARIANTS)}")

@@ -69,7 +69,6 @@ def label_precision(records, gt, round_log) -> list[dict]:
 
 def pose_error_vs_score(records, gt, models) -> list[dict]:
     """(score, MSSD / diameter) of each recorded pose against the nearest instance."""
-
     out, syms = [], {}
     for r in records:
         if r.R is None:

@@ -46,8 +46,8 @@ from ossid.online import (
     run_online,
     run_transductive,
 )
+from ossid.online.labels import TemplateBank
 from ossid.pose import ObjectCache, PoseCache, PoseConfig, PoseEstimator, load_scorer
-from ossid.templates import TemplateBank
 from sim.atomic import atomic_torch_save, atomic_write_text
 
 log = logging.getLogger(__name__)
@@ -130,7 +130,6 @@ def run_variant(
 
 
 def _discard_stale_checkpoint(out: Path, key: str) -> None:
-
     marker = out / "settings_key"
     if (out / "state.pt").exists() and (not marker.exists() or marker.read_text() != key):
         log.warning("%s: checkpoint written under other settings; starting over", out)
@@ -140,7 +139,6 @@ def _discard_stale_checkpoint(out: Path, key: str) -> None:
 
 
 def write_variant_outputs(out: Path, res: dict) -> None:
-
     state = res["state"]
     per_image: dict = {}
     for r in state.records:
@@ -179,7 +177,6 @@ def write_variant_outputs(out: Path, res: dict) -> None:
 
 def evaluate_variant(exp: ExperimentConfig, out: Path, res: dict) -> dict:
     """Metrics of one variant against the ground truth (after its run)."""
-
     state, stream = res["state"], res["stream"]
     gt = GroundTruthStore(exp.data, exp.split)
     det = detection_metrics(state.records, gt)

@@ -3,7 +3,7 @@ the adapters of the detector and the pose estimator."""
 
 from ossid.online.adapters import LoopDetector, LoopPose
 from ossid.online.finetune import FinetuneConfig, Finetuner
-from ossid.online.labels import Label, Labeler
+from ossid.online.labels import Label, Labeler, TemplateBank
 from ossid.online.loop import (
     ACCEPTING,
     VARIANTS,
@@ -28,6 +28,7 @@ __all__ = [
     "LoopState",
     "Stream",
     "TargetRecord",
+    "TemplateBank",
     "VARIANTS",
     "run_online",
     "run_transductive",

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from ossid.pose import FrameContext, model_ppf, template_sift
+from ossid.pose import FrameContext
 
 
 class LoopDetector:
@@ -31,7 +31,6 @@ class LoopPose:
         self.cache = cache
 
     def estimate(self, o, obj_id, region):
-
         entry = None
         if self.cache is not None:
             entry = self.cache.entry(o.scene_id, o.im_id, obj_id, region, o.depth_mm.shape)
@@ -48,9 +47,5 @@ class LoopPose:
 
     def warm_up(self, obj_ids) -> None:
         """Per-object model data (surface sample, PPF table, template SIFT) built once."""
-
         for o in obj_ids:
-            obj = self.objects.get(o)
-            model_ppf(obj, self.estimator.cfg.hypotheses)
-            if self.estimator.cfg.appearance and obj.templates is not None:
-                template_sift(obj)
+            self.estimator.prepare(self.objects.get(o))

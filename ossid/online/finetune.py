@@ -18,8 +18,7 @@ import torch.nn.functional as F
 
 from ossid.common import unrle
 from ossid.detection import PhotometricConfig, TemplateDetector, detection_loss, photometric
-from ossid.online.labels import Label
-from ossid.templates import TemplateBank
+from ossid.online.labels import Label, TemplateBank
 
 
 @dataclass(frozen=True)
@@ -47,7 +46,6 @@ class Finetuner:
             g["lr"] = lr
 
     def _item(self, lb: Label, gen: torch.Generator):
-
         rgb = self.frames(lb.scene_id, lb.im_id)
         h, w = rgb.shape[:2]
         hi = max(16, round(h * self.cfg.scale / 16) * 16)

@@ -16,15 +16,16 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass
 
 import numpy as np
+import torch
 
 from ossid.common import rle, tight_box
-from ossid.templates import TemplateBank
+from ossid.templates import TemplateConfig, TemplateSet, load_templates
+from sim.assets import load_object
 from sim.render_depth import PyrenderDepthRenderer
 
 
 class Labeler:
     def __init__(self, stream, bank: TemplateBank, delta_mm: float = 15.0, min_px: int = 100):
-
         self.stream, self.bank = stream, bank
         self.delta_mm, self.min_px = delta_mm, min_px
         self.renderer = PyrenderDepthRenderer(stream.models())
@@ -98,3 +99,30 @@ class Label:
     @classmethod
     def from_dict(cls, d: dict) -> Label:
         return cls(**d)
+
+
+class TemplateBank:
+    """Training templates per object (42 views, no in-plane rotation, like pretraining) and
+    the nearest-viewpoint choice for a rotation."""
+
+    def __init__(self, names: dict[int, str], cfg: TemplateConfig | None = None):
+        self.names = names
+        self.cfg = cfg or TemplateConfig(n_inplane=1)
+        self._sets: dict[int, TemplateSet] = {}
+        self._tensors: dict[int, torch.Tensor] = {}
+
+    def set(self, obj_id: int) -> TemplateSet:
+        if obj_id not in self._sets:
+            self._sets[obj_id] = load_templates(load_object(self.names[obj_id]), self.cfg)
+            self._tensors[obj_id] = self._sets[obj_id].as_tensor()
+        return self._sets[obj_id]
+
+    def nearest(self, obj_id: int, R: np.ndarray, t: np.ndarray) -> int:
+        """Template whose view direction is nearest the camera direction of pose (R, t)."""
+        view = -np.asarray(R).T @ np.asarray(t, float)
+        view = view / max(np.linalg.norm(view), 1e-12)
+        return int(np.argmax(self.set(obj_id).view_dirs @ view))
+
+    def tensor(self, obj_id: int, index: int) -> torch.Tensor:
+        self.set(obj_id)
+        return self._tensors[obj_id][index]

@@ -62,7 +62,6 @@ class AdaptConfig:
     seed: int = 0
 
     def __post_init__(self) -> None:
-
         if self.variant not in VARIANTS:
             raise ConfigError("variant", self.variant, f"not one of {', '.join(VARIANTS)}")
         if self.accept_on not in ("confidence", "score"):
@@ -292,7 +291,6 @@ def _swap_background(bg: dict, detector, finetuner, state: LoopState, checkpoint
 
 
 def _save_state(path: Path, state: LoopState, finetuner: Finetuner) -> None:
-
     blob = {
         "state": {
             "next_target": state.next_target,

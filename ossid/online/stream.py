@@ -52,7 +52,6 @@ class GroundTruthStore:
     """The dataset's annotations: for the evaluator and the oracle variant only."""
 
     def __init__(self, root: str | Path, split: str = "test"):
-
         self.gt = BopGroundTruth(Path(root), split)
 
     def instances(self, scene_id: int, im_id: int):

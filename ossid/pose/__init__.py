@@ -27,17 +27,21 @@ from ossid.pose.estimator import (
 )
 from ossid.pose.features import FrameContext, depth_normals
 from ossid.pose.hypotheses import (
+    SIFT_MARGIN_PX,
     Hypotheses,
     HypothesisConfig,
     appearance_hypotheses,
     free_space_violation,
+    free_space_violation_loop,
     generate_hypotheses,
     geometric_hypotheses,
     model_ppf,
+    scene_sift,
     template_sift,
 )
+from ossid.pose.kernels import free_space_kernel, point_features_kernel, vote_kernel
 from ossid.pose.objects import ObjectCache, PoseObject, make_pose_object, sample_surface
-from ossid.pose.ppf import PPFModel, build_model, cluster_poses, rot_x, vote
+from ossid.pose.ppf import VOTE_BACKENDS, PPFModel, build_model, cluster_poses, rot_x, vote
 from ossid.pose.pretrain_scorer import (
     ScorerTrainConfig,
     collect_targets,
@@ -49,7 +53,15 @@ from ossid.pose.pretrain_scorer import (
     train_scorer,
 )
 from ossid.pose.region import REGION_MODES, Region, enlarge, ossid_crop, region_box, xywh_to_xyxy
-from ossid.pose.scorer import N_FEATURES, PointScorer, add_error, point_features, zephyr_loss
+from ossid.pose.scorer import (
+    N_FEATURES,
+    PointScorer,
+    add_error,
+    point_features,
+    point_features_batched,
+    point_features_loop,
+    zephyr_loss,
+)
 
 __all__ = [
     "ConfidenceConfig",
@@ -70,7 +82,9 @@ __all__ = [
     "PoseObject",
     "REGION_MODES",
     "Region",
+    "SIFT_MARGIN_PX",
     "ScorerTrainConfig",
+    "VOTE_BACKENDS",
     "add_error",
     "appearance_hypotheses",
     "build_model",
@@ -83,7 +97,9 @@ __all__ = [
     "distinct_top",
     "enlarge",
     "estimate_dataset",
+    "free_space_kernel",
     "free_space_violation",
+    "free_space_violation_loop",
     "generate_hypotheses",
     "geometric_hypotheses",
     "icp_refine",
@@ -94,6 +110,9 @@ __all__ = [
     "ossid_crop",
     "plot_calibration",
     "point_features",
+    "point_features_batched",
+    "point_features_kernel",
+    "point_features_loop",
     "pose_confidence",
     "region_box",
     "region_detector",
@@ -102,12 +121,14 @@ __all__ = [
     "sample_surface",
     "save_scorer",
     "save_targets",
+    "scene_sift",
     "score_sets",
     "summarise_times",
     "template_sift",
     "top1_metrics",
     "train_scorer",
     "vote",
+    "vote_kernel",
     "write_threshold",
     "xywh_to_xyxy",
     "zephyr_loss",

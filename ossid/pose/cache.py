@@ -71,4 +71,4 @@ class PoseCache:
             "confidence": est.confidence,
             "agreement": asdict(est.agreement) if est.agreement else None,
         }
-        atomic_write_text(path, json.dumps(d))
+        atomic_write_text(path, json.dumps(d), durable=False)  # inside the timed search

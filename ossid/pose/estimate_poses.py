@@ -67,6 +67,8 @@ def estimate_dataset(
     estimator = PoseEstimator(scorer.model, cfg or PoseConfig())
     objects = ObjectCache.for_dataset(root)
     detector = region_detector(region, detector_path, n_templates)
+    for obj_id in sorted({t.obj_id for t in targets}):  # per-object data, not charged to frames
+        estimator.prepare(objects.get(obj_id))
     rows: list[ResultRow] = []
     timing: list[dict] = []
     frame_key, ctx, o = None, None, None

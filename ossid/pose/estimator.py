@@ -14,9 +14,10 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from ossid.common.numerics import flush_tiny_weights
 from ossid.pose.confidence import ConfidenceConfig, DepthAgreement, depth_agreement
 from ossid.pose.features import FrameContext
-from ossid.pose.hypotheses import HypothesisConfig, generate_hypotheses
+from ossid.pose.hypotheses import HypothesisConfig, generate_hypotheses, model_ppf, template_sift
 from ossid.pose.objects import PoseObject
 from ossid.pose.region import Region, region_box
 from ossid.pose.scorer import PointScorer, point_features
@@ -75,6 +76,7 @@ def load_scorer(path: str | Path) -> LoadedScorer:
         model.load_state_dict(state["model"])
     except RuntimeError as err:
         raise ValueError(f"{path}: weights of another architecture ({str(err)[:200]})") from None
+    flush_tiny_weights(model)  # denormal arithmetic made scoring ~10x slower; same scores
     model.eval()
     return LoadedScorer(model, {k: v for k, v in state.items() if k != "model"})
 
@@ -106,6 +108,13 @@ class PoseEstimator:
     def __init__(self, scorer: PointScorer, cfg: PoseConfig = PoseConfig()):
         self.scorer = scorer.eval()
         self.cfg = cfg
+
+    def prepare(self, obj: PoseObject) -> None:
+        """Builds the object's model data once (PPF table, template SIFT), so that no frame
+        is charged for it."""
+        model_ppf(obj, self.cfg.hypotheses)
+        if self.cfg.appearance and obj.templates is not None:
+            template_sift(obj)
 
     @torch.no_grad()
     def score(self, T: np.ndarray, obj: PoseObject, ctx: FrameContext) -> np.ndarray:

@@ -24,9 +24,14 @@ from dataclasses import dataclass
 import numpy as np
 
 import ossid.pose.ppf as ppf
+from ossid.pose.kernels import free_space_kernel
 from ossid.pose.objects import PoseObject
 from ossid.pose.region import Region
 from sim.transforms import backproject, invert_T
+
+# pixels of image kept around a region's box for SIFT: its keypoints there are those of the
+# whole frame (the Gaussian pyramid sees the same neighbourhood), within the detector's noise
+SIFT_MARGIN_PX = 16
 
 
 @dataclass(frozen=True)
@@ -167,6 +172,24 @@ def template_sift(obj: PoseObject):
     return out
 
 
+def scene_sift(rgb: np.ndarray, pix_mask: np.ndarray, margin: int = SIFT_MARGIN_PX):
+    """SIFT keypoints and descriptors of the frame inside ``pix_mask`` (H, W) bool, computed
+    on the mask's bounding box plus ``margin`` pixels only (the crop is what cropping saves).
+    Returns (keypoints in crop pixels, descriptors or None, (x0, y0) offset of the crop)."""
+    import cv2
+
+    rows, cols = np.nonzero(pix_mask.any(1))[0], np.nonzero(pix_mask.any(0))[0]
+    if len(rows) == 0:
+        return (), None, np.zeros(2)
+    h, w = pix_mask.shape
+    y0, y1 = max(0, rows[0] - margin), min(h, rows[-1] + 1 + margin)
+    x0, x1 = max(0, cols[0] - margin), min(w, cols[-1] + 1 + margin)
+    gray = cv2.cvtColor(np.ascontiguousarray(rgb[y0:y1, x0:x1]), cv2.COLOR_RGB2GRAY)
+    mask = pix_mask[y0:y1, x0:x1].astype(np.uint8) * 255
+    kps, d = cv2.SIFT_create().detectAndCompute(gray, mask)
+    return kps, d, np.array([x0, y0], float)
+
+
 def appearance_hypotheses(
     rgb: np.ndarray, K: np.ndarray, pix_mask: np.ndarray, obj: PoseObject, cfg: HypothesisConfig
 ) -> tuple[np.ndarray, dict]:
@@ -175,8 +198,7 @@ def appearance_hypotheses(
 
     t0 = time.perf_counter()
     t_desc, t_pts, t_id = template_sift(obj)
-    gray = cv2.cvtColor(rgb, cv2.COLOR_RGB2GRAY)
-    kps, d = cv2.SIFT_create().detectAndCompute(gray, pix_mask.astype(np.uint8) * 255)
+    kps, d, offset = scene_sift(rgb, pix_mask)
     times = {"sift": time.perf_counter() - t0}
     t0 = time.perf_counter()
     if d is None or len(t_desc) < 2 or len(kps) < cfg.min_pnp_matches:
@@ -189,7 +211,7 @@ def appearance_hypotheses(
             q.append(m[0].queryIdx)
             tr.append(m[0].trainIdx)
     q, tr = np.array(q, int), np.array(tr, int)
-    uv = np.array([kp.pt for kp in kps])
+    uv = np.array([kp.pt for kp in kps]) + offset  # frame pixels
     poses = []
     if len(q):
         tids, counts = np.unique(t_id[tr], return_counts=True)
@@ -220,7 +242,25 @@ def free_space_violation(
     T_cam_obj: np.ndarray, obj: PoseObject, depth_m: np.ndarray, K: np.ndarray, prune_mm: float
 ) -> np.ndarray:
     """(N,) fraction of each hypothesis's camera-facing model points that project into the
-    image onto valid depth and lie more than ``prune_mm`` in front of it."""
+    image onto valid depth and lie more than ``prune_mm`` in front of it (1 for a hypothesis
+    showing no facing point, 0 for one whose points all miss the depth). Compiled, parallel
+    over hypotheses; :func:`free_space_violation_loop` is the numpy reference."""
+    if len(T_cam_obj) == 0:
+        return np.zeros(0)
+    return free_space_kernel(
+        np.ascontiguousarray(T_cam_obj, np.float64),
+        np.ascontiguousarray(obj.points_m, np.float64),
+        np.ascontiguousarray(obj.normals, np.float64),
+        np.ascontiguousarray(depth_m, np.float32),
+        np.asarray(K, np.float64),
+        prune_mm / 1000,
+    )
+
+
+def free_space_violation_loop(
+    T_cam_obj: np.ndarray, obj: PoseObject, depth_m: np.ndarray, K: np.ndarray, prune_mm: float
+) -> np.ndarray:
+    """:func:`free_space_violation`, one hypothesis at a time."""
     h, w = depth_m.shape
     out = np.zeros(len(T_cam_obj))
     for i, T in enumerate(T_cam_obj):

@@ -13,6 +13,10 @@ a translation and rotation tolerance of a higher-voted one) and ranked.
 
 All lengths in the caller's unit (metres here). Normals: unit, outward for the model,
 towards the camera for the scene.
+
+Two implementations of the voting give the same votes and poses: ``numba`` (compiled, parallel
+over reference points, the default) and ``numpy`` (vectorised, the reference the tests compare
+against).
 """
 
 from __future__ import annotations
@@ -20,6 +24,12 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.spatial import cKDTree
+from scipy.spatial.transform import Rotation
+
+from ossid.pose.kernels import vote_kernel
+
+VOTE_BACKENDS = ("numba", "numpy")
 
 
 def _align_to_x(points: np.ndarray, normals: np.ndarray) -> np.ndarray:
@@ -130,16 +140,21 @@ def vote(
     scene_normals: np.ndarray,
     ref_stride: int = 5,
     refs_per_chunk: int = 128,
+    backend: str = "numba",
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Voting over reference points: (poses (R, 4, 4), votes (R,)) one peak per reference."""
-    from scipy.spatial import cKDTree
+    """Voting over reference points: (poses (R, 4, 4), votes (R,)) one peak per reference.
 
+    ``backend``: ``numba`` (compiled) or ``numpy`` (the reference); the same result."""
+    if backend not in VOTE_BACKENDS:
+        raise ValueError(f"backend {backend!r}: not one of {', '.join(VOTE_BACKENDS)}")
     unit = np.abs(np.linalg.norm(scene_normals, axis=1) - 1) < 1e-3  # PPF needs unit normals
     scene_pts, scene_normals = scene_pts[unit], scene_normals[unit]
     n_s = len(scene_pts)
     if n_s < 2:
         return np.zeros((0, 4, 4)), np.zeros(0)
     refs = np.arange(0, n_s, ref_stride)
+    if backend == "numba":
+        return _vote_compiled(model, scene_pts, scene_normals, refs)
     tree = cKDTree(scene_pts)
     poses, votes = [], []
     for c in range(0, len(refs), refs_per_chunk):  # bounds the accumulator's memory
@@ -182,6 +197,28 @@ def _vote_chunk(model, scene_pts, scene_normals, refs, tree):
     return poses, votes
 
 
+def _vote_compiled(model: PPFModel, scene_pts, scene_normals, refs):
+    T_s = _align_to_x(scene_pts[refs], scene_normals[refs])
+    cell, votes = vote_kernel(
+        np.ascontiguousarray(scene_pts, np.float64),
+        np.ascontiguousarray(scene_normals, np.float64),
+        refs.astype(np.int64),
+        np.ascontiguousarray(T_s),
+        float(model.diameter),
+        float(model.dist_step),
+        int(model.n_angle),
+        model.table_start,
+        model.first,
+        model.theta,
+        len(model.points),
+    )
+    na = model.n_angle
+    m_best, a_best = cell // na, cell % na
+    a_val = (a_best + 0.5) / na * 2 * np.pi - np.pi
+    poses = np.linalg.inv(T_s) @ rot_x(a_val) @ model.T_align[m_best]
+    return poses, votes.astype(float)
+
+
 def cluster_poses(
     poses: np.ndarray, votes: np.ndarray, dist: float, angle_deg: float, n: int
 ) -> tuple[np.ndarray, np.ndarray]:
@@ -190,7 +227,6 @@ def cluster_poses(
     ranked by summed votes; each returns the vote-weighted mean of its poses (translation,
     and rotation as the normalised sum of sign-aligned quaternions), which is finer than
     any single pose (12-degree angle bins). Returns the top ``n`` poses and summed votes."""
-    from scipy.spatial.transform import Rotation
 
     live = votes > 0  # a reference point whose pairs matched nothing has no pose
     poses, votes = poses[live], votes[live]

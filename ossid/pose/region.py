@@ -43,7 +43,6 @@ def enlarge(box, factor: float, shape: tuple[int, int] | None = None):
 
 def region_box(region: Region | None, shape: tuple[int, int], factor: float):
     """The region's box (or the mask's tight box) enlarged about its centre, clipped."""
-
     h, w = shape
     if region is None:
         return (0, 0, w, h)

@@ -19,6 +19,7 @@ import torch
 from torch import nn
 
 from ossid.pose.features import FrameContext
+from ossid.pose.kernels import point_features_kernel
 from ossid.pose.objects import PoseObject
 
 N_FEATURES = 7
@@ -41,11 +42,30 @@ def point_features(
     """Features (N, n_points, 7) float32 and validity (N, n_points) bool of N hypotheses.
 
     Model points facing the camera under each hypothesis are subsampled to ``n_points``
-    (seeded ``rng``; the first points in order without one)."""
-    h, w = ctx.depth_m.shape
+    (seeded ``rng``; the first points in order without one). Without ``rng`` every hypothesis
+    is done at once (:func:`point_features_batched`); with one, hypothesis by hypothesis
+    (:func:`point_features_loop`, the reference: both give the same features)."""
+    if rng is None and len(T_cam_obj):
+        return point_features_batched(T_cam_obj, obj, ctx, n_points)
+    return point_features_loop(T_cam_obj, obj, ctx, n_points, rng)
+
+
+def _model_hsv(obj: PoseObject) -> np.ndarray:
     if "hsv" not in obj.cache:
         obj.cache["hsv"] = _rgb_to_hsv(obj.colors)
-    m_hsv = obj.cache["hsv"]
+    return obj.cache["hsv"]
+
+
+def point_features_loop(
+    T_cam_obj: np.ndarray,
+    obj: PoseObject,
+    ctx: FrameContext,
+    n_points: int = 256,
+    rng: np.random.Generator | None = None,
+) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`point_features`, one hypothesis at a time."""
+    h, w = ctx.depth_m.shape
+    m_hsv = _model_hsv(obj)
     N = len(T_cam_obj)
     feats = np.zeros((N, n_points, N_FEATURES), np.float32)
     valid = np.zeros((N, n_points), bool)
@@ -80,6 +100,29 @@ def point_features(
         f[:, 5] = np.clip(p[ok, 2] - z_obs[ok], -0.1, 0.1)
         f[:, 6] = (ctx.normals[iv, iu] * nm[ok]).sum(1)
         valid[k, :n_ok] = True
+    return feats, valid
+
+
+def point_features_batched(
+    T_cam_obj: np.ndarray, obj: PoseObject, ctx: FrameContext, n_points: int = 256
+) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`point_features` of all hypotheses at once (compiled, parallel over them)."""
+    N = len(T_cam_obj)
+    feats = np.zeros((N, n_points, N_FEATURES), np.float32)
+    valid = np.zeros((N, n_points), bool)
+    point_features_kernel(
+        np.ascontiguousarray(T_cam_obj, np.float64),
+        np.ascontiguousarray(obj.points_m, np.float64),
+        np.ascontiguousarray(obj.normals, np.float64),
+        np.ascontiguousarray(_model_hsv(obj), np.float32),
+        np.ascontiguousarray(ctx.depth_m, np.float32),
+        np.ascontiguousarray(ctx.hsv, np.float32),
+        np.ascontiguousarray(ctx.normals, np.float32),
+        np.asarray(ctx.K, np.float64),
+        n_points,
+        feats,
+        valid,
+    )
     return feats, valid
 
 

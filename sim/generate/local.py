@@ -100,7 +100,6 @@ _RENDERERS: dict = {}
 
 
 def _renderer_for(cfg: GenerateConfig):
-
     intr = intrinsics_from_config(cfg.camera)
     key = (
         intr.width,

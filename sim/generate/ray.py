@@ -107,7 +107,6 @@ def pack_folder(folder: Path) -> dict[str, bytes]:
 
 def unpack_scene(files: dict[str, bytes], final: Path) -> None:
     """Writes a scene's files into ``.tmp_<name>_<pid>`` beside ``final``, then renames it."""
-
     tmp = final.parent / f".tmp_{final.name}_{os.getpid()}"
     shutil.rmtree(tmp, ignore_errors=True)
     try:
@@ -179,7 +178,6 @@ def _describe(err: BaseException) -> str:
 
 
 def _refuse_cpus_per_task(cpus_per_task: float, largest: float):
-
     raise ConfigError(
         "--ray-cpus-per-task",
         cpus_per_task,

@@ -1,0 +1,173 @@
+"""Compiled (numba) kernels of the pose search: PPF voting (parallel over reference points),
+the scorer's point features and free-space pruning (parallel over hypotheses, one pass over
+the model's points each). Each keeps the arithmetic of its numpy reference
+(``ossid.pose.ppf`` numpy backend, :func:`ossid.pose.scorer.point_features_loop`,
+:func:`ossid.pose.hypotheses.free_space_violation_loop`); the tests compare them. Results
+agree to float rounding (a value exactly on a bin or pixel boundary may round the other way).
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+# OpenMP (shipped with torch) or numba's own pool; not TBB, whose older builds numba refuses
+# with a warning at the first parallel call
+numba.config.THREADING_LAYER_PRIORITY = ["omp", "workqueue", "tbb"]
+
+
+@numba.njit(cache=True, inline="always")
+def _transform(R, t, x, y, z):
+    return (
+        R[0, 0] * x + R[0, 1] * y + R[0, 2] * z + t[0],
+        R[1, 0] * x + R[1, 1] * y + R[1, 2] * z + t[1],
+        R[2, 0] * x + R[2, 1] * y + R[2, 2] * z + t[2],
+    )
+
+
+@numba.njit(parallel=True, cache=True)
+def free_space_kernel(T, pts, nrm, depth, K, prune_m):
+    """(N,) free-space violation of N poses ``T`` (N, 4, 4) (see ``free_space_violation``)."""
+    n_hyp, n_pts = T.shape[0], pts.shape[0]
+    h, w = depth.shape
+    out = np.zeros(n_hyp)
+    for k in numba.prange(n_hyp):
+        R, t = T[k, :3, :3], T[k, :3, 3]
+        n_facing = 0
+        n_valid = 0
+        n_front = 0
+        for i in range(n_pts):
+            px, py, pz = _transform(R, t, pts[i, 0], pts[i, 1], pts[i, 2])
+            nx = R[0, 0] * nrm[i, 0] + R[0, 1] * nrm[i, 1] + R[0, 2] * nrm[i, 2]
+            ny = R[1, 0] * nrm[i, 0] + R[1, 1] * nrm[i, 1] + R[1, 2] * nrm[i, 2]
+            nz = R[2, 0] * nrm[i, 0] + R[2, 1] * nrm[i, 1] + R[2, 2] * nrm[i, 2]
+            if not (nx * px + ny * py + nz * pz < 0 and pz > 1e-3):
+                continue
+            n_facing += 1
+            u = np.round(px / pz * K[0, 0] + K[0, 2])
+            v = np.round(py / pz * K[1, 1] + K[1, 2])
+            if u < 0 or u >= w or v < 0 or v >= h:
+                continue
+            z_obs = depth[int(v), int(u)]
+            if z_obs > 0:
+                n_valid += 1
+                if pz < z_obs - prune_m:
+                    n_front += 1
+        if n_facing == 0:
+            out[k] = 1.0
+        elif n_valid > 0:
+            out[k] = n_front / n_valid
+    return out
+
+
+@numba.njit(parallel=True, cache=True)
+def point_features_kernel(T, pts, nrm, m_hsv, depth, hsv, normals, K, n_points, feats, valid):
+    """Fills ``feats`` (N, n_points, 7) and ``valid`` (N, n_points) of N poses ``T`` from the
+    first ``n_points`` camera-facing model points of each (see ``point_features``)."""
+    n_hyp, n_pts = T.shape[0], pts.shape[0]
+    h, w = depth.shape
+    for k in numba.prange(n_hyp):
+        R, t = T[k, :3, :3], T[k, :3, 3]
+        sel = np.empty(n_points, np.int64)
+        us = np.empty(n_points)
+        vs = np.empty(n_points)
+        n_sel = 0
+        for i in range(n_pts):
+            if n_sel == n_points:
+                break
+            px, py, pz = _transform(R, t, pts[i, 0], pts[i, 1], pts[i, 2])
+            nx = R[0, 0] * nrm[i, 0] + R[0, 1] * nrm[i, 1] + R[0, 2] * nrm[i, 2]
+            ny = R[1, 0] * nrm[i, 0] + R[1, 1] * nrm[i, 1] + R[1, 2] * nrm[i, 2]
+            nz = R[2, 0] * nrm[i, 0] + R[2, 1] * nrm[i, 1] + R[2, 2] * nrm[i, 2]
+            if nx * px + ny * py + nz * pz < 0 and pz > 1e-3:
+                sel[n_sel] = i
+                us[n_sel] = px / pz * K[0, 0] + K[0, 2]
+                vs[n_sel] = py / pz * K[1, 1] + K[1, 2]
+                n_sel += 1
+        if n_sel == 0:
+            continue
+        u_min, u_max, v_min, v_max = us[0], us[0], vs[0], vs[0]
+        for s in range(1, n_sel):
+            u_min, u_max = min(u_min, us[s]), max(u_max, us[s])
+            v_min, v_max = min(v_min, vs[s]), max(v_max, vs[s])
+        span_u = max(u_max - u_min, 1.0)
+        span_v = max(v_max - v_min, 1.0)
+        slot = 0
+        for s in range(n_sel):
+            iu, iv = np.round(us[s]), np.round(vs[s])
+            if iu < 0 or iu >= w or iv < 0 or iv >= h:
+                continue
+            iu, iv = int(iu), int(iv)
+            z_obs = depth[iv, iu]
+            if not z_obs > 0:
+                continue
+            i = sel[s]
+            px, py, pz = _transform(R, t, pts[i, 0], pts[i, 1], pts[i, 2])
+            nx = R[0, 0] * nrm[i, 0] + R[0, 1] * nrm[i, 1] + R[0, 2] * nrm[i, 2]
+            ny = R[1, 0] * nrm[i, 0] + R[1, 1] * nrm[i, 1] + R[1, 2] * nrm[i, 2]
+            nz = R[2, 0] * nrm[i, 0] + R[2, 1] * nrm[i, 1] + R[2, 2] * nrm[i, 2]
+            feats[k, slot, 0] = (us[s] - u_min) / span_u
+            feats[k, slot, 1] = (vs[s] - v_min) / span_v
+            dh = hsv[iv, iu, 0] - m_hsv[i, 0]
+            feats[k, slot, 2] = (dh + np.float32(0.5)) % np.float32(1.0) - np.float32(0.5)
+            feats[k, slot, 3] = hsv[iv, iu, 1] - m_hsv[i, 1]
+            feats[k, slot, 4] = hsv[iv, iu, 2] - m_hsv[i, 2]
+            feats[k, slot, 5] = min(max(pz - z_obs, -0.1), 0.1)
+            feats[k, slot, 6] = (
+                normals[iv, iu, 0] * nx + normals[iv, iu, 1] * ny + normals[iv, iu, 2] * nz
+            )
+            valid[k, slot] = True
+            slot += 1
+
+
+@numba.njit(parallel=True, cache=True)
+def vote_kernel(pts, nrm, refs, T_s, radius, dist_step, n_angle, table_start, first, theta, n_m):
+    """PPF voting (:func:`ossid.pose.ppf.vote`): per reference point, the accumulator cell
+    with the most votes (the first of equals, as ``argmax``) and its votes. The arithmetic of
+    the numpy reference (float64 features, float32 angle binning), so both give the same
+    cells."""
+    n_refs, n_pts = len(refs), len(pts)
+    best_cell = np.zeros(n_refs, np.int64)
+    best_votes = np.zeros(n_refs, np.int64)
+    angle_step = 2 * np.pi / n_angle
+    max_key = len(table_start) - 2
+    pi32 = np.float32(np.pi)
+    bins32 = np.float32(n_angle / (2 * np.pi))
+    r2 = radius * radius
+    for r in numba.prange(n_refs):
+        acc = np.zeros(n_m * n_angle, np.int32)
+        i = refs[r]
+        p1x, p1y, p1z = pts[i, 0], pts[i, 1], pts[i, 2]
+        n1x, n1y, n1z = nrm[i, 0], nrm[i, 1], nrm[i, 2]
+        for j in range(n_pts):
+            if j == i:
+                continue
+            dx, dy, dz = pts[j, 0] - p1x, pts[j, 1] - p1y, pts[j, 2] - p1z
+            if dx * dx + dy * dy + dz * dz > r2:
+                continue
+            dist = np.sqrt(dx * dx + dy * dy + dz * dz)
+            inv = max(dist, 1e-12)
+            ux, uy, uz = dx / inv, dy / inv, dz / inv
+            n2x, n2y, n2z = nrm[j, 0], nrm[j, 1], nrm[j, 2]
+            f1 = np.arccos(min(max(n1x * ux + n1y * uy + n1z * uz, -1.0), 1.0))
+            f2 = np.arccos(min(max(n2x * ux + n2y * uy + n2z * uz, -1.0), 1.0))
+            f3 = np.arccos(min(max(n1x * n2x + n1y * n2y + n1z * n2z, -1.0), 1.0))
+            q = np.int64(np.floor(dist / dist_step))
+            a1 = np.int64(np.floor(f1 / angle_step))
+            a2 = np.int64(np.floor(f2 / angle_step))
+            a3 = np.int64(np.floor(f3 / angle_step))
+            key = ((q * n_angle + a1) * n_angle + a2) * n_angle + a3
+            key = min(max(key, 0), max_key)
+            qy = T_s[r, 1, 0] * pts[j, 0] + T_s[r, 1, 1] * pts[j, 1] + T_s[r, 1, 2] * pts[j, 2]
+            qz = T_s[r, 2, 0] * pts[j, 0] + T_s[r, 2, 1] * pts[j, 1] + T_s[r, 2, 2] * pts[j, 2]
+            theta_s = np.float32(np.arctan2(qz + T_s[r, 2, 3], qy + T_s[r, 1, 3]))
+            for mi in range(table_start[key], table_start[key + 1]):
+                alpha = theta_s - theta[mi]
+                a_bin = np.int32((alpha + pi32) * bins32) % n_angle
+                acc[first[mi] * n_angle + a_bin] += 1
+        b, bv = 0, acc[0]
+        for c in range(1, len(acc)):
+            if acc[c] > bv:
+                b, bv = c, acc[c]
+        best_cell[r], best_votes[r] = b, bv
+    return best_cell, best_votes
