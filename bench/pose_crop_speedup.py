@@ -1,13 +1,16 @@
 """Pose estimation inside a crop vs on the full frame: median time per frame and BOP AR.
 
-The same frames and targets, estimated twice in one process (side by side): with the full
-frame, and inside a crop (``gt-box``: each instance's visible box enlarged 1.2x, the upper
-bound of cropping; or ``detector`` with --detector WEIGHTS: OSSID's crop). Time per frame =
-the sum over the frame's targets (the results CSV's BOP ``time``). Prints one JSON line last:
-``full_ms``, ``crop_ms``, ``speedup``, ``full_ar``, ``crop_ar``.
+The same frames and targets, estimated in one process (side by side): inside a crop
+(``gt-box``: each instance's visible box enlarged 1.2x, the upper bound of cropping; or
+``detector`` with --detector WEIGHTS: OSSID's crop), with and without ICP (``--icp both``),
+and on the full frame in each ``--full-sampling`` mode (``equal``: sampled as the crop, the
+paper's comparison; ``coarse``: resampled above 5000 points). Time per frame = the sum over
+the frame's targets (the results CSV's BOP ``time``). Prints one JSON line last: ``crop_ms``,
+``crop_ar``, ``full_equal_ms``, ..., ``speedup`` (full equal / crop), ``speedup_coarse``.
 
     python bench/pose_crop_speedup.py --data DIR [--scorer weights/scorer_pretrain.pt]
-        [--crop gt-box|detector --detector W] [--max-images 20]
+        [--crop gt-box|detector --detector W] [--max-images 20] [--icp no|yes|both]
+        [--full-sampling equal,coarse]
 """
 
 from __future__ import annotations
@@ -23,7 +26,7 @@ from pathlib import Path
 import torch
 
 from ossid.evaluation import evaluate_poses, write_results_csv
-from ossid.pose import estimate_dataset
+from ossid.pose import estimate_dataset, pose_config
 
 
 def per_frame_ms(rows) -> float:
@@ -60,17 +63,27 @@ def main() -> None:
     ap.add_argument("--crop", default="gt-box", choices=["gt-box", "detector"])
     ap.add_argument("--detector", default="weights/detector_pretrain.pt")
     ap.add_argument("--max-images", type=int, default=20)
+    ap.add_argument("--icp", default="no", choices=["no", "yes", "both"], help="ICP in the crop")
+    ap.add_argument("--full-sampling", default="equal,coarse", help="full-frame modes to run")
     args = ap.parse_args()
     torch.set_num_threads(2)
     result = {"machine": f"{platform.node()} {platform.machine()} {os.cpu_count()} cores"}
+    icps = {"no": [False], "yes": [True], "both": [False, True]}[args.icp]
+    runs = [("crop_icp" if icp else "crop", args.crop, pose_config(icp)) for icp in icps]
+    runs += [
+        (f"full_{mode}", "full", pose_config(False, mode))
+        for mode in args.full_sampling.split(",")
+        if mode
+    ]
     with tempfile.TemporaryDirectory() as tmp:
-        for name, region in (("crop", args.crop), ("full", "full")):
+        for name, region, cfg in runs:
             rows, timing = estimate_dataset(
                 args.data,
                 args.scorer,
                 region,
                 args.split,
                 args.detector if region == "detector" else None,
+                cfg,
                 max_images=args.max_images,
             )
             csv = Path(tmp) / f"{name}.csv"
@@ -80,7 +93,11 @@ def main() -> None:
             result[f"{name}_ar"] = round(ev["ar"], 1)
             result[f"{name}_ar_parts"] = [round(ev[k], 1) for k in ("ar_vsd", "ar_mssd", "ar_mspd")]
             result[f"{name}_stage_ms_per_frame"] = stage_ms_per_frame(timing)
-    result["speedup"] = round(result["full_ms"] / result["crop_ms"], 2)
+    crop = result.get("crop_ms") or result.get("crop_icp_ms")
+    for mode in ("equal", "coarse"):
+        if f"full_{mode}_ms" in result:
+            key = "speedup" if mode == "equal" else "speedup_coarse"
+            result[key] = round(result[f"full_{mode}_ms"] / crop, 2)
     result["crop"] = args.crop
     result["images"] = args.max_images
     print(json.dumps(result))

@@ -174,3 +174,69 @@ def test_scaled_inference_returns_boxes_and_masks_in_input_pixels():
     assert big.masks.shape == (2, 2 * H, 2 * W)
     assert_close(big.boxes[0], 2 * small.boxes[0], atol=12.0)  # boxes span ~50-200 px
     assert_close(big.scores[0], small.scores[0], atol=0.05)
+
+
+def reference_detect(model, scene, templates, top_k=10, nms_iou=0.5, scale=1.0):
+    """The detector as it ran before the one-pass-per-frame change: scene backbone per call,
+    heads over all templates, then the heads again on the winners for their masks."""
+    import torch.nn.functional as F
+
+    from ossid.detection.model import STRIDE
+
+    code = model.encode_templates(templates)
+    H_, W_ = scene.shape[-2:]
+    h_in = max(16, round(H_ * scale / STRIDE) * STRIDE)
+    w_in = max(16, round(W_ * scale / STRIDE) * STRIDE)
+    x = scene[None]
+    if (h_in, w_in) != (H_, W_):
+        x = F.interpolate(
+            x, size=(h_in, w_in), mode="bilinear", align_corners=False, antialias=True
+        )
+    f4, f8 = model.scene_features(x)
+    out = model.heads(f4, f8, code, with_mask=False)
+    score, idx = torch.sigmoid(out["objectness"]).max(0)
+    bx = decode_boxes(out["box_ltrb"]).gather(0, idx[None, ..., None].expand(1, -1, -1, 4))[0]
+    flat = score.flatten()
+    top = flat.topk(min(top_k * 4, flat.numel())).indices
+    sel = top[nms(bx.reshape(-1, 4)[top], flat[top], nms_iou)[:top_k]]
+    chosen = idx.flatten()[sel]
+    winners = sorted(set(chosen.tolist()))
+    logits = model.heads(f4, f8, code[winners])["mask"]
+    full = F.interpolate(logits[:, None], size=(H_, W_), mode="bilinear", align_corners=False)[:, 0]
+    row = {w: i for i, w in enumerate(winners)}
+    masks = full[[row[t] for t in chosen.tolist()]] > 0
+    to_input = torch.tensor([W_ / w_in, H_ / h_in, W_ / w_in, H_ / h_in])
+    return bx.reshape(-1, 4)[sel] * to_input, flat[sel], masks, chosen
+
+
+@pytest.mark.parametrize("scale", [1.0, 0.5])
+def test_one_backbone_pass_per_frame_gives_the_per_target_detections(scale):
+    from ossid.detection import scene_features
+
+    model = TemplateDetector().eval()
+    scene = torch.rand(3, 2 * H, 2 * W)
+    objects = [torch.rand(n, 4, 64, 64) for n in (3, 10, 5)]
+    with torch.no_grad():
+        shared = scene_features(model, scene, scale)  # once for the frame's three objects
+        for templates in objects:
+            boxes, scores, masks, chosen = reference_detect(model, scene, templates, scale=scale)
+            code = model.encode_templates(templates)
+            d = detect(model, shared, code, top_k=10)
+            assert torch.equal(d.boxes, boxes) and torch.equal(d.scores, scores)
+            assert torch.equal(d.template, chosen) and torch.equal(d.masks, masks)
+            top1 = detect(model, shared, code, top_k=10, mask_top=1)
+            assert torch.equal(top1.boxes, boxes) and torch.equal(top1.masks, masks[:1])
+            assert detect(model, shared, code, mask_top=0).masks.shape == (0, 2 * H, 2 * W)
+
+
+def test_object_detector_reuses_the_frame_features_until_refreshed():
+    from ossid.detection import ObjectDetector
+
+    od = ObjectDetector(TemplateDetector().eval(), n_templates=4)
+    rgb = (np.random.default_rng(0).random((H, W, 3)) * 255).astype(np.uint8)
+    first = od.frame_features(rgb)
+    assert od.frame_features(rgb) is first  # the same frame: no second backbone pass
+    assert od.frame_features(rgb.copy()) is not first  # another frame array
+    od.frame_features(rgb)
+    od.refresh()  # weights changed: features are stale
+    assert od.frame_features(rgb) is not first

@@ -315,3 +315,16 @@ def test_confidence_of_a_half_occluded_patch_is_hand_computed():
         a = depth_agreement(make_T(np.eye(3), [0, 0, 0.5]), patch, ctx, cfg)
         assert a.n_points == 400 and a.inliers == 200 and a.occluded == 200, a
         assert a.confidence(w) == pytest.approx(1 / (1 + w))
+
+
+def test_full_frame_sampling_modes():
+    from ossid.experiment import ExperimentConfig
+    from ossid.pose import pose_config
+    from sim.configlib import ConfigError
+
+    assert pose_config().hypotheses.max_scene_points is None  # equal: sampled as a crop
+    assert pose_config(True, "coarse").hypotheses.max_scene_points == 5000
+    assert pose_config(True, "coarse").icp
+    with pytest.raises(ConfigError) as err:
+        ExperimentConfig(full_frame_sampling="dense")
+    assert err.value.key == "full_frame_sampling"

@@ -120,3 +120,22 @@ def test_crop_local_sift_finds_the_frame_keypoints_inside_the_region(frame):  # 
     assert (nearest < 0.05).mean() >= 0.9
     assert len(kps) >= 0.9 * len(full_kps)
     assert scene_sift(rgb, np.zeros_like(mask))[1] is None
+
+
+def test_compiled_clustering_equals_the_numpy_original(ppf_case):
+    """Voted rotations sit on a 12-degree grid, so relative angles of exactly the tolerance
+    are common and each implementation's last bit decides them; off the grid (poses turned
+    by ~1e-4 rad) both assign and average alike."""
+    model, pts, nrm, _ = ppf_case
+    P, V = ppf.vote(model, pts, nrm, 2)
+    rng = np.random.default_rng(3)
+    P = P.copy()
+    P[:, :3, :3] = Rotation.from_rotvec(rng.normal(0, 1e-4, (len(P), 3))).as_matrix() @ P[:, :3, :3]
+    P[:, :3, 3] += rng.normal(0, 1e-6, (len(P), 3))
+    for dist, deg, n in ((0.1 * model.diameter, 12.0, 100), (0.02, 5.0, 10), (1.0, 90.0, 3)):
+        got_T, got_v = ppf.cluster_poses(P, V, dist, deg, n)
+        ref_T, ref_v = ppf.cluster_poses_reference(P, V, dist, deg, n)
+        np.testing.assert_array_equal(got_v, ref_v)
+        np.testing.assert_allclose(got_T, ref_T, rtol=0, atol=1e-9)
+    empty = ppf.cluster_poses(P[:0], V[:0], 0.01, 12.0, 5)
+    assert empty[0].shape == (0, 4, 4) and empty[1].shape == (0,)

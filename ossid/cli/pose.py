@@ -80,7 +80,7 @@ def _rank(t: dict):
 
 def cmd_estimate_poses(args) -> int:
     from ossid.evaluation import write_results_csv
-    from ossid.pose import PoseConfig, estimate_dataset, summarise_times
+    from ossid.pose import estimate_dataset, pose_config, summarise_times
 
     with progress_bar(f"estimate-poses ({args.region})") as progress:
         rows, timing = estimate_dataset(
@@ -89,7 +89,7 @@ def cmd_estimate_poses(args) -> int:
             args.region,
             args.split,
             args.detector,
-            PoseConfig(icp=args.icp),
+            pose_config(args.icp, args.full_frame_sampling),
             args.max_images,
             args.templates,
             progress,
@@ -188,6 +188,12 @@ def add_pose_commands(sub) -> None:
     e.add_argument("--detector", help="detector weights (--region detector)")
     e.add_argument("--templates", type=int, default=10, help="detector templates per object")
     e.add_argument("--icp", action="store_true", help="refine the best pose with ICP")
+    e.add_argument(
+        "--full-frame-sampling",
+        choices=["equal", "coarse"],
+        default="equal",
+        help="full frames sampled as a crop (equal) or resampled above 5000 points (coarse)",
+    )
     e.add_argument("--max-images", type=int, help="only the first N images")
     e.add_argument("--out", required=True, help="BOP results CSV")
     e.set_defaults(func=cmd_estimate_poses)

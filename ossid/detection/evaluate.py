@@ -60,7 +60,7 @@ def evaluate_detector(
     for n, (s, i, obj_id) in enumerate(targets):
         if obj_id not in names:
             raise ValueError(f"{data_root}: object {obj_id} has no name in models_names.json")
-        d = detector.detect(obs.observation(s, i).rgb, obj_id, names[obj_id], top_k=1)
+        d = detector.detect(obs.observation(s, i).rgb, obj_id, names[obj_id], top_k=1, mask_top=1)
         # ground truth: the visible masks of this object's instances; the best-matching one
         _, gt_boxes, gt_masks = gt_boxes_masks(gt, s, i, obj_id)
         image_id = image_ids.setdefault((s, i), len(image_ids))

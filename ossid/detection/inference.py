@@ -74,24 +74,32 @@ class ObjectDetector:
         return self._scene[1]
 
     @torch.no_grad()
-    def detect(self, rgb: np.ndarray, obj_id: int, name: str, top_k: int = 10) -> Detections:
+    def detect(
+        self,
+        rgb: np.ndarray,
+        obj_id: int,
+        name: str,
+        top_k: int = 10,
+        mask_top: int | None = None,
+    ) -> Detections:
         """Ranked detections of one object in an (H, W, 3) uint8 frame (input pixels); the
         scene backbone runs once per frame (:meth:`frame_features`), the correlation and
-        heads once per object."""
+        heads once per object; masks of the first ``mask_top`` detections (None: all)."""
         if obj_id not in self._codes:
             self.model.eval()
             self._codes[obj_id] = self.model.encode_templates(
                 self.template_set(obj_id, name).as_tensor()
             )
         feats = self.frame_features(rgb)
-        return detect(self.model, feats, self._codes[obj_id], top_k=top_k)
+        return detect(self.model, feats, self._codes[obj_id], top_k=top_k, mask_top=mask_top)
 
 
 @dataclass
 class Detections:
     """Ranked detections of one object in one image: ``boxes`` (N, 4) ``[x0, y0, x1, y1]``
-    pixels, ``scores`` (N,) in [0, 1], ``masks`` (N, H, W) bool, ``template`` (N,) index of
-    the template that gave each detection."""
+    pixels, ``scores`` (N,) in [0, 1], ``masks`` (M, H, W) bool of the first M <= N
+    detections (all unless fewer were asked for: the mask head is the costly one),
+    ``template`` (N,) index of the template that gave each detection."""
 
     boxes: torch.Tensor
     scores: torch.Tensor
@@ -137,6 +145,7 @@ def detect(
     nms_iou: float = 0.5,
     batch: int = 32,
     scale: float = 1.0,
+    mask_top: int | None = None,
 ) -> Detections:
     """Detects one object in ``scene`` (3, H, W), or in its :func:`scene_features` (computed
     once per frame, shared by its objects), given the object's templates (N, 4, S, S) or their
@@ -144,15 +153,18 @@ def detect(
     per-location best template, NMS, then masks of the winners.
 
     The network sees the scene resized by ``scale`` (see :func:`scene_features`); boxes and
-    masks are returned in the input's pixels."""
+    masks are returned in the input's pixels. ``mask_top``: masks of the first detections
+    only (None: all)."""
     model.eval()
     code = templates if isinstance(templates, TemplateCode) else model.encode_templates(templates)
     feats = scene if isinstance(scene, SceneFeatures) else scene_features(model, scene, scale)
     f4, f8 = feats.f4, feats.f8
     (H, W), (h_in, w_in) = feats.frame_hw, feats.input_hw
     best_score = best_t = boxes = None
+    fused = []  # per template: the masks of the winners reuse them (no second heads pass)
     for start in range(0, len(code), batch):
-        out = model.heads(f4, f8, code[start : start + batch], with_mask=False)
+        out = model.heads(f4, f8, code[start : start + batch], with_mask=False, with_fused=True)
+        fused.append(out["fused"])
         # Ranked by objectness alone: with OSSID's L1 loss the centre heatmap learns to stay
         # near 0 for many steps (its Gaussians cover a few cells), which zeroed a product score.
         score = torch.sigmoid(out["objectness"])  # (b, h, w)
@@ -172,9 +184,12 @@ def detect(
     sel = top[keep]
     chosen_t = best_t.flatten()[sel]
     to_input = torch.tensor([W / w_in, H / h_in, W / w_in, H / h_in])
-    winners = sorted(set(chosen_t.tolist()))
-    logits = model.heads(f4, f8, code[winners])["mask"]
-    full = F.interpolate(logits[:, None], size=(H, W), mode="bilinear", align_corners=False)[:, 0]
-    row = {w: i for i, w in enumerate(winners)}
-    masks = full[[row[t] for t in chosen_t.tolist()]] > 0
+    masked = chosen_t.tolist()[: len(chosen_t) if mask_top is None else mask_top]
+    winners = sorted(set(masked))
+    masks = torch.zeros((0, H, W), dtype=torch.bool)
+    if winners:
+        logits = model.mask_logits(torch.cat(fused)[winners], f4)
+        full = F.interpolate(logits[:, None], size=(H, W), mode="bilinear", align_corners=False)
+        row = {w: i for i, w in enumerate(winners)}
+        masks = full[:, 0][[row[t] for t in masked]] > 0
     return Detections(boxes.reshape(-1, 4)[sel] * to_input, flat[sel], masks, chosen_t)

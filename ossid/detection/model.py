@@ -126,9 +126,15 @@ class TemplateDetector(nn.Module):
         )
 
     def heads(
-        self, f4: torch.Tensor, f8: torch.Tensor, code: TemplateCode, with_mask: bool = True
+        self,
+        f4: torch.Tensor,
+        f8: torch.Tensor,
+        code: TemplateCode,
+        with_mask: bool = True,
+        with_fused: bool = False,
     ) -> dict[str, torch.Tensor]:
-        """Predictions for scene features (1 or B samples) and B encoded templates."""
+        """Predictions for scene features (1 or B samples) and B encoded templates (and the
+        ``fused`` stride-16 features with ``with_fused``, for :meth:`mask_logits` later)."""
         b = code.kernels.shape[0]
         if f8.shape[0] != b:  # one scene, several templates
             f4, f8 = f4.expand(b, -1, -1, -1), f8.expand(b, -1, -1, -1)
@@ -149,9 +155,18 @@ class TemplateDetector(nn.Module):
             "box_ltrb": F.softplus(self.box(fused)) * STRIDE * 4,  # (B, 4, H/16, W/16) pixels
         }
         if with_mask:  # the costly head (stride 4): inference runs it for the winners only
-            up = F.interpolate(fused, size=f4.shape[-2:], mode="bilinear", align_corners=False)
-            out["mask"] = self.mask_up(torch.cat([up, f4], 1))[:, 0]  # (B, H/4, W/4) logits
+            out["mask"] = self.mask_logits(fused, f4)
+        if with_fused:
+            out["fused"] = fused
         return out
+
+    def mask_logits(self, fused: torch.Tensor, f4: torch.Tensor) -> torch.Tensor:
+        """(B, H/4, W/4) mask logits from B fused stride-16 features and the scene's stride-4
+        features (1 or B samples)."""
+        if f4.shape[0] != fused.shape[0]:
+            f4 = f4.expand(fused.shape[0], -1, -1, -1)
+        up = F.interpolate(fused, size=f4.shape[-2:], mode="bilinear", align_corners=False)
+        return self.mask_up(torch.cat([up, f4], 1))[:, 0]
 
     def forward(
         self, scene: torch.Tensor, local_t: torch.Tensor, global_t: torch.Tensor | None = None

@@ -5,6 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from ossid.online import VARIANTS, AdaptConfig
+from ossid.pose import pose_config
 from sim.configlib import ConfigError
 
 
@@ -18,11 +19,13 @@ class ExperimentConfig:
     detector: str = "weights/detector_pretrain.pt"
     scorer: str = "weights/scorer_pretrain.pt"
     icp: bool = False
+    full_frame_sampling: str = "equal"  # or "coarse" (ossid.pose.FULL_FRAME_SAMPLING)
     pose_cache: bool = True  # variants share identical pose searches (RUN_DIR/pose_cache)
     snapshot_eval_stride: int = 3  # snapshot mAP on every 3rd frame of the stream
     adapt: AdaptConfig = field(default_factory=AdaptConfig)
 
     def __post_init__(self) -> None:
+        pose_config(self.icp, self.full_frame_sampling)  # validates
         bad = [v for v in self.variants if v not in VARIANTS]
         if bad:
             raise ConfigError("variants", bad, f"not in {', '.join(VARIANTS)}")

@@ -174,7 +174,7 @@ def qualitative_panels(exp, out: Path, n_frames: int = 3):
             rgb = stream.rgb(s, i)
             dets = []
             for t in [t for t in stream.targets() if (t.scene_id, t.im_id) == (s, i)]:
-                d = od.detect(rgb, t.obj_id, stream.names[t.obj_id], 1)
+                d = od.detect(rgb, t.obj_id, stream.names[t.obj_id], 1, mask_top=1)
                 _, boxes, _ = gt_boxes_masks(gt, s, i, t.obj_id)
                 box = [float(v) for v in d.boxes[0]] if len(d.boxes) else None
                 best = (

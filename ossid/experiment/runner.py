@@ -47,7 +47,7 @@ from ossid.online import (
     run_transductive,
 )
 from ossid.online.labels import TemplateBank
-from ossid.pose import ObjectCache, PoseCache, PoseConfig, PoseEstimator, load_scorer
+from ossid.pose import ObjectCache, PoseCache, PoseEstimator, load_scorer, pose_config
 from sim.atomic import atomic_torch_save, atomic_write_text
 
 log = logging.getLogger(__name__)
@@ -71,7 +71,7 @@ def run_variant(
     cfg = replace(exp.adapt, variant=variant, threshold=threshold)
     od = ObjectDetector(exp.detector, cfg.n_templates)
     detector = LoopDetector(od, stream.names)
-    pose_cfg = PoseConfig(icp=exp.icp)
+    pose_cfg = pose_config(exp.icp, exp.full_frame_sampling)
     cache = None
     if exp.pose_cache:
         key = settings_key(asdict(pose_cfg), model_digest(scorer.model), exp.data, exp.split)

@@ -42,7 +42,9 @@ def snapshot_curve(exp: ExperimentConfig, out: Path) -> list[dict]:
             load_snapshot(od, path)
         recs = []
         for k, t in enumerate(targets):
-            d = od.detect(stream.rgb(t.scene_id, t.im_id), t.obj_id, stream.names[t.obj_id], 1)
+            d = od.detect(
+                stream.rgb(t.scene_id, t.im_id), t.obj_id, stream.names[t.obj_id], 1, mask_top=1
+            )
             recs.append(
                 TargetRecord(
                     k,

@@ -10,7 +10,8 @@ class LoopDetector:
         self.od, self.names = object_detector, names
 
     def detect(self, rgb, obj_id):
-        return self.od.detect(rgb, obj_id, self.names[obj_id])
+        # the loop reads the top detection's mask only (its record); the crop reads boxes
+        return self.od.detect(rgb, obj_id, self.names[obj_id], mask_top=1)
 
     def refresh(self):
         self.od.refresh()

@@ -18,12 +18,14 @@ from ossid.pose.estimate_poses import (
     summarise_times,
 )
 from ossid.pose.estimator import (
+    FULL_FRAME_SAMPLING,
     EstimateResult,
     LoadedScorer,
     PoseConfig,
     PoseEstimator,
     icp_refine,
     load_scorer,
+    pose_config,
 )
 from ossid.pose.features import FrameContext, depth_normals
 from ossid.pose.hypotheses import (
@@ -39,9 +41,22 @@ from ossid.pose.hypotheses import (
     scene_sift,
     template_sift,
 )
-from ossid.pose.kernels import free_space_kernel, point_features_kernel, vote_kernel
+from ossid.pose.kernels import (
+    cluster_assign_kernel,
+    free_space_kernel,
+    point_features_kernel,
+    vote_kernel,
+)
 from ossid.pose.objects import ObjectCache, PoseObject, make_pose_object, sample_surface
-from ossid.pose.ppf import VOTE_BACKENDS, PPFModel, build_model, cluster_poses, rot_x, vote
+from ossid.pose.ppf import (
+    VOTE_BACKENDS,
+    PPFModel,
+    build_model,
+    cluster_poses,
+    cluster_poses_reference,
+    rot_x,
+    vote,
+)
 from ossid.pose.pretrain_scorer import (
     ScorerTrainConfig,
     collect_targets,
@@ -68,6 +83,7 @@ __all__ = [
     "DepthAgreement",
     "ERROR_FIELDS",
     "EstimateResult",
+    "FULL_FRAME_SAMPLING",
     "FrameContext",
     "Hypotheses",
     "HypothesisConfig",
@@ -90,7 +106,9 @@ __all__ = [
     "build_model",
     "calibration_records",
     "choose_threshold",
+    "cluster_assign_kernel",
     "cluster_poses",
+    "cluster_poses_reference",
     "collect_targets",
     "depth_agreement",
     "depth_normals",
@@ -114,6 +132,7 @@ __all__ = [
     "point_features_kernel",
     "point_features_loop",
     "pose_confidence",
+    "pose_config",
     "region_box",
     "region_detector",
     "region_key",

@@ -72,7 +72,7 @@ def calibration_records(
         if detector is None:
             region = Region(box=enlarge(xywh_to_xyxy(g.bbox_visib), 1.2, o.depth_mm.shape))
         else:
-            d = detector.detect(o.rgb, g.obj_id, objects.names[g.obj_id])
+            d = detector.detect(o.rgb, g.obj_id, objects.names[g.obj_id], mask_top=0)
             if len(d.boxes) == 0:
                 continue
             crop = ossid_crop(d.boxes.numpy(), d.scores.numpy(), o.depth_mm.shape[:2])

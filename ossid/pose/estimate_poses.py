@@ -99,7 +99,7 @@ def estimate_dataset(
                 if g.obj_id == t.obj_id and g.bbox_visib is not None
             ][: t.inst_count]
         elif region == "detector":
-            d = detector.detect(o.rgb, t.obj_id, objects.names[t.obj_id])
+            d = detector.detect(o.rgb, t.obj_id, objects.names[t.obj_id], mask_top=0)
             regions = [Region(mask=ossid_crop(d.boxes.numpy(), d.scores.numpy(), o.rgb.shape[:2]))]
         else:
             regions = [None]

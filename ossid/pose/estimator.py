@@ -21,7 +21,12 @@ from ossid.pose.hypotheses import HypothesisConfig, generate_hypotheses, model_p
 from ossid.pose.objects import PoseObject
 from ossid.pose.region import Region, region_box
 from ossid.pose.scorer import PointScorer, point_features
+from sim.configlib import ConfigError
 from sim.transforms import backproject
+
+#: full-frame sampling modes: ``equal`` samples the scene as in a crop (voxel 0.05 x the
+#: object's diameter), ``coarse`` resamples scenes above this many points coarser
+FULL_FRAME_SAMPLING = {"equal": None, "coarse": 5000}
 
 
 @dataclass(frozen=True)
@@ -34,6 +39,19 @@ class PoseConfig:
     geometric: bool = True
     appearance: bool = True
     confidence: ConfidenceConfig = field(default_factory=ConfidenceConfig)
+
+
+def pose_config(icp: bool = False, full_frame_sampling: str = "equal") -> PoseConfig:
+    """The estimator's settings from the two a user chooses: ICP on the best pose, and the
+    full-frame sampling (:data:`FULL_FRAME_SAMPLING`)."""
+    if full_frame_sampling not in FULL_FRAME_SAMPLING:
+        raise ConfigError(
+            "full_frame_sampling",
+            full_frame_sampling,
+            f"not one of {', '.join(FULL_FRAME_SAMPLING)}",
+        )
+    cap = FULL_FRAME_SAMPLING[full_frame_sampling]
+    return PoseConfig(hypotheses=HypothesisConfig(max_scene_points=cap), icp=icp)
 
 
 @dataclass

@@ -46,10 +46,11 @@ class HypothesisConfig:
     cluster_dist_frac: float = 0.1  # pose clustering tolerance, x diameter
     cluster_deg: float = 12.0
     n_geometric: int = 100
-    # Above this many downsampled scene points (full frames: ~15k on a 1.2 m table for a
-    # 17 cm object, 17-35 s of voting per object), the scene is resampled coarser. Crops
-    # (1-2k points) are never affected.
-    max_scene_points: int = 5000
+    # Above this many downsampled scene points the scene is resampled coarser; None: never
+    # (the same sampling as in a crop, ZePHyR's full-frame comparison). Full frames hold ~15k
+    # on a 1.2 m table for a 17 cm object (17-35 s of numpy voting per object, ~0.5 s
+    # compiled); 5000 is the named ``coarse`` full-frame mode. Crops (1-2k) are never affected.
+    max_scene_points: int | None = None
     n_appearance: int = 100
     sift_ratio: float = 0.8
     min_pnp_matches: int = 6
@@ -119,7 +120,7 @@ def geometric_hypotheses(
     voxel = cfg.voxel_frac * obj.diameter_m
     s_pts, s_nrm = _downsample(scene_pts, voxel)
     for _ in range(3):  # full frames: coarser sampling so voting stays O(cap^2)
-        if len(s_pts) <= cfg.max_scene_points:
+        if cfg.max_scene_points is None or len(s_pts) <= cfg.max_scene_points:
             break
         voxel *= 1.05 * np.sqrt(len(s_pts) / cfg.max_scene_points)
         s_pts, s_nrm = _downsample(scene_pts, voxel)

@@ -171,3 +171,36 @@ def vote_kernel(pts, nrm, refs, T_s, radius, dist_step, n_angle, table_start, fi
                 b, bv = c, acc[c]
         best_cell[r], best_votes[r] = b, bv
     return best_cell, best_votes
+
+
+@numba.njit(cache=True)
+def cluster_assign_kernel(R, t, order, dist, cos_min):
+    """Drost's clustering pass: poses (``R`` (N, 3, 3), ``t`` (N, 3)) in ``order``, each
+    joins the first cluster whose seed is within ``dist`` and whose relative rotation's
+    cosine ``(trace - 1) / 2`` exceeds ``cos_min``, else seeds a new one. Returns each pose's
+    cluster (in order of creation) and the clusters' seed poses."""
+    n = len(order)
+    label = np.empty(n, np.int64)
+    seeds = np.empty(n, np.int64)
+    n_seeds = 0
+    for a in range(n):
+        k = order[a]
+        hit = -1
+        for c in range(n_seeds):
+            s = seeds[c]
+            dx, dy, dz = t[s, 0] - t[k, 0], t[s, 1] - t[k, 1], t[s, 2] - t[k, 2]
+            if not np.sqrt(dx * dx + dy * dy + dz * dz) < dist:
+                continue
+            tr = 0.0
+            for i in range(3):
+                for j in range(3):
+                    tr += R[s, i, j] * R[k, i, j]
+            if (tr - 1) / 2 > cos_min:
+                hit = c
+                break
+        if hit < 0:
+            seeds[n_seeds] = k
+            hit = n_seeds
+            n_seeds += 1
+        label[k] = hit
+    return label, seeds[:n_seeds]

@@ -27,7 +27,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 from scipy.spatial.transform import Rotation
 
-from ossid.pose.kernels import vote_kernel
+from ossid.pose.kernels import cluster_assign_kernel, vote_kernel
 
 VOTE_BACKENDS = ("numba", "numpy")
 
@@ -226,7 +226,44 @@ def cluster_poses(
     whose seed pose is within ``dist`` and ``angle_deg``, else seeds a new one. Clusters are
     ranked by summed votes; each returns the vote-weighted mean of its poses (translation,
     and rotation as the normalised sum of sign-aligned quaternions), which is finer than
-    any single pose (12-degree angle bins). Returns the top ``n`` poses and summed votes."""
+    any single pose (12-degree angle bins). Returns the top ``n`` poses and summed votes.
+    (The assignment is compiled; :func:`cluster_poses_reference` is the numpy original.)"""
+    live = votes > 0  # a reference point whose pairs matched nothing has no pose
+    poses, votes = poses[live], votes[live]
+    if len(poses) == 0:
+        return np.zeros((0, 4, 4)), np.zeros(0)
+    order = np.argsort(-votes, kind="stable")
+    label, seeds = cluster_assign_kernel(
+        np.ascontiguousarray(poses[:, :3, :3]),
+        np.ascontiguousarray(poses[:, :3, 3]),
+        order,
+        float(dist),
+        float(np.cos(np.radians(angle_deg))),
+    )
+    sums = np.bincount(label, weights=votes, minlength=len(seeds))
+    rank = np.argsort(-sums, kind="stable")[:n]
+    q = Rotation.from_matrix(poses[:, :3, :3]).as_quat()
+    q[(q * q[seeds[label]]).sum(1) < 0] *= -1  # the seed's hemisphere: sums cannot cancel
+    w = votes / np.maximum(sums[label], 1e-12)
+    q_sum = np.zeros((len(seeds), 4))
+    t_sum = np.zeros((len(seeds), 3))
+    np.add.at(q_sum, label[order], w[order, None] * q[order])  # members in vote order
+    np.add.at(t_sum, label[order], w[order, None] * poses[order, :3, 3])
+    out = np.tile(np.eye(4), (len(rank), 1, 1))
+    out[:, :3, :3] = Rotation.from_quat(q_sum[rank]).as_matrix()
+    out[:, :3, 3] = t_sum[rank]
+    return out, sums[rank]
+
+
+def cluster_poses_reference(
+    poses: np.ndarray, votes: np.ndarray, dist: float, angle_deg: float, n: int
+) -> tuple[np.ndarray, np.ndarray]:
+    """Drost's pose clustering: in decreasing vote order, each pose joins the first cluster
+    whose seed pose is within ``dist`` and ``angle_deg``, else seeds a new one. Clusters are
+    ranked by summed votes; each returns the vote-weighted mean of its poses (translation,
+    and rotation as the normalised sum of sign-aligned quaternions), which is finer than
+    any single pose (12-degree angle bins). Returns the top ``n`` poses and summed votes.
+    (The numpy original of :func:`cluster_poses`, kept as its reference.)"""
 
     live = votes > 0  # a reference point whose pairs matched nothing has no pose
     poses, votes = poses[live], votes[live]
