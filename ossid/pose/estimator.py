@@ -36,6 +36,8 @@ class PoseConfig:
     icp: bool = False
     icp_max_corr_m: float = 0.01  # ZePHyR: point-to-point, 1 cm
     icp_box_enlarge: float = 1.5  # ICP uses the depth inside the region's box x this
+    icp_model_points: int = 2000  # of the object's surface sample (every k-th point)
+    icp_iterations: int = 30
     geometric: bool = True
     appearance: bool = True
     confidence: ConfidenceConfig = field(default_factory=ConfidenceConfig)
@@ -100,14 +102,21 @@ def load_scorer(path: str | Path) -> LoadedScorer:
 
 
 def icp_refine(
-    T_init: np.ndarray, obj: PoseObject, scene_pts: np.ndarray, max_corr_m: float
+    T_init: np.ndarray,
+    obj: PoseObject,
+    scene_pts: np.ndarray,
+    max_corr_m: float,
+    model_points: int = 2000,
+    iterations: int = 30,
 ) -> np.ndarray:
-    """Open3D point-to-point ICP of the model surface sample onto scene points (metres)."""
+    """Open3D point-to-point ICP of the model surface sample (every k-th point, at most
+    ``model_points``) onto scene points (metres)."""
     import open3d as o3d
 
     if len(scene_pts) < 10:
         return T_init
-    src = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(obj.points_m))
+    step = max(1, -(-len(obj.points_m) // model_points))
+    src = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(obj.points_m[::step]))
     dst = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(scene_pts))
     res = o3d.pipelines.registration.registration_icp(
         src,
@@ -115,7 +124,7 @@ def icp_refine(
         max_corr_m,
         T_init,
         o3d.pipelines.registration.TransformationEstimationPointToPoint(),
-        o3d.pipelines.registration.ICPConvergenceCriteria(max_iteration=30),
+        o3d.pipelines.registration.ICPConvergenceCriteria(max_iteration=iterations),
     )
     return np.asarray(res.transformation) if res.fitness > 0 else T_init
 
@@ -181,7 +190,14 @@ class PoseEstimator:
             x0, y0, x1, y1 = region_box(region, depth_m.shape, self.cfg.icp_box_enlarge)
             m = np.zeros(depth_m.shape, bool)
             m[int(y0) : int(np.ceil(y1)), int(x0) : int(np.ceil(x1))] = True
-            T = icp_refine(T, obj, backproject(depth_m, K, m), self.cfg.icp_max_corr_m)
+            T = icp_refine(
+                T,
+                obj,
+                backproject(depth_m, K, m),
+                self.cfg.icp_max_corr_m,
+                self.cfg.icp_model_points,
+                self.cfg.icp_iterations,
+            )
             times["icp"] = time.perf_counter() - t0
         t0 = time.perf_counter()
         agreement = depth_agreement(T, obj, ctx, self.cfg.confidence)
