@@ -98,7 +98,6 @@ def cmd_eval_detector(args) -> int:
             progress=progress,
         )
     out = Path(args.out)
-    out.parent.mkdir(parents=True, exist_ok=True)
     atomic_write_text(out, json.dumps(result, indent=1))
     print(
         f"mAP@0.5 {result['map50']:.1f}  mIoU {result['miou']:.1f}  COCO AP50 "

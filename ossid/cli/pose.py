@@ -26,7 +26,7 @@ def _sets(path: Path, root: str, split: str, cfg, label: str) -> list[dict]:
     with progress_bar(f"{label} hypotheses") as progress:
         sets = collect_targets(root, split, cfg, progress)
     save_targets(sets, path)
-    meta.write_text(stamp)
+    atomic_write_text(meta, stamp)  # after the sets: a stamp always has its data
     return sets
 
 
@@ -95,7 +95,6 @@ def cmd_estimate_poses(args) -> int:
             progress,
         )
     out = Path(args.out)
-    out.parent.mkdir(parents=True, exist_ok=True)
     write_results_csv(out, rows)
     times = out.with_suffix(".times.json")
     summary = {"median_s": summarise_times(timing), "targets": timing}
@@ -120,7 +119,6 @@ def cmd_eval_pose(args) -> int:
         images = set(ims[: args.max_images])
     res = evaluate_poses(args.data, args.results, args.split, images=images)
     out = Path(args.out)
-    out.parent.mkdir(parents=True, exist_ok=True)
     atomic_write_text(out, json.dumps(res, indent=1, default=float))
     print(
         f"AR {res['ar']:.1f} (VSD {res['ar_vsd']:.1f}, MSSD {res['ar_mssd']:.1f}, "

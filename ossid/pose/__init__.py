@@ -54,6 +54,7 @@ from ossid.pose.ppf import (
     build_model,
     cluster_poses,
     cluster_poses_reference,
+    peak_poses,
     rot_x,
     vote,
 )
@@ -126,6 +127,7 @@ __all__ = [
     "make_pose_object",
     "model_ppf",
     "ossid_crop",
+    "peak_poses",
     "plot_calibration",
     "point_features",
     "point_features_batched",

@@ -17,12 +17,18 @@ numba.config.THREADING_LAYER_PRIORITY = ["omp", "workqueue", "tbb"]
 
 
 @numba.njit(cache=True, inline="always")
-def _transform(R, t, x, y, z):
+def _rotate(R, x, y, z):
     return (
-        R[0, 0] * x + R[0, 1] * y + R[0, 2] * z + t[0],
-        R[1, 0] * x + R[1, 1] * y + R[1, 2] * z + t[1],
-        R[2, 0] * x + R[2, 1] * y + R[2, 2] * z + t[2],
+        R[0, 0] * x + R[0, 1] * y + R[0, 2] * z,
+        R[1, 0] * x + R[1, 1] * y + R[1, 2] * z,
+        R[2, 0] * x + R[2, 1] * y + R[2, 2] * z,
     )
+
+
+@numba.njit(cache=True, inline="always")
+def _transform(R, t, x, y, z):
+    rx, ry, rz = _rotate(R, x, y, z)
+    return rx + t[0], ry + t[1], rz + t[2]
 
 
 @numba.njit(parallel=True, cache=True)
@@ -38,9 +44,7 @@ def free_space_kernel(T, pts, nrm, depth, K, prune_m):
         n_front = 0
         for i in range(n_pts):
             px, py, pz = _transform(R, t, pts[i, 0], pts[i, 1], pts[i, 2])
-            nx = R[0, 0] * nrm[i, 0] + R[0, 1] * nrm[i, 1] + R[0, 2] * nrm[i, 2]
-            ny = R[1, 0] * nrm[i, 0] + R[1, 1] * nrm[i, 1] + R[1, 2] * nrm[i, 2]
-            nz = R[2, 0] * nrm[i, 0] + R[2, 1] * nrm[i, 1] + R[2, 2] * nrm[i, 2]
+            nx, ny, nz = _rotate(R, nrm[i, 0], nrm[i, 1], nrm[i, 2])
             if not (nx * px + ny * py + nz * pz < 0 and pz > 1e-3):
                 continue
             n_facing += 1
@@ -76,9 +80,7 @@ def point_features_kernel(T, pts, nrm, m_hsv, depth, hsv, normals, K, n_points, 
             if n_sel == n_points:
                 break
             px, py, pz = _transform(R, t, pts[i, 0], pts[i, 1], pts[i, 2])
-            nx = R[0, 0] * nrm[i, 0] + R[0, 1] * nrm[i, 1] + R[0, 2] * nrm[i, 2]
-            ny = R[1, 0] * nrm[i, 0] + R[1, 1] * nrm[i, 1] + R[1, 2] * nrm[i, 2]
-            nz = R[2, 0] * nrm[i, 0] + R[2, 1] * nrm[i, 1] + R[2, 2] * nrm[i, 2]
+            nx, ny, nz = _rotate(R, nrm[i, 0], nrm[i, 1], nrm[i, 2])
             if nx * px + ny * py + nz * pz < 0 and pz > 1e-3:
                 sel[n_sel] = i
                 us[n_sel] = px / pz * K[0, 0] + K[0, 2]
@@ -103,9 +105,7 @@ def point_features_kernel(T, pts, nrm, m_hsv, depth, hsv, normals, K, n_points, 
                 continue
             i = sel[s]
             px, py, pz = _transform(R, t, pts[i, 0], pts[i, 1], pts[i, 2])
-            nx = R[0, 0] * nrm[i, 0] + R[0, 1] * nrm[i, 1] + R[0, 2] * nrm[i, 2]
-            ny = R[1, 0] * nrm[i, 0] + R[1, 1] * nrm[i, 1] + R[1, 2] * nrm[i, 2]
-            nz = R[2, 0] * nrm[i, 0] + R[2, 1] * nrm[i, 1] + R[2, 2] * nrm[i, 2]
+            nx, ny, nz = _rotate(R, nrm[i, 0], nrm[i, 1], nrm[i, 2])
             feats[k, slot, 0] = (us[s] - u_min) / span_u
             feats[k, slot, 1] = (vs[s] - v_min) / span_v
             dh = hsv[iv, iu, 0] - m_hsv[i, 0]

@@ -134,6 +134,15 @@ def rot_x(a: np.ndarray) -> np.ndarray:
     return R
 
 
+def peak_poses(model: PPFModel, T_s: np.ndarray, cell: np.ndarray) -> np.ndarray:
+    """(R, 4, 4) poses of the accumulator peaks ``cell`` (model point x angle bin) of R
+    reference points aligned by ``T_s``: T_cam_obj = T_s^-1 R_x(alpha) T_m."""
+    na = model.n_angle
+    m_best, a_best = cell // na, cell % na
+    a_val = (a_best + 0.5) / na * 2 * np.pi - np.pi
+    return np.linalg.inv(T_s) @ rot_x(a_val) @ model.T_align[m_best]
+
+
 def vote(
     model: PPFModel,
     scene_pts: np.ndarray,
@@ -191,9 +200,7 @@ def _vote_chunk(model, scene_pts, scene_normals, refs, tree):
     acc = np.bincount(cell, minlength=len(refs) * n_m * na).reshape(len(refs), n_m * na)
     best = acc.argmax(1)
     votes = acc[np.arange(len(refs)), best].astype(float)
-    m_best, a_best = best // na, best % na
-    a_val = (a_best + 0.5) / na * 2 * np.pi - np.pi
-    poses = np.linalg.inv(T_s) @ rot_x(a_val) @ model.T_align[m_best]
+    poses = peak_poses(model, T_s, best)
     return poses, votes
 
 
@@ -212,11 +219,7 @@ def _vote_compiled(model: PPFModel, scene_pts, scene_normals, refs):
         model.theta,
         len(model.points),
     )
-    na = model.n_angle
-    m_best, a_best = cell // na, cell % na
-    a_val = (a_best + 0.5) / na * 2 * np.pi - np.pi
-    poses = np.linalg.inv(T_s) @ rot_x(a_val) @ model.T_align[m_best]
-    return poses, votes.astype(float)
+    return peak_poses(model, T_s, cell), votes.astype(float)
 
 
 def cluster_poses(
@@ -258,13 +261,7 @@ def cluster_poses(
 def cluster_poses_reference(
     poses: np.ndarray, votes: np.ndarray, dist: float, angle_deg: float, n: int
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Drost's pose clustering: in decreasing vote order, each pose joins the first cluster
-    whose seed pose is within ``dist`` and ``angle_deg``, else seeds a new one. Clusters are
-    ranked by summed votes; each returns the vote-weighted mean of its poses (translation,
-    and rotation as the normalised sum of sign-aligned quaternions), which is finer than
-    any single pose (12-degree angle bins). Returns the top ``n`` poses and summed votes.
-    (The numpy original of :func:`cluster_poses`, kept as its reference.)"""
-
+    """The numpy original of :func:`cluster_poses` (same contract), kept as its reference."""
     live = votes > 0  # a reference point whose pairs matched nothing has no pose
     poses, votes = poses[live], votes[live]
     order = np.argsort(-votes, kind="stable")
