@@ -5,7 +5,10 @@ A split spec is one of:
 * a name in ``sim/data/splits.yaml`` (``ycbv``: the 21 YCB-Video objects, our novel objects;
   ``pretrain``: everything else, disjoint from ``ycbv``);
 * ``bop:<models dir>``: every ``obj_XXXXXX.ply`` of a BOP ``models/`` folder (mm);
-* ``meshes:<folder>``: every mesh file (.obj .ply .stl .off .glb) in a folder (metres).
+* ``meshes:<folder>``: every mesh file (.obj .ply .stl .off .glb) in a folder (metres);
+* any of these followed by a Python slice, ``NAME[start:stop:step]``: that selection of its
+  fixed order (``pretrain[0::2]`` and ``pretrain[1::2]`` are disjoint halves, e.g. targets
+  and distractors of a calibration stream).
 """
 
 from __future__ import annotations
@@ -28,8 +31,20 @@ def named_splits(path: str = str(SPLITS_FILE)) -> dict[str, tuple[str, ...]]:
     return {k: tuple(v) for k, v in data.items()}
 
 
+SLICE = re.compile(r"^(?P<base>.+)\[(?P<a>-?\d*):(?P<b>-?\d*)(?::(?P<c>-?\d*))?\]$")
+
+
 def resolve_split(spec: str) -> list[str]:
     """Object names (see :mod:`sim.assets`) of split ``spec``, in a fixed order."""
+    m = SLICE.match(spec)
+    if m:
+        a, b, c = (int(v) if v else None for v in (m["a"], m["b"], m["c"]))
+        if c == 0:
+            raise AssetError(f"split '{spec}': slice step cannot be zero")
+        names = resolve_split(m["base"])[slice(a, b, c)]
+        if not names:
+            raise AssetError(f"split '{spec}' selects no objects")
+        return names
     if spec.startswith("bop:"):
         models = Path(spec[4:]).expanduser()
         if not models.is_dir():

@@ -117,6 +117,17 @@ def fingerprints(raw_meshes):
     return {n: shape_fingerprint(m) for n, m in raw_meshes.items()}
 
 
+def test_a_sliced_split_is_that_selection_of_its_order():
+    full = resolve_split("pretrain")
+    a, b = resolve_split("pretrain[0::2]"), resolve_split("pretrain[1::2]")
+    assert a == full[0::2] and b == full[1::2]
+    assert not set(a) & set(b) and len(a) + len(b) == len(full)
+    assert resolve_split("ycbv[:3]") == resolve_split("ycbv")[:3]
+    for bad in ("ycbv[5:5]", "ycbv[::0]", "nosuch[0::2]"):
+        with pytest.raises(AssetError):
+            resolve_split(bad)
+
+
 def test_splits_are_disjoint_by_exact_geometry_hash(raw_meshes):
     ycbv, pretrain = resolve_split("ycbv"), resolve_split("pretrain")
     assert len(raw_meshes) == 21 + len(pretrain)

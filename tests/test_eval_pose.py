@@ -277,6 +277,14 @@ def test_evaluate_toy_case_with_hand_computed_average_recalls(toy_dataset, tmp_p
     assert r["num_estimates_evaluated"] == 2
     assert r["average_time_per_image_s"] == pytest.approx(0.25)
     assert r["recalls"]["mssd"] == pytest.approx([50.0] * 2 + [100.0] * 8)
+    # the per-scene counts behind the bootstrap give the same AR, and a scene drawn twice
+    # leaves a pooled recall unchanged
+    from ossid.evaluation import ar_from_counts
+
+    counts = r["per_scene"][0]
+    assert counts["n"] == 2 and counts["mssd"] == [1, 1] + [2] * 8
+    assert ar_from_counts([counts]) == pytest.approx(r["ar"])
+    assert ar_from_counts([counts, counts], [2.0, 0.0]) == pytest.approx(r["ar"])
 
 
 def test_evaluate_gt_as_results_is_100_and_no_results_is_0(toy_dataset, tmp_path):

@@ -159,12 +159,65 @@ def test_unknown_acceptance_quantity_is_rejected_by_name():
 
 
 @pytest.mark.parametrize("every", [1, 3, 7, 32])
-def test_finetune_exactly_every_n_new_labels(every):
-    state, ft, _ = run(every=every, n_frames=20)  # 40 targets, all accepted
-    assert len(ft.epochs) == 40 // every
-    assert [len(e) for e in ft.epochs] == [every * (k + 1) for k in range(40 // every)]
+def test_finetune_at_the_first_frame_end_with_n_new_labels(every):
+    state, ft, _ = run(every=every, n_frames=20)  # 20 frames x 2 targets, all accepted
+    per_round = 2 * -(-every // 2)  # whole frames of 2 labels until `every` are new
+    n_rounds = 40 // per_round
+    assert len(ft.epochs) == n_rounds
+    assert [len(e) for e in ft.epochs] == [per_round * (k + 1) for k in range(n_rounds)]
     # rounds recorded on the targets: finetunes completed before each one
-    assert [r.round for r in state.records] == [k // every for k in range(40)]
+    assert [r.round for r in state.records] == [k // per_round for k in range(40)]
+
+
+def test_rounds_start_only_between_frames():
+    state, ft, log = run(every=3, n_frames=12)
+    detected_frames, seen = [], 0
+    for e in log:
+        if e[0] == "detect":
+            seen += 1
+        elif e[0] == "finetune":
+            assert seen % 2 == 0, "a round started inside a frame"
+            detected_frames.append(seen // 2)
+    assert detected_frames == [2, 4, 6, 8, 10, 12]
+    # both targets of a frame saw the same detector
+    for a, b in zip(state.records[::2], state.records[1::2]):
+        assert a.round == b.round
+
+
+def test_warmup_targets_are_posed_on_the_full_frame():
+    regions = []
+
+    class Spy(ScriptedPose):
+        def estimate(self, o, obj_id, region):
+            regions.append(region)
+            return super().estimate(o, obj_id, region)
+
+    log = []
+    state = run_online(
+        FakeStream(5),
+        AdaptConfig(variant="ossid", threshold=1.0, warmup_targets=3),
+        FakeDetector(log),
+        Spy([5.0]),
+        FakeLabeler(),
+        FakeFinetuner(log),
+    )
+    assert [r is None for r in regions] == [True] * 3 + [False] * 7
+    assert all(r.box is not None for r in state.records)  # detections still recorded
+
+
+def test_a_round_budget_keeps_the_new_labels_and_draws_older_ones():
+    from ossid.online import round_labels
+
+    labels = [Label(k, 0, k, 1, [0, 0, 1, 1], {}, 0) for k in range(50)]
+    assert round_labels(labels, 8, None, 0, 3) == labels
+    assert round_labels(labels[:20], 8, 32, 0, 3) == labels[:20]
+    got = round_labels(labels, 8, 20, 0, 3)
+    assert len(got) == 20 and got[-8:] == labels[-8:]
+    old = [lb.frame for lb in got[:-8]]
+    assert len(set(old)) == 12 and max(old) < 42
+    assert got == round_labels(labels, 8, 20, 0, 3)  # seeded
+    assert got != round_labels(labels, 8, 20, 0, 4)
+    assert round_labels(labels, 30, 20, 0, 3) == labels[-20:]
 
 
 def test_frames_are_evaluated_before_training_on_them():
@@ -256,17 +309,31 @@ def test_a_killed_run_resumes_to_the_same_result(tmp_path):
     assert ft2.epochs == ref_ft.epochs
 
 
-def test_transductive_labels_everything_first_then_trains_then_evaluates():
-    log = []
+@pytest.mark.parametrize("full_frame", [True, False])
+def test_transductive_labels_everything_first_then_trains_then_evaluates(full_frame):
+    log, regions = [], []
+
+    class Spy(ScriptedPose):
+        def estimate(self, o, obj_id, region):
+            regions.append(region)
+            return super().estimate(o, obj_id, region)
+
     ft = FakeFinetuner(log)
-    cfg = AdaptConfig(variant="transductive", threshold=10.0, transductive_epochs=5)
-    state = run_transductive(
-        FakeStream(4), cfg, FakeDetector(log), ScriptedPose([20.0]), FakeLabeler(), ft
+    cfg = AdaptConfig(
+        variant="transductive",
+        threshold=10.0,
+        transductive_epochs=5,
+        transductive_full_frame=full_frame,
     )
+    state = run_transductive(FakeStream(4), cfg, FakeDetector(log), Spy([20.0]), FakeLabeler(), ft)
     kinds = [e[0] for e in log]
     first_ft = kinds.index("finetune")
-    assert kinds[:first_ft].count("detect") == 8  # all frames before any training
+    # the labelling pass: full-frame poses without the detector (the paper's), or crops of
+    # the pretrained detector; all frames before any training
+    assert kinds[:first_ft].count("detect") == (0 if full_frame else 8)
+    assert [r is None for r in regions[:8]] == [full_frame] * 8
     assert kinds.count("finetune") == 5 and kinds[first_ft + 5 :].count("detect") == 8
+    assert all(r is not None for r in regions[8:])  # the evaluation pass crops
     assert len(state.records) == 8 and all(r.labelled for r in state.records)
 
 

@@ -103,6 +103,24 @@ def test_pseudo_label_of_the_true_pose_is_the_visible_mask(data):
         labeler.close()
 
 
+def test_the_finetune_template_is_the_detectors_own_nearest_in_rotation(data):
+    from dataclasses import replace
+
+    from ossid.detection import ObjectDetector, TemplateDetector
+
+    stream = Stream(data)
+    cfg = replace(SMALL_TEMPLATES, n_inplane=4)
+    t = stream.targets()[0]
+    od = ObjectDetector(TemplateDetector().eval(), n_templates=5, template_cfg=cfg)
+    bank = TemplateBank(stream.names, cfg, n_select=5)
+    mine, theirs = bank.set(t.obj_id), od.template_set(t.obj_id, stream.names[t.obj_id])
+    np.testing.assert_array_equal(mine.T_cam_obj, theirs.T_cam_obj)  # the same 5 templates
+    assert len(set(mine.inplane_deg.tolist())) > 1
+    for k in range(len(mine.T_cam_obj)):
+        T = mine.T_cam_obj[k]
+        assert bank.nearest(t.obj_id, T[:3, :3], T[:3, 3] * 1000.0) == k
+
+
 def test_finetune_epoch_changes_weights_and_is_repeatable(data):
     from ossid.common import rle
     from ossid.detection import TemplateDetector
@@ -198,12 +216,25 @@ def test_a_checkpoint_from_other_settings_is_not_resumed(data, tmp_path):
         adapt = AdaptConfig(finetune_every=every, n_templates=4)
         return ExperimentConfig(data=str(data), detector=str(det), scorer=str(scorer), adapt=adapt)
 
+    def rounds(records, every):  # rounds start at the first frame end with `every` new labels
+        n_rounds, new = 0, 0
+        for k, r in enumerate(records):
+            new += r.labelled
+            last = k + 1 == len(records) or (records[k + 1].scene_id, records[k + 1].im_id) != (
+                r.scene_id,
+                r.im_id,
+            )
+            if last and new >= every:
+                n_rounds, new = n_rounds + 1, 0
+        return n_rounds
+
     out = tmp_path / "run" / "oracle"
     first = run_variant(exp(2), "oracle", out, resume_key="every-2")
-    n = len(first["state"].records)  # the oracle labels every target
-    assert first["state"].rounds == n // 2
+    recs = first["state"].records
+    assert sum(r.labelled for r in recs) > 4  # the oracle labels (almost) every target
+    assert first["state"].rounds == rounds(recs, 2)
     same = run_variant(exp(2), "oracle", out, resume_key="every-2")  # resumes: nothing to do
-    assert same["state"].rounds == n // 2
+    assert same["state"].rounds == rounds(recs, 2)
     other = run_variant(exp(3), "oracle", out, resume_key="every-3")
-    assert other["state"].rounds == n // 3
-    assert len(list((out / "snapshots").glob("round_*.pt"))) == n // 3
+    assert other["state"].rounds == rounds(other["state"].records, 3) != rounds(recs, 2)
+    assert len(list((out / "snapshots").glob("round_*.pt"))) == other["state"].rounds

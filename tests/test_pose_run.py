@@ -111,3 +111,44 @@ def test_adapt_rejects_bad_settings_and_inputs_before_writing(tmp_path, capsys):
         assert main(["adapt", cfg, "--out", str(out), *args]) == 2
         assert needle in capsys.readouterr().err
         assert not out.exists()
+
+
+def _brute_joint(recs, min_precision, min_accepted=10):
+    """Every (confidence, score) pair of thresholds just below a record's value, by hand."""
+    best = (0, None)
+    cs = [-np.inf] + [np.nextafter(r["confidence"], -np.inf) for r in recs]
+    ss = [-np.inf] + [np.nextafter(r["score"], -np.inf) for r in recs]
+    for tc in cs:
+        for ts in ss:
+            acc = [r for r in recs if r["confidence"] > tc and r["score"] > ts]
+            if len(acc) < min_accepted:
+                continue
+            prec = sum(r["t_err_frac"] < 0.1 for r in acc) / len(acc)
+            if prec >= min_precision and np.mean([r["t_err_mm"] for r in acc]) < 20.0:
+                if len(acc) > best[0]:
+                    best = (len(acc), prec)
+    return best
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_joint_thresholds_accept_the_most_at_the_precision_bar(seed):
+    from ossid.pose import check_thresholds, choose_joint
+
+    rng = np.random.default_rng(seed)
+    recs = []
+    for _ in range(60):
+        right = rng.random() < 0.5
+        # right poses: higher confidence and score on average; some wrong ones fool one of them
+        c = rng.normal(0.6 if right else 0.4, 0.15)
+        s = rng.normal(4.0 if right else 2.0, 1.0)
+        e = rng.uniform(0.0, 0.09) if right else rng.uniform(0.15, 1.0)
+        recs.append(
+            {"confidence": c, "score": s, "t_err_frac": e, "t_err_mm": 5.0 if right else 12.0}
+        )
+    got = choose_joint(recs, min_precision=0.9)
+    n_best, _ = _brute_joint(recs, 0.9)
+    assert got["accepted"] == n_best
+    check = check_thresholds(recs, {k: got[k] for k in ("confidence", "score")})
+    assert check["accepted"] == got["accepted"]
+    assert check["precision"] == pytest.approx(got["precision"]) and got["precision"] >= 0.9
+    assert choose_joint(recs, min_precision=1.01)["confidence"] is None

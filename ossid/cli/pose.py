@@ -127,12 +127,15 @@ def cmd_eval_pose(args) -> int:
     return 0
 
 
-def cmd_calibrate_scorer(args) -> int:
-    from ossid.pose import calibration_records, choose_threshold, plot_calibration, write_threshold
+def _calibration_records(args, data, path):
+    from ossid.pose import calibration_records
 
-    with progress_bar("calibrate-scorer") as progress:
+    if path and Path(path).is_file():
+        print(f"records read from {path}")
+        return json.loads(Path(path).read_text())
+    with progress_bar(f"calibrate-scorer {data}") as progress:
         recs = calibration_records(
-            args.data,
+            data,
             args.split,
             args.scorer,
             max_targets=args.max_targets,
@@ -140,12 +143,44 @@ def cmd_calibrate_scorer(args) -> int:
             region_mode=args.region,
             detector_path=args.detector,
         )
+    if path:
+        atomic_write_text(Path(path), json.dumps(recs, default=float))
+    return recs
+
+
+def cmd_calibrate_scorer(args) -> int:
+    from ossid.pose import (
+        check_thresholds,
+        choose_joint,
+        choose_threshold,
+        plot_calibration,
+        write_threshold,
+    )
+
+    recs = _calibration_records(args, args.data, args.records)
     choices = {
         key: choose_threshold(
             recs, args.min_precision, args.max_mean_error_mm, key=key, correct=args.correct
         )
         for key in ("score", "confidence")
     }
+    choices["joint"] = choose_joint(
+        recs, args.min_precision, args.max_mean_error_mm, correct=args.correct
+    )
+    if args.check_data:
+        check = _calibration_records(args, args.check_data, args.check_records)
+        tests = {
+            "score": {"score": choices["score"].get("threshold")},
+            "confidence": {"confidence": choices["confidence"].get("threshold")},
+            "joint": {k: choices["joint"].get(k) for k in ("confidence", "score")},
+        }
+        for key, thr in tests.items():
+            if all(v is None for v in thr.values()):
+                continue
+            choices[key]["check"] = {
+                "data": str(args.check_data),
+                **check_thresholds(check, thr, args.correct),
+            }
     plot_calibration(recs, choices, Path(args.plot), args.correct)
     write_threshold(args.scorer, choices, recs)
     for choice in choices.values():
@@ -170,6 +205,15 @@ def add_pose_commands(sub) -> None:
         help="search inside the visible box x1.2 or OSSID's crop from --detector",
     )
     c.add_argument("--detector", help="detector weights for --region detector")
+    c.add_argument(
+        "--records", help="JSON of the calibration records: read if present, else written"
+    )
+    c.add_argument(
+        "--check-data",
+        help="a second validation dataset: the chosen thresholds' precision on it is reported "
+        "(choose with a margin, e.g. --min-precision 0.95, and check 0.9 here)",
+    )
+    c.add_argument("--check-records", help="like --records, for --check-data")
     c.add_argument(
         "--correct",
         choices=["mssd", "translation"],

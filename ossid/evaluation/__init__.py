@@ -19,8 +19,10 @@ from ossid.evaluation.pose import (
     VSD_DELTA_MM,
     VSD_TAUS,
     VSD_THRESHOLDS,
+    ar_from_counts,
     evaluate_poses,
     match_poses,
+    scene_counts,
 )
 from ossid.evaluation.pose_errors import (
     DepthRenderer,
@@ -58,7 +60,9 @@ __all__ = [
     "box_iou",
     "coco_ap50",
     "depth_to_distance",
+    "ar_from_counts",
     "evaluate_poses",
+    "scene_counts",
     "gt_boxes_masks",
     "identity_symmetries",
     "mask_iou",

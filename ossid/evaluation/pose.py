@@ -88,6 +88,7 @@ class _TargetErrors:
     mssd: np.ndarray
     mspd: np.ndarray
     valid: np.ndarray
+    scene_id: int = 0
 
 
 def _sphere_projections_overlap(radius: float, t1: np.ndarray, t2: np.ndarray) -> bool:
@@ -145,7 +146,7 @@ def _image_errors(obs, gt, scene_id, im_id, im_targets, ests, models, syms, ren,
                         depth_est, gt_depth[gi], o.depth_mm, K, delta_mm, VSD_TAUS, diameter
                     )
         valid = valid_all[[gi for gi, _ in gts]] if gts else np.zeros(0, bool)
-        out.append(_TargetErrors(obj_id, [e.score for e in cands], v, s, p, valid))
+        out.append(_TargetErrors(obj_id, [e.score for e in cands], v, s, p, valid, scene_id))
     return out
 
 
@@ -167,6 +168,53 @@ def _recalls(errs: list[_TargetErrors], kind: str, thresholds, tau_index=None):
         total.append(tp / tars if tars else 0.0)
         per_obj.append({o: (obj_tp[o] / n if n else 0.0) for o, n in obj_tars.items()})
     return total, per_obj
+
+
+def scene_counts(errs: list[_TargetErrors]) -> dict[int, dict]:
+    """Per scene: ``n`` valid GT instances and matched counts per threshold (``vsd`` taus x
+    thresholds, ``mssd``, ``mspd``), the sums behind the recalls; a bootstrap over scenes
+    recomputes AR from them (:func:`ar_from_counts`)."""
+    out: dict[int, dict] = {}
+    kinds = (("mssd", MSSD_THRESHOLDS), ("mspd", MSPD_THRESHOLDS))
+    for te in errs:
+        c = out.setdefault(
+            te.scene_id,
+            {
+                "n": 0,
+                "vsd": np.zeros((len(VSD_TAUS), len(VSD_THRESHOLDS)), int),
+                "mssd": np.zeros(len(MSSD_THRESHOLDS), int),
+                "mspd": np.zeros(len(MSPD_THRESHOLDS), int),
+            },
+        )
+        c["n"] += int(np.count_nonzero(te.valid))
+        for k in range(len(VSD_TAUS)):
+            for j, th in enumerate(VSD_THRESHOLDS):
+                c["vsd"][k, j] += np.count_nonzero(
+                    match_poses(te.scores, te.vsd[..., k], th, te.valid) >= 0
+                )
+        for kind, ths in kinds:
+            for j, th in enumerate(ths):
+                c[kind][j] += np.count_nonzero(
+                    match_poses(te.scores, getattr(te, kind), th, te.valid) >= 0
+                )
+    return {
+        s: {k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in c.items()}
+        for s, c in out.items()
+    }
+
+
+def ar_from_counts(counts: list[dict], weights=None) -> float:
+    """BOP AR (percent) of the pooled per-scene counts of :func:`scene_counts`, each scene
+    counted ``weights[i]`` times (a bootstrap draw; None: once)."""
+    w = np.ones(len(counts)) if weights is None else np.asarray(weights, float)
+    n = sum(wi * c["n"] for wi, c in zip(w, counts))
+    if n == 0:
+        return 0.0
+    parts = [
+        float(np.mean(sum(wi * np.asarray(c[kind], float) for wi, c in zip(w, counts)) / n))
+        for kind in ("vsd", "mssd", "mspd")
+    ]
+    return 100.0 * float(np.mean(parts))
 
 
 def _average_time(ests: Sequence[ResultRow], path) -> float:
@@ -203,7 +251,8 @@ def evaluate_poses(
     (percent), ``recalls`` (percent per threshold; VSD: taus x thresholds), ``per_object``
     ({obj_id: ar, ar_vsd, ar_mssd, ar_mspd, gt_count}), ``num_targets`` (targets file
     entries), ``num_gt`` (valid GT instances), ``num_estimates`` (CSV rows),
-    ``num_estimates_evaluated`` (top ``inst_count`` of targets), ``average_time_per_image_s``
+    ``num_estimates_evaluated`` (top ``inst_count`` of targets), ``per_scene`` (the matched
+    counts of :func:`scene_counts`, for intervals), ``average_time_per_image_s``
     (-1 unknown) and ``eval_time_s``.
     """
 
@@ -278,6 +327,7 @@ def evaluate_poses(
             "mspd": [100.0 * x for x in mspd_rec],
         },
         "per_object": per_object,
+        "per_scene": scene_counts(errs),
         "num_targets": len(targets),
         "num_gt": int(sum(gt_count.values())),
         "num_estimates": len(ests),

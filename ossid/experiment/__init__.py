@@ -1,6 +1,14 @@
-"""The experiment harness (``ossid adapt``): config, variant runner, metrics, snapshots, report."""
+"""The experiment harness (``ossid adapt``): config, variant runner, metrics, intervals,
+snapshots, report."""
 
 from ossid.experiment.config import ExperimentConfig
+from ossid.experiment.intervals import (
+    DetectionUnits,
+    bench_intervals,
+    detection_units,
+    scene_draws,
+    weighted_map,
+)
 from ossid.experiment.metrics import detection_metrics, label_precision, pose_error_vs_score, timing
 from ossid.experiment.report import (
     map_vs_images,
@@ -11,9 +19,12 @@ from ossid.experiment.report import (
     time_breakdown,
 )
 from ossid.experiment.runner import (
+    PAIRS,
+    calibrated_thresholds,
     check_inputs,
     evaluate_variant,
     run_experiment,
+    run_intervals,
     run_variant,
     variant_key,
     write_variant_outputs,
@@ -21,8 +32,13 @@ from ossid.experiment.runner import (
 from ossid.experiment.snapshots import load_snapshot, snapshot_curve, snapshot_files
 
 __all__ = [
+    "PAIRS",
+    "DetectionUnits",
     "ExperimentConfig",
+    "bench_intervals",
+    "calibrated_thresholds",
     "check_inputs",
+    "detection_units",
     "detection_metrics",
     "evaluate_variant",
     "label_precision",
@@ -32,7 +48,9 @@ __all__ = [
     "qualitative_grid",
     "qualitative_panels",
     "run_experiment",
+    "run_intervals",
     "run_variant",
+    "scene_draws",
     "score_vs_error",
     "snapshot_curve",
     "snapshot_files",
@@ -40,5 +58,6 @@ __all__ = [
     "time_breakdown",
     "timing",
     "variant_key",
+    "weighted_map",
     "write_variant_outputs",
 ]

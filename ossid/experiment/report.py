@@ -12,6 +12,7 @@ from ossid.detection import ObjectDetector
 from ossid.evaluation import box_iou, gt_boxes_masks
 from ossid.experiment.snapshots import load_snapshot, snapshot_files
 from ossid.online import VARIANTS, GroundTruthStore, Stream
+from ossid.templates import TemplateConfig
 from sim.atomic import atomic_path
 
 
@@ -131,8 +132,15 @@ def qualitative_grid(panels: list[tuple[str, list[tuple[np.ndarray, list]]]], pa
     plt.close(fig)
 
 
-def table_md(metrics: dict) -> str:
-    """The paper's Table I layout: rows are metrics, columns the variants."""
+def _ci(intervals: dict | None, v: str, metric: str) -> str:
+    s = (intervals or {}).get("variants", {}).get(v, {}).get(metric)
+    return f" [{s['ci95'][0]:.1f}, {s['ci95'][1]:.1f}]" if s else ""
+
+
+def table_md(metrics: dict, intervals: dict | None = None) -> str:
+    """The paper's Table I layout: rows are metrics, columns the variants; with
+    ``intervals`` (:func:`ossid.experiment.intervals.bench_intervals`), each mAP and AR with
+    its 95% interval over scenes, then the differences and gap shares with theirs."""
     names = {
         "baseline": "DTOID-like (pretrained)",
         "zephyr": "ZePHyR-like (full frame)",
@@ -143,13 +151,33 @@ def table_md(metrics: dict) -> str:
     }
     vs = [v for v in VARIANTS if v in metrics]
     lines = ["| | " + " | ".join(names[v] for v in vs) + " |", "|---" * (len(vs) + 1) + "|"]
-    for key, label, fmt in (
-        ("det_map50", "Detection mAP@0.5", "{:.1f}"),
-        ("seg_miou", "Mask mIoU", "{:.1f}"),
-        ("pose_ar", "Pose AR", "{:.1f}"),
-        ("ms_per_frame", "Time per frame (ms, CPU)", "{:.0f}"),
+    for key, label, fmt, metric in (
+        ("det_map50", "Detection mAP@0.5", "{:.1f}", "map50"),
+        ("seg_miou", "Mask mIoU", "{:.1f}", None),
+        ("pose_ar", "Pose AR", "{:.1f}", "ar"),
+        ("ms_per_frame", "Time per frame (ms, CPU)", "{:.0f}", None),
+        ("labels", "Labels (pseudo or oracle)", "{:d}", None),
     ):
-        lines.append(f"| {label} | " + " | ".join(fmt.format(metrics[v][key]) for v in vs) + " |")
+        cells = [
+            fmt.format(metrics[v][key]) + (_ci(intervals, v, metric) if metric else "") for v in vs
+        ]
+        lines.append(f"| {label} | " + " | ".join(cells) + " |")
+    if intervals:
+        first = next(iter(intervals["variants"].values()), {}).get("map50", {})
+        lines += [
+            "",
+            f"95% bootstrap intervals over {first.get('scenes', '?')} scenes (streams); "
+            "differences resample the same scenes for both variants.",
+            "",
+            "| difference | value | 95% interval | targets |",
+            "|---|---|---|---|",
+        ]
+        rows = list(intervals["differences"].items()) + [
+            (f"gap share (%): {k}", s) for k, s in intervals["shares"].items()
+        ]
+        for k, s in rows:
+            lo, hi = s["ci95"]
+            lines.append(f"| {k} | {s['value']:+.1f} | [{lo:+.1f}, {hi:+.1f}] | {s['targets']} |")
     return "\n".join(lines) + "\n"
 
 
@@ -164,7 +192,9 @@ def qualitative_panels(exp, out: Path, n_frames: int = 3):
     for frac, label in ((1 / 3, "after 1/3"), (2 / 3, "after 2/3"), (1.0, "after all")):
         if snaps:
             chosen.append((label, snaps[min(len(snaps) - 1, int(round(frac * len(snaps))) - 1)]))
-    od = ObjectDetector(exp.detector, exp.adapt.n_templates)
+    od = ObjectDetector(
+        exp.detector, exp.adapt.n_templates, TemplateConfig(n_inplane=exp.adapt.n_inplane)
+    )
     panels = []
     for title, path in chosen:
         if path is not None:

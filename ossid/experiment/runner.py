@@ -24,6 +24,11 @@ from ossid.common import model_digest, settings_key
 from ossid.detection import ObjectDetector, load_detector
 from ossid.evaluation import ResultRow, evaluate_poses, write_results_csv
 from ossid.experiment.config import ExperimentConfig
+from ossid.experiment.intervals import (
+    DetectionUnits,
+    bench_intervals,
+    detection_units,
+)
 from ossid.experiment.metrics import detection_metrics, label_precision, pose_error_vs_score, timing
 from ossid.experiment.report import (
     map_vs_images,
@@ -48,6 +53,7 @@ from ossid.online import (
 )
 from ossid.online.labels import TemplateBank
 from ossid.pose import ObjectCache, PoseCache, PoseEstimator, load_scorer, pose_config
+from ossid.templates import TemplateConfig
 from sim.atomic import atomic_torch_save, atomic_write_text
 
 log = logging.getLogger(__name__)
@@ -64,12 +70,8 @@ def run_variant(
         _discard_stale_checkpoint(out, resume_key)
     stream = Stream(exp.data, exp.split, exp.max_frames)
     scorer = load_scorer(exp.scorer)
-    calibrated = scorer.meta.get(
-        "confidence_threshold" if exp.adapt.accept_on == "confidence" else "threshold"
-    )
-    threshold = exp.adapt.threshold if exp.adapt.threshold is not None else calibrated
-    cfg = replace(exp.adapt, variant=variant, threshold=threshold)
-    od = ObjectDetector(exp.detector, cfg.n_templates)
+    cfg = replace(exp.adapt, variant=variant, **calibrated_thresholds(exp.adapt, scorer.meta))
+    od = ObjectDetector(exp.detector, cfg.n_templates, TemplateConfig(n_inplane=cfg.n_inplane))
     detector = LoopDetector(od, stream.names)
     pose_cfg = pose_config(exp.icp, exp.full_frame_sampling)
     cache = None
@@ -77,7 +79,8 @@ def run_variant(
         key = settings_key(asdict(pose_cfg), model_digest(scorer.model), exp.data, exp.split)
         cache = PoseCache(out.parent / "pose_cache" / key)
     pose = LoopPose(PoseEstimator(scorer.model, pose_cfg), ObjectCache.for_dataset(exp.data), cache)
-    bank = TemplateBank(stream.names)
+    # finetune templates: the nearest of the ones the detector matches at inference
+    bank = TemplateBank(stream.names, od.template_cfg, cfg.n_templates)
     labeler = Labeler(stream, bank, cfg.visib_delta_mm, cfg.min_label_px)
     finetuner = Finetuner(
         od.model,
@@ -127,6 +130,21 @@ def run_variant(
         on_round(state)
     atomic_torch_save({"model": od.model.state_dict()}, out / "detector_final.pt")
     return {"state": state, "cfg": cfg, "wall_s": wall, "stream": stream}
+
+
+def calibrated_thresholds(adapt, meta: dict) -> dict:
+    """``threshold`` and ``score_threshold`` of the loop: the config's, or else the scorer's
+    calibrated ones for the ``accept_on`` quantity (``joint``: its joint_threshold pair)."""
+    if adapt.accept_on == "joint":
+        joint = meta.get("joint_threshold") or {}
+        cal_c, cal_s = joint.get("confidence"), joint.get("score")
+    else:
+        key = "confidence_threshold" if adapt.accept_on == "confidence" else "threshold"
+        cal_c, cal_s = meta.get(key), None
+    return {
+        "threshold": adapt.threshold if adapt.threshold is not None else cal_c,
+        "score_threshold": adapt.score_threshold if adapt.score_threshold is not None else cal_s,
+    }
 
 
 def _discard_stale_checkpoint(out: Path, key: str) -> None:
@@ -180,6 +198,7 @@ def evaluate_variant(exp: ExperimentConfig, out: Path, res: dict) -> dict:
     state, stream = res["state"], res["stream"]
     gt = GroundTruthStore(exp.data, exp.split)
     det = detection_metrics(state.records, gt)
+    units = detection_units(state.records, gt)
     pose = evaluate_poses(exp.data, out / "results.csv", exp.split, images=set(stream.frames()))
     t = timing(state.records, len(stream.frames()))
     return {
@@ -195,10 +214,51 @@ def evaluate_variant(exp: ExperimentConfig, out: Path, res: dict) -> dict:
         "rounds": state.rounds,
         "label_rounds": label_precision(state.records, gt, state.round_log),
         "threshold": res["cfg"].threshold,
+        "score_threshold": res["cfg"].score_threshold,
         "accept_on": res["cfg"].accept_on,
         "wall_s": res["wall_s"],
         "score_vs_error": pose_error_vs_score(state.records, gt, stream.models()),
+        # what the bootstrap over scenes recomputes the figures from (ossid.experiment.intervals)
+        "det_units": {
+            "scene": units.scene.tolist(),
+            "obj": units.obj.tolist(),
+            "score": [s if np.isfinite(s) else None for s in units.score.tolist()],
+            "tp": units.tp.tolist(),
+        },
+        "pose_scene_counts": pose["per_scene"],
     }
+
+
+# the differences that matter, each over the same scene draws (a - b)
+PAIRS = [
+    ("map50", "ossid", "baseline"),
+    ("map50", "ossid", "oracle"),
+    ("map50", "oracle", "baseline"),
+    ("map50", "ossid_conf_filter", "baseline"),
+    ("map50", "transductive", "baseline"),
+    ("ar", "ossid", "zephyr"),
+    ("ar", "ossid_conf_filter", "zephyr"),
+]
+
+
+def run_intervals(metrics: dict) -> dict:
+    """95% bootstrap intervals over scenes of every variant's mAP and AR, of the differences
+    in :data:`PAIRS` and of the share of the baseline-to-oracle gap OSSID closes."""
+    units, counts = {}, {}
+    for v, m in metrics.items():
+        if "det_units" in m:  # zephyr's boxes are its projected poses
+            u = m["det_units"]
+            score = np.array([-np.inf if x is None else x for x in u["score"]], float)
+            units[v] = DetectionUnits(
+                np.asarray(u["scene"], int),
+                np.asarray(u["obj"], int),
+                score,
+                np.asarray(u["tp"], bool),
+            )
+        if "pose_scene_counts" in m:
+            counts[v] = {int(k): c for k, c in m["pose_scene_counts"].items()}
+    shares = [("ossid", "baseline", "oracle"), ("ossid_conf_filter", "baseline", "oracle")]
+    return bench_intervals(units, counts, PAIRS, shares)
 
 
 def check_inputs(exp: ExperimentConfig) -> dict:
@@ -215,7 +275,9 @@ def variant_key(exp: ExperimentConfig, variant: str, scorer_meta: dict) -> str:
     calibrated thresholds (a recalibrated scorer changes what they do)."""
     settings = {k: v for k, v in asdict(exp).items() if k not in ("name", "variants")}
     if variant in ACCEPTING:
-        calibrated = [scorer_meta.get(k) for k in ("threshold", "confidence_threshold")]
+        calibrated = [
+            scorer_meta.get(k) for k in ("threshold", "confidence_threshold", "joint_threshold")
+        ]
         return settings_key({**settings, "calibrated": calibrated})
     return settings_key(settings)
 
@@ -270,14 +332,20 @@ def run_experiment(
             f"{m['ms_per_frame']:.0f} ms/frame  labels {m['labels']} in {m['rounds']} rounds"
         )
     metrics["_total_wall_s"] = time.perf_counter() - t_all
-    atomic_write_text(out / "metrics.json", json.dumps(metrics, indent=1, default=float))
     var_metrics = {k: v for k, v in metrics.items() if not k.startswith("_")}
-    atomic_write_text(out / "table.md", table_md(var_metrics))
+    intervals = run_intervals(var_metrics)
+    metrics["_intervals"] = intervals
+    atomic_write_text(out / "metrics.json", json.dumps(metrics, indent=1, default=float))
+    atomic_write_text(out / "intervals.json", json.dumps(intervals, indent=1, default=float))
+    atomic_write_text(out / "table.md", table_md(var_metrics, intervals))
+    for k, s in intervals["differences"].items():
+        echo(f"{k}: {s['value']:+.1f} (95% CI {s['ci95'][0]:+.1f} to {s['ci95'][1]:+.1f})")
     map_vs_images(curves, out / "map_vs_images.png")
     thr = next(
         (m["threshold"] for m in var_metrics.values() if m.get("threshold") is not None), None
     )
-    score_vs_error(scatter, thr, out / "score_vs_error.png", exp.adapt.accept_on)
+    shown = "score" if exp.adapt.accept_on == "score" else "confidence"  # joint: confidence
+    score_vs_error(scatter, thr, out / "score_vs_error.png", shown)
     time_breakdown(var_metrics, out / "time_breakdown.png")
     if "ossid" in exp.variants:
         qualitative_grid(qualitative_panels(exp, out / "ossid"), out / "qualitative.png")

@@ -11,6 +11,7 @@ from ossid.detection import ObjectDetector
 from ossid.experiment.config import ExperimentConfig
 from ossid.experiment.metrics import detection_metrics
 from ossid.online import GroundTruthStore, Stream, TargetRecord
+from ossid.templates import TemplateConfig
 
 
 def snapshot_files(variant_dir: Path) -> list[Path]:
@@ -32,7 +33,9 @@ def snapshot_curve(exp: ExperimentConfig, out: Path) -> list[dict]:
     gt = GroundTruthStore(exp.data, exp.split)
     frames = set(stream.frames()[:: exp.snapshot_eval_stride])
     targets = [t for t in stream.targets() if (t.scene_id, t.im_id) in frames]
-    od = ObjectDetector(exp.detector, exp.adapt.n_templates)
+    od = ObjectDetector(
+        exp.detector, exp.adapt.n_templates, TemplateConfig(n_inplane=exp.adapt.n_inplane)
+    )
     snaps = [(0, None)] + [
         (torch.load(p, weights_only=True)["frames_seen"], p) for p in snapshot_files(out)
     ]

@@ -2,20 +2,23 @@
 the adapters of the detector and the pose estimator."""
 
 from ossid.online.adapters import LoopDetector, LoopPose
-from ossid.online.finetune import FinetuneConfig, Finetuner
+from ossid.online.finetune import FinetuneConfig, Finetuner, round_labels
 from ossid.online.labels import Label, Labeler, TemplateBank
 from ossid.online.loop import (
+    ACCEPT_ON,
     ACCEPTING,
     VARIANTS,
     AdaptConfig,
     LoopState,
     TargetRecord,
+    accepts,
     run_online,
     run_transductive,
 )
 from ossid.online.stream import GroundTruthStore, Stream
 
 __all__ = [
+    "ACCEPT_ON",
     "ACCEPTING",
     "AdaptConfig",
     "FinetuneConfig",
@@ -30,6 +33,8 @@ __all__ = [
     "TargetRecord",
     "TemplateBank",
     "VARIANTS",
+    "accepts",
+    "round_labels",
     "run_online",
     "run_transductive",
 ]

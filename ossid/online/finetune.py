@@ -112,3 +112,21 @@ class Finetuner:
         self.model.load_state_dict(d["model"])
         self.opt.load_state_dict(d["optim"])
         self.steps = d["steps"]
+
+
+def round_labels(
+    labels: list[Label], n_new: int, budget: int | None, seed: int, round_index: int
+) -> list[Label]:
+    """The labels one finetune round trains on: all of ``labels`` when ``budget`` is None
+    or not exceeded (the paper's epoch over all labels so far); otherwise the ``n_new``
+    newest labels plus older ones drawn without replacement (seeded by ``seed`` and
+    ``round_index``) up to ``budget`` samples (the newest alone when they reach it)."""
+    if budget is None or len(labels) <= budget:
+        return list(labels)
+    n_new = min(n_new, len(labels))
+    old, new = labels[: len(labels) - n_new], labels[len(labels) - n_new :]
+    if len(new) >= budget:
+        return list(new[-budget:])
+    rng = np.random.default_rng([seed, round_index])
+    pick = np.sort(rng.choice(len(old), size=budget - len(new), replace=False))
+    return [old[i] for i in pick] + list(new)

@@ -1,8 +1,9 @@
 """Labels of the online loop: pseudo-labels from poses, and the oracle's ground-truth labels.
 
 A :class:`Label` is one (frame, object): the visible mask (COCO RLE), its tight box, and the
-index of the training template (in the object's 42-view, no-in-plane set of
-:class:`~ossid.templates.TemplateBank`, as in pretraining) nearest the label's viewpoint.
+index of the training template (in the object's :class:`TemplateBank`: the subset of
+templates the detector matches at inference, or the 42-view set of pretraining) nearest the
+label's pose.
 
 Pseudo-label (OSSID): render the object model at the estimated pose; the visible mask is
 where the rendered surface is no more than ``delta_mm`` behind the observed depth (BOP's
@@ -103,25 +104,37 @@ class Label:
 
 class TemplateBank:
     """Training templates per object (42 views, no in-plane rotation, like pretraining) and
-    the nearest-viewpoint choice for a rotation."""
+    the nearest-viewpoint choice for a rotation. ``n_select``: only the templates
+    :meth:`TemplateSet.select` picks (the detector's inference set); None: all."""
 
-    def __init__(self, names: dict[int, str], cfg: TemplateConfig | None = None):
-        self.names = names
+    def __init__(
+        self, names: dict[int, str], cfg: TemplateConfig | None = None, n_select: int | None = None
+    ):
+        self.names, self.n_select = names, n_select
         self.cfg = cfg or TemplateConfig(n_inplane=1)
         self._sets: dict[int, TemplateSet] = {}
         self._tensors: dict[int, torch.Tensor] = {}
 
     def set(self, obj_id: int) -> TemplateSet:
         if obj_id not in self._sets:
-            self._sets[obj_id] = load_templates(load_object(self.names[obj_id]), self.cfg)
+            ts = load_templates(load_object(self.names[obj_id]), self.cfg)
+            self._sets[obj_id] = (
+                ts if self.n_select is None else ts.subset(ts.select(self.n_select))
+            )
             self._tensors[obj_id] = self._sets[obj_id].as_tensor()
         return self._sets[obj_id]
 
     def nearest(self, obj_id: int, R: np.ndarray, t: np.ndarray) -> int:
-        """Template whose view direction is nearest the camera direction of pose (R, t)."""
+        """The template nearest pose (R, t): with one in-plane angle per view, the view
+        direction nearest the pose's camera direction; with several, the template rotation
+        nearest R (largest trace(R_template^T R): view and in-plane roll together)."""
+        ts = self.set(obj_id)
+        if len(set(np.round(ts.inplane_deg, 6).tolist())) > 1:
+            R_t = ts.T_cam_obj[:, :3, :3]
+            return int(np.argmax(np.einsum("nij,ij->n", R_t, np.asarray(R, float))))
         view = -np.asarray(R).T @ np.asarray(t, float)
         view = view / max(np.linalg.norm(view), 1e-12)
-        return int(np.argmax(self.set(obj_id).view_dirs @ view))
+        return int(np.argmax(ts.view_dirs @ view))
 
     def tensor(self, obj_id: int, index: int) -> torch.Tensor:
         self.set(obj_id)

@@ -26,7 +26,7 @@ from pathlib import Path
 import torch
 
 from ossid.common import rle
-from ossid.online.finetune import Finetuner
+from ossid.online.finetune import Finetuner, round_labels
 from ossid.online.labels import Label
 from ossid.pose import Region, ossid_crop
 from sim.atomic import atomic_torch_save
@@ -36,17 +36,25 @@ log = logging.getLogger(__name__)
 
 VARIANTS = ("baseline", "zephyr", "ossid", "ossid_conf_filter", "oracle", "transductive")
 ACCEPTING = ("ossid", "ossid_conf_filter", "transductive")  # variants that accept poses
+ACCEPT_ON = ("confidence", "score", "joint")
 
 
 @dataclass(frozen=True)
 class AdaptConfig:
     variant: str = "ossid"
     n_templates: int = 10
+    # in-plane rotations of the detector's inference template set (42 views x n_inplane, of
+    # which n_templates are matched; finetune labels use the nearest of those same ones).
+    # 6 measured better than the pretraining's upright set (1) on the development stream
+    n_inplane: int = 6
     crop_score: float = 0.5  # boxes at or above join the crop (with the top box)
     crop_enlarge: float = 1.2
     conf_filter: float = 0.5  # ossid_conf_filter: crop only when the top score exceeds this
-    accept_on: str = "confidence"  # the pose quantity thresholded: confidence | score
+    # the pose quantity thresholded: confidence | score | joint (confidence above threshold
+    # and score above score_threshold: geometry and the scorer's colour-aware score)
+    accept_on: str = "confidence"
     threshold: float | None = None  # pose acceptance; None: the scorer's calibrated value
+    score_threshold: float | None = None  # joint only; None: the scorer's calibrated value
     finetune_every: int = 32
     # the oracle labels every target, so its rounds (one epoch over all labels each) cost
     # quadratically more than ossid's; None: the same as finetune_every
@@ -57,22 +65,31 @@ class AdaptConfig:
     visib_delta_mm: float = 15.0
     min_label_px: int = 100  # smaller pseudo-label masks are dropped
     background_finetune: bool = False
+    # the authors' --finetune_warmup: ossid variants pose the first N targets on the full
+    # frame (the detector's crop is not trusted yet); their detections are still recorded
+    warmup_targets: int = 0
+    # samples per finetune round: the labels new since the last round plus a seeded draw of
+    # older ones up to this count; None: one epoch over all labels so far (the paper's)
+    round_samples: int | None = None
     transductive_epochs: int = 50
     transductive_lr_drops: tuple[int, ...] = (20, 40)
+    transductive_full_frame: bool = True  # the paper's: labels from full-frame poses
     seed: int = 0
 
     def __post_init__(self) -> None:
         if self.variant not in VARIANTS:
             raise ConfigError("variant", self.variant, f"not one of {', '.join(VARIANTS)}")
-        if self.accept_on not in ("confidence", "score"):
-            raise ConfigError("accept_on", self.accept_on, "not one of confidence, score")
+        if self.accept_on not in ACCEPT_ON:
+            raise ConfigError("accept_on", self.accept_on, f"not one of {', '.join(ACCEPT_ON)}")
         for key in ("finetune_every", "batch", "lr"):
             if not getattr(self, key) > 0:
                 raise ConfigError(key, getattr(self, key), "must be positive")
-        if self.oracle_finetune_every is not None and not self.oracle_finetune_every > 0:
-            raise ConfigError(
-                "oracle_finetune_every", self.oracle_finetune_every, "must be positive"
-            )
+        for key in ("oracle_finetune_every", "round_samples"):
+            value = getattr(self, key)
+            if value is not None and not value > 0:
+                raise ConfigError(key, value, "must be positive")
+        if self.warmup_targets < 0:
+            raise ConfigError("warmup_targets", self.warmup_targets, "must be >= 0")
 
 
 @dataclass
@@ -137,16 +154,16 @@ def run_online(
     round and resumed from. ``on_round(state)`` after each finetune (snapshots)."""
     if cfg.variant == "oracle" and gt is None:
         raise ValueError("the oracle variant needs the ground-truth store")
-    if cfg.threshold is None and cfg.variant in ACCEPTING:
+    missing = cfg.threshold is None or (cfg.accept_on == "joint" and cfg.score_threshold is None)
+    if missing and cfg.variant in ACCEPTING:
         raise ValueError(
             f"variant {cfg.variant} needs a pose acceptance threshold: calibrate the scorer "
-            "(ossid calibrate-scorer) or set adapt.threshold"
+            "(ossid calibrate-scorer) or set adapt.threshold (and adapt.score_threshold)"
         )
     state = (
         _load_state(checkpoint, finetuner) if checkpoint and checkpoint.exists() else LoopState()
     )
     targets = stream.targets()
-    threshold = cfg.threshold
     every = cfg.finetune_every
     if cfg.variant == "oracle" and cfg.oracle_finetune_every is not None:
         every = cfg.oracle_finetune_every
@@ -155,10 +172,13 @@ def run_online(
         t = targets[k]
         o = stream.observation(t.scene_id, t.im_id)
         rec = TargetRecord(k, t.scene_id, t.im_id, t.obj_id, round=state.rounds)
-        if bg.get("done"):
+        if bg.get("done") and (k == 0 or _frame(targets[k - 1]) != _frame(t)):
             _swap_background(bg, detector, finetuner, state, checkpoint, on_round)
         region = None
-        if cfg.variant != "zephyr":
+        full_frame = (cfg.variant in ("ossid", "ossid_conf_filter") and k < cfg.warmup_targets) or (
+            cfg.variant == "transductive" and cfg.transductive_full_frame
+        )
+        if cfg.variant != "zephyr" and not (cfg.variant == "transductive" and full_frame):
             t0 = time.perf_counter()
             d = detector.detect(o.rgb, t.obj_id)
             rec.t_detector = time.perf_counter() - t0
@@ -167,7 +187,7 @@ def run_online(
                 rec.score = float(d.scores[0])
                 rec.mask_rle = rle(d.masks[0].numpy())
                 crop = cfg.variant != "ossid_conf_filter" or rec.score > cfg.conf_filter
-                if crop:
+                if crop and not full_frame:
                     region = Region(
                         mask=ossid_crop(
                             d.boxes.numpy(),
@@ -188,12 +208,12 @@ def run_online(
             rec.R, rec.t_mm = T[:3, :3].reshape(-1).tolist(), (T[:3, 3] * 1000).tolist()
             rec.pose_score = float(est.score)
             rec.pose_confidence = float(est.confidence)
-            accept_value = est.confidence if cfg.accept_on == "confidence" else est.score
+            accepted = accepts(cfg, est.confidence, est.score)
             if cfg.variant == "zephyr":  # no detector: its box is the projected pose
                 shown = labeler.label(o, t.obj_id, T, frame=k)
                 if shown is not None:
                     rec.box, rec.score, rec.mask_rle = shown.box, float(est.score), shown.mask_rle
-            elif cfg.variant in ACCEPTING and (accept_value > threshold):
+            elif cfg.variant in ACCEPTING and accepted:
                 label = labeler.label(o, t.obj_id, T, frame=k)
         if cfg.variant == "oracle":
             label = labeler.gt_label(gt, o, t.obj_id, frame=k)
@@ -202,19 +222,24 @@ def run_online(
             state.labels.append(label)
             state.new_labels += 1
         state.records.append(rec)
+        # rounds start between frames only: every target of a frame is detected and posed
+        # before any training on a label from that frame
+        frame_ends = k + 1 == len(targets) or _frame(targets[k + 1]) != _frame(t)
         train_now = (
             finetuner is not None
             and cfg.variant not in ("baseline", "zephyr", "transductive")
             and state.new_labels >= every
+            and frame_ends
         )
         if train_now:
-            state.new_labels = 0
+            n_new, state.new_labels = state.new_labels, 0
+            round_set = round_labels(state.labels, n_new, cfg.round_samples, cfg.seed, state.rounds)
             if cfg.background_finetune:
                 if not bg.get("thread"):
-                    _start_background(bg, finetuner, state)
+                    _start_background(bg, finetuner, state, round_set)
             else:
                 t0 = time.perf_counter()
-                finetuner.epoch(state.labels, state.rounds)
+                finetuner.epoch(round_set, state.rounds)
                 detector.refresh()
                 rec.t_finetune = time.perf_counter() - t0
                 _finish_round(state, rec, finetuner, checkpoint, on_round, k)
@@ -225,6 +250,19 @@ def run_online(
         _swap_background(bg, detector, finetuner, state, checkpoint, on_round)
     state.next_target = len(targets)
     return state
+
+
+def accepts(cfg: AdaptConfig, confidence: float, score: float) -> bool:
+    """Whether a pose of this confidence and score becomes a pseudo-label."""
+    if cfg.accept_on == "confidence":
+        return confidence > cfg.threshold
+    if cfg.accept_on == "score":
+        return score > cfg.threshold
+    return confidence > cfg.threshold and score > cfg.score_threshold
+
+
+def _frame(target) -> tuple[int, int]:
+    return (target.scene_id, target.im_id)
 
 
 def _finish_round(state: LoopState, rec: TargetRecord, finetuner, checkpoint, on_round, k):
@@ -244,10 +282,10 @@ def _finish_round(state: LoopState, rec: TargetRecord, finetuner, checkpoint, on
         on_round(state)
 
 
-def _start_background(bg: dict, finetuner: Finetuner, state: LoopState) -> None:
+def _start_background(bg: dict, finetuner: Finetuner, state: LoopState, labels) -> None:
     """Finetunes a copy of the model in a thread; inference keeps the old weights meanwhile."""
     shadow = finetuner.clone()
-    labels = list(state.labels)
+    labels = list(labels)
     rnd = state.rounds
 
     def work():
@@ -260,7 +298,7 @@ def _start_background(bg: dict, finetuner: Finetuner, state: LoopState) -> None:
         {
             "shadow": shadow,
             "done": False,
-            "n_labels": len(labels),
+            "n_labels": len(state.labels),
             "thread": threading.Thread(target=work),
         }
     )
@@ -322,7 +360,8 @@ def _load_state(path: Path, finetuner: Finetuner | None) -> LoopState:
 
 
 def run_transductive(stream, cfg: AdaptConfig, detector, pose, labeler, finetuner, progress=None):
-    """Pose on every frame first (pretrained detector's crops), then ``transductive_epochs``
+    """Pose on every frame first (full frame as in the paper, or with
+    ``transductive_full_frame=False`` in the pretrained detector's crops), then ``transductive_epochs``
     epochs over the accepted labels (lr / 10 at each drop), then the evaluation pass."""
     first = run_online(stream, cfg, detector, pose, labeler, None, progress=progress)
     t0 = time.perf_counter()

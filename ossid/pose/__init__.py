@@ -6,6 +6,8 @@ from ossid.pose.cache import PoseCache, region_key
 from ossid.pose.calibrate import (
     ERROR_FIELDS,
     calibration_records,
+    check_thresholds,
+    choose_joint,
     choose_threshold,
     plot_calibration,
     write_threshold,
@@ -106,6 +108,8 @@ __all__ = [
     "appearance_hypotheses",
     "build_model",
     "calibration_records",
+    "check_thresholds",
+    "choose_joint",
     "choose_threshold",
     "cluster_assign_kernel",
     "cluster_poses",

@@ -148,6 +148,86 @@ def choose_threshold(
     }
 
 
+def choose_joint(
+    records: list[dict],
+    min_precision: float = 0.95,
+    max_mean_error_mm: float = 20.0,
+    min_accepted: int = 10,
+    correct_mssd: float = 0.1,
+    correct: str = "translation",
+) -> dict:
+    """Thresholds on the confidence (geometry: depth agreement) *and* the scorer's score
+    (learned on colour as well as geometry: a model posed onto another object of similar
+    shape scores low) accepting the most records with precision >= ``min_precision`` and
+    mean translation error < ``max_mean_error_mm``: a pose is accepted when both exceed
+    theirs. Candidate thresholds are the records' own values; ``None`` thresholds if no
+    pair meets the bars."""
+    out = {
+        "on": "joint",
+        "n": len(records),
+        "min_precision": min_precision,
+        "max_mean_error_mm": max_mean_error_mm,
+        "correct": f"{correct} error < {correct_mssd} x diameter",
+    }
+    if not records:
+        return {**out, "confidence": None, "score": None}
+    c = np.array([r["confidence"] for r in records])
+    s = np.array([r["score"] for r in records])
+    ok = np.array([r[ERROR_FIELDS[correct]] < correct_mssd for r in records])
+    err = np.array([r["t_err_mm"] for r in records])
+    out["overall_precision"] = float(ok.mean())
+    best = None
+    # thresholds just below each record's value (accept = strictly greater, as the loop)
+    c_cands = np.unique(np.concatenate([[-np.inf], np.nextafter(c, -np.inf)]))
+    for tc in c_cands:
+        keep_c = c > tc
+        if keep_c.sum() < min_accepted:
+            continue
+        order = np.argsort(-s[keep_c], kind="stable")
+        ok_c, err_c, s_c = ok[keep_c][order], err[keep_c][order], s[keep_c][order]
+        n = np.arange(1, len(ok_c) + 1)
+        prec, mean_err = np.cumsum(ok_c) / n, np.cumsum(err_c) / n
+        # only cut between distinct scores (ties are accepted or rejected together)
+        cut = np.r_[s_c[1:] < s_c[:-1], True]
+        good = cut & (prec >= min_precision) & (mean_err < max_mean_error_mm) & (n >= min_accepted)
+        if not good.any():
+            continue
+        k = int(np.nonzero(good)[0].max())
+        ts = float(np.nextafter(s_c[k], -np.inf))  # accepts s_c[: k + 1], rejects the rest
+        if best is None or k + 1 > best[0]:
+            best = (k + 1, float(tc), ts, float(prec[k]), float(mean_err[k]))
+    if best is None:
+        return {**out, "confidence": None, "score": None}
+    n_acc, tc, ts, prec, merr = best
+    return {
+        **out,
+        "confidence": tc,
+        "score": ts,
+        "precision": prec,
+        "mean_t_err_mm": merr,
+        "accepted": n_acc,
+        "accepted_fraction": n_acc / len(records),
+    }
+
+
+def check_thresholds(records: list[dict], thresholds: dict, correct: str = "translation") -> dict:
+    """Precision and count of what ``thresholds`` ({"confidence": x, "score": y}, either None
+    = no bar) accept on another calibration set."""
+    ok = np.array([r[ERROR_FIELDS[correct]] < 0.1 for r in records], bool)
+    keep = np.ones(len(records), bool)
+    for key in ("confidence", "score"):
+        t = thresholds.get(key)
+        if t is not None:
+            keep &= np.array([r[key] > t for r in records], bool)
+    n = int(keep.sum())
+    return {
+        "n": len(records),
+        "accepted": n,
+        "precision": float(ok[keep].mean()) if n else float("nan"),
+        "overall_precision": float(ok.mean()) if len(ok) else float("nan"),
+    }
+
+
 def plot_calibration(
     records: list[dict], choices: dict[str, dict], path: Path, correct: str = "mssd"
 ) -> None:
@@ -188,12 +268,20 @@ def plot_calibration(
 
 def write_threshold(scorer_path, choices: dict[str, dict], records: list[dict]) -> None:
     """Stores the thresholds (``threshold`` on the score, ``confidence_threshold`` on the
-    confidence) and the calibration summary in the scorer weights (atomic)."""
+    confidence, ``joint_threshold`` {confidence, score} for both together) and the
+    calibration summary in the scorer weights (atomic)."""
     path = Path(scorer_path)
     state = torch.load(path, map_location="cpu", weights_only=True)
     if "score" in choices:
         state["threshold"] = choices["score"].get("threshold")
     if "confidence" in choices:
         state["confidence_threshold"] = choices["confidence"].get("threshold")
+    if "joint" in choices:
+        j = choices["joint"]
+        state["joint_threshold"] = (
+            {"confidence": j["confidence"], "score": j["score"]}
+            if j.get("confidence") is not None
+            else None
+        )
     state["calibration"] = {**choices, "records": records}
     atomic_torch_save(state, path)

@@ -1,0 +1,158 @@
+"""95% bootstrap intervals over scenes (each scene is one independent stream) for the bench's
+figures: detection mAP@0.5 and pose AR per variant, and paired differences between variants
+(every draw resamples the same scenes for both, so stream-to-stream swings cancel).
+
+A draw picks as many scenes as the run has, with replacement; a scene drawn k times counts
+its targets k times. mAP is recomputed from per-target units (score, correct at IoU >= 0.5)
+and AR from per-scene matched counts (:func:`ossid.evaluation.scene_counts`), so no draw
+re-runs the evaluation. Percentile intervals; the seed is fixed (same run, same intervals).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ossid.evaluation import ar_from_counts, box_iou, gt_boxes_masks
+
+N_BOOT = 2000
+
+
+@dataclass(frozen=True)
+class DetectionUnits:
+    """One variant's top-1 detections, one entry per target: ``scene`` (T,) int, ``obj``
+    (T,) int, ``score`` (T,) float (-inf without a box), ``tp`` (T,) bool (IoU >= 0.5)."""
+
+    scene: np.ndarray
+    obj: np.ndarray
+    score: np.ndarray
+    tp: np.ndarray
+
+
+def detection_units(records, gt, iou_threshold: float = 0.5) -> DetectionUnits:
+    """The units of recorded detections against the ground truth (targets without a
+    visible instance are skipped, as in :func:`ossid.experiment.metrics.detection_metrics`)."""
+    rows = []
+    for r in records:
+        _, boxes, _ = gt_boxes_masks(gt, r.scene_id, r.im_id, r.obj_id)
+        if not boxes:
+            continue
+        if r.box is None:
+            rows.append((r.scene_id, r.obj_id, -np.inf, False))
+            continue
+        best = max(box_iou(r.box, b) for b in boxes)
+        rows.append((r.scene_id, r.obj_id, r.score, best >= iou_threshold))
+    a = np.array(rows, dtype=object).reshape(-1, 4)
+    return DetectionUnits(
+        a[:, 0].astype(int), a[:, 1].astype(int), a[:, 2].astype(float), a[:, 3].astype(bool)
+    )
+
+
+def weighted_map(u: DetectionUnits, scene_weight: dict[int, float]) -> float:
+    """mAP@0.5 (percent) with each target weighted by its scene's count in the draw; equal
+    to :func:`ossid.evaluation.mean_ap` when every weight is 1."""
+    w = np.array([scene_weight.get(s, 0.0) for s in u.scene])
+    aps = []
+    for o in np.unique(u.obj[w > 0]):
+        sel = (u.obj == o) & (w > 0)
+        n_gt = w[sel].sum()
+        det = sel & np.isfinite(u.score)
+        order = np.argsort(-u.score[det], kind="stable")
+        wd, tp = w[det][order], u.tp[det][order]
+        ctp, cfp = np.cumsum(wd * tp), np.cumsum(wd * ~tp)
+        if len(ctp) == 0:
+            aps.append(0.0)
+            continue
+        rec = np.concatenate([[0.0], ctp / n_gt, [1.0]])
+        prec = np.concatenate([[0.0], ctp / np.maximum(ctp + cfp, 1e-12), [0.0]])
+        prec = np.maximum.accumulate(prec[::-1])[::-1]
+        steps = np.nonzero(rec[1:] != rec[:-1])[0]
+        aps.append(float(np.sum((rec[steps + 1] - rec[steps]) * prec[steps + 1])))
+    return 100.0 * float(np.mean(aps)) if aps else float("nan")
+
+
+def scene_draws(scenes, n_boot: int = N_BOOT, seed: int = 0) -> list[dict[int, float]]:
+    """``n_boot`` draws of the scenes with replacement, each {scene: times drawn}."""
+    scenes = sorted(scenes)
+    rng = np.random.default_rng(seed)
+    out = []
+    for _ in range(n_boot):
+        idx = rng.integers(0, len(scenes), len(scenes))
+        counts = np.bincount(idx, minlength=len(scenes))
+        out.append({s: float(c) for s, c in zip(scenes, counts) if c})
+    return out
+
+
+def _summary(point: float, values: np.ndarray, n_targets: int, n_scenes: int) -> dict:
+    lo, hi = np.percentile(values, [2.5, 97.5])
+    return {
+        "value": point,
+        "ci95": [float(lo), float(hi)],
+        "targets": n_targets,
+        "scenes": n_scenes,
+    }
+
+
+def bench_intervals(
+    units: dict[str, DetectionUnits],
+    pose_counts: dict[str, dict[int, dict]],
+    pairs: list[tuple[str, str, str]],
+    shares: list[tuple[str, str, str]] = (),
+    n_boot: int = N_BOOT,
+    seed: int = 0,
+) -> dict:
+    """Intervals of ``map50`` and ``ar`` per variant (``units``, ``pose_counts``: per
+    variant) and of each ``(metric, a, b)`` difference a - b in ``pairs`` (metric ``map50``
+    or ``ar``), all over the same scene draws; ``shares`` (a, base, top): the share of the
+    base-to-top mAP gap that a closes, (a - base) / (top - base), in percent. Returns
+    {"variants": {v: {metric: summary}}, "differences": {"metric: a - b": summary},
+    "shares": {"a of base..top": summary}}, a summary being value, ci95, targets, scenes."""
+    scenes = set()
+    for u in units.values():
+        scenes |= set(u.scene.tolist())
+    for c in pose_counts.values():
+        scenes |= set(c)
+    draws = scene_draws(scenes, n_boot, seed)
+    ones = {s: 1.0 for s in scenes}
+
+    def ar_of(v, wmap):
+        c = pose_counts[v]
+        keys = sorted(c)
+        return ar_from_counts([c[k] for k in keys], [wmap.get(k, 0.0) for k in keys])
+
+    fns = {
+        "map50": lambda v, wmap: weighted_map(units[v], wmap),
+        "ar": ar_of,
+    }
+    have = {"map50": set(units), "ar": set(pose_counts)}
+    n_t = {v: len(u.scene) for v, u in units.items()}
+    boot: dict[tuple[str, str], np.ndarray] = {}
+    out: dict = {"variants": {}, "differences": {}, "shares": {}}
+    for metric, fn in fns.items():
+        for v in sorted(have[metric]):
+            vals = np.array([fn(v, d) for d in draws])
+            boot[(metric, v)] = vals
+            n = n_t.get(v, 0) if metric == "map50" else sum(c["n"] for c in pose_counts[v].values())
+            out["variants"].setdefault(v, {})[metric] = _summary(fn(v, ones), vals, n, len(scenes))
+    for metric, a, b in pairs:
+        if (metric, a) not in boot or (metric, b) not in boot:
+            continue
+        diff = boot[(metric, a)] - boot[(metric, b)]
+        point = out["variants"][a][metric]["value"] - out["variants"][b][metric]["value"]
+        n = out["variants"][a][metric]["targets"]
+        out["differences"][f"{metric}: {a} - {b}"] = _summary(point, diff, n, len(scenes))
+    for a, base, top in shares:
+        keys = [("map50", v) for v in (a, base, top)]
+        if not all(k in boot for k in keys):
+            continue
+        va, vb, vt = (boot[k] for k in keys)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            share = 100.0 * (va - vb) / (vt - vb)
+        p = [out["variants"][v]["map50"]["value"] for v in (a, base, top)]
+        point = 100.0 * (p[0] - p[1]) / (p[2] - p[1]) if p[2] != p[1] else float("nan")
+        share = share[np.isfinite(share)]
+        out["shares"][f"{a} of {base}..{top}"] = _summary(
+            point, share if len(share) else np.array([np.nan]), n_t.get(a, 0), len(scenes)
+        )
+    return out
