@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import re
 import types
 import typing
 from pathlib import Path
@@ -35,6 +36,10 @@ class ConfigError(ValueError):
     def located(self, prefix: str = "", source: str | None = None) -> ConfigError:
         key = f"{prefix}.{self.key}" if prefix and self.key else (prefix or self.key)
         return ConfigError(key, self.value, self.reason, source or self.source)
+
+
+# a number YAML 1.1 leaves as text: exponent without a dot (1e-3, -2E+4)
+FLOAT_TEXT = re.compile(r"^[-+]?\d+(\.\d*)?[eE][-+]?\d+$")
 
 
 def _strip_optional(tp):
@@ -82,6 +87,8 @@ def _coerce(value: Any, tp, key: str):
             raise ConfigError(key, value, "expected an integer")
         return value
     if tp is float:
+        if isinstance(value, str) and FLOAT_TEXT.match(value.strip()):
+            return float(value)  # YAML 1.1 reads 1e-3 (no dot) as a string
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise ConfigError(key, value, "expected a number")
         if not math.isfinite(value):

@@ -94,6 +94,16 @@ def test_scalar_for_range_and_variable_tuple():
     assert cfg.inner.names == ("solo",)
 
 
+def test_exponent_without_a_dot_is_a_number():
+    # YAML 1.1 (PyYAML) reads 1e-3 as the string "1e-3"; a float field takes it as 0.001
+    assert yaml.safe_load("x: 1e-3")["x"] == "1e-3"
+    cfg = from_dict(Outer, {"inner": {"scale": "1e-3"}})
+    assert cfg.inner.scale == pytest.approx(0.001) and type(cfg.inner.scale) is float
+    assert from_dict(Outer, {"inner": {"scale": "-2E+2"}}).inner.scale == -200.0
+    for bad in ("1e", "e-3", "1e-3x", "0x10"):
+        assert raises_config_error(from_dict, Outer, {"inner": {"scale": bad}}).value == bad
+
+
 def test_integral_float_accepted_for_int_and_optional_none():
     cfg = from_dict(Outer, {"n": 3.0, "inner": {"label": None}})
     assert cfg.n == 3 and type(cfg.n) is int

@@ -1,0 +1,24 @@
+#!/usr/bin/env bash
+# The development sweep behind the online recipe (issue 14), on the development streams of
+# scenes/adapt_dev.yaml (data/dev5252; never reported as a result). One run folder per setting
+# under runs/dev/, sharing runs/dev/pose_cache; each prints its table. Usage:
+#   bash bench/dev_sweep.sh NAME [NAME ...]   (names below; all when none given)
+set -euo pipefail
+declare -A RUNS=(
+  [baseline]="variants=[baseline]"
+  [oracle_lr1e-3_b128]="variants=[oracle] adapt.lr=1e-3 adapt.round_samples=128"
+  [oracle_lr1e-4_b128]="variants=[oracle] adapt.lr=1e-4 adapt.round_samples=128"
+  [ossid_lr1e-3_w0]="variants=[ossid] adapt.accept_on=joint adapt.lr=1e-3 adapt.round_samples=128"
+  [ossid_lr1e-3_w128]="variants=[ossid] adapt.accept_on=joint adapt.lr=1e-3 adapt.round_samples=128 adapt.warmup_targets=128"
+  [ossid_lr3e-4_w128]="variants=[ossid] adapt.accept_on=joint adapt.lr=3e-4 adapt.round_samples=128 adapt.warmup_targets=128"
+  [ossid_lr1e-3_w256]="variants=[ossid] adapt.accept_on=joint adapt.lr=1e-3 adapt.round_samples=128 adapt.warmup_targets=256"
+  [conf_lr1e-3_w128]="variants=[ossid_conf_filter] adapt.accept_on=joint adapt.lr=1e-3 adapt.round_samples=128 adapt.warmup_targets=128"
+  [ossid_conf_lr1e-3_w0]="variants=[ossid] adapt.accept_on=confidence adapt.lr=1e-3 adapt.round_samples=128"
+)
+names=("$@")
+[ ${#names[@]} -eq 0 ] && names=("${!RUNS[@]}")
+mkdir -p runs/dev
+for n in "${names[@]}"; do
+  # shellcheck disable=SC2086
+  ossid adapt scenes/adapt_dev.yaml --out "runs/dev/$n" ${RUNS[$n]} 2>"runs/dev/$n.err"
+done
