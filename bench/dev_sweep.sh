@@ -3,6 +3,7 @@
 # scenes/adapt_dev.yaml (data/dev5252; never reported as a result). One run folder per setting
 # under runs/dev/, sharing runs/dev/pose_cache; each prints its table. Usage:
 #   bash bench/dev_sweep.sh NAME [NAME ...]   (names below; all when none given)
+# Replay data (pretrain objects): ossid generate scenes/pretrain.yaml --out data/replay1400 --scenes 10 --frames 5 --seed 1400
 set -euo pipefail
 declare -A RUNS=(
   [baseline]="variants=[baseline]"
@@ -13,6 +14,11 @@ declare -A RUNS=(
   [ossid_lr3e-4_w128]="variants=[ossid] adapt.accept_on=joint adapt.lr=3e-4 adapt.round_samples=128 adapt.warmup_targets=128"
   [ossid_lr1e-3_w256]="variants=[ossid] adapt.accept_on=joint adapt.lr=1e-3 adapt.round_samples=128 adapt.warmup_targets=256"
   [conf_lr1e-3_w128]="variants=[ossid_conf_filter] adapt.accept_on=joint adapt.lr=1e-3 adapt.round_samples=128 adapt.warmup_targets=128"
+  [ossid_lr3e-4_w128_t55]="variants=[ossid] adapt.accept_on=joint adapt.lr=3e-4 adapt.round_samples=128 adapt.warmup_targets=128 adapt.threshold=0.55"
+  [conf_lr3e-4_w128]="variants=[ossid_conf_filter] adapt.accept_on=joint adapt.lr=3e-4 adapt.round_samples=128 adapt.warmup_targets=128"
+  [ossid_lr1e-3_w128_r64]="variants=[ossid] adapt.accept_on=joint adapt.lr=1e-3 adapt.round_samples=128 adapt.warmup_targets=128 adapt.replay_data=data/replay1400 adapt.replay_samples=64"
+  [ossid_lr3e-4_w128_r64]="variants=[ossid] adapt.accept_on=joint adapt.lr=3e-4 adapt.round_samples=128 adapt.warmup_targets=128 adapt.replay_data=data/replay1400 adapt.replay_samples=64"
+  [conf_lr1e-3_w128_r64]="variants=[ossid_conf_filter] adapt.accept_on=joint adapt.lr=1e-3 adapt.round_samples=128 adapt.warmup_targets=128 adapt.replay_data=data/replay1400 adapt.replay_samples=64"
   [ossid_conf_lr1e-3_w0]="variants=[ossid] adapt.accept_on=confidence adapt.lr=1e-3 adapt.round_samples=128"
 )
 names=("$@")

@@ -146,6 +146,34 @@ def test_finetune_epoch_changes_weights_and_is_repeatable(data):
     assert all(torch.equal(x, y) for x, y in zip(a1, a2)) and l1 == l2
 
 
+def test_replay_adds_its_draw_of_pretraining_samples_to_each_round(data):
+    from ossid.common import rle
+    from ossid.detection import PretrainConfig, TemplateDetector
+    from ossid.online import ReplaySource
+
+    stream = Stream(data)
+    bank = TemplateBank(stream.names, SMALL_TEMPLATES)
+    t = stream.targets()[0]
+    m = np.zeros(stream.rgb(t.scene_id, t.im_id).shape[:2], bool)
+    m[20:40, 30:60] = True
+    labels = [Label(0, t.scene_id, t.im_id, t.obj_id, [30, 20, 60, 40], rle(m), 0)] * 3
+    # the stream itself stands in for pretraining data here; other input size than the stream
+    replay = ReplaySource(
+        data, "test", 4, PretrainConfig(width=48, height=32, templates=SMALL_TEMPLATES)
+    )
+    assert replay.draw(0, 1) == replay.draw(0, 1) and len(replay.draw(0, 1)) == min(
+        4, len(replay.data)
+    )
+    torch.manual_seed(0)
+    ft = Finetuner(TemplateDetector(), stream.rgb, bank, FinetuneConfig(batch=2, scale=1.0), replay)
+    ft.epoch(labels, 0)
+    n = len(labels) + len(replay.draw(0, 0))
+    assert ft.steps == -(-n // 2)  # ceil: labels and replay samples in one shuffled pass
+    plain = Finetuner(TemplateDetector(), stream.rgb, bank, FinetuneConfig(batch=2, scale=1.0))
+    plain.epoch(labels, 0)
+    assert plain.steps == 2
+
+
 @pytest.mark.slow
 def test_end_to_end_adapt_on_a_mini_stream(data, tmp_path):
     """Real detector, estimator, labeler and finetuner through the harness."""

@@ -47,6 +47,7 @@ from ossid.online import (
     Labeler,
     LoopDetector,
     LoopPose,
+    ReplaySource,
     Stream,
     run_online,
     run_transductive,
@@ -82,11 +83,15 @@ def run_variant(
     # finetune templates: the nearest of the ones the detector matches at inference
     bank = TemplateBank(stream.names, od.template_cfg, cfg.n_templates)
     labeler = Labeler(stream, bank, cfg.visib_delta_mm, cfg.min_label_px)
+    replay = None
+    if cfg.replay_data and cfg.replay_samples > 0:
+        replay = ReplaySource(cfg.replay_data, cfg.replay_split, cfg.replay_samples)
     finetuner = Finetuner(
         od.model,
         stream.rgb,
         bank,
         FinetuneConfig(cfg.batch, cfg.lr, cfg.weight_decay, od.scale, cfg.seed),
+        replay,
     )
     snaps = out / "snapshots"
     snaps.mkdir(exist_ok=True)
@@ -266,6 +271,16 @@ def check_inputs(exp: ExperimentConfig) -> dict:
     FileNotFoundError naming the file); returns the scorer's metadata."""
     Stream(exp.data, exp.split, exp.max_frames)
     load_detector(exp.detector)
+    replay = exp.adapt.replay_data
+    if (
+        replay
+        and exp.adapt.replay_samples > 0
+        and not (Path(replay) / exp.adapt.replay_split).is_dir()
+    ):
+        raise FileNotFoundError(
+            f"{Path(replay) / exp.adapt.replay_split}: no replay dataset (adapt.replay_data: "
+            "pretraining data, e.g. ossid generate scenes/pretrain.yaml --out ...)"
+        )
     return load_scorer(exp.scorer).meta
 
 

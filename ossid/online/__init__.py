@@ -15,6 +15,7 @@ from ossid.online.loop import (
     run_online,
     run_transductive,
 )
+from ossid.online.replay import ReplaySource
 from ossid.online.stream import GroundTruthStore, Stream
 
 __all__ = [
@@ -29,6 +30,7 @@ __all__ = [
     "LoopDetector",
     "LoopPose",
     "LoopState",
+    "ReplaySource",
     "Stream",
     "TargetRecord",
     "TemplateBank",

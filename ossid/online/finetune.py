@@ -19,6 +19,7 @@ import torch.nn.functional as F
 from ossid.common import unrle
 from ossid.detection import PhotometricConfig, TemplateDetector, detection_loss, photometric
 from ossid.online.labels import Label, TemplateBank
+from ossid.online.replay import ReplaySource
 
 
 @dataclass(frozen=True)
@@ -34,8 +35,16 @@ class FinetuneConfig:
 class Finetuner:
     """Finetunes ``model`` in place on labels; ``frames(scene_id, im_id)`` gives the rgb."""
 
-    def __init__(self, model: TemplateDetector, frames, bank: TemplateBank, cfg: FinetuneConfig):
+    def __init__(
+        self,
+        model: TemplateDetector,
+        frames,
+        bank: TemplateBank,
+        cfg: FinetuneConfig,
+        replay: ReplaySource | None = None,
+    ):
         self.model, self.frames, self.bank, self.cfg = model, frames, bank, cfg
+        self.replay = replay
         self.opt = torch.optim.Adam(
             model.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay, amsgrad=True
         )
@@ -48,8 +57,7 @@ class Finetuner:
     def _item(self, lb: Label, gen: torch.Generator):
         rgb = self.frames(lb.scene_id, lb.im_id)
         h, w = rgb.shape[:2]
-        hi = max(16, round(h * self.cfg.scale / 16) * 16)
-        wi = max(16, round(w * self.cfg.scale / 16) * 16)
+        hi, wi = self._size(lb)
         img = torch.from_numpy(np.ascontiguousarray(rgb)).permute(2, 0, 1)[None].float() / 255
         img = F.interpolate(
             img, size=(hi, wi), mode="bilinear", align_corners=False, antialias=True
@@ -63,18 +71,40 @@ class Finetuner:
         box = torch.tensor([x0 * sx, y0 * sy, x1 * sx, y1 * sy])
         return img, self.bank.tensor(lb.obj_id, lb.template), box, m
 
+    def _size(self, lb: Label) -> tuple[int, int]:
+        h, w = self.frames(lb.scene_id, lb.im_id).shape[:2]
+        s = self.cfg.scale
+        return max(16, round(h * s / 16) * 16), max(16, round(w * s / 16) * 16)
+
+    def _replay_item(self, index: int, gen: torch.Generator, like: Label):
+        """A replay sample resized to the stream's finetune input size (box scaled along)."""
+        img, template, box, m = self.replay.item(index, gen)
+        hi, wi = self._size(like)
+        h, w = img.shape[1:]
+        if (h, w) != (hi, wi):
+            img = F.interpolate(img[None], size=(hi, wi), mode="bilinear", align_corners=False)[0]
+            m = F.interpolate(m[None, None].float(), size=(hi, wi), mode="nearest")[0, 0] > 0.5
+            box = box * torch.tensor([wi / w, hi / h, wi / w, hi / h])
+        return img, template, box, m
+
     def epoch(self, labels: list[Label], round_index: int) -> dict:
-        """One pass over ``labels`` in a seeded random order; returns the mean losses."""
+        """One pass over ``labels`` (and, with a replay source, its draw of pretraining
+        samples for this round) in a seeded random order; returns the mean losses."""
         if not labels:
             return {}
         gen = torch.Generator().manual_seed(self.cfg.seed * 1_000_003 + round_index)
-        order = torch.randperm(len(labels), generator=gen).tolist()
+        pool = [("label", lb) for lb in labels]
+        if self.replay is not None:
+            pool += [("replay", i) for i in self.replay.draw(self.cfg.seed, round_index)]
+        order = torch.randperm(len(pool), generator=gen).tolist()
         self.model.train()
         sums: dict[str, float] = {}
         n = math.ceil(len(order) / self.cfg.batch)
         for b in range(n):
             items = [
-                self._item(labels[i], gen)
+                self._item(pool[i][1], gen)
+                if pool[i][0] == "label"
+                else self._replay_item(pool[i][1], gen, labels[0])
                 for i in order[b * self.cfg.batch : (b + 1) * self.cfg.batch]
             ]
             scenes, templates, boxes, masks = (torch.stack(x) for x in zip(*items))
@@ -90,7 +120,7 @@ class Finetuner:
 
     def clone(self) -> Finetuner:
         """An independent copy (model and optimizer) for background training."""
-        other = Finetuner(copy.deepcopy(self.model), self.frames, self.bank, self.cfg)
+        other = Finetuner(copy.deepcopy(self.model), self.frames, self.bank, self.cfg, self.replay)
         other.opt.load_state_dict(copy.deepcopy(self.opt.state_dict()))
         other.steps = self.steps
         return other

@@ -71,6 +71,11 @@ class AdaptConfig:
     # samples per finetune round: the labels new since the last round plus a seeded draw of
     # older ones up to this count; None: one epoch over all labels so far (the paper's)
     round_samples: int | None = None
+    # pretraining samples (pretrain objects, their ground truth) added to every finetune
+    # round against forgetting (ossid.online.replay); replay_data None: none
+    replay_data: str | None = None
+    replay_split: str = "train_pbr"
+    replay_samples: int = 0
     transductive_epochs: int = 50
     transductive_lr_drops: tuple[int, ...] = (20, 40)
     transductive_full_frame: bool = True  # the paper's: labels from full-frame poses
@@ -88,6 +93,8 @@ class AdaptConfig:
             value = getattr(self, key)
             if value is not None and not value > 0:
                 raise ConfigError(key, value, "must be positive")
+        if self.replay_samples < 0:
+            raise ConfigError("replay_samples", self.replay_samples, "must be >= 0")
         if self.warmup_targets < 0:
             raise ConfigError("warmup_targets", self.warmup_targets, "must be >= 0")
 
