@@ -1,15 +1,20 @@
-# The benchmark behind the OSSID issue's figures: all six variants on 6 streams x 50 frames
-# of the 21 novel objects (`ossid generate scenes/ycbv_novel.yaml --out data/ycbv_novel`,
-# seed 2000), the paper's online settings (32 labels per finetune round, one epoch over all
-# labels, lr 1e-4, batch 8). Two deviations, for this 2-core CPU's time: the oracle (a label
-# for every target, ~1500) finetunes every 128 labels instead of 32 (its rounds grow with all
-# labels so far: 32 would cost ~40,000 sample-steps), and transductive trains 10 epochs
-# (lr / 10 at 4 and 8) instead of the paper's 50 (lr / 10 at 20 and 40).
+# The benchmark of the OSSID issue (issue 14): all six variants on 6 streams x 50 frames of
+# the 21 novel objects, held out: a seed used for nothing else, never tuned on
+# (`ossid generate scenes/ycbv_novel.yaml --out data/bench7000 --seed 7000`). The recipe was
+# chosen on the development streams of scenes/adapt_dev.yaml (bench/dev_sweep.sh;
+# docs/benchmarks.md, "Adaptation recipe"). Every finetuning variant uses one schedule:
+# a round at the first frame end after 32 new labels, lr 1e-3 (Adam, AMSGrad), each round
+# on the new labels plus a seeded draw of older ones up to 128 samples (one epoch over all
+# labels, the paper's, costs quadratically: ~40,000 sample-steps for the oracle here).
+# Pseudo-labels need the scorer's joint calibrated thresholds (confidence and score);
+# ossid variants pose the first 128 targets on the full frame (the authors' warm-up).
+# Transductive: full-frame labels, 50 epochs, lr / 10 at 20 and 40 (the paper's).
 # Variants can run as separate commands into one RUN_DIR (`variants=[zephyr]`): they share
-# identical pose searches through RUN_DIR/pose_cache, and a last run with all six assembles
-# the table from the finished ones.
+# identical pose searches through RUN_DIR/pose_cache (zephyr's full-frame poses serve the
+# warm-up, the conf-filter fallback and transductive's labels), and a last run with all six
+# assembles the table from the finished ones.
 name: bench
-data: data/ycbv_novel
+data: data/bench7000
 split: test
 variants: [baseline, zephyr, ossid, ossid_conf_filter, oracle, transductive]
 detector: weights/detector_pretrain.pt
@@ -17,8 +22,11 @@ scorer: weights/scorer_pretrain.pt
 snapshot_eval_stride: 10
 adapt:
   n_templates: 10
+  accept_on: joint
   finetune_every: 32
-  oracle_finetune_every: 128
-  transductive_epochs: 10
-  transductive_lr_drops: [4, 8]
+  round_samples: 128
+  lr: 1.0e-3
+  warmup_targets: 128
+  transductive_epochs: 50
+  transductive_lr_drops: [20, 40]
   seed: 0
