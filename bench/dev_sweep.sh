@@ -19,6 +19,7 @@ declare -A RUNS=(
   [ossid_lr1e-3_w128_r64]="variants=[ossid] adapt.accept_on=joint adapt.lr=1e-3 adapt.round_samples=128 adapt.warmup_targets=128 adapt.replay_data=data/replay1400 adapt.replay_samples=64"
   [ossid_lr3e-4_w128_r64]="variants=[ossid] adapt.accept_on=joint adapt.lr=3e-4 adapt.round_samples=128 adapt.warmup_targets=128 adapt.replay_data=data/replay1400 adapt.replay_samples=64"
   [conf_lr1e-3_w128_r64]="variants=[ossid_conf_filter] adapt.accept_on=joint adapt.lr=1e-3 adapt.round_samples=128 adapt.warmup_targets=128 adapt.replay_data=data/replay1400 adapt.replay_samples=64"
+  [ossid_lr1e-4_w128]="variants=[ossid] adapt.accept_on=joint adapt.lr=1e-4 adapt.round_samples=128 adapt.warmup_targets=128"
   [ossid_conf_lr1e-3_w0]="variants=[ossid] adapt.accept_on=confidence adapt.lr=1e-3 adapt.round_samples=128"
 )
 names=("$@")

@@ -1,13 +1,19 @@
-# The main job (`ossid demo`): OSSID on a small held-out stream of the novel objects, with
-# the shipped weights, next to the pretrained detector, full-frame pose and the oracle.
+# The main job (`ossid demo`): OSSID on a small held-out stream of the novel objects (3 streams
+# x 30 frames, seed 8000: used for nothing else), with the shipped weights, next to the
+# pretrained detector, full-frame pose and the oracle; the bench's recipe
+# (scenes/adapt_bench.yaml) on a shorter stream. Intervals: 95% bootstrap over the 3 streams.
 name: demo
 data: runs/demo/data
 split: test
 variants: [baseline, zephyr, ossid, oracle]
 detector: weights/detector_pretrain.pt
 scorer: weights/scorer_pretrain.pt
-snapshot_eval_stride: 2
+snapshot_eval_stride: 5
 adapt:
   n_templates: 10
-  finetune_every: 4   # a short stream (~10 labels): the paper's 32 would never finetune
+  accept_on: joint
+  finetune_every: 32
+  round_samples: 128
+  lr: 1.0e-3
+  warmup_targets: 128
   seed: 0

@@ -91,7 +91,7 @@ class FakeFinetuner:
         return {}
 
     def set_lr(self, lr):
-        pass
+        self.lr = lr
 
     def state_dict(self):
         return {"epochs": list(self.epochs)}
@@ -422,3 +422,16 @@ def test_oracle_rounds_follow_its_own_schedule(oracle_every, expected):
     )
     # the oracle labels all 40 targets, whatever the pose scores
     assert [len(e) for e in ft.epochs] == [expected * (k + 1) for k in range(40 // expected)]
+
+
+@pytest.mark.parametrize("variant, expect", [("oracle", 5e-3), ("ossid", None)])
+def test_the_oracle_learning_rate_applies_to_the_oracle_only(variant, expect):
+    ft = FakeFinetuner([])
+    cfg = AdaptConfig(variant=variant, threshold=1.0, oracle_lr=5e-3)
+
+    class GT:
+        def touch(self):
+            pass
+
+    run_online(FakeStream(2), cfg, FakeDetector([]), ScriptedPose([5.0]), FakeLabeler(), ft, GT())
+    assert getattr(ft, "lr", None) == expect

@@ -142,7 +142,7 @@ def cmd_demo(args) -> int:
     on it with the shipped weights (``scenes/adapt_demo.yaml``): table and figures."""
     out = Path(args.out)
     data = out / "data"
-    overrides = [f"scenes={args.scenes}", f"frames={args.frames}"]
+    overrides = [f"scenes={args.scenes}", f"frames={args.frames}", f"seed={args.seed}"]
     cfg = _load_generate_config(str(DEFAULT_DEMO_CONFIG), overrides, argparse.Namespace())
     print(
         f"demo: {cfg.scenes} stream(s) x {cfg.frames} frames of the 21 novel YCB-Video objects "
@@ -221,7 +221,10 @@ def add_generate_commands(sub) -> None:
 def add_demo_command(sub) -> None:
     d = sub.add_parser("demo", help="the main job on the built-in default")
     d.add_argument("--out", default="runs/demo", help="output folder (its data is cached)")
-    d.add_argument("--scenes", type=int, default=1)
-    d.add_argument("--frames", type=int, default=16)
+    d.add_argument("--scenes", type=int, default=3)
+    d.add_argument("--frames", type=int, default=30)
+    d.add_argument(
+        "--seed", type=int, default=8000, help="stream seed (8000: held out from all tuning)"
+    )
     d.add_argument("--workers", type=int, default=1)
     d.set_defaults(func=cmd_demo)

@@ -59,6 +59,9 @@ class AdaptConfig:
     # the oracle labels every target, so its rounds (one epoch over all labels each) cost
     # quadratically more than ossid's; None: the same as finetune_every
     oracle_finetune_every: int | None = None
+    # the oracle's learning rate (it learns from every target's correct label, a different
+    # regime from a few pseudo-labels); None: lr
+    oracle_lr: float | None = None
     batch: int = 8
     lr: float = 1e-4
     weight_decay: float = 1e-6
@@ -89,7 +92,7 @@ class AdaptConfig:
         for key in ("finetune_every", "batch", "lr"):
             if not getattr(self, key) > 0:
                 raise ConfigError(key, getattr(self, key), "must be positive")
-        for key in ("oracle_finetune_every", "round_samples"):
+        for key in ("oracle_finetune_every", "round_samples", "oracle_lr"):
             value = getattr(self, key)
             if value is not None and not value > 0:
                 raise ConfigError(key, value, "must be positive")
@@ -174,6 +177,8 @@ def run_online(
     every = cfg.finetune_every
     if cfg.variant == "oracle" and cfg.oracle_finetune_every is not None:
         every = cfg.oracle_finetune_every
+    if cfg.variant == "oracle" and cfg.oracle_lr is not None and finetuner is not None:
+        finetuner.set_lr(cfg.oracle_lr)
     bg: dict = {}
     for k in range(state.next_target, len(targets)):
         t = targets[k]
