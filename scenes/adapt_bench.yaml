@@ -19,6 +19,9 @@ split: test
 variants: [baseline, zephyr, ossid, ossid_conf_filter, oracle, transductive]
 detector: weights/detector_pretrain.pt
 scorer: weights/scorer_pretrain.pt
+# the full frame (zephyr, warm-up, conf-filter fallback, transductive labels) at the coarse
+# sampling: at equal sampling it took 1.5 s per target (9.5 s per frame) on the bench stream
+full_frame_sampling: coarse
 snapshot_eval_stride: 10
 adapt:
   n_templates: 10
