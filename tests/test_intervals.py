@@ -91,3 +91,23 @@ def test_intervals_contain_the_point_and_a_paired_difference_is_tighter():
         ar_from_counts(list(counts["a"].values()))
     )
     assert out["shares"]["a of b..top"]["value"] == pytest.approx(100.0)
+
+
+def test_the_table_shows_each_interval_and_difference():
+    from ossid.experiment import table_md
+
+    metrics = {
+        v: {"det_map50": m, "seg_miou": 1.0, "pose_ar": 2.0, "ms_per_frame": 3.0, "labels": 4}
+        for v, m in (("baseline", 10.0), ("ossid", 15.0))
+    }
+    summary = {"value": 0.0, "ci95": [1.25, 2.5], "targets": 7, "scenes": 3}
+    intervals = {
+        "variants": {v: {"map50": {**summary, "ci95": [8.0, 12.0]}} for v in metrics},
+        "differences": {"map50: ossid - baseline": {**summary, "value": 5.0}},
+        "shares": {},
+    }
+    md = table_md(metrics, intervals)
+    assert "| Detection mAP@0.5 | 10.0 [8.0, 12.0] | 15.0 [8.0, 12.0] |" in md
+    assert "| map50: ossid - baseline | +5.0 | [+1.2, +2.5] | 7 |" in md
+    assert "over 3 scenes" in md
+    assert "[" not in table_md(metrics).split("Pose AR")[1]  # no intervals: plain figures
