@@ -13,10 +13,10 @@ from ossid.online.loop import (
     TargetRecord,
     accepts,
     run_online,
-    run_transductive,
 )
 from ossid.online.replay import ReplaySource
 from ossid.online.stream import GroundTruthStore, Stream
+from ossid.online.transductive import run_transductive
 
 __all__ = [
     "ACCEPT_ON",
