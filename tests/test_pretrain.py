@@ -44,6 +44,35 @@ def test_samples_and_templates(data):
     assert box.tolist() == [xs.min(), ys.min(), xs.max() + 1, ys.max() + 1]
 
 
+def test_with_in_plane_templates_the_sample_template_is_nearest_in_rotation(tmp_path):
+    from dataclasses import replace
+
+    import numpy as np
+
+    root = micro_pretrain_dataset(tmp_path, frames=1)
+    cfg = replace(
+        CFG, templates=TemplateConfig(n_views=8, n_inplane=4, size=32), nearest_templates=1
+    )
+    d = PretrainData(root, "train_pbr", cfg)
+    gen = torch.Generator().manual_seed(0)
+    for s in d.samples:
+        ts = d.templates[s.obj_id]
+        assert len(set(ts.inplane_deg.tolist())) == 4
+        # a sample posed exactly as template k gets template k
+        for k in (0, 5, len(ts.T_cam_obj) - 1):
+            T = ts.T_cam_obj[k]
+            posed = replace(s, R=T[:3, :3].copy(), t_mm=T[:3, 3] * 1000.0)
+            got = d.template_for(posed, gen)
+            assert torch.equal(got, d.template_tensors[s.obj_id][k])
+        # and never one whose rotation is farther than the nearest one's
+        closeness = np.einsum("nij,ij->n", ts.T_cam_obj[:, :3, :3], s.R)
+        got = d.template_for(s, gen)
+        k = next(
+            i for i in range(len(ts.T_cam_obj)) if torch.equal(got, d.template_tensors[s.obj_id][i])
+        )
+        assert closeness[k] == closeness.max()
+
+
 def test_resume_after_a_kill_gives_the_same_weights(data, tmp_path):
     full = tmp_path / "full.pt"
     history = pretrain(data, full, CFG)

@@ -61,7 +61,7 @@ def cmd_pretrain_detector(args) -> int:
         seed=args.seed,
         width=args.width,
         height=args.height,
-        templates=TemplateConfig(n_views=args.views, n_inplane=1),
+        templates=TemplateConfig(n_views=args.views, n_inplane=args.inplane),
     )
     if main_process:
         print(f"pretrain-detector: loading {args.data} ({args.split}) and rendering templates")
@@ -119,6 +119,12 @@ def add_detector_commands(sub) -> None:
     t.add_argument("--width", type=int, default=320)
     t.add_argument("--height", type=int, default=240)
     t.add_argument("--views", type=int, default=42, help="template view directions per object")
+    t.add_argument(
+        "--inplane",
+        type=int,
+        default=1,
+        help="in-plane rotations per view (6: the set the online loop matches at inference)",
+    )
     t.add_argument(
         "--nproc",
         type=int,
