@@ -77,6 +77,16 @@ class TemplateSet:
     def __len__(self) -> int:
         return len(self.rgb)
 
+    def closeness(self, R: np.ndarray, t: np.ndarray) -> np.ndarray:
+        """(N,) how near each template is to the pose (R, t) (model to camera; higher =
+        nearer): with several in-plane angles, trace(R_template^T R) (view and roll
+        together); with one, the cosine between view directions (the camera direction
+        -R^T t in the object frame against the template's)."""
+        if len(np.unique(np.round(self.inplane_deg, 6))) > 1:
+            return np.einsum("nij,ij->n", self.T_cam_obj[:, :3, :3], np.asarray(R, float))
+        view = -np.asarray(R, float).T @ np.asarray(t, float)
+        return self.view_dirs @ (view / max(np.linalg.norm(view), 1e-12))
+
     def select(self, n: int) -> np.ndarray:
         """Indices of ``n`` templates spread over the view sphere (and in-plane angles):
         deterministic farthest-point sampling, starting from template 0."""

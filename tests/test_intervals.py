@@ -111,3 +111,26 @@ def test_the_table_shows_each_interval_and_difference():
     assert "| map50: ossid - baseline | +5.0 | [+1.2, +2.5] | 7 |" in md
     assert "over 3 scenes" in md
     assert "[" not in table_md(metrics).split("Pose AR")[1]  # no intervals: plain figures
+
+
+def test_detection_units_round_trip_through_json():
+    import json
+
+    u = random_units(np.random.default_rng(3))
+    back = DetectionUnits.from_dict(json.loads(json.dumps(u.to_dict())))
+    for a, b in zip((u.scene, u.obj, u.score, u.tp), (back.scene, back.obj, back.score, back.tp)):
+        np.testing.assert_array_equal(a, b)
+    assert back.score.dtype == float and back.tp.dtype == bool
+
+
+def test_malformed_calibration_records_name_the_file(tmp_path, capsys):
+    from ossid.cli.main import main
+
+    bad = tmp_path / "records.json"
+    for text in ("{not json", '{"a": 1}'):
+        bad.write_text(text)
+        args = ["calibrate-scorer", "--data", str(tmp_path), "--records", str(bad)]
+        args += ["--plot", str(tmp_path / "p.png")]
+        assert main(args) == 2
+        assert str(bad) in capsys.readouterr().err
+        assert not (tmp_path / "p.png").exists()

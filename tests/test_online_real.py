@@ -121,16 +121,22 @@ def test_the_finetune_template_is_the_detectors_own_nearest_in_rotation(data):
         assert bank.nearest(t.obj_id, T[:3, :3], T[:3, 3] * 1000.0) == k
 
 
-def test_finetune_epoch_changes_weights_and_is_repeatable(data):
+def three_labels(stream):
+    """One hand-made label (a 30 x 20 px box) of the stream's first target, three times."""
     from ossid.common import rle
+
+    t = stream.targets()[0]
+    m = np.zeros(stream.rgb(t.scene_id, t.im_id).shape[:2], bool)
+    m[20:40, 30:60] = True
+    return [Label(0, t.scene_id, t.im_id, t.obj_id, [30, 20, 60, 40], rle(m), 0)] * 3
+
+
+def test_finetune_epoch_changes_weights_and_is_repeatable(data):
     from ossid.detection import TemplateDetector
 
     stream = Stream(data)
     bank = TemplateBank(stream.names, SMALL_TEMPLATES)
-    t = stream.targets()[0]
-    m = np.zeros(stream.rgb(t.scene_id, t.im_id).shape[:2], bool)
-    m[20:40, 30:60] = True
-    labels = [Label(0, t.scene_id, t.im_id, t.obj_id, [30, 20, 60, 40], rle(m), 0)] * 3
+    labels = three_labels(stream)
 
     def one():
         torch.manual_seed(0)
@@ -147,16 +153,12 @@ def test_finetune_epoch_changes_weights_and_is_repeatable(data):
 
 
 def test_replay_adds_its_draw_of_pretraining_samples_to_each_round(data):
-    from ossid.common import rle
     from ossid.detection import PretrainConfig, TemplateDetector
     from ossid.online import ReplaySource
 
     stream = Stream(data)
     bank = TemplateBank(stream.names, SMALL_TEMPLATES)
-    t = stream.targets()[0]
-    m = np.zeros(stream.rgb(t.scene_id, t.im_id).shape[:2], bool)
-    m[20:40, 30:60] = True
-    labels = [Label(0, t.scene_id, t.im_id, t.obj_id, [30, 20, 60, 40], rle(m), 0)] * 3
+    labels = three_labels(stream)
     # the stream itself stands in for pretraining data here; other input size than the stream
     replay = ReplaySource(
         data, "test", 4, PretrainConfig(width=48, height=32, templates=SMALL_TEMPLATES)

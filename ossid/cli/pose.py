@@ -132,7 +132,13 @@ def _calibration_records(args, data, path):
 
     if path and Path(path).is_file():
         print(f"records read from {path}")
-        return json.loads(Path(path).read_text())
+        try:
+            recs = json.loads(Path(path).read_text())
+        except json.JSONDecodeError as err:
+            raise ValueError(f"{path}: not a calibration records JSON ({err})") from None
+        if not isinstance(recs, list) or not all(isinstance(r, dict) for r in recs):
+            raise ValueError(f"{path}: not a calibration records JSON (expected a list of records)")
+        return recs
     with progress_bar(f"calibrate-scorer {data}") as progress:
         recs = calibration_records(
             data,

@@ -111,14 +111,7 @@ class PretrainData:
 
     def template_for(self, sample: Sample, gen: torch.Generator) -> torch.Tensor:
         ts = self.templates[sample.obj_id]
-        if len(np.unique(np.round(ts.inplane_deg, 6))) > 1:
-            # several in-plane angles: nearest template rotations to the ground truth's
-            # (largest trace(R_template^T R): view and roll together, as the online labels)
-            closeness = np.einsum("nij,ij->n", ts.T_cam_obj[:, :3, :3], sample.R)
-        else:
-            # direction from the object to the camera, in the object frame (as the templates')
-            view = -sample.R.T @ sample.t_mm
-            closeness = ts.view_dirs @ (view / max(np.linalg.norm(view), 1e-9))
+        closeness = ts.closeness(sample.R, sample.t_mm)
         order = np.argsort(-closeness, kind="stable")[: self.cfg.nearest_templates]
         pick = order[int(torch.randint(len(order), (1,), generator=gen))]
         return self.template_tensors[sample.obj_id][pick]

@@ -29,6 +29,24 @@ class DetectionUnits:
     score: np.ndarray
     tp: np.ndarray
 
+    def to_dict(self) -> dict:
+        """JSON-ready lists (a missing box's -inf score as None)."""
+        return {
+            "scene": self.scene.tolist(),
+            "obj": self.obj.tolist(),
+            "score": [x if np.isfinite(x) else None for x in self.score.tolist()],
+            "tp": self.tp.tolist(),
+        }
+
+    @classmethod
+    def from_dict(cls, d: dict) -> DetectionUnits:
+        return cls(
+            np.asarray(d["scene"], int),
+            np.asarray(d["obj"], int),
+            np.array([-np.inf if x is None else x for x in d["score"]], float),
+            np.asarray(d["tp"], bool),
+        )
+
 
 def detection_units(records, gt, iou_threshold: float = 0.5) -> DetectionUnits:
     """The units of recorded detections against the ground truth (targets without a

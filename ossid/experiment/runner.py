@@ -224,12 +224,7 @@ def evaluate_variant(exp: ExperimentConfig, out: Path, res: dict) -> dict:
         "wall_s": res["wall_s"],
         "score_vs_error": pose_error_vs_score(state.records, gt, stream.models()),
         # what the bootstrap over scenes recomputes the figures from (ossid.experiment.intervals)
-        "det_units": {
-            "scene": units.scene.tolist(),
-            "obj": units.obj.tolist(),
-            "score": [s if np.isfinite(s) else None for s in units.score.tolist()],
-            "tp": units.tp.tolist(),
-        },
+        "det_units": units.to_dict(),
         "pose_scene_counts": pose["per_scene"],
     }
 
@@ -252,14 +247,7 @@ def run_intervals(metrics: dict) -> dict:
     units, counts = {}, {}
     for v, m in metrics.items():
         if "det_units" in m:  # zephyr's boxes are its projected poses
-            u = m["det_units"]
-            score = np.array([-np.inf if x is None else x for x in u["score"]], float)
-            units[v] = DetectionUnits(
-                np.asarray(u["scene"], int),
-                np.asarray(u["obj"], int),
-                score,
-                np.asarray(u["tp"], bool),
-            )
+            units[v] = DetectionUnits.from_dict(m["det_units"])
         if "pose_scene_counts" in m:
             counts[v] = {int(k): c for k, c in m["pose_scene_counts"].items()}
     shares = [("ossid", "baseline", "oracle"), ("ossid_conf_filter", "baseline", "oracle")]

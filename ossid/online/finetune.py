@@ -57,7 +57,7 @@ class Finetuner:
     def _item(self, lb: Label, gen: torch.Generator):
         rgb = self.frames(lb.scene_id, lb.im_id)
         h, w = rgb.shape[:2]
-        hi, wi = self._size(lb)
+        hi, wi = self._size(h, w)
         img = torch.from_numpy(np.ascontiguousarray(rgb)).permute(2, 0, 1)[None].float() / 255
         img = F.interpolate(
             img, size=(hi, wi), mode="bilinear", align_corners=False, antialias=True
@@ -71,15 +71,15 @@ class Finetuner:
         box = torch.tensor([x0 * sx, y0 * sy, x1 * sx, y1 * sy])
         return img, self.bank.tensor(lb.obj_id, lb.template), box, m
 
-    def _size(self, lb: Label) -> tuple[int, int]:
-        h, w = self.frames(lb.scene_id, lb.im_id).shape[:2]
+    def _size(self, h: int, w: int) -> tuple[int, int]:
+        """The finetune input size of an (h, w) frame: scaled, multiples of 16."""
         s = self.cfg.scale
         return max(16, round(h * s / 16) * 16), max(16, round(w * s / 16) * 16)
 
-    def _replay_item(self, index: int, gen: torch.Generator, like: Label):
-        """A replay sample resized to the stream's finetune input size (box scaled along)."""
+    def _replay_item(self, index: int, gen: torch.Generator, size: tuple[int, int]):
+        """A replay sample resized to the stream's finetune input ``size`` (box scaled)."""
         img, template, box, m = self.replay.item(index, gen)
-        hi, wi = self._size(like)
+        hi, wi = size
         h, w = img.shape[1:]
         if (h, w) != (hi, wi):
             img = F.interpolate(img[None], size=(hi, wi), mode="bilinear", align_corners=False)[0]
@@ -97,6 +97,8 @@ class Finetuner:
         if self.replay is not None:
             pool += [("replay", i) for i in self.replay.draw(self.cfg.seed, round_index)]
         order = torch.randperm(len(pool), generator=gen).tolist()
+        if self.replay is not None:  # the stream's frames share one size
+            size = self._size(*self.frames(labels[0].scene_id, labels[0].im_id).shape[:2])
         self.model.train()
         sums: dict[str, float] = {}
         n = math.ceil(len(order) / self.cfg.batch)
@@ -104,7 +106,7 @@ class Finetuner:
             items = [
                 self._item(pool[i][1], gen)
                 if pool[i][0] == "label"
-                else self._replay_item(pool[i][1], gen, labels[0])
+                else self._replay_item(pool[i][1], gen, size)
                 for i in order[b * self.cfg.batch : (b + 1) * self.cfg.batch]
             ]
             scenes, templates, boxes, masks = (torch.stack(x) for x in zip(*items))

@@ -125,16 +125,8 @@ class TemplateBank:
         return self._sets[obj_id]
 
     def nearest(self, obj_id: int, R: np.ndarray, t: np.ndarray) -> int:
-        """The template nearest pose (R, t): with one in-plane angle per view, the view
-        direction nearest the pose's camera direction; with several, the template rotation
-        nearest R (largest trace(R_template^T R): view and in-plane roll together)."""
-        ts = self.set(obj_id)
-        if len(set(np.round(ts.inplane_deg, 6).tolist())) > 1:
-            R_t = ts.T_cam_obj[:, :3, :3]
-            return int(np.argmax(np.einsum("nij,ij->n", R_t, np.asarray(R, float))))
-        view = -np.asarray(R).T @ np.asarray(t, float)
-        view = view / max(np.linalg.norm(view), 1e-12)
-        return int(np.argmax(ts.view_dirs @ view))
+        """The template nearest pose (R, t) (:meth:`TemplateSet.closeness`)."""
+        return int(np.argmax(self.set(obj_id).closeness(R, t)))
 
     def tensor(self, obj_id: int, index: int) -> torch.Tensor:
         self.set(obj_id)
