@@ -295,9 +295,9 @@ def test_a_killed_run_resumes_to_the_same_result(tmp_path):
         )
     assert ck.exists()
     # a fresh process: new components, the scripted pose continues from the checkpointed target
-    from ossid.online.loop import _load_state
+    from ossid.online import load_state
 
-    resumed_at = _load_state(ck, None).next_target
+    resumed_at = load_state(ck, None)[0].next_target
     pose2 = ScriptedPose([20.0, 5.0, 30.0])
     pose2.k = resumed_at
     ft2 = FakeFinetuner([])
@@ -337,6 +337,39 @@ def test_transductive_labels_everything_first_then_trains_then_evaluates(full_fr
     assert len(state.records) == 8 and all(r.labelled for r in state.records)
 
 
+def test_transductive_resumes_after_a_kill_in_training_without_posing_again(tmp_path):
+    class DyingFT(FakeFinetuner):
+        def __init__(self, log, die_at=None):
+            super().__init__(log)
+            self.die_at = die_at
+
+        def epoch(self, labels, round_index):
+            if round_index == self.die_at:
+                raise KeyboardInterrupt("killed")
+            self.epochs.append((round_index, [lb.frame for lb in labels]))
+            return {}
+
+    cfg = AdaptConfig(variant="transductive", threshold=10.0, transductive_epochs=5)
+    ref_ft = DyingFT([])
+    ref = run_transductive(
+        FakeStream(4), cfg, FakeDetector([]), ScriptedPose([20.0]), FakeLabeler(), ref_ft
+    )
+    ck = tmp_path / "state.pt"
+    with pytest.raises(KeyboardInterrupt):
+        run_transductive(
+            FakeStream(4), cfg, FakeDetector([]), ScriptedPose([20.0]), FakeLabeler(),
+            DyingFT([], die_at=3), checkpoint=ck,
+        )  # fmt: skip
+    pose = ScriptedPose([20.0])
+    ft = DyingFT([])
+    state = run_transductive(
+        FakeStream(4), cfg, FakeDetector([]), pose, FakeLabeler(), ft, checkpoint=ck
+    )
+    assert ft.epochs == ref_ft.epochs  # epochs 0-2 restored, 3-4 trained now
+    assert pose.k == 8  # only the evaluation pass posed: the labelling pass was restored
+    assert [r.labelled for r in state.records] == [r.labelled for r in ref.records]
+
+
 def test_background_finetune_trains_the_same_number_of_rounds():
     class CloneableFT(FakeFinetuner):
         def clone(self):
@@ -355,6 +388,66 @@ def test_background_finetune_trains_the_same_number_of_rounds():
     assert 1 <= state.rounds <= 10 and len(ft.epochs) == state.rounds
     assert all(r["background"] for r in state.round_log)
     assert state.round_log[-1]["after_target"] <= len(state.records) - 1
+
+
+def test_a_background_round_that_fails_raises_its_error_in_the_loop():
+    class FailingFT(FakeFinetuner):
+        def clone(self):
+            return FailingFT(self.log)
+
+        def epoch(self, labels, round_index):
+            raise ValueError("bad label in the training thread")
+
+    cfg = AdaptConfig(finetune_every=4, threshold=1.0, background_finetune=True)
+    with pytest.raises(RuntimeError, match="background finetune round failed") as info:
+        run_online(
+            FakeStream(20), cfg, FakeDetector([]), ScriptedPose([5.0]), FakeLabeler(), FailingFT([])
+        )
+    assert isinstance(info.value.__cause__, ValueError)  # the thread's own error, chained
+
+
+def test_stream_frames_are_read_safely_from_two_threads():
+    """The loop and the background finetune read frames at once: each read returns the frame
+    asked for. The test forces the bad interleaving: right after one thread caches its frame,
+    it waits for the other to cache another; with the cache locked the other cannot, so the
+    wait times out and each thread gets its own frame (unlocked, the first gets the second's)."""
+    import threading
+
+    from ossid.online import Stream
+
+    wrote = threading.Event()
+
+    class InterleavedStream(Stream):
+        @property
+        def _last(self):
+            return self.__dict__.get("last")
+
+        @_last.setter
+        def _last(self, value):
+            self.__dict__["last"] = value
+            if value is not None and value[0] == (0, 0):
+                wrote.wait(timeout=0.2)  # let the other reader run now
+            elif value is not None:
+                wrote.set()
+
+    class Obs1:
+        def observation(self, s, i):
+            return Obs(s, i, np.full((1, 1, 3), i, np.uint8), None, None)
+
+    stream = InterleavedStream.__new__(InterleavedStream)
+    stream._last, stream._lock, stream.obs = None, threading.Lock(), Obs1()
+    got = {}
+
+    def reader(i):
+        got[i] = int(stream.rgb(0, i)[0, 0, 0])
+
+    a = threading.Thread(target=reader, args=(0,))
+    a.start()
+    b = threading.Thread(target=reader, args=(1,))
+    b.start()
+    a.join()
+    b.join()
+    assert got == {0: 0, 1: 1}
 
 
 class CountingEstimator:

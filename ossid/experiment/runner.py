@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ossid.common import model_digest, settings_key
+from ossid.common import dataset_digest, file_digest, model_digest, settings_key
 from ossid.detection import ObjectDetector, load_detector
 from ossid.evaluation import ResultRow, evaluate_poses, write_results_csv
 from ossid.experiment.config import ExperimentConfig
@@ -77,7 +77,9 @@ def run_variant(
     pose_cfg = pose_config(exp.icp, exp.full_frame_sampling)
     cache = None
     if exp.pose_cache:
-        key = settings_key(asdict(pose_cfg), model_digest(scorer.model), exp.data, exp.split)
+        key = settings_key(
+            asdict(pose_cfg), model_digest(scorer.model), dataset_digest(exp.data, exp.split)
+        )
         cache = PoseCache(out.parent / "pose_cache" / key)
     pose = LoopPose(PoseEstimator(scorer.model, pose_cfg), ObjectCache.for_dataset(exp.data), cache)
     # finetune templates: the nearest of the ones the detector matches at inference
@@ -114,7 +116,9 @@ def run_variant(
     t0 = time.perf_counter()
     try:
         if variant == "transductive":
-            state = run_transductive(stream, cfg, detector, pose, labeler, finetuner, progress)
+            state = run_transductive(
+                stream, cfg, detector, pose, labeler, finetuner, progress, out / "state.pt"
+            )
         else:
             state = run_online(
                 stream,
@@ -274,9 +278,20 @@ def check_inputs(exp: ExperimentConfig) -> dict:
 
 def variant_key(exp: ExperimentConfig, variant: str, scorer_meta: dict) -> str:
     """The settings a variant's finished outputs depend on, hashed: every setting but the
-    name and the variant list, and, for the variants that accept poses, the scorer's
-    calibrated thresholds (a recalibrated scorer changes what they do)."""
+    name and the variant list, the contents of what the paths name (the dataset, the
+    detector file, the scorer's weights: a file rewritten at the same path gives a new key),
+    and, for the variants that accept poses, the scorer's calibrated thresholds (a
+    recalibrated scorer changes what they do)."""
     settings = {k: v for k, v in asdict(exp).items() if k not in ("name", "variants")}
+    settings["contents"] = {
+        "data": dataset_digest(exp.data, exp.split),
+        "detector": file_digest(exp.detector),
+        "scorer": model_digest(load_scorer(exp.scorer).model),
+    }
+    if exp.adapt.replay_data and exp.adapt.replay_samples > 0:
+        settings["contents"]["replay"] = dataset_digest(
+            exp.adapt.replay_data, exp.adapt.replay_split
+        )
     if variant in ACCEPTING:
         calibrated = [
             scorer_meta.get(k) for k in ("threshold", "confidence_threshold", "joint_threshold")

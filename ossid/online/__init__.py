@@ -12,7 +12,9 @@ from ossid.online.loop import (
     LoopState,
     TargetRecord,
     accepts,
+    load_state,
     run_online,
+    save_state,
 )
 from ossid.online.replay import ReplaySource
 from ossid.online.stream import GroundTruthStore, Stream
@@ -36,7 +38,9 @@ __all__ = [
     "TemplateBank",
     "VARIANTS",
     "accepts",
+    "load_state",
     "round_labels",
     "run_online",
     "run_transductive",
+    "save_state",
 ]

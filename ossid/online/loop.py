@@ -171,7 +171,7 @@ def run_online(
             "(ossid calibrate-scorer) or set adapt.threshold (and adapt.score_threshold)"
         )
     state = (
-        _load_state(checkpoint, finetuner) if checkpoint and checkpoint.exists() else LoopState()
+        load_state(checkpoint, finetuner)[0] if checkpoint and checkpoint.exists() else LoopState()
     )
     targets = stream.targets()
     every = cfg.finetune_every
@@ -288,10 +288,10 @@ def _finish_round(state: LoopState, rec: TargetRecord, finetuner, checkpoint, on
         }
     )
     state.next_target = k + 1
-    if checkpoint:
-        _save_state(checkpoint, state, finetuner)
-    if on_round:
+    if on_round:  # the round's snapshot first: a state that names a round has its snapshot
         on_round(state)
+    if checkpoint:
+        save_state(checkpoint, state, finetuner)
 
 
 def _start_background(bg: dict, finetuner: Finetuner, state: LoopState, labels) -> None:
@@ -302,7 +302,10 @@ def _start_background(bg: dict, finetuner: Finetuner, state: LoopState, labels) 
 
     def work():
         t0 = time.perf_counter()
-        shadow.epoch(labels, rnd)
+        try:
+            shadow.epoch(labels, rnd)
+        except BaseException as e:  # re-raised by _swap_background in the loop's thread
+            bg["error"] = e
         bg["seconds"] = time.perf_counter() - t0
         bg["done"] = True
 
@@ -320,6 +323,10 @@ def _start_background(bg: dict, finetuner: Finetuner, state: LoopState, labels) 
 def _swap_background(bg: dict, detector, finetuner, state: LoopState, checkpoint, on_round):
     """Adopts the finished background round's weights (at a target boundary)."""
     bg["thread"].join()
+    if bg.get("error") is not None:
+        err = bg["error"]
+        bg.clear()
+        raise RuntimeError("the background finetune round failed") from err
     finetuner.adopt(bg["shadow"])
     detector.refresh()
     state.rounds += 1
@@ -334,13 +341,17 @@ def _swap_background(bg: dict, detector, finetuner, state: LoopState, checkpoint
     )
     bg.clear()
     state.next_target = len(state.records)
-    if checkpoint:
-        _save_state(checkpoint, state, finetuner)
-    if on_round:
+    if on_round:  # snapshot before state, as in _finish_round
         on_round(state)
+    if checkpoint:
+        save_state(checkpoint, state, finetuner)
 
 
-def _save_state(path: Path, state: LoopState, finetuner: Finetuner) -> None:
+def save_state(
+    path: Path, state: LoopState, finetuner: Finetuner | None, extra: dict | None = None
+) -> None:
+    """Writes ``state`` (and the finetuner's model and optimizer, and ``extra``: plain
+    values) atomically to ``path``, for :func:`load_state`."""
     blob = {
         "state": {
             "next_target": state.next_target,
@@ -351,17 +362,19 @@ def _save_state(path: Path, state: LoopState, finetuner: Finetuner) -> None:
             "round_log": state.round_log,
         },
         "finetuner": finetuner.state_dict() if finetuner else None,
+        "extra": extra or {},
     }
     atomic_torch_save(blob, path)
 
 
-def _load_state(path: Path, finetuner: Finetuner | None) -> LoopState:
+def load_state(path: Path, finetuner: Finetuner | None) -> tuple[LoopState, dict]:
+    """The state saved by :func:`save_state` (the finetuner restored in place) and its extra."""
     blob = torch.load(path, map_location="cpu", weights_only=True)
     s = blob["state"]
     if finetuner is not None and blob["finetuner"] is not None:
         finetuner.load_state_dict(blob["finetuner"])
     log.info("resuming %s at target %d (round %d)", path, s["next_target"], s["rounds"])
-    return LoopState(
+    state = LoopState(
         next_target=s["next_target"],
         records=[TargetRecord(**r) for r in s["records"]],
         labels=[Label.from_dict(d) for d in s["labels"]],
@@ -369,3 +382,4 @@ def _load_state(path: Path, finetuner: Finetuner | None) -> LoopState:
         rounds=s["rounds"],
         round_log=s["round_log"],
     )
+    return state, blob.get("extra", {})

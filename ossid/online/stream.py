@@ -8,6 +8,7 @@ variant only.
 
 from __future__ import annotations
 
+import threading
 from pathlib import Path
 
 from sim.bop import BopGroundTruth, BopObservations, Target, model_names
@@ -28,6 +29,7 @@ class Stream:
             frames = frames[:max_frames]
         self._targets, self._frames = targets, frames
         self._last = None
+        self._lock = threading.Lock()  # the background finetune reads frames too
 
     def targets(self) -> list[Target]:
         return list(self._targets)
@@ -36,10 +38,12 @@ class Stream:
         return list(self._frames)
 
     def observation(self, scene_id: int, im_id: int):
-        """rgb, depth_mm and K of one image (the last one is kept: targets share frames)."""
-        if self._last is None or self._last[0] != (scene_id, im_id):
-            self._last = ((scene_id, im_id), self.obs.observation(scene_id, im_id))
-        return self._last[1]
+        """rgb, depth_mm and K of one image (the last one is kept: targets share frames).
+        Thread-safe: the loop and a background finetune thread may read at once."""
+        with self._lock:
+            if self._last is None or self._last[0] != (scene_id, im_id):
+                self._last = ((scene_id, im_id), self.obs.observation(scene_id, im_id))
+            return self._last[1]
 
     def rgb(self, scene_id: int, im_id: int):
         return self.observation(scene_id, im_id).rgb

@@ -5,22 +5,46 @@ from __future__ import annotations
 
 import time
 from dataclasses import replace
+from pathlib import Path
 
-from ossid.online.loop import AdaptConfig, run_online
+from ossid.online.loop import AdaptConfig, load_state, run_online, save_state
 
 
-def run_transductive(stream, cfg: AdaptConfig, detector, pose, labeler, finetuner, progress=None):
+def run_transductive(
+    stream,
+    cfg: AdaptConfig,
+    detector,
+    pose,
+    labeler,
+    finetuner,
+    progress=None,
+    checkpoint: Path | None = None,
+):
     """Pose on every frame first (full frame as in the paper, or with
     ``transductive_full_frame=False`` in the pretrained detector's crops), then ``transductive_epochs``
-    epochs over the accepted labels (lr / 10 at each drop), then the evaluation pass."""
-    first = run_online(stream, cfg, detector, pose, labeler, None, progress=progress)
-    t0 = time.perf_counter()
-    for epoch in range(cfg.transductive_epochs):
+    epochs over the accepted labels (lr / 10 at each drop), then the evaluation pass.
+
+    ``checkpoint``: the labelling pass and then every training epoch are saved there (the
+    finetuner's model and optimizer with them); a run started again resumes after the last
+    saved step (each epoch is seeded by its index, so the result is the uninterrupted one)."""
+    done, seconds = 0, 0.0
+    if checkpoint is not None and checkpoint.exists():
+        first, extra = load_state(checkpoint, finetuner)
+        done, seconds = extra["epochs_done"], extra["train_seconds"]
+    else:
+        first = run_online(stream, cfg, detector, pose, labeler, None, progress=progress)
+        if checkpoint is not None:
+            save_state(checkpoint, first, finetuner, {"epochs_done": 0, "train_seconds": 0.0})
+    for epoch in range(done, cfg.transductive_epochs):
+        t0 = time.perf_counter()
         drops = sum(epoch >= e for e in cfg.transductive_lr_drops)
         finetuner.set_lr(cfg.lr * 0.1**drops)
         finetuner.epoch(first.labels, epoch)
+        seconds += time.perf_counter() - t0
+        if checkpoint is not None:
+            extra = {"epochs_done": epoch + 1, "train_seconds": seconds}
+            save_state(checkpoint, first, finetuner, extra)
     detector.refresh()
-    seconds = time.perf_counter() - t0
     final_cfg = replace(cfg, variant="baseline")
     state = run_online(stream, final_cfg, detector, pose, labeler, None, progress=progress)
     state.labels = first.labels
