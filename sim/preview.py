@@ -60,6 +60,8 @@ def contact_sheet(
     root: str | Path, split: str = "test", max_frames: int = 6, width: int = 960
 ) -> np.ndarray:
     """An (H, width, 3) uint8 RGB sheet of up to ``max_frames`` frames spread over the dataset."""
+    if max_frames < 1:
+        raise ValueError(f"max_frames = {max_frames}: a contact sheet needs >= 1 frame")
     obs, gt = open_bop(root, split)
     frames = [(s, i) for s in obs.scene_ids() for i in obs.image_ids(s)]
     if not frames:

@@ -263,11 +263,58 @@ def test_preview_of_a_missing_folder_exits_2(capsys, tmp_path):
             ["estimate-poses", "--data", "{tmp}", "--region", "diagonal", "--out", "{tmp}/r.csv"],
             ["--region", "diagonal"],
         ),
+        (["preview", "{tmp}", "--frames", "0", "--out", "{tmp}/s.png"], ["--frames", "0"]),
+        *[
+            (["adapt", "scenes/adapt_dev.yaml", "--out", "{tmp}/run", kv], [kv.split("=")[0]])
+            for kv in (
+                "snapshot_eval_stride=0",
+                "adapt.min_label_px=0",
+                "max_frames=0",
+                "max_frames=-2",
+                "adapt.n_templates=0",
+                "adapt.n_inplane=0",
+            )
+        ],
     ],
-    ids=["missing-data", "bad-width", "missing-weights", "bad-region"],
+    ids=[
+        "missing-data",
+        "bad-width",
+        "missing-weights",
+        "bad-region",
+        "preview-zero-frames",
+        "adapt-stride-0",
+        "adapt-min-label-px-0",
+        "adapt-max-frames-0",
+        "adapt-max-frames-negative",
+        "adapt-templates-0",
+        "adapt-inplane-0",
+    ],
 )
 def test_other_commands_share_the_error_path(capsys, tmp_path, args, expected):
     err = _run_bad(capsys, [a.format(tmp=tmp_path) for a in args])
     for part in expected:
         assert part in err
     assert sorted(p.name for p in tmp_path.iterdir()) == []
+
+
+def test_pretrain_on_cuda_without_cuda_exits_2_before_loading(capsys, tmp_path):
+    import torch
+
+    if torch.cuda.is_available():
+        pytest.skip("this machine has CUDA")
+    args = ["pretrain-detector", "--data", str(tmp_path / "none"), "--out", str(tmp_path / "w.pt")]
+    err = _run_bad(capsys, [*args, "--device", "cuda"])
+    assert "--device" in err and "CUDA" in err
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_pretrain_checkpoint_of_other_settings_exits_2_naming_them(capsys, tmp_path):
+    import torch
+
+    ckpt = tmp_path / "w.pt.ckpt"
+    torch.save({"config": {"epochs": 3}}, ckpt)
+    before = tree_hashes(tmp_path)
+    args = ["pretrain-detector", "--data", str(tmp_path / "none"), "--out", str(tmp_path / "w.pt")]
+    err = _run_bad(capsys, args)
+    assert str(ckpt) in err and "other settings" in err and "epochs" in err
+    assert tree_hashes(tmp_path) == before

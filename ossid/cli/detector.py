@@ -36,6 +36,39 @@ def _pretrain_process(ctx, data_root: str, split: str, cfg, out: str, data=None)
     print(f"wrote {out} in {time.perf_counter() - t0:.0f} s{where}")
 
 
+def check_pretrain_start(args, cfg) -> None:
+    """Fails before any data is loaded or written: CUDA asked for where there is none, or an
+    existing checkpoint of ``--out`` made with other settings (it would not be resumed)."""
+    from dataclasses import asdict
+
+    import torch
+
+    from ossid.detection import checkpoint_path
+
+    if args.device == "cuda" and not torch.cuda.is_available():
+        raise config_error(
+            "--device", "cuda", "CUDA is not available here (use --device cpu, or auto)"
+        )
+    ckpt = checkpoint_path(Path(args.out))
+    if ckpt.is_file():
+        try:
+            made_with = torch.load(ckpt, map_location="cpu", weights_only=True).get("config")
+        except Exception as e:  # a truncated or foreign file
+            raise config_error("--out", args.out, f"{ckpt} cannot be read ({e}); delete it") from e
+        if made_with != asdict(cfg):
+            diff = sorted(
+                k
+                for k in asdict(cfg)
+                if not isinstance(made_with, dict) or made_with.get(k) != asdict(cfg)[k]
+            )
+            raise config_error(
+                "--out",
+                args.out,
+                f"{ckpt} was made with other settings ({', '.join(diff)}); delete it to start "
+                "again, or pass the settings it was made with to resume it",
+            )
+
+
 def cmd_pretrain_detector(args) -> int:
     import os
 
@@ -63,6 +96,7 @@ def cmd_pretrain_detector(args) -> int:
         height=args.height,
         templates=TemplateConfig(n_views=args.views, n_inplane=args.inplane),
     )
+    check_pretrain_start(args, cfg)
     if main_process:
         print(f"pretrain-detector: loading {args.data} ({args.split}) and rendering templates")
     # Loaded here first, also when it then runs in spawned processes: bad data fails

@@ -131,6 +131,8 @@ def cmd_generate(args) -> int:
 def cmd_preview(args) -> int:
     from sim.preview import write_contact_sheet
 
+    if args.frames < 1:
+        raise config_error("--frames", args.frames, "must be >= 1")
     out = Path(args.out) if args.out else Path(args.data) / f"contact_sheet_{args.split}.png"
     write_contact_sheet(args.data, out, split=args.split, max_frames=args.frames)
     print(f"wrote {out}")

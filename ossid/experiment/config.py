@@ -26,6 +26,10 @@ class ExperimentConfig:
 
     def __post_init__(self) -> None:
         pose_config(self.icp, self.full_frame_sampling)  # validates
+        if not self.snapshot_eval_stride >= 1:
+            raise ConfigError("snapshot_eval_stride", self.snapshot_eval_stride, "must be >= 1")
+        if self.max_frames is not None and not self.max_frames >= 1:
+            raise ConfigError("max_frames", self.max_frames, "must be >= 1 (or null: all)")
         bad = [v for v in self.variants if v not in VARIANTS]
         if bad:
             raise ConfigError("variants", bad, f"not in {', '.join(VARIANTS)}")

@@ -89,13 +89,15 @@ class AdaptConfig:
             raise ConfigError("variant", self.variant, f"not one of {', '.join(VARIANTS)}")
         if self.accept_on not in ACCEPT_ON:
             raise ConfigError("accept_on", self.accept_on, f"not one of {', '.join(ACCEPT_ON)}")
-        for key in ("finetune_every", "batch", "lr"):
+        for key in ("n_templates", "n_inplane", "finetune_every", "batch", "lr", "min_label_px"):
             if not getattr(self, key) > 0:
                 raise ConfigError(key, getattr(self, key), "must be positive")
         for key in ("oracle_finetune_every", "round_samples", "oracle_lr"):
             value = getattr(self, key)
             if value is not None and not value > 0:
                 raise ConfigError(key, value, "must be positive")
+        if self.transductive_epochs < 0:
+            raise ConfigError("transductive_epochs", self.transductive_epochs, "must be >= 0")
         if self.replay_samples < 0:
             raise ConfigError("replay_samples", self.replay_samples, "must be >= 0")
         if self.warmup_targets < 0:
