@@ -21,6 +21,13 @@ declare -A RUNS=(
   [conf_lr1e-3_w128_r64]="variants=[ossid_conf_filter] adapt.accept_on=joint adapt.lr=1e-3 adapt.round_samples=128 adapt.warmup_targets=128 adapt.replay_data=data/replay1400 adapt.replay_samples=64"
   [ossid_lr1e-4_w128]="variants=[ossid] adapt.accept_on=joint adapt.lr=1e-4 adapt.round_samples=128 adapt.warmup_targets=128"
   [ossid_conf_lr1e-3_w0]="variants=[ossid] adapt.accept_on=confidence adapt.lr=1e-3 adapt.round_samples=128"
+  [ossid_lr1e-3_w128_e8]="variants=[ossid] adapt.accept_on=joint adapt.lr=1e-3 adapt.warmup_targets=128 adapt.finetune_every=8 adapt.round_samples=128"
+  [ossid_lr1e-3_w128_e8_b64]="variants=[ossid] adapt.accept_on=joint adapt.lr=1e-3 adapt.warmup_targets=128 adapt.finetune_every=8 adapt.round_samples=64"
+  [ossid_lr1e-3_w128_e16]="variants=[ossid] adapt.accept_on=joint adapt.lr=1e-3 adapt.warmup_targets=128 adapt.finetune_every=16 adapt.round_samples=128"
+  [oracle_lr1e-3_e8_b64]="variants=[oracle] adapt.lr=1e-3 adapt.finetune_every=8 adapt.round_samples=64"
+  [ossid_lr1e-3_w128_d2]="variants=[ossid] adapt.accept_on=joint adapt.lr=1e-3 adapt.warmup_targets=128 adapt.round_samples=128 adapt.distill=2 adapt.distill_weight=1.0"
+  [ossid_lr1e-3_w128_d2_w01]="variants=[ossid] adapt.accept_on=joint adapt.lr=1e-3 adapt.warmup_targets=128 adapt.round_samples=128 adapt.distill=2 adapt.distill_weight=0.1"
+  [oracle_lr1e-3_b128_d2]="variants=[oracle] adapt.lr=1e-3 adapt.round_samples=128 adapt.distill=2 adapt.distill_weight=1.0"
 )
 names=("$@")
 [ ${#names[@]} -eq 0 ] && names=("${!RUNS[@]}")

@@ -176,6 +176,60 @@ def test_replay_adds_its_draw_of_pretraining_samples_to_each_round(data):
     assert plain.steps == 2
 
 
+def test_distillation_keeps_an_unlabelled_objects_outputs_near_the_pretrained_ones(data):
+    """Training on one object's labels moves the detector's outputs for the frame's other
+    object; with distillation they stay nearer the starting (teacher) detector's."""
+    from ossid.detection import TemplateDetector
+
+    stream = Stream(data)
+    bank = TemplateBank(stream.names, SMALL_TEMPLATES)
+    labels = three_labels(stream)
+    frame_objects = {}
+    for t in stream.targets():
+        frame_objects.setdefault((t.scene_id, t.im_id), []).append(t.obj_id)
+    lb = labels[0]
+    other = next(o for o in frame_objects[(lb.scene_id, lb.im_id)] if o != lb.obj_id)
+
+    def drift(distill: int) -> float:
+        torch.manual_seed(0)
+        model = TemplateDetector()
+        start = TemplateDetector()
+        start.load_state_dict(model.state_dict())
+        cfg = FinetuneConfig(batch=2, lr=3e-3, scale=1.0, photometric=False, distill=distill)
+        ft = Finetuner(
+            model, stream.rgb, bank, cfg, frame_objects=lambda s, i: frame_objects[(s, i)]
+        )
+        for r in range(4):
+            losses = ft.epoch(labels, r)
+        assert ("distill" in losses) == (distill > 0)
+        rgb = torch.from_numpy(stream.rgb(lb.scene_id, lb.im_id)).permute(2, 0, 1)[None] / 255.0
+        t = bank.tensor(other, 0)[None]
+        with torch.no_grad():
+            a, b = model.eval()(rgb.float(), t), start.eval()(rgb.float(), t)
+        return float((torch.sigmoid(a["objectness"]) - torch.sigmoid(b["objectness"])).abs().mean())
+
+    plain, kept = drift(0), drift(2)
+    assert kept < 0.5 * plain, (kept, plain)
+
+
+def test_distillation_skips_labelled_objects_and_needs_the_frames_objects(data):
+    from ossid.detection import TemplateDetector
+
+    stream = Stream(data)
+    bank = TemplateBank(stream.names, SMALL_TEMPLATES)
+    with pytest.raises(ValueError, match="frame_objects"):
+        Finetuner(TemplateDetector(), stream.rgb, bank, FinetuneConfig(distill=1))
+    lb = three_labels(stream)[0]
+    ft = Finetuner(
+        TemplateDetector(),
+        stream.rgb,
+        bank,
+        FinetuneConfig(batch=2, scale=1.0, distill=3),
+        frame_objects=lambda s, i: [lb.obj_id],  # only the labelled object: nothing to keep
+    )
+    assert "distill" not in ft.epoch([lb], 0)
+
+
 @pytest.mark.slow
 def test_end_to_end_adapt_on_a_mini_stream(data, tmp_path):
     """Real detector, estimator, labeler and finetuner through the harness."""

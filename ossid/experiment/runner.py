@@ -88,12 +88,24 @@ def run_variant(
     replay = None
     if cfg.replay_data and cfg.replay_samples > 0:
         replay = ReplaySource(cfg.replay_data, cfg.replay_split, cfg.replay_samples)
+    frame_objects: dict[tuple[int, int], list[int]] = {}
+    for t in stream.targets():  # the test targets: what BOP gives a method, no ground truth
+        frame_objects.setdefault((t.scene_id, t.im_id), []).append(t.obj_id)
     finetuner = Finetuner(
         od.model,
         stream.rgb,
         bank,
-        FinetuneConfig(cfg.batch, cfg.lr, cfg.weight_decay, od.scale, cfg.seed),
+        FinetuneConfig(
+            cfg.batch,
+            cfg.lr,
+            cfg.weight_decay,
+            od.scale,
+            cfg.seed,
+            distill=cfg.distill,
+            distill_weight=cfg.distill_weight,
+        ),
         replay,
+        frame_objects=lambda s, i: frame_objects.get((s, i), []),
     )
     snaps = out / "snapshots"
     snaps.mkdir(exist_ok=True)

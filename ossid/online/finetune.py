@@ -30,6 +30,11 @@ class FinetuneConfig:
     scale: float = 0.5  # frames resized to the detector's input scale
     seed: int = 0
     photometric: bool = True
+    # distillation against forgetting (learning without forgetting, Li & Hoiem 2016): per
+    # label, this many other objects of the same frame that have no label are trained to
+    # keep the pretrained detector's outputs (objectness and centre heatmap); 0: off
+    distill: int = 0
+    distill_weight: float = 1.0
 
 
 class Finetuner:
@@ -42,9 +47,18 @@ class Finetuner:
         bank: TemplateBank,
         cfg: FinetuneConfig,
         replay: ReplaySource | None = None,
+        frame_objects=None,
     ):
+        """``frame_objects(scene_id, im_id)``: the object ids the frame's test targets name
+        (what BOP gives a method; no ground truth), for distillation."""
         self.model, self.frames, self.bank, self.cfg = model, frames, bank, cfg
-        self.replay = replay
+        self.replay, self.frame_objects = replay, frame_objects
+        self.teacher = None
+        if cfg.distill > 0:
+            if frame_objects is None:
+                raise ValueError("distillation needs frame_objects (the frames' target objects)")
+            self.teacher = copy.deepcopy(model).eval().requires_grad_(False)
+        self.labelled: set[tuple[int, int, int]] = set()  # (scene, image, object) trained on
         self.opt = torch.optim.Adam(
             model.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay, amsgrad=True
         )
@@ -93,6 +107,7 @@ class Finetuner:
         if not labels:
             return {}
         gen = torch.Generator().manual_seed(self.cfg.seed * 1_000_003 + round_index)
+        self.labelled.update((lb.scene_id, lb.im_id, lb.obj_id) for lb in labels)
         pool = [("label", lb) for lb in labels]
         if self.replay is not None:
             pool += [("replay", i) for i in self.replay.draw(self.cfg.seed, round_index)]
@@ -103,16 +118,21 @@ class Finetuner:
         sums: dict[str, float] = {}
         n = math.ceil(len(order) / self.cfg.batch)
         for b in range(n):
+            batch = [pool[i] for i in order[b * self.cfg.batch : (b + 1) * self.cfg.batch]]
             items = [
-                self._item(pool[i][1], gen)
-                if pool[i][0] == "label"
-                else self._replay_item(pool[i][1], gen, size)
-                for i in order[b * self.cfg.batch : (b + 1) * self.cfg.batch]
+                self._item(entry, gen) if kind == "label" else self._replay_item(entry, gen, size)
+                for kind, entry in batch
             ]
             scenes, templates, boxes, masks = (torch.stack(x) for x in zip(*items))
             losses = detection_loss(self.model(scenes, templates), boxes, masks)
+            total = losses["total"]
+            if self.teacher is not None:
+                companions = self._companions(batch, scenes, gen)
+                if companions is not None:
+                    losses["distill"] = self._distill_loss(*companions)
+                    total = total + self.cfg.distill_weight * losses["distill"]
             self.opt.zero_grad()
-            losses["total"].backward()
+            total.backward()
             self.opt.step()
             self.steps += 1
             for k, v in losses.items():
@@ -120,11 +140,55 @@ class Finetuner:
         self.model.eval()
         return {k: v / n for k, v in sums.items()}
 
+    def _companions(self, batch, scenes: torch.Tensor, gen: torch.Generator):
+        """For each label of ``batch``: ``cfg.distill`` (image, template) pairs of the same
+        augmented image and an unlabelled object of its frame (a random one of its
+        templates); None when no label's frame has one."""
+        imgs, temps = [], []
+        for j, (kind, lb) in enumerate(batch):
+            if kind != "label":
+                continue
+            others = [
+                o
+                for o in self.frame_objects(lb.scene_id, lb.im_id)
+                if o != lb.obj_id and (lb.scene_id, lb.im_id, o) not in self.labelled
+            ]
+            for _ in range(self.cfg.distill if others else 0):
+                o = others[int(torch.randint(len(others), (1,), generator=gen))]
+                k = int(torch.randint(self.bank.count(o), (1,), generator=gen))
+                imgs.append(scenes[j])
+                temps.append(self.bank.tensor(o, k))
+        if not imgs:
+            return None
+        return torch.stack(imgs), torch.stack(temps)
+
+    def _distill_loss(self, scenes: torch.Tensor, templates: torch.Tensor) -> torch.Tensor:
+        """The student's objectness (KL divergence from the teacher's cell probabilities) and
+        centre heatmap (L1) kept at the pretrained teacher's: summed over cells and averaged
+        over samples (the label loss is per sample too: focal loss over its positive cells)."""
+        with torch.no_grad():
+            t = self.teacher(scenes, templates)
+        s = self.model(scenes, templates)
+        p_t = torch.sigmoid(t["objectness"])
+        kl = F.binary_cross_entropy_with_logits(
+            s["objectness"], p_t, reduction="none"
+        ) - F.binary_cross_entropy_with_logits(t["objectness"], p_t, reduction="none")
+        l1 = (s["heatmap"] - t["heatmap"]).abs()
+        return (kl.sum() + l1.sum()) / scenes.shape[0]
+
     def clone(self) -> Finetuner:
         """An independent copy (model and optimizer) for background training."""
-        other = Finetuner(copy.deepcopy(self.model), self.frames, self.bank, self.cfg, self.replay)
+        other = Finetuner.__new__(Finetuner)
+        other.__dict__.update(self.__dict__)  # frames, bank, config, replay, teacher: shared
+        other.model = copy.deepcopy(self.model)
+        other.opt = torch.optim.Adam(
+            other.model.parameters(),
+            lr=self.cfg.lr,
+            weight_decay=self.cfg.weight_decay,
+            amsgrad=True,
+        )
         other.opt.load_state_dict(copy.deepcopy(self.opt.state_dict()))
-        other.steps = self.steps
+        other.labelled = set(self.labelled)
         return other
 
     def adopt(self, other: Finetuner) -> None:
@@ -132,18 +196,21 @@ class Finetuner:
         self.model.load_state_dict(other.model.state_dict())
         self.opt.load_state_dict(other.opt.state_dict())
         self.steps = other.steps
+        self.labelled = set(other.labelled)
 
     def state_dict(self) -> dict:
         return {
             "model": self.model.state_dict(),
             "optim": self.opt.state_dict(),
             "steps": self.steps,
+            "labelled": sorted(self.labelled),
         }
 
     def load_state_dict(self, d: dict) -> None:
         self.model.load_state_dict(d["model"])
         self.opt.load_state_dict(d["optim"])
         self.steps = d["steps"]
+        self.labelled = {tuple(x) for x in d.get("labelled", [])}
 
 
 def round_labels(

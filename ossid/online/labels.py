@@ -128,6 +128,11 @@ class TemplateBank:
         """The template nearest pose (R, t) (:meth:`TemplateSet.closeness`)."""
         return int(np.argmax(self.set(obj_id).closeness(R, t)))
 
+    def count(self, obj_id: int) -> int:
+        """How many training templates ``obj_id`` has."""
+        self.set(obj_id)
+        return int(self._tensors[obj_id].shape[0])
+
     def tensor(self, obj_id: int, index: int) -> torch.Tensor:
         self.set(obj_id)
         return self._tensors[obj_id][index]

@@ -79,6 +79,10 @@ class AdaptConfig:
     replay_data: str | None = None
     replay_split: str = "train_pbr"
     replay_samples: int = 0
+    # distillation against forgetting: per label, this many unlabelled objects of its frame
+    # keep the pretrained detector's outputs (ossid.online.finetune); 0: off
+    distill: int = 0
+    distill_weight: float = 1.0
     transductive_epochs: int = 50
     transductive_lr_drops: tuple[int, ...] = (20, 40)
     transductive_full_frame: bool = True  # the paper's: labels from full-frame poses
@@ -98,6 +102,8 @@ class AdaptConfig:
                 raise ConfigError(key, value, "must be positive")
         if self.transductive_epochs < 0:
             raise ConfigError("transductive_epochs", self.transductive_epochs, "must be >= 0")
+        if self.distill < 0 or self.distill_weight < 0:
+            raise ConfigError("distill", (self.distill, self.distill_weight), "must be >= 0")
         if self.replay_samples < 0:
             raise ConfigError("replay_samples", self.replay_samples, "must be >= 0")
         if self.warmup_targets < 0:
