@@ -77,6 +77,64 @@ def test_stream_works_without_any_ground_truth_file(data, tmp_path):
     assert set(s.names) >= {t.obj_id for t in s.targets()}
 
 
+def strip_ground_truth(data, dest):
+    """A copy of ``data`` with every ground-truth file deleted (poses, infos, masks, COCO)."""
+    shutil.copytree(data, dest)
+    for scene in (dest / "test").iterdir():
+        for name in ("scene_gt.json", "scene_gt_info.json", "scene_gt_distractors.json"):
+            (scene / name).unlink(missing_ok=True)
+        for folder in ("mask", "mask_visib"):
+            shutil.rmtree(scene / folder, ignore_errors=True)
+    for p in dest.glob("*_gt_coco.json"):
+        p.unlink()
+    return dest
+
+
+@pytest.mark.parametrize("variant", ["ossid", "ossid_conf_filter", "transductive"])
+def test_the_self_supervised_loop_gives_the_same_outputs_without_ground_truth(
+    data, tmp_path, variant
+):
+    """The guard against a ground-truth leak: the real loop (detector, pose estimator,
+    labeler, finetuner; thresholds that accept every pose, so labels and rounds happen) on
+    the dataset and on a copy without any ground-truth file. A read of ground truth crashes
+    on the copy; a use of it changes the outputs. Every record field but the measured times
+    must be equal, and the labels too."""
+    from dataclasses import asdict
+
+    from ossid.experiment import ExperimentConfig, run_variant
+    from ossid.online import AdaptConfig
+
+    blind = strip_ground_truth(data, tmp_path / "blind")
+    assert not list(blind.rglob("scene_gt*.json")) and not list(blind.rglob("mask_visib"))
+    det, scorer = untrained_weights(tmp_path, {"threshold": -1e9, "confidence_threshold": -1.0})
+
+    def run(root, out):
+        exp = ExperimentConfig(
+            data=str(root),
+            detector=str(det),
+            scorer=str(scorer),
+            variants=(variant,),
+            pose_cache=False,  # a shared cache would hide a difference
+            adapt=AdaptConfig(
+                finetune_every=2,
+                n_templates=4,
+                warmup_targets=2,
+                conf_filter=0.0,
+                transductive_epochs=2,
+                accept_on="confidence",
+            ),
+        )
+        state = run_variant(exp, variant, out)["state"]
+        times = ("t_detector", "t_pose", "t_finetune")
+        records = [{k: v for k, v in asdict(r).items() if k not in times} for r in state.records]
+        return records, [lb.to_dict() for lb in state.labels], state.rounds
+
+    with_gt = run(data, tmp_path / "a" / variant)
+    without = run(blind, tmp_path / "b" / variant)
+    assert with_gt[1] and with_gt[2] >= 1  # labels were made and trained on
+    assert without == with_gt
+
+
 def test_pseudo_label_of_the_true_pose_is_the_visible_mask(data):
     stream = Stream(data)
     gt = GroundTruthStore(data)
