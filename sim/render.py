@@ -394,9 +394,11 @@ class Renderer:
         rgb, depth = self._r.render(self._scene)
         ids = self._render_colour(pr.RenderFlags.SEG, self._seg_map)[..., 0]
         masks_visib = [ids == (i + 1) for i in range(len(self._object_nodes))]
-        # Same rasteriser and pixels as the visible pass, so mask_visib lies inside mask
-        # exactly (tests/test_render.py checks it).
         masks, silhouette_px, silhouette_bbox = self._full_masks(T_world_cam)
+        # The full masks are rasterised alone on a padded canvas: an edge pixel can fall in
+        # the visible pass but not there (seen: 7 of 2000 held-out masks, 1 pixel each). The
+        # BOP invariant mask_visib <= mask must hold exactly (tests/test_generate.py).
+        masks_visib = [v & m for v, m in zip(masks_visib, masks)]
         return RenderOutput(
             rgb=np.ascontiguousarray(rgb),
             depth_m=depth.astype(np.float32),

@@ -230,10 +230,11 @@ def test_resume_after_a_kill_gives_the_uninterrupted_result(tmp_path):
         if proc.poll() is not None:
             break
         time.sleep(0.01)
-    if proc.poll() is None:
-        os.kill(proc.pid, signal.SIGKILL)
-    proc.wait()
+    assert proc.poll() is None, "generate finished before the kill: nothing was tested"
+    os.kill(proc.pid, signal.SIGKILL)
+    assert proc.wait() == -signal.SIGKILL  # killed, not finished
     assert (killed / "test" / "000000").is_dir(), "the first scene should be complete"
+    assert not (killed / "test" / "000002").is_dir(), "the kill came after the last scene"
     subprocess.run(cmd, cwd=REPO, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     assert tree_hashes(full) == tree_hashes(killed)
     assert not list((killed / "test").glob(".tmp_*"))

@@ -232,8 +232,18 @@ def test_frames_are_evaluated_before_training_on_them():
         elif e[0] == "finetune":
             assert e[1] <= n_detect
     assert events.count("refresh") == len(ft.epochs)
-    for epoch_frames in ft.epochs:
-        assert max(epoch_frames) < len(state.records)
+    # the i-th round trains on labels of whole frames already detected: FakeStream has two
+    # targets a frame, so a round starts after an even number of detections, and its labels
+    # (frame = target index) all come before that point
+    detected_at_round = []
+    n_detect = 0
+    for e in log:
+        n_detect += e[0] == "detect"
+        if e[0] == "finetune":
+            detected_at_round.append(n_detect)
+    assert len(detected_at_round) == len(ft.epochs) >= 2
+    for n, epoch_frames in zip(detected_at_round, ft.epochs):
+        assert n % 2 == 0 and max(epoch_frames) < n
 
 
 def test_the_ossid_variant_never_touches_ground_truth():
@@ -467,10 +477,21 @@ class FakeObjects:
         return obj_id
 
 
-def test_pose_cache_computes_identical_searches_once_and_keeps_their_time(tmp_path):
+def test_pose_cache_computes_identical_searches_once_and_keeps_their_time(tmp_path, monkeypatch):
+    import time
+
+    import ossid.online.adapters as adapters
     from ossid.online import LoopPose
     from ossid.pose import PoseCache, Region
 
+    built = []
+
+    def fake_context(rgb, depth_m, K):  # a frame's features: 20 ms, counted
+        built.append(1)
+        time.sleep(0.02)
+        return "ctx"
+
+    monkeypatch.setattr(adapters.FrameContext, "from_frame", staticmethod(fake_context))
     est = CountingEstimator()
     o = FakeStream(1).observation(0, 0)
     box_a, box_b = Region(box=(2, 2, 10, 10)), Region(box=(3, 2, 10, 10))
@@ -481,15 +502,26 @@ def test_pose_cache_computes_identical_searches_once_and_keeps_their_time(tmp_pa
     full = other.estimate(o, 1, None)
     assert est.calls == 3 and other.cache.hits == 1 and other.cache.misses == 2
     assert np.array_equal(again.T_cam_obj, first.T_cam_obj) and again.confidence == 0.7
-    assert again.times["cached"] and again.times["total"] == 0.25
+    # the frame's first search is a hit: charged its stored time plus the frame's context
+    assert again.times["cached"] and again.times["total"] == 0.25 + again.times["frame_context"]
+    assert again.times["frame_context"] >= 0.02 and len(built) == 2  # once per LoopPose
     assert new.T_cam_obj[2, 3] == 2.0 and full.T_cam_obj[2, 3] == 3.0
 
-    # the loop charges a hit the time the search took when it was computed
+    # the loop charges a hit what a miss pays: the search's measured time, and the frame's
+    # features once per frame
     cfg = AdaptConfig(variant="baseline", threshold=0.0)
-    state = run_online(FakeStream(2), cfg, FakeDetector([]), other, FakeLabeler(), None)
-    state2 = run_online(FakeStream(2), cfg, FakeDetector([]), other, FakeLabeler(), None)
+    built.clear()
+    fresh = LoopPose(est, FakeObjects(), PoseCache(tmp_path))
+    state = run_online(FakeStream(2), cfg, FakeDetector([]), fresh, FakeLabeler(), None)
+    misses_built = len(built)
+    fresh = LoopPose(est, FakeObjects(), PoseCache(tmp_path))
+    state2 = run_online(FakeStream(2), cfg, FakeDetector([]), fresh, FakeLabeler(), None)
     assert [r.pose_cached for r in state.records] == [False] * 4
-    assert all(r.pose_cached and r.t_pose == 0.25 for r in state2.records)
+    assert len(built) - misses_built == misses_built == 2  # frames 0 and 1, in both runs
+    assert all(r.pose_cached for r in state2.records)
+    firsts = [r for r in state2.records if r.obj_id == 1]  # each frame's first target
+    assert all(r.t_pose >= 0.25 + 0.02 for r in firsts)
+    assert all(r.t_pose == 0.25 for r in state2.records if r.obj_id == 2)
     assert [r.t_mm for r in state2.records] == [r.t_mm for r in state.records]
 
 

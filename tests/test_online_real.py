@@ -312,7 +312,34 @@ def test_end_to_end_adapt_on_a_mini_stream(data, tmp_path):
     write_variant_outputs(tmp_path / "run" / "ossid", res)
     m = evaluate_variant(exp, tmp_path / "run" / "ossid", res)
     assert m["rounds"] >= 1 and m["labels"] >= 2
-    assert 0 <= m["det_map50"] <= 100 and 0 <= m["pose_ar"] <= 100
+    assert m["labels"] == sum(r.labelled for r in res["state"].records)
+    # the reported mAP is the one of the written detections (read back, scored here)
+    import json
+
+    from ossid.common import unrle
+    from ossid.evaluation import TargetResult, box_iou, gt_boxes_masks, mean_ap
+
+    gt = GroundTruthStore(data)
+    dets = {
+        (d["scene_id"], d["im_id"], d["category_id"]): d
+        for d in json.loads((tmp_path / "run" / "ossid" / "detections.json").read_text())
+    }
+    results, images = [], {}
+    for t in Stream(data).targets():
+        _, boxes, _ = gt_boxes_masks(gt, t.scene_id, t.im_id, t.obj_id)
+        if not boxes:
+            continue
+        image = images.setdefault((t.scene_id, t.im_id), len(images))
+        d = dets.get((t.scene_id, t.im_id, t.obj_id))
+        if d is None:
+            results.append(TargetResult(image, t.obj_id, tuple(boxes[0]), None))
+            continue
+        x, y, w, h = d["bbox"]
+        box = (x, y, x + w, y + h)
+        k = int(np.argmax([box_iou(box, b) for b in boxes]))
+        assert unrle(d["segmentation"]).any()
+        results.append(TargetResult(image, t.obj_id, tuple(boxes[k]), box, d["score"]))
+    assert mean_ap(results)["map50"] == pytest.approx(m["det_map50"], abs=1e-9)
     assert (tmp_path / "run" / "ossid" / "results.csv").exists()
 
 

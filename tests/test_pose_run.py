@@ -76,6 +76,10 @@ def test_bad_scorer_files_are_named(tmp_path):
 
 
 def test_cli_reports_bad_region_and_missing_data(tmp_path, capsys):
+    bad = ["estimate-poses", "--data", str(tmp_path), "--region", "diagonal"]
+    assert main([*bad, "--out", str(tmp_path / "r.csv")]) == 2
+    err = capsys.readouterr().err
+    assert "--region" in err and "diagonal" in err and not (tmp_path / "r.csv").exists()
     assert (
         main(["estimate-poses", "--data", str(tmp_path / "none"), "--out", str(tmp_path / "r.csv")])
         == 2

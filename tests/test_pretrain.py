@@ -118,7 +118,9 @@ def test_eval_detector_scores_weights_and_rejects_bad_ones(data, tmp_path):
     res = evaluate_detector(
         root, weights, n_templates=4, split="train_pbr", template_cfg=CFG.templates
     )
-    assert res["targets"] >= 2 and 0.0 <= res["map50"] <= 100.0 and 0.0 <= res["miou"] <= 100.0
+    assert res["targets"] >= 2
+    # pycocotools on the same detections (101-point interpolation: close, not equal)
+    assert abs(res["map50"] - res["coco_ap50"]) < 2.0, (res["map50"], res["coco_ap50"])
     assert len(res["detections"]) == res["targets"]
     other = DetectorConfig(widths=(16, 16, 32, 48), fused=48)
     wrong = tmp_path / "wrong.pt"

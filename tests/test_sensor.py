@@ -381,11 +381,17 @@ def test_random_dropout_rate():
 # --- rgb -------------------------------------------------------------------------------
 
 
-def test_rgb_shape_dtype_and_all_defaults():
-    rng = np.random.default_rng(0)
-    rgb = rng.integers(0, 256, size=(30, 40, 3), dtype=np.uint8)
-    out = apply_rgb_noise(rgb, RgbNoiseConfig(enabled=True), rng)
+def test_rgb_defaults_follow_the_model_with_the_drawn_gain():
+    """All defaults on a flat mid-grey image (blur changes nothing there): the output is the
+    drawn exposure gain times the input plus N(0, 2) noise, rounded; the gain is the first
+    draw of the same generator."""
+    rgb = np.full((60, 80, 3), 120, dtype=np.uint8)
+    out = apply_rgb_noise(rgb, RgbNoiseConfig(enabled=True), np.random.default_rng(0))
     assert out.dtype == np.uint8 and out.shape == rgb.shape
+    gain = np.random.default_rng(0).uniform(0.85, 1.15)
+    resid = out.astype(float) - 120 * gain
+    assert abs(resid.mean()) < 0.1  # 14,400 samples: the mean's sd is ~0.02
+    assert abs(resid.std() - np.sqrt(2.0**2 + 1 / 12)) < 0.1  # noise plus rounding
 
 
 def test_rgb_exposure_gain_doubles_and_clips():

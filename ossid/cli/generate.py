@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import shutil
 import sys
 import time
 from pathlib import Path
@@ -150,7 +151,17 @@ def cmd_demo(args) -> int:
         f"demo: {cfg.scenes} stream(s) x {cfg.frames} frames of the 21 novel YCB-Video objects "
         f"({DEFAULT_DEMO_CONFIG.relative_to(REPO)}) -> {data}"
     )
-    _run_generate(cfg, data, workers=args.workers)
+    from sim.generate import DATASET_FILE, DatasetMismatchError
+
+    try:
+        _run_generate(cfg, data, workers=args.workers)
+    except DatasetMismatchError:
+        if not (data / DATASET_FILE).is_file():
+            raise
+        # the demo's own cached stream, written by another version of the generator
+        print(f"demo: {data} holds the stream of another generator version; making it again")
+        shutil.rmtree(data)
+        _run_generate(cfg, data, workers=args.workers)
     from sim.preview import write_contact_sheet
 
     sheet = write_contact_sheet(data, out / "contact_sheet.png", split=cfg.output.split)

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import time
+
 from ossid.pose import FrameContext
 
 
@@ -32,19 +34,33 @@ class LoopPose:
         self.cache = cache
 
     def estimate(self, o, obj_id, region):
+        """The estimate for ``obj_id`` in ``region`` of observation ``o``. A cache hit is
+        charged what a miss pays: its stored search time plus, for the frame's first search,
+        the frame's feature context, built here as a miss builds it."""
         entry = None
         if self.cache is not None:
             entry = self.cache.entry(o.scene_id, o.im_id, obj_id, region, o.depth_mm.shape)
             hit = self.cache.get(entry)
             if hit is not None:
+                spent = self._frame_context(o)
+                if spent:
+                    hit.times = dict(hit.times, total=hit.times["total"] + spent)
+                    hit.times["frame_context"] = spent
                 return hit
-        key = (o.scene_id, o.im_id)
-        if self._ctx[0] != key:
-            self._ctx = (key, FrameContext.from_frame(o.rgb, o.depth_mm / 1000.0, o.K))
+        self._frame_context(o)
         est = self.estimator.estimate(o, self.objects.get(obj_id), region, self._ctx[1])
         if entry is not None:
             self.cache.put(entry, est)
         return est
+
+    def _frame_context(self, o) -> float:
+        """Builds the frame's feature context unless it is the current one; seconds spent."""
+        key = (o.scene_id, o.im_id)
+        if self._ctx[0] == key:
+            return 0.0
+        t0 = time.perf_counter()
+        self._ctx = (key, FrameContext.from_frame(o.rgb, o.depth_mm / 1000.0, o.K))
+        return time.perf_counter() - t0
 
     def warm_up(self, obj_ids) -> None:
         """Per-object model data (surface sample, PPF table, template SIFT) built once."""

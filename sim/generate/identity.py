@@ -21,7 +21,8 @@ log = logging.getLogger(__name__)
 DATASET_FILE = "ossid_dataset.json"
 
 
-FORMAT_VERSION = 1
+# 2: mask_visib is clipped to mask (the BOP invariant; 1 let an edge pixel through)
+FORMAT_VERSION = 2
 
 
 class DatasetMismatchError(ValueError):
