@@ -560,3 +560,24 @@ def test_the_oracle_learning_rate_applies_to_the_oracle_only(variant, expect):
 
     run_online(FakeStream(2), cfg, FakeDetector([]), ScriptedPose([5.0]), FakeLabeler(), ft, GT())
     assert getattr(ft, "lr", None) == expect
+
+
+def test_the_oracle_labels_its_seeded_fraction_of_targets():
+    from ossid.online.loop import oracle_draws
+
+    cfg = AdaptConfig(variant="oracle", oracle_fraction=0.25, seed=3)
+    pick = oracle_draws(cfg, 4000)
+    assert np.array_equal(pick, oracle_draws(cfg, 4000))  # the same draw every run
+    assert abs(pick.mean() - 0.25) < 0.03
+    assert oracle_draws(AdaptConfig(variant="oracle"), 10).all()
+    state, _, _ = run("oracle", gt=PermissiveGT(), n_frames=40)
+    assert all(r.labelled for r in state.records)
+    log = []
+    cfg = AdaptConfig(
+        variant="oracle", oracle_fraction=0.25, seed=3, finetune_every=5, threshold=1.0
+    )
+    part = run_online(
+        FakeStream(40), cfg, FakeDetector(log), ScriptedPose([1.0]), FakeLabeler(),
+        FakeFinetuner(log), gt=PermissiveGT(),
+    )  # fmt: skip
+    assert [r.labelled for r in part.records] == list(oracle_draws(cfg, 80))

@@ -23,6 +23,7 @@ import time
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
+import numpy as np
 import torch
 
 from ossid.common import rle
@@ -62,6 +63,9 @@ class AdaptConfig:
     # the oracle's learning rate (it learns from every target's correct label, a different
     # regime from a few pseudo-labels); None: lr
     oracle_lr: float | None = None
+    # the oracle labels this fraction of targets (a seeded draw per target; 1: all): how
+    # the gain depends on the label count, with correct labels
+    oracle_fraction: float = 1.0
     batch: int = 8
     lr: float = 1e-4
     weight_decay: float = 1e-6
@@ -104,6 +108,8 @@ class AdaptConfig:
             raise ConfigError("transductive_epochs", self.transductive_epochs, "must be >= 0")
         if self.distill < 0 or self.distill_weight < 0:
             raise ConfigError("distill", (self.distill, self.distill_weight), "must be >= 0")
+        if not 0.0 <= self.oracle_fraction <= 1.0:
+            raise ConfigError("oracle_fraction", self.oracle_fraction, "must be in [0, 1]")
         if self.replay_samples < 0:
             raise ConfigError("replay_samples", self.replay_samples, "must be >= 0")
         if self.warmup_targets < 0:
@@ -188,6 +194,7 @@ def run_online(
     if cfg.variant == "oracle" and cfg.oracle_lr is not None and finetuner is not None:
         finetuner.set_lr(cfg.oracle_lr)
     bg: dict = {}
+    oracle_pick = oracle_draws(cfg, len(targets))
     for k in range(state.next_target, len(targets)):
         t = targets[k]
         o = stream.observation(t.scene_id, t.im_id)
@@ -235,7 +242,7 @@ def run_online(
                     rec.box, rec.score, rec.mask_rle = shown.box, float(est.score), shown.mask_rle
             elif cfg.variant in ACCEPTING and accepted:
                 label = labeler.label(o, t.obj_id, T, frame=k)
-        if cfg.variant == "oracle":
+        if cfg.variant == "oracle" and oracle_pick[k]:
             label = labeler.gt_label(gt, o, t.obj_id, frame=k)
         if label is not None and cfg.variant != "baseline":
             rec.labelled, rec.label_box = True, list(label.box)
@@ -270,6 +277,14 @@ def run_online(
         _swap_background(bg, detector, finetuner, state, checkpoint, on_round)
     state.next_target = len(targets)
     return state
+
+
+def oracle_draws(cfg: AdaptConfig, n_targets: int) -> np.ndarray:
+    """(n_targets,) bool: which targets the oracle labels (all unless ``oracle_fraction``
+    < 1: a draw seeded by ``seed``, the same for every run of the stream)."""
+    if cfg.oracle_fraction >= 1.0:
+        return np.ones(n_targets, bool)
+    return np.random.default_rng([cfg.seed, 7]).random(n_targets) < cfg.oracle_fraction
 
 
 def accepts(cfg: AdaptConfig, confidence: float, score: float) -> bool:
