@@ -29,6 +29,9 @@ declare -A RUNS=(
   [ossid_lr1e-3_w128_d2_w01]="variants=[ossid] adapt.accept_on=joint adapt.lr=1e-3 adapt.warmup_targets=128 adapt.round_samples=128 adapt.distill=2 adapt.distill_weight=0.1"
   [oracle_lr1e-3_b128_d2]="variants=[oracle] adapt.lr=1e-3 adapt.round_samples=128 adapt.distill=2 adapt.distill_weight=1.0"
   [oracle_lr1e-3_b128_f020]="variants=[oracle] adapt.lr=1e-3 adapt.round_samples=128 adapt.oracle_fraction=0.2"
+  [ossid_lr1e-3_w128_t50]="variants=[ossid] adapt.accept_on=joint adapt.lr=1e-3 adapt.warmup_targets=128 adapt.round_samples=128 adapt.threshold=0.5"
+  [ossid_lr1e-3_w128_t45]="variants=[ossid] adapt.accept_on=joint adapt.lr=1e-3 adapt.warmup_targets=128 adapt.round_samples=128 adapt.threshold=0.45"
+  [ossid_lr1e-3_w128_t50_d2]="variants=[ossid] adapt.accept_on=joint adapt.lr=1e-3 adapt.warmup_targets=128 adapt.round_samples=128 adapt.threshold=0.5 adapt.distill=2"
 )
 names=("$@")
 [ ${#names[@]} -eq 0 ] && names=("${!RUNS[@]}")
