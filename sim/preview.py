@@ -11,7 +11,7 @@ import cv2
 import numpy as np
 
 from sim.atomic import atomic_path
-from sim.bop import open_bop
+from sim.bop import BopMissingFileError, open_bop
 
 
 def _colorize_depth(depth_mm: np.ndarray) -> np.ndarray:
@@ -73,10 +73,13 @@ def contact_sheet(
     rows = []
     for scene_id, im_id in dict.fromkeys(picks):
         o = obs.observation(scene_id, im_id)
-        masks = [
-            (inst.obj_id, gt.mask_visib(scene_id, im_id, inst.gt_index))
-            for inst in gt.instances(scene_id, im_id)
-        ]
+        try:
+            masks = [
+                (inst.obj_id, gt.mask_visib(scene_id, im_id, inst.gt_index))
+                for inst in gt.instances(scene_id, im_id)
+            ]
+        except BopMissingFileError:  # no ground truth (a recording, BlenderProc without
+            masks = []  # masks): RGB and depth only
         row = np.concatenate(
             [o.rgb, _colorize_depth(o.depth_mm), _mask_panel(o.rgb, masks)], axis=1
         )

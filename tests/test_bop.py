@@ -360,3 +360,36 @@ def test_real_style_dataset(tmp_path):
     assert gt.camera_pose(48, 1) is None
     with pytest.raises(FileNotFoundError, match="mask"):
         gt.mask(48, 1, 0)
+
+
+def test_model_names_never_point_outside_the_datasets_models(tmp_path):
+    from sim.bop import model_names
+
+    models = tmp_path / "models"
+    models.mkdir()
+    for i in (1, 2, 3, 4):
+        (models / f"obj_{i:06d}.ply").write_text("ply\n")
+    own = f"bop/{models.resolve()}"
+    # a dataset another tool wrote: no models_names.json, names from its own PLYs
+    assert model_names(tmp_path) == {i: f"{own}/{i}" for i in (1, 2, 3, 4)}
+    names = {
+        "1": "ycb/003_cracker_box",  # an asset library object: kept
+        "2": "mesh//home/user/secret.obj",  # a path: the dataset's own model instead
+        "3": "pbd/../../../etc/passwd",  # escapes the library: the dataset's own model
+        "4": "bop//elsewhere/models/4",
+    }
+    (models / "models_names.json").write_text(json.dumps(names))
+    assert model_names(tmp_path) == {
+        1: "ycb/003_cracker_box",
+        2: f"{own}/2",
+        3: f"{own}/3",
+        4: f"{own}/4",
+    }
+
+
+def test_model_names_of_a_dataset_without_models(tmp_path):
+    from sim.bop import BopMissingFileError, model_names
+
+    with pytest.raises(BopMissingFileError, match="models"):
+        model_names(tmp_path)
+    assert model_names(tmp_path, required=False) == {}

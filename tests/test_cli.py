@@ -318,3 +318,23 @@ def test_pretrain_checkpoint_of_other_settings_exits_2_naming_them(capsys, tmp_p
     err = _run_bad(capsys, args)
     assert str(ckpt) in err and "other settings" in err and "epochs" in err
     assert tree_hashes(tmp_path) == before
+
+
+def test_preview_of_a_dataset_without_masks_or_ground_truth(dataset, capsys, tmp_path):
+    """A BlenderProc-written dataset may have no masks; a recording has no ground truth at
+    all: the sheet shows RGB and depth."""
+    import shutil
+
+    _, data = dataset
+    for drop in ("mask_visib", "all"):
+        copy = tmp_path / drop
+        shutil.copytree(data, copy)
+        for scene in (copy / "test").iterdir():
+            shutil.rmtree(scene / "mask_visib")
+            if drop == "all":
+                shutil.rmtree(scene / "mask")
+                for name in ("scene_gt.json", "scene_gt_info.json"):
+                    (scene / name).unlink()
+        png = tmp_path / f"{drop}.png"
+        assert main(["preview", str(copy), "--out", str(png)]) == 0, capsys.readouterr().err
+        assert cv2.imread(str(png)) is not None

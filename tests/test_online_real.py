@@ -135,6 +135,82 @@ def test_the_self_supervised_loop_gives_the_same_outputs_without_ground_truth(
     assert without == with_gt
 
 
+def test_adapt_on_an_unlabelled_stream_then_evaluate_equals_adapt_with_ground_truth(
+    data, tmp_path, capsys
+):
+    """`ossid adapt` on a recording without ground truth: the self-supervised variants run
+    and write their outputs unscored; the oracle is refused by name before anything runs;
+    `ossid evaluate` against the stream with ground truth gives the figures a run on it
+    gives directly."""
+    import json
+
+    from ossid.cli import main
+
+    blind = strip_ground_truth(data, tmp_path / "blind")
+    det, scorer = untrained_weights(tmp_path, {"threshold": -1e9, "confidence_threshold": -1.0})
+    cfg = tmp_path / "exp.yaml"
+    cfg.write_text(
+        f"detector: {det}\nscorer: {scorer}\nvariants: [baseline, ossid]\n"
+        "adapt:\n  n_templates: 4\n  finetune_every: 2\n  accept_on: confidence\n"
+    )
+    refused = tmp_path / "refused"
+    args = ["adapt", str(cfg), "--data", str(blind), "--out", str(refused)]
+    assert main([*args, "variants=[baseline, oracle]"]) == 2
+    err = capsys.readouterr().err
+    assert "oracle" in err and "ground truth" in err and not refused.exists()
+
+    run = tmp_path / "run"
+    assert main(["adapt", str(cfg), "--data", str(blind), "--out", str(run)]) == 0
+    out = capsys.readouterr().out
+    assert "no ground truth" in out and "ossid evaluate" in out
+    for v in ("baseline", "ossid"):
+        for name in ("detections.json", "results.csv", "records.json", "labels.json"):
+            assert (run / v / name).is_file(), (v, name)
+        m = json.loads((run / v / "metrics.json").read_text())
+        assert m["evaluated"] is False and "det_map50" not in m
+    assert json.loads((run / "ossid" / "labels.json").read_text())  # labels were made
+    assert "No ground truth" in (run / "table.md").read_text()
+
+    direct = tmp_path / "direct"
+    assert main(["adapt", str(cfg), "--data", str(data), "--out", str(direct)]) == 0
+    assert main(["evaluate", str(run), "--data", str(data)]) == 0
+    capsys.readouterr()
+    for v in ("baseline", "ossid"):
+        a = json.loads((run / v / "metrics.json").read_text())
+        b = json.loads((direct / v / "metrics.json").read_text())
+        for k in ("det_map50", "seg_miou", "pose_ar", "labels", "rounds", "label_rounds"):
+            assert a[k] == b[k], (v, k)
+    assert (run / "intervals.json").is_file()
+    # a stream with other targets is refused
+    assert main(["evaluate", str(run), "--data", str(tmp_path / "none")]) == 2
+
+
+def test_adapt_and_evaluate_a_dataset_laid_out_as_the_bop_site_does(data, tmp_path, capsys):
+    """A BOP-site download (LM-O, YCB-V) has no models_names.json and no ossid_dataset.json:
+    the objects' meshes and templates come from its own models/obj_XXXXXX.ply."""
+    import json
+
+    from ossid.cli import main
+    from ossid.online import Stream
+
+    site = tmp_path / "ycbv_like"
+    shutil.copytree(data, site)
+    for name in ("models/models_names.json", "ossid_dataset.json", "test_gt_coco.json"):
+        (site / name).unlink()
+    names = Stream(site).names
+    own = (site / "models").resolve()
+    assert names and all(n == f"bop/{own}/{i}" for i, n in names.items())
+    det, scorer = untrained_weights(tmp_path, {"threshold": 0.0, "confidence_threshold": 0.5})
+    cfg = tmp_path / "exp.yaml"
+    cfg.write_text(
+        f"data: {site}\ndetector: {det}\nscorer: {scorer}\nvariants: [baseline]\n"
+        "adapt:\n  n_templates: 4\n"
+    )
+    assert main(["adapt", str(cfg), "--out", str(tmp_path / "run")]) == 0, capsys.readouterr().err
+    m = json.loads((tmp_path / "run" / "baseline" / "metrics.json").read_text())
+    assert m["evaluated"] and m["targets"] == len(Stream(site).targets())
+
+
 def test_pseudo_label_of_the_true_pose_is_the_visible_mask(data):
     stream = Stream(data)
     gt = GroundTruthStore(data)
@@ -407,3 +483,37 @@ def test_a_checkpoint_from_other_settings_is_not_resumed(data, tmp_path):
     other = run_variant(exp(3), "oracle", out, resume_key="every-3")
     assert other["state"].rounds == rounds(other["state"].records, 3) != rounds(recs, 2)
     assert len(list((out / "snapshots").glob("round_*.pt"))) == other["state"].rounds
+
+
+def test_eval_detector_on_a_target_without_a_ground_truth_instance_names_the_file(data, tmp_path):
+    import json
+
+    from ossid.detection import evaluate_detector
+    from sim.bop import BopFormatError
+
+    bad = tmp_path / "bad"
+    shutil.copytree(data, bad)
+    t = Stream(bad).targets()[0]
+    gt_file = bad / "test" / f"{t.scene_id:06d}" / "scene_gt.json"
+    scene_gt = json.loads(gt_file.read_text())
+    scene_gt[str(t.im_id)] = [g for g in scene_gt[str(t.im_id)] if g["obj_id"] != t.obj_id]
+    gt_file.write_text(json.dumps(scene_gt))
+    (bad / "test" / f"{t.scene_id:06d}" / "scene_gt_info.json").unlink()
+    det, _ = untrained_weights(tmp_path, {})
+    with pytest.raises(BopFormatError, match="no ground-truth instance") as e:
+        evaluate_detector(bad, det, n_templates=4, template_cfg=SMALL_TEMPLATES)
+    assert str(gt_file) in str(e.value)
+
+
+def test_adapt_on_a_stream_with_no_targets_exits_2_and_writes_nothing(data, tmp_path, capsys):
+    from ossid.cli import main
+
+    empty = tmp_path / "empty"
+    shutil.copytree(data, empty)
+    (empty / "test_targets_bop19.json").write_text("[]")
+    det, scorer = untrained_weights(tmp_path, {"threshold": 0.0, "confidence_threshold": 0.5})
+    cfg = tmp_path / "exp.yaml"
+    cfg.write_text(f"data: {empty}\ndetector: {det}\nscorer: {scorer}\nvariants: [baseline]\n")
+    assert main(["adapt", str(cfg), "--out", str(tmp_path / "run")]) == 2
+    assert "no test targets" in capsys.readouterr().err
+    assert not (tmp_path / "run").exists()

@@ -24,6 +24,15 @@ def cmd_adapt(args) -> int:
     return 0
 
 
+def cmd_evaluate(args) -> int:
+    from ossid.experiment import evaluate_run
+
+    out = Path(args.run)
+    evaluate_run(out, args.data, echo=print)
+    print((out / "table.md").read_text(), end="")
+    return 0
+
+
 def cmd_compare(args) -> int:
     rows = []
     for run in args.runs:
@@ -38,9 +47,11 @@ def cmd_compare(args) -> int:
         f"{'run':30s} {'variant':18s} {'mAP':>6s} {'mIoU':>6s} {'AR':>6s} {'ms/frame':>9s} {'labels':>7s}"
     )
     for run, v, m in rows:
+        scores = [
+            f"{m[k]:6.1f}" if k in m else f"{'-':>6s}" for k in ("det_map50", "seg_miou", "pose_ar")
+        ]
         print(
-            f"{run[-30:]:30s} {v:18s} {m['det_map50']:6.1f} {m['seg_miou']:6.1f} "
-            f"{m['pose_ar']:6.1f} {m['ms_per_frame']:9.0f} {m['labels']:7d}"
+            f"{run[-30:]:30s} {v:18s} {' '.join(scores)} {m['ms_per_frame']:9.0f} {m['labels']:7d}"
         )
     return 0
 
@@ -52,6 +63,12 @@ def add_adapt_commands(sub) -> None:
     a.add_argument("--data", help="dataset folder (overrides the config's)")
     a.add_argument("overrides", nargs="*", metavar="key=value", help="config overrides")
     a.set_defaults(func=cmd_adapt)
+    e = sub.add_parser(
+        "evaluate", help="score a run of `ossid adapt` (e.g. on an unlabelled stream) later"
+    )
+    e.add_argument("run", help="run folder of `ossid adapt`")
+    e.add_argument("--data", required=True, help="the run's stream, with ground truth")
+    e.set_defaults(func=cmd_evaluate)
     c = sub.add_parser("compare", help="print runs of `ossid adapt` side by side")
     c.add_argument("runs", nargs="+")
     c.set_defaults(func=cmd_compare)

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 
 from ossid.detection.inference import ObjectDetector
@@ -15,7 +17,7 @@ from ossid.evaluation import (
     mean_ap,
     mean_mask_iou,
 )
-from sim.bop import BopMissingFileError, model_names, open_bop
+from sim.bop import BopFormatError, BopMissingFileError, model_names, open_bop
 
 
 def evaluate_detector(
@@ -63,6 +65,11 @@ def evaluate_detector(
         d = detector.detect(obs.observation(s, i).rgb, obj_id, names[obj_id], top_k=1, mask_top=1)
         # ground truth: the visible masks of this object's instances; the best-matching one
         _, gt_boxes, gt_masks = gt_boxes_masks(gt, s, i, obj_id)
+        if not gt_boxes:
+            raise BopFormatError(
+                Path(data_root) / split / f"{s:06d}" / "scene_gt.json",
+                f"im_id {i}: test target object {obj_id} has no ground-truth instance",
+            )
         image_id = image_ids.setdefault((s, i), len(image_ids))
         if len(d.boxes) == 0:
             results.append(TargetResult(image_id, obj_id, tuple(gt_boxes[0]), None))

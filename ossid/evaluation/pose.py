@@ -38,7 +38,7 @@ from ossid.evaluation.pose_errors import (
     vsd_from_depths,
 )
 from ossid.evaluation.results_csv import ResultRow, ResultsFormatError, read_results_csv
-from sim.bop import open_bop
+from sim.bop import BopFormatError, open_bop
 from sim.render_depth import PyrenderDepthRenderer
 
 logger = logging.getLogger(__name__)
@@ -121,7 +121,10 @@ def _image_errors(obs, gt, scene_id, im_id, im_targets, ests, models, syms, ren,
     out = []
     for obj_id, inst_count in im_targets.items():
         if obj_id not in models:
-            raise KeyError(f"target object {obj_id} (scene {scene_id}, im {im_id}) has no model")
+            raise BopFormatError(
+                obs.root / "models" / "models_info.json",
+                f"target object {obj_id} (scene {scene_id}, im {im_id}) has no model",
+            )
         model, diameter = models[obj_id], float(models[obj_id].info["diameter"])
         gts = [(i, g) for i, g in enumerate(instances) if g.obj_id == obj_id]
         cands = sorted(ests.get(obj_id, []), key=lambda e: e.score, reverse=True)[:inst_count]
@@ -268,8 +271,10 @@ def evaluate_poses(
     for obj_id, m in models.items():
         try:
             syms[obj_id] = symmetry_transforms(m.info, max_sym_disc_step)
-        except ValueError as e:
-            raise ValueError(f"{Path(data_root) / 'models/models_info.json'}: {obj_id}: {e}") from e
+        except (ValueError, TypeError) as e:
+            raise BopFormatError(
+                Path(data_root) / "models" / "models_info.json", f"obj {obj_id}: {e}"
+            ) from e
     by_image: dict[tuple[int, int], dict[int, list[ResultRow]]] = {}
     for e in ests:
         by_image.setdefault((e.scene_id, e.im_id), {}).setdefault(e.obj_id, []).append(e)

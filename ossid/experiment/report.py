@@ -137,6 +137,25 @@ def _ci(intervals: dict | None, v: str, metric: str) -> str:
     return f" [{s['ci95'][0]:.1f}, {s['ci95'][1]:.1f}]" if s else ""
 
 
+def table_unscored(metrics: dict) -> str:
+    """The table of a run on a stream without ground truth: what was measured (time, labels,
+    rounds) and how to score it."""
+    vs = [v for v in VARIANTS if v in metrics]
+    lines = ["| | " + " | ".join(vs) + " |", "|---" * (len(vs) + 1) + "|"]
+    for key, label, fmt in (
+        ("ms_per_frame", "Time per frame (ms, CPU)", "{:.0f}"),
+        ("labels", "Pseudo-labels", "{:d}"),
+        ("rounds", "Finetune rounds", "{:d}"),
+    ):
+        lines.append(f"| {label} | " + " | ".join(fmt.format(metrics[v][key]) for v in vs) + " |")
+    lines += [
+        "",
+        "No ground truth in the stream: mAP, mIoU and AR need it. Score the run later with "
+        "`ossid evaluate RUN_DIR --data DATASET_WITH_GROUND_TRUTH`.",
+    ]
+    return "\n".join(lines) + "\n"
+
+
 def table_md(metrics: dict, intervals: dict | None = None) -> str:
     """The paper's Table I layout: rows are metrics, columns the variants; with
     ``intervals`` (:func:`ossid.experiment.intervals.bench_intervals`), each mAP and AR with

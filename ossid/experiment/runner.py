@@ -36,6 +36,7 @@ from ossid.experiment.report import (
     qualitative_panels,
     score_vs_error,
     table_md,
+    table_unscored,
     time_breakdown,
 )
 from ossid.experiment.snapshots import snapshot_curve
@@ -56,6 +57,7 @@ from ossid.online.labels import TemplateBank
 from ossid.pose import ObjectCache, PoseCache, PoseEstimator, load_scorer, pose_config
 from ossid.templates import TemplateConfig
 from sim.atomic import atomic_torch_save, atomic_write_text
+from sim.configlib import ConfigError
 
 log = logging.getLogger(__name__)
 
@@ -212,6 +214,27 @@ def write_variant_outputs(out: Path, res: dict) -> None:
     ]
     atomic_write_text(out / "detections.json", json.dumps(dets))
     atomic_write_text(out / "records.json", json.dumps([asdict(r) for r in state.records]))
+    atomic_write_text(out / "labels.json", json.dumps([lb.to_dict() for lb in state.labels]))
+    atomic_write_text(out / "rounds.json", json.dumps(state.round_log, default=float))
+
+
+def run_summary(res: dict) -> dict:
+    """What a run measures without ground truth: timings, labels, rounds, thresholds."""
+    state, stream = res["state"], res["stream"]
+    t = timing(state.records, len(stream.frames()))
+    return {
+        "evaluated": False,
+        "ms_per_frame": t["total"],
+        "ms_breakdown": t,
+        "frames": len(stream.frames()),
+        "targets": len(state.records),
+        "labels": len(state.labels),
+        "rounds": state.rounds,
+        "threshold": res["cfg"].threshold,
+        "score_threshold": res["cfg"].score_threshold,
+        "accept_on": res["cfg"].accept_on,
+        "wall_s": res["wall_s"],
+    }
 
 
 def evaluate_variant(exp: ExperimentConfig, out: Path, res: dict) -> dict:
@@ -221,23 +244,14 @@ def evaluate_variant(exp: ExperimentConfig, out: Path, res: dict) -> dict:
     det = detection_metrics(state.records, gt)
     units = detection_units(state.records, gt)
     pose = evaluate_poses(exp.data, out / "results.csv", exp.split, images=set(stream.frames()))
-    t = timing(state.records, len(stream.frames()))
     return {
+        **run_summary(res),
+        "evaluated": True,
         "det_map50": det["map50"],
         "seg_miou": det["miou"],
         "pose_ar": pose["ar"],
         "pose_ar_parts": {k: pose[k] for k in ("ar_vsd", "ar_mssd", "ar_mspd")},
-        "ms_per_frame": t["total"],
-        "ms_breakdown": t,
-        "frames": len(stream.frames()),
-        "targets": len(state.records),
-        "labels": len(state.labels),
-        "rounds": state.rounds,
         "label_rounds": label_precision(state.records, gt, state.round_log),
-        "threshold": res["cfg"].threshold,
-        "score_threshold": res["cfg"].score_threshold,
-        "accept_on": res["cfg"].accept_on,
-        "wall_s": res["wall_s"],
         "score_vs_error": pose_error_vs_score(state.records, gt, stream.models()),
         # what the bootstrap over scenes recomputes the figures from (ossid.experiment.intervals)
         "det_units": units.to_dict(),
@@ -273,7 +287,11 @@ def run_intervals(metrics: dict) -> dict:
 def check_inputs(exp: ExperimentConfig) -> dict:
     """Reads the dataset and both weights files before anything is written (ValueError or
     FileNotFoundError naming the file); returns the scorer's metadata."""
-    Stream(exp.data, exp.split, exp.max_frames)
+    if not Stream(exp.data, exp.split, exp.max_frames).targets():
+        raise ValueError(
+            f"{Path(exp.data) / 'test_targets_bop19.json'}: no test targets in the scenes of "
+            f"{Path(exp.data) / exp.split}: nothing to run"
+        )
     load_detector(exp.detector)
     replay = exp.adapt.replay_data
     if (
@@ -312,6 +330,22 @@ def variant_key(exp: ExperimentConfig, variant: str, scorer_meta: dict) -> str:
     return settings_key(settings)
 
 
+#: variants that read ground truth (refused on a stream without it)
+GT_VARIANTS = ("oracle",)
+
+
+def has_ground_truth(root, split: str) -> bool:
+    """Whether every scene folder of ``root/split`` has its ``scene_gt.json`` (and there is
+    one): what evaluating a run, and the oracle, need."""
+    split_dir = Path(root) / split
+    scenes = (
+        [p for p in split_dir.iterdir() if p.is_dir() and p.name.isdigit()]
+        if split_dir.is_dir()
+        else []
+    )
+    return bool(scenes) and all((p / "scene_gt.json").is_file() for p in scenes)
+
+
 def run_experiment(
     exp: ExperimentConfig,
     out: Path,
@@ -325,8 +359,22 @@ def run_experiment(
     :func:`variant_key`) is not run again, so variants can run as separate (parallel)
     commands and a last one assembles the table. ``progress_for(variant)`` is a context
     manager giving a ``progress(done, total)`` callback; ``echo`` receives one line per
-    variant."""
+    variant.
+
+    A stream without ground truth (a robot's own recording) runs the self-supervised
+    variants and writes their outputs, timings and labels unscored (variants that need
+    ground truth are refused before anything runs); :func:`ossid.experiment.evaluate_run`
+    scores the run later against a dataset with it."""
     scorer_meta = check_inputs(exp)
+    labelled = has_ground_truth(exp.data, exp.split)
+    needs = [v for v in exp.variants if v in GT_VARIANTS]
+    if not labelled and needs:
+        raise ConfigError(
+            "variants",
+            needs,
+            f"need{'s' if len(needs) == 1 else ''} ground truth, and {Path(exp.data) / exp.split} "
+            "has none (no scene_gt.json): run the self-supervised variants only",
+        )
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     atomic_write_text(out / "config_resolved.json", json.dumps(asdict(exp), indent=1))
@@ -339,7 +387,8 @@ def run_experiment(
             m = json.loads(done.read_text())
             if m.get("settings_key") == key:
                 echo(f"{v}: finished before ({done}); not run again")
-                scatter[v] = m.pop("score_vs_error")
+                if "score_vs_error" in m:
+                    scatter[v] = m.pop("score_vs_error")
                 if "map_curve" in m:
                     curves[v] = m["map_curve"]
                 metrics[v] = m
@@ -347,22 +396,45 @@ def run_experiment(
         with progress_for(v) if progress_for else nullcontext(None) as progress:
             res = run_variant(exp, v, out / v, progress, key)
         write_variant_outputs(out / v, res)
-        m = evaluate_variant(exp, out / v, res)
-        scatter[v] = m.pop("score_vs_error")
-        if v != "zephyr":
-            curves[v] = snapshot_curve(exp, out / v)
-            m["map_curve"] = curves[v]
+        if labelled:
+            m = evaluate_variant(exp, out / v, res)
+            scatter[v] = m.pop("score_vs_error")
+            if v != "zephyr":
+                curves[v] = snapshot_curve(exp, out / v)
+                m["map_curve"] = curves[v]
+        else:
+            m = run_summary(res)
         m["settings_key"] = key
-        atomic_write_text(
-            done, json.dumps({**m, "score_vs_error": scatter[v]}, indent=1, default=float)
-        )
+        extra = {"score_vs_error": scatter[v]} if v in scatter else {}
+        atomic_write_text(done, json.dumps({**m, **extra}, indent=1, default=float))
         metrics[v] = m
-        echo(
-            f"{v}: mAP {m['det_map50']:.1f}  mIoU {m['seg_miou']:.1f}  AR {m['pose_ar']:.1f}  "
-            f"{m['ms_per_frame']:.0f} ms/frame  labels {m['labels']} in {m['rounds']} rounds"
-        )
+        echo(variant_line(v, m))
     metrics["_total_wall_s"] = time.perf_counter() - t_all
+    return write_report(exp, out, metrics, curves, scatter, echo)
+
+
+def variant_line(v: str, m: dict) -> str:
+    """One line per variant for the console."""
+    tail = f"{m['ms_per_frame']:.0f} ms/frame  labels {m['labels']} in {m['rounds']} rounds"
+    if not m.get("evaluated", True):
+        return f"{v}: (no ground truth: not scored)  {tail}"
+    return f"{v}: mAP {m['det_map50']:.1f}  mIoU {m['seg_miou']:.1f}  AR {m['pose_ar']:.1f}  {tail}"
+
+
+def write_report(exp: ExperimentConfig, out: Path, metrics: dict, curves, scatter, echo) -> dict:
+    """``metrics.json``, ``table.md`` and the figures of a run's variants (``intervals.json``
+    and the metric figures only when every variant is scored)."""
     var_metrics = {k: v for k, v in metrics.items() if not k.startswith("_")}
+    if not all(m.get("evaluated", True) for m in var_metrics.values()):
+        atomic_write_text(out / "metrics.json", json.dumps(metrics, indent=1, default=float))
+        atomic_write_text(out / "table.md", table_unscored(var_metrics))
+        time_breakdown(var_metrics, out / "time_breakdown.png")
+        echo(
+            f"{exp.data}: no ground truth, so no mAP or AR; detections.json, results.csv, "
+            f"labels.json and timings are in {out}/VARIANT. Score them later against a dataset "
+            f"with ground truth: ossid evaluate {out} --data DATA"
+        )
+        return metrics
     intervals = run_intervals(var_metrics)
     metrics["_intervals"] = intervals
     atomic_write_text(out / "metrics.json", json.dumps(metrics, indent=1, default=float))

@@ -13,6 +13,7 @@ from ossid.online.loop import (
     TargetRecord,
     accepts,
     load_state,
+    oracle_draws,
     run_online,
     save_state,
 )
@@ -39,6 +40,7 @@ __all__ = [
     "VARIANTS",
     "accepts",
     "load_state",
+    "oracle_draws",
     "round_labels",
     "run_online",
     "run_transductive",

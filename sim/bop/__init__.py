@@ -3,6 +3,7 @@
 from sim.bop.index import complete_scene_dirs, write_split_index
 from sim.bop.models import ModelRecord, model_diameter, write_models, write_ply
 from sim.bop.reader import (
+    LIBRARY_SOURCES,
     AnnotatedInstance,
     BopFormatError,
     BopGroundTruth,
@@ -11,6 +12,7 @@ from sim.bop.reader import (
     ObjectModel,
     Observation,
     Target,
+    library_name,
     model_names,
     open_bop,
 )
@@ -31,6 +33,7 @@ __all__ = [
     "BopGroundTruth",
     "BopMissingFileError",
     "BopObservations",
+    "LIBRARY_SOURCES",
     "ModelRecord",
     "ObjectModel",
     "Observation",
@@ -43,6 +46,7 @@ __all__ = [
     "dumps_json",
     "mask_bbox",
     "model_diameter",
+    "library_name",
     "model_names",
     "open_bop",
     "write_camera_json",

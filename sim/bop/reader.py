@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import json
 import logging
+import math
 import re
 from dataclasses import dataclass
 from pathlib import Path
@@ -130,6 +131,30 @@ def _load_json(path: Path):
         raise BopFormatError(path, f"invalid JSON ({e})") from e
 
 
+def _numbers(path: Path, where: str, value, n: int) -> np.ndarray:
+    """``value`` as ``n`` finite float64 numbers, or a BopFormatError naming file and field."""
+    try:
+        a = np.asarray(value, dtype=np.float64).reshape(-1)
+    except (TypeError, ValueError) as e:
+        raise BopFormatError(path, f"{where}: expected {n} numbers ({e})") from e
+    if a.size != n:
+        raise BopFormatError(path, f"{where}: expected {n} numbers, got {a.size}")
+    if not np.isfinite(a).all():
+        raise BopFormatError(path, f"{where}: not finite ({a.tolist()})")
+    return a
+
+
+def _positive(path: Path, where: str, value) -> float:
+    """``value`` as a finite positive float, or a BopFormatError naming file and field."""
+    try:
+        v = float(value)
+    except (TypeError, ValueError) as e:
+        raise BopFormatError(path, f"{where}: expected a number ({e})") from e
+    if not (math.isfinite(v) and v > 0):
+        raise BopFormatError(path, f"{where}: must be a positive number, got {value!r}")
+    return v
+
+
 def _int_keyed(path: Path, data) -> dict:
     if not isinstance(data, dict):
         raise BopFormatError(path, f"expected a JSON object, got {type(data).__name__}")
@@ -231,19 +256,22 @@ class BopObservations:
     def _dataset_depth_scale(self) -> float:
         if self._camera_json is None:
             self._camera_json = _load_json(self.root / "camera.json")
-        if "depth_scale" not in self._camera_json:
-            raise BopFormatError(self.root / "camera.json", "no depth_scale")
-        return float(self._camera_json["depth_scale"])
+        path = self.root / "camera.json"
+        if not isinstance(self._camera_json, dict) or "depth_scale" not in self._camera_json:
+            raise BopFormatError(path, "no depth_scale")
+        return _positive(path, "depth_scale", self._camera_json["depth_scale"])
 
     def observation(self, scene_id: int, im_id: int) -> Observation:
         cam = self._files.image_entry(scene_id, "scene_camera.json", im_id)
         scene_dir = self._files.scene_dir(scene_id)
         cam_path = scene_dir / "scene_camera.json"
-        if "cam_K" not in cam:
+        if not isinstance(cam, dict) or "cam_K" not in cam:
             raise BopFormatError(cam_path, f"im_id {im_id} has no cam_K")
-        K = np.asarray(cam["cam_K"], dtype=np.float64).reshape(3, 3)
+        K = _numbers(cam_path, f"im_id {im_id}: cam_K", cam["cam_K"], 9).reshape(3, 3)
         depth_scale = (
-            float(cam["depth_scale"]) if "depth_scale" in cam else self._dataset_depth_scale()
+            _positive(cam_path, f"im_id {im_id}: depth_scale", cam["depth_scale"])
+            if "depth_scale" in cam
+            else self._dataset_depth_scale()
         )
 
         rgb_path = _find_image(scene_dir / "rgb", im_id, _RGB_EXTS)
@@ -283,7 +311,7 @@ class BopObservations:
                     )
                     for t in data
                 ]
-            except (KeyError, TypeError, ValueError) as e:
+            except (KeyError, TypeError, ValueError, OverflowError) as e:
                 raise BopFormatError(path, f"malformed target ({e!r})") from e
             self._targets = [t for t in targets if t.scene_id in scenes]
             if len(self._targets) < len(targets):
@@ -304,6 +332,7 @@ class BopGroundTruth:
         self.split = split
         self._files = _SplitFiles(self.root, split)
         self._instances: dict[tuple[int, int], list[AnnotatedInstance]] = {}
+        self._shapes: dict[tuple[int, int], tuple[int, int]] = {}
 
     def __repr__(self) -> str:
         return f"BopGroundTruth(root={str(self.root)!r}, split={self.split!r})"
@@ -317,31 +346,47 @@ class BopGroundTruth:
     def _load_instances(self, scene_id: int, im_id: int) -> list[AnnotatedInstance]:
         gts = self._files.image_entry(scene_id, "scene_gt.json", im_id)
         scene_dir = self._files.scene_dir(scene_id)
+        if not isinstance(gts, list) or not all(isinstance(g, dict) for g in gts):
+            raise BopFormatError(
+                scene_dir / "scene_gt.json", f"im_id {im_id}: expected a list of instances"
+            )
         infos = self._files.scene_json(scene_id, "scene_gt_info.json", required=False)
         info_list = None
         if infos is not None:
             info_list = infos.get(im_id)
-            if info_list is None or len(info_list) != len(gts):
+            if not isinstance(info_list, list) or len(info_list) != len(gts):
                 raise BopFormatError(
                     scene_dir / "scene_gt_info.json",
                     f"im_id {im_id}: entries do not match scene_gt.json ({len(gts)} instances)",
                 )
         out = []
         for i, gt in enumerate(gts):
+            gt_path, where = scene_dir / "scene_gt.json", f"im_id {im_id}, gt {i}"
             try:
-                R = np.asarray(gt["cam_R_m2c"], dtype=np.float64).reshape(3, 3)
-                t = np.asarray(gt["cam_t_m2c"], dtype=np.float64).reshape(3)
+                R = _numbers(gt_path, f"{where}: cam_R_m2c", gt["cam_R_m2c"], 9).reshape(3, 3)
+                t = _numbers(gt_path, f"{where}: cam_t_m2c", gt["cam_t_m2c"], 3)
                 obj_id = int(gt["obj_id"])
-            except (KeyError, TypeError, ValueError) as e:
-                raise BopFormatError(
-                    scene_dir / "scene_gt.json", f"im_id {im_id}, gt {i}: malformed ({e!r})"
-                ) from e
+            except (KeyError, TypeError, ValueError, OverflowError) as e:
+                if isinstance(e, BopFormatError):
+                    raise
+                raise BopFormatError(gt_path, f"{where}: malformed ({e!r})") from e
             info = info_list[i] if info_list is not None else {}
+            if not isinstance(info, dict):
+                raise BopFormatError(scene_dir / "scene_gt_info.json", f"{where}: not an object")
 
-            def _get(k, conv, info=info):
-                return conv(info[k]) if k in info else None
+            def _get(k, conv, info=info, where=where):
+                if k not in info:
+                    return None
+                try:
+                    return conv(info[k])
+                except (TypeError, ValueError, OverflowError) as e:
+                    raise BopFormatError(
+                        scene_dir / "scene_gt_info.json", f"{where}: {k} = {info[k]!r} ({e})"
+                    ) from e
 
             def _box(v):
+                if len(v) != 4:
+                    raise ValueError("expected 4 numbers")
                 return tuple(int(x) for x in v)
 
             out.append(
@@ -366,7 +411,19 @@ class BopGroundTruth:
         )
         if not path.is_file():
             raise BopMissingFileError(path)
-        return _imread(path, cv2.IMREAD_GRAYSCALE) > 0
+        m = _imread(path, cv2.IMREAD_GRAYSCALE) > 0
+        shape = self._image_shape(scene_id, im_id)
+        if m.shape != shape:
+            raise BopFormatError(path, f"mask is {m.shape[::-1]} (w, h), the image {shape[::-1]}")
+        return m
+
+    def _image_shape(self, scene_id: int, im_id: int) -> tuple[int, int]:
+        """(H, W) of an image: from its RGB file's header (cached per scene)."""
+        key = (int(scene_id), int(im_id))
+        if key not in self._shapes:
+            rgb = _find_image(self._files.scene_dir(scene_id) / "rgb", im_id, _RGB_EXTS)
+            self._shapes[key] = _imread(rgb, cv2.IMREAD_GRAYSCALE).shape[:2]
+        return self._shapes[key]
 
     def mask(self, scene_id: int, im_id: int, gt_index: int) -> np.ndarray:
         """Full silhouette of instance ``gt_index`` (H, W) bool."""
@@ -379,26 +436,71 @@ class BopGroundTruth:
     def camera_pose(self, scene_id: int, im_id: int) -> np.ndarray | None:
         """``T_world_cam`` (4x4, metres, OpenCV camera) or None when the dataset has none."""
         cam = self._files.image_entry(scene_id, "scene_camera.json", im_id)
-        if "cam_R_w2c" not in cam or "cam_t_w2c" not in cam:
+        if not isinstance(cam, dict) or "cam_R_w2c" not in cam or "cam_t_w2c" not in cam:
             return None
-        return invert_T(T_from_bop(cam["cam_R_w2c"], cam["cam_t_w2c"]))
+        path = self._files.scene_dir(scene_id) / "scene_camera.json"
+        R = _numbers(path, f"im_id {im_id}: cam_R_w2c", cam["cam_R_w2c"], 9)
+        t = _numbers(path, f"im_id {im_id}: cam_t_w2c", cam["cam_t_w2c"], 3)
+        return invert_T(T_from_bop(R.tolist(), t.tolist()))
 
 
 # --- models -----------------------------------------------------------------------------
 
 
+#: asset sources resolved inside the installed asset libraries (sim.assets), not the disk
+LIBRARY_SOURCES = ("ycb", "proc", "pbd")
+
+
+def library_name(name: str) -> bool:
+    """Whether ``name`` is an object of the installed asset libraries (``ycb/``, ``proc/``,
+    ``pbd/`` and a relative key without ``..``): loading it reads no user-named file."""
+    source, _, key = name.partition("/")
+    parts = Path(key).parts
+    return (
+        source in LIBRARY_SOURCES
+        and bool(key)
+        and "\\" not in key
+        and not Path(key).is_absolute()
+        and ".." not in parts
+    )
+
+
 def model_names(root: str | Path, required: bool = True) -> dict[int, str]:
-    """obj_id -> object name (an asset URI) from ``models/models_names.json`` (written by
-    ``ossid generate``; methods need it to load meshes and templates). Missing: a
-    :class:`BopMissingFileError` naming the file, or ``{}`` when not ``required``."""
-    path = Path(root) / "models" / "models_names.json"
-    if not path.is_file():
+    """obj_id -> the object name (an asset URI, :mod:`sim.assets`) a method loads meshes and
+    templates by, for every model of ``root/models``.
+
+    A name of ``models/models_names.json`` (written by ``ossid generate``) is kept when it
+    names an asset library object (:func:`library_name`). Any other object (a user mesh or
+    BOP model named by its path, an unsafe name, a dataset another tool wrote with no such
+    file) is loaded from the dataset's own ``models/obj_XXXXXX.ply``
+    (``bop/<root>/models/<obj_id>``): a dataset cannot make the loader read a file outside
+    its ``models/``. No model at all: :class:`BopMissingFileError`, or ``{}`` when not
+    ``required``."""
+    models_dir = Path(root) / "models"
+    listed = _listed_names(models_dir)
+    ids = set(listed)
+    if models_dir.is_dir():
+        for ply in models_dir.glob("obj_*.ply"):
+            digits = ply.stem[4:]
+            if digits.isdigit():
+                ids.add(int(digits))
+    if not ids:
         if not required:
             return {}
         raise BopMissingFileError(
-            path,
-            "needed for the objects' meshes and templates (datasets made by `ossid generate` have it)",
+            models_dir, "no object models (models/obj_XXXXXX.ply or models_names.json)"
         )
+    own = models_dir.resolve()
+    return {
+        i: listed[i] if library_name(listed.get(i, "")) else f"bop/{own}/{i}" for i in sorted(ids)
+    }
+
+
+def _listed_names(models_dir: Path) -> dict[int, str]:
+    """``models_names.json`` as written (obj_id -> name), or ``{}`` without it."""
+    path = models_dir / "models_names.json"
+    if not path.is_file():
+        return {}
     return {k: str(v) for k, v in _int_keyed(path, _load_json(path)).items()}
 
 
@@ -407,9 +509,12 @@ def _load_models(models_dir: Path) -> dict[int, ObjectModel]:
 
     info_path = models_dir / "models_info.json"
     infos = _int_keyed(info_path, _load_json(info_path))
-    names = model_names(models_dir.parent, required=False)
+    names = _listed_names(models_dir)  # as written: a label, never a path to load
     out = {}
     for obj_id in sorted(infos):
+        if not isinstance(infos[obj_id], dict) or "diameter" not in infos[obj_id]:
+            raise BopFormatError(info_path, f"obj {obj_id}: expected an object with a diameter")
+        _positive(info_path, f"obj {obj_id}: diameter", infos[obj_id]["diameter"])
         path = models_dir / f"obj_{obj_id:06d}.ply"
         if not path.is_file():
             raise BopMissingFileError(path, "model listed in models_info.json does not exist")
@@ -417,7 +522,9 @@ def _load_models(models_dir: Path) -> dict[int, ObjectModel]:
             geom = trimesh.load(path, process=False, force=None)
         except Exception as e:  # trimesh raises many types on bad files
             raise BopFormatError(path, f"cannot be read as a mesh ({e})") from e
-        vertices = np.asarray(geom.vertices, dtype=np.float64)
+        vertices = np.asarray(getattr(geom, "vertices", np.zeros((0, 3))), dtype=np.float64)
+        if not len(vertices) or not np.isfinite(vertices).all():
+            raise BopFormatError(path, "no vertices, or vertices that are not finite")
         faces = np.asarray(getattr(geom, "faces", np.zeros((0, 3))), dtype=np.int64).reshape(-1, 3)
         colors = None
         visual = getattr(geom, "visual", None)

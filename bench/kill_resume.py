@@ -1,0 +1,208 @@
+"""Kill-and-resume, repeated: SIGKILL `ossid generate` or `ossid adapt` at seeded random
+moments (writes included), re-run the same command each time, and compare the final outputs
+with an uninterrupted run's.
+
+    python bench/kill_resume.py --target generate --kills 20
+    python bench/kill_resume.py --target adapt --kills 20
+
+generate: every file of the dataset must be byte-identical. adapt: results.csv, records.json,
+labels.json, detections.json and each variant's metrics.json must be identical in every field
+but the measured times (two uninterrupted runs differ there too: seconds per stage, wall
+time). Prints one line per kill and a JSON line last.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import hashlib
+import json
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[1]
+MINI = [
+    "camera.width=160",
+    "camera.height=120",
+    "camera.fx=180",
+    "camera.fy=180",
+    "camera.cx=79.5",
+    "camera.cy=59.5",
+    "camera.radius_m=[0.6, 0.8]",
+    "objects.count=[3, 4]",
+    "distractors.count=[1, 1]",
+]
+TIME_KEYS = {
+    "t_detector",
+    "t_pose",
+    "t_finetune",
+    "wall_s",
+    "seconds",
+    "_total_wall_s",
+    "ms_per_frame",
+    "ms_breakdown",
+    "time",
+}
+
+
+def generate_cmd(out: Path, scenes: int, frames: int) -> list[str]:
+    cfg = REPO / "scenes" / "ycbv_novel.yaml"
+    sizes = [f"scenes={scenes}", f"frames={frames}", "seed=4242"]
+    return [
+        sys.executable,
+        "-m",
+        "ossid.cli",
+        "generate",
+        str(cfg),
+        "--out",
+        str(out),
+        *MINI,
+        *sizes,
+    ]
+
+
+def adapt_cmd(data: Path, out: Path) -> list[str]:
+    return [
+        sys.executable,
+        "-m",
+        "ossid.cli",
+        "adapt",
+        str(REPO / "scenes" / "adapt_demo.yaml"),
+        "--data",
+        str(data),
+        "--out",
+        str(out),
+        "variants=[baseline, ossid, oracle, transductive]",
+        "adapt.warmup_targets=4",
+        "adapt.finetune_every=4",
+        "adapt.round_samples=16",
+        "adapt.transductive_epochs=3",
+        "adapt.transductive_lr_drops=[2]",
+        "adapt.threshold=0.3",
+        "snapshot_eval_stride=2",
+    ]
+
+
+def run(cmd: list[str]) -> float:
+    t0 = time.perf_counter()
+    subprocess.run(cmd, cwd=REPO, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    return time.perf_counter() - t0
+
+
+def strip_times(v):
+    if isinstance(v, dict):
+        return {k: strip_times(x) for k, x in v.items() if k not in TIME_KEYS}
+    if isinstance(v, list):
+        return [strip_times(x) for x in v]
+    return v
+
+
+def tree_hashes(root: Path, names=None) -> dict[str, str]:
+    return {
+        str(p.relative_to(root)): hashlib.sha256(p.read_bytes()).hexdigest()
+        for p in sorted(root.rglob("*"))
+        if p.is_file() and (names is None or p.name in names)
+    }
+
+
+def adapt_outputs(run_dir: Path) -> dict:
+    """The run's outputs without measured times."""
+    out = {}
+    for p in sorted(run_dir.glob("*/*")):
+        rel = str(p.relative_to(run_dir))
+        if p.name in ("records.json", "labels.json", "detections.json", "metrics.json"):
+            out[rel] = strip_times(json.loads(p.read_text()))
+        elif p.name == "results.csv":
+            rows = list(csv.DictReader(p.open()))
+            out[rel] = [{k: v for k, v in r.items() if k != "time"} for r in rows]
+    return out
+
+
+def kill_loop(cmd: list[str], kills: int, t_ref: float, seed: int, log) -> dict:
+    """Runs ``cmd`` ``kills`` times, each SIGKILLed after a seeded random delay in
+    (0, t_ref), then once to the end. Returns the counts."""
+    import numpy as np
+
+    rng = np.random.default_rng(seed)
+    done = killed = 0
+    for k in range(kills):
+        delay = float(rng.uniform(0.05, 1.0) * t_ref)
+        p = subprocess.Popen(cmd, cwd=REPO, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        try:
+            p.wait(timeout=delay)
+            done += 1
+            log(f"kill {k + 1}: finished before {delay:.1f} s (rc {p.returncode})")
+        except subprocess.TimeoutExpired:
+            os.kill(p.pid, signal.SIGKILL)
+            p.wait()
+            killed += 1
+            log(f"kill {k + 1}: SIGKILL after {delay:.1f} s")
+    t_last = run(cmd)
+    return {"killed": killed, "finished_early": done, "last_run_s": t_last}
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--target", choices=["generate", "adapt"], required=True)
+    ap.add_argument("--kills", type=int, default=20)
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--scenes", type=int, default=4)
+    ap.add_argument("--frames", type=int, default=4)
+    ap.add_argument("--work", help="work folder (default: a temporary one)")
+    args = ap.parse_args()
+    work = Path(args.work or tempfile.mkdtemp(prefix="kill_resume_"))
+    work.mkdir(parents=True, exist_ok=True)
+
+    def log(line):
+        print(line, flush=True)
+
+    if args.target == "generate":
+        ref, victim = work / "ref", work / "killed"
+        shutil.rmtree(ref, ignore_errors=True)
+        shutil.rmtree(victim, ignore_errors=True)
+        t_ref = run(generate_cmd(ref, args.scenes, args.frames))
+        log(f"uninterrupted: {t_ref:.1f} s")
+        counts = kill_loop(
+            generate_cmd(victim, args.scenes, args.frames), args.kills, t_ref, args.seed, log
+        )
+        a, b = tree_hashes(ref), tree_hashes(victim)
+        same = a == b
+        differing = sorted(k for k in set(a) | set(b) if a.get(k) != b.get(k))
+    else:
+        data = work / "data"
+        if not (data / "ossid_dataset.json").is_file():
+            run(generate_cmd(data, 2, args.frames))
+        # separate parents: each run's pose cache (RUN_DIR/../pose_cache) is its own
+        ref, victim = work / "ref" / "run", work / "killed" / "run"
+        shutil.rmtree(ref.parent, ignore_errors=True)
+        shutil.rmtree(victim.parent, ignore_errors=True)
+        t_ref = run(adapt_cmd(data, ref))
+        log(f"uninterrupted: {t_ref:.1f} s")
+        counts = kill_loop(adapt_cmd(data, victim), args.kills, t_ref, args.seed, log)
+        a, b = adapt_outputs(ref), adapt_outputs(victim)
+        same = a == b
+        differing = sorted(k for k in set(a) | set(b) if a.get(k) != b.get(k))
+    print(
+        json.dumps(
+            {
+                "target": args.target,
+                "kills": args.kills,
+                **counts,
+                "uninterrupted_s": t_ref,
+                "identical": same,
+                "differing": differing[:20],
+                "work": str(work),
+            }
+        )
+    )
+    return 0 if same else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
