@@ -124,27 +124,19 @@ def adapt_outputs(run_dir: Path) -> dict:
     return out
 
 
-def kill_loop(cmd: list[str], kills: int, t_ref: float, seed: int, log) -> dict:
-    """Runs ``cmd`` ``kills`` times, each SIGKILLed after a seeded random delay in
-    (0, t_ref), then once to the end. Returns the counts."""
-    import numpy as np
-
-    rng = np.random.default_rng(seed)
-    done = killed = 0
-    for k in range(kills):
-        delay = float(rng.uniform(0.05, 1.0) * t_ref)
-        p = subprocess.Popen(cmd, cwd=REPO, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-        try:
-            p.wait(timeout=delay)
-            done += 1
-            log(f"kill {k + 1}: finished before {delay:.1f} s (rc {p.returncode})")
-        except subprocess.TimeoutExpired:
-            os.kill(p.pid, signal.SIGKILL)
-            p.wait()
-            killed += 1
-            log(f"kill {k + 1}: SIGKILL after {delay:.1f} s")
-    t_last = run(cmd)
-    return {"killed": killed, "finished_early": done, "last_run_s": t_last}
+def trial(cmd: list[str], delay: float) -> bool:
+    """Starts ``cmd``, SIGKILLs it after ``delay`` seconds, then runs it again to the end.
+    Returns whether the kill happened (False: it finished first)."""
+    p = subprocess.Popen(cmd, cwd=REPO, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        p.wait(timeout=delay)
+        killed = False
+    except subprocess.TimeoutExpired:
+        os.kill(p.pid, signal.SIGKILL)
+        p.wait()
+        killed = True
+    run(cmd)
+    return killed
 
 
 def main() -> int:
@@ -162,32 +154,62 @@ def main() -> int:
     def log(line):
         print(line, flush=True)
 
+    import numpy as np
+
+    rng = np.random.default_rng(args.seed)
     if args.target == "generate":
-        ref, victim = work / "ref", work / "killed"
+        ref = work / "ref"
         shutil.rmtree(ref, ignore_errors=True)
-        shutil.rmtree(victim, ignore_errors=True)
         t_ref = run(generate_cmd(ref, args.scenes, args.frames))
-        log(f"uninterrupted: {t_ref:.1f} s")
-        counts = kill_loop(
-            generate_cmd(victim, args.scenes, args.frames), args.kills, t_ref, args.seed, log
-        )
-        a, b = tree_hashes(ref), tree_hashes(victim)
-        same = a == b
-        differing = sorted(k for k in set(a) | set(b) if a.get(k) != b.get(k))
+        expected = tree_hashes(ref)
+
+        def make(k):
+            return generate_cmd(work / f"killed_{k:02d}", args.scenes, args.frames)
+
+        def outputs(k):
+            return tree_hashes(work / f"killed_{k:02d}")
     else:
         data = work / "data"
         if not (data / "ossid_dataset.json").is_file():
             run(generate_cmd(data, 2, args.frames))
         # separate parents: each run's pose cache (RUN_DIR/../pose_cache) is its own
-        ref, victim = work / "ref" / "run", work / "killed" / "run"
+        ref = work / "ref" / "run"
         shutil.rmtree(ref.parent, ignore_errors=True)
-        shutil.rmtree(victim.parent, ignore_errors=True)
         t_ref = run(adapt_cmd(data, ref))
-        log(f"uninterrupted: {t_ref:.1f} s")
-        counts = kill_loop(adapt_cmd(data, victim), args.kills, t_ref, args.seed, log)
-        a, b = adapt_outputs(ref), adapt_outputs(victim)
-        same = a == b
-        differing = sorted(k for k in set(a) | set(b) if a.get(k) != b.get(k))
+        expected = adapt_outputs(ref)
+
+        def make(k):
+            return adapt_cmd(data, work / f"killed_{k:02d}" / "run")
+
+        def outputs(k):
+            return adapt_outputs(work / f"killed_{k:02d}" / "run")
+
+    log(f"uninterrupted: {t_ref:.1f} s")
+    killed = identical = 0
+    differing: list[str] = []
+    k = 0
+    while killed < args.kills and k < 3 * args.kills:  # until --kills kills happened
+        k += 1
+        shutil.rmtree(work / f"killed_{k:02d}", ignore_errors=True)
+        delay = float(rng.uniform(0.02, 1.0) * t_ref)
+        hit = trial(make(k), delay)
+        got = outputs(k)
+        same = got == expected
+        killed += hit
+        identical += same and hit
+        if not same:
+            differing += [
+                f"{k}:{n}"
+                for n in sorted(set(got) | set(expected))
+                if got.get(n) != expected.get(n)
+            ]
+        log(
+            f"trial {k + 1}: {'SIGKILL' if hit else 'finished first'} at {delay:.1f} s; "
+            f"resumed output {'identical' if same else 'DIFFERENT'}"
+        )
+        shutil.rmtree(work / f"killed_{k:02d}", ignore_errors=True)
+    same = not differing
+    counts = {"trials": k, "killed": killed, "identical_after_kill": identical}
     print(
         json.dumps(
             {

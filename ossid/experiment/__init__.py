@@ -21,20 +21,22 @@ from ossid.experiment.report import (
 )
 from ossid.experiment.rescore import evaluate_run
 from ossid.experiment.runner import (
-    GT_VARIANTS,
-    PAIRS,
     calibrated_thresholds,
     check_inputs,
-    evaluate_variant,
-    has_ground_truth,
     run_experiment,
-    run_intervals,
-    run_summary,
     run_variant,
     variant_key,
+    write_variant_outputs,
+)
+from ossid.experiment.scoring import (
+    GT_VARIANTS,
+    PAIRS,
+    evaluate_variant,
+    has_ground_truth,
+    run_intervals,
+    run_summary,
     variant_line,
     write_report,
-    write_variant_outputs,
 )
 from ossid.experiment.snapshots import load_snapshot, snapshot_curve, snapshot_files
 

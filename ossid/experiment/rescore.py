@@ -13,7 +13,7 @@ from dataclasses import replace
 from pathlib import Path
 
 from ossid.experiment.config import ExperimentConfig
-from ossid.experiment.runner import (
+from ossid.experiment.scoring import (
     evaluate_variant,
     has_ground_truth,
     variant_line,
