@@ -6,7 +6,8 @@
 # a round at the first frame end after 32 new labels, lr 1e-3 (Adam, AMSGrad), each round
 # on the new labels plus a seeded draw of older ones up to 128 samples (one epoch over all
 # labels, the paper's, costs quadratically: ~40,000 sample-steps for the oracle here).
-# Pseudo-labels need the scorer's joint calibrated thresholds (confidence and score);
+# Pseudo-labels need confidence > 0.5 (chosen on the development streams) and the
+# scorer's calibrated score bar (the joint rule);
 # ossid variants pose the first 128 targets on the full frame (the authors' warm-up).
 # Transductive: full-frame labels, 50 epochs, lr / 10 at 20 and 40 (the paper's).
 # Variants can run as separate commands into one RUN_DIR (`variants=[zephyr]`): they share
@@ -26,6 +27,11 @@ snapshot_eval_stride: 10
 adapt:
   n_templates: 10
   accept_on: joint
+  # the joint rule's confidence bar, chosen on the development streams (bench/dev_sweep.sh,
+  # docs/benchmarks.md): the scorer's calibrated 0.606 (95% precise on calibration data,
+  # a margin) accepted 220 labels at 98% there, 0.5 accepted 454 at 95%; the score bar
+  # stays the calibrated one
+  threshold: 0.5
   finetune_every: 32
   round_samples: 128
   lr: 1.0e-3

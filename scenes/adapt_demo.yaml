@@ -15,6 +15,11 @@ snapshot_eval_stride: 5
 adapt:
   n_templates: 10
   accept_on: joint
+  # the joint rule's confidence bar, chosen on the development streams (bench/dev_sweep.sh,
+  # docs/benchmarks.md): the scorer's calibrated 0.606 (95% precise on calibration data,
+  # a margin) accepted 220 labels at 98% there, 0.5 accepted 454 at 95%; the score bar
+  # stays the calibrated one
+  threshold: 0.5
   finetune_every: 32
   round_samples: 128
   lr: 1.0e-3
