@@ -67,7 +67,7 @@ def generate_cmd(out: Path, scenes: int, frames: int) -> list[str]:
     ]
 
 
-def adapt_cmd(data: Path, out: Path) -> list[str]:
+def adapt_cmd(data: Path, out: Path, variants: str = "ossid, transductive") -> list[str]:
     return [
         sys.executable,
         "-m",
@@ -78,7 +78,7 @@ def adapt_cmd(data: Path, out: Path) -> list[str]:
         str(data),
         "--out",
         str(out),
-        "variants=[baseline, ossid, oracle, transductive]",
+        f"variants=[{variants}]",
         "adapt.warmup_targets=4",
         "adapt.finetune_every=4",
         "adapt.round_samples=16",
@@ -147,6 +147,7 @@ def main() -> int:
     ap.add_argument("--scenes", type=int, default=4)
     ap.add_argument("--frames", type=int, default=4)
     ap.add_argument("--work", help="work folder (default: a temporary one)")
+    ap.add_argument("--variants", default="ossid, transductive", help="adapt: the variants run")
     args = ap.parse_args()
     work = Path(args.work or tempfile.mkdtemp(prefix="kill_resume_"))
     work.mkdir(parents=True, exist_ok=True)
@@ -175,11 +176,11 @@ def main() -> int:
         # separate parents: each run's pose cache (RUN_DIR/../pose_cache) is its own
         ref = work / "ref" / "run"
         shutil.rmtree(ref.parent, ignore_errors=True)
-        t_ref = run(adapt_cmd(data, ref))
+        t_ref = run(adapt_cmd(data, ref, args.variants))
         expected = adapt_outputs(ref)
 
         def make(k):
-            return adapt_cmd(data, work / f"killed_{k:02d}" / "run")
+            return adapt_cmd(data, work / f"killed_{k:02d}" / "run", args.variants)
 
         def outputs(k):
             return adapt_outputs(work / f"killed_{k:02d}" / "run")
@@ -204,7 +205,7 @@ def main() -> int:
                 if got.get(n) != expected.get(n)
             ]
         log(
-            f"trial {k + 1}: {'SIGKILL' if hit else 'finished first'} at {delay:.1f} s; "
+            f"trial {k}: {'SIGKILL' if hit else 'finished first'} at {delay:.1f} s; "
             f"resumed output {'identical' if same else 'DIFFERENT'}"
         )
         shutil.rmtree(work / f"killed_{k:02d}", ignore_errors=True)

@@ -31,7 +31,7 @@ from tests.test_bop import DEPTH_SCALE, H, K, W, box_model, make_frame, write_sc
 # more: OSSID_FUZZ_SEED=1 OSSID_FUZZ_N=2000 pytest tests/test_fuzz_bop.py
 N_MUTATIONS = int(os.environ.get("OSSID_FUZZ_N", 240))
 SEED = int(os.environ.get("OSSID_FUZZ_SEED", 2026))
-EVAL_EVERY = 4  # eval-pose (0.5 s a run) on every 4th mutated dataset
+EVAL_EVERY = 4  # eval-pose (0.5 s a run) and adapt's reads on every 4th mutated dataset
 
 
 @pytest.fixture(scope="module")
@@ -50,6 +50,19 @@ def valid(tmp_path_factory):
     ]
     write_results_csv(root / "results.csv", rows)
     return root
+
+
+def adapt_inputs(root: Path) -> None:
+    """What ``ossid adapt`` reads of the dataset before and during its loop: its input
+    checks (targets, names, weights) and every target's observation through the stream."""
+    from ossid.experiment import ExperimentConfig, check_inputs
+    from ossid.online import Stream
+
+    check_inputs(ExperimentConfig(data=str(root), variants=("baseline",)))
+    stream = Stream(root)
+    for t in stream.targets():
+        o = stream.observation(t.scene_id, t.im_id)
+        assert np.isfinite(o.K).all() and o.depth_mm.shape == o.rgb.shape[:2]
 
 
 def score_poses(root: Path) -> None:
@@ -166,13 +179,19 @@ def mutate(root: Path, rng: np.random.Generator) -> str:
 def test_every_mutation_ends_in_success_or_a_dataset_error_naming_a_file(valid, tmp_path):
     read_everything(valid)  # the unmutated dataset is valid
     score_poses(valid)
+    adapt_inputs(valid)
     rng = np.random.default_rng(SEED)
     failures, outcomes = [], {"ok": 0, "dataset error": 0}
     for n in range(N_MUTATIONS):
         root = tmp_path / f"m{n:03d}"
         shutil.copytree(valid, root)
         what = mutate(root, rng)
-        for work in (read_everything, score_poses) if n % EVAL_EVERY == 0 else (read_everything,):
+        works = (
+            (read_everything, score_poses, adapt_inputs)
+            if n % EVAL_EVERY == 0
+            else (read_everything,)
+        )
+        for work in works:
             try:
                 work(root)
                 outcomes["ok"] += 1

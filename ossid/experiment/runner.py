@@ -50,6 +50,7 @@ from ossid.online.labels import TemplateBank
 from ossid.pose import ObjectCache, PoseCache, PoseEstimator, load_scorer, pose_config
 from ossid.templates import TemplateConfig
 from sim.atomic import atomic_torch_save, atomic_write_text
+from sim.bop import BopFormatError
 from sim.configlib import ConfigError
 
 log = logging.getLogger(__name__)
@@ -215,9 +216,9 @@ def check_inputs(exp: ExperimentConfig) -> dict:
     """Reads the dataset and both weights files before anything is written (ValueError or
     FileNotFoundError naming the file); returns the scorer's metadata."""
     if not Stream(exp.data, exp.split, exp.max_frames).targets():
-        raise ValueError(
-            f"{Path(exp.data) / 'test_targets_bop19.json'}: no test targets in the scenes of "
-            f"{Path(exp.data) / exp.split}: nothing to run"
+        raise BopFormatError(
+            Path(exp.data) / "test_targets_bop19.json",
+            f"no test targets in the scenes of {Path(exp.data) / exp.split}: nothing to run",
         )
     load_detector(exp.detector)
     replay = exp.adapt.replay_data
