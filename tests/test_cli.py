@@ -338,3 +338,36 @@ def test_preview_of_a_dataset_without_masks_or_ground_truth(dataset, capsys, tmp
         png = tmp_path / f"{drop}.png"
         assert main(["preview", str(copy), "--out", str(png)]) == 0, capsys.readouterr().err
         assert cv2.imread(str(png)) is not None
+
+
+def test_index_derives_the_targets_of_a_blenderproc_style_dataset(dataset, capsys, tmp_path):
+    """BlenderProc's write_bop: JPEG rgb, no masks, no scene_gt_info, no targets file, no
+    models_names.json: `ossid index` writes the targets (every instance without gt_info),
+    the same objects per image as our own index lists, and never replaces a file."""
+    import json
+    import shutil
+
+    _, data = dataset
+    bp = tmp_path / "bp"
+    shutil.copytree(data, bp)
+    ours = json.loads((bp / "test_targets_bop19.json").read_text())
+    (bp / "test_targets_bop19.json").unlink()
+    (bp / "models" / "models_names.json").unlink()
+    for scene in (bp / "test").iterdir():
+        for folder in ("mask", "mask_visib"):
+            shutil.rmtree(scene / folder)
+        (scene / "scene_gt_info.json").unlink()
+        for png in (scene / "rgb").glob("*.png"):
+            cv2.imwrite(str(png.with_suffix(".jpg")), cv2.imread(str(png)))
+            png.unlink()
+    assert main(["index", str(bp)]) == 0
+    derived = json.loads((bp / "test_targets_bop19.json").read_text())
+    key = {(t["scene_id"], t["im_id"], t["obj_id"]) for t in ours}
+    assert key <= {(t["scene_id"], t["im_id"], t["obj_id"]) for t in derived}
+    from ossid.online import Stream
+
+    s = Stream(bp)
+    t = s.targets()[0]
+    assert s.observation(t.scene_id, t.im_id).rgb.ndim == 3
+    assert main(["index", str(bp)]) == 2  # exists: not replaced
+    assert "not replacing" in capsys.readouterr().err

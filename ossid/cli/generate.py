@@ -140,6 +140,19 @@ def cmd_preview(args) -> int:
     return 0
 
 
+def cmd_index(args) -> int:
+    from sim.bop import write_targets_from_gt
+
+    if not 0.0 <= args.min_visib <= 1.0:
+        raise config_error("--min-visib", args.min_visib, "must be in [0, 1]")
+    try:
+        out = write_targets_from_gt(Path(args.data), args.split, args.min_visib)
+    except FileExistsError as e:
+        raise config_error("data", args.data, str(e)) from None
+    print(f"wrote {out}")
+    return 0
+
+
 def cmd_demo(args) -> int:
     """The main job: a small cached stream of the novel objects, then OSSID and its baselines
     on it with the shipped weights (``scenes/adapt_demo.yaml``): table and figures."""
@@ -229,6 +242,14 @@ def add_generate_commands(sub) -> None:
     v.add_argument("--out", help="PNG path (default: DATA/contact_sheet_SPLIT.png)")
     v.add_argument("--frames", type=int, default=6, help="frames on the sheet")
     v.set_defaults(func=cmd_preview)
+
+    x = sub.add_parser(
+        "index", help="write test_targets_bop19.json of a dataset from its ground truth"
+    )
+    x.add_argument("data", help="BOP dataset folder (e.g. BlenderProc's write_bop output)")
+    x.add_argument("--split", default="test")
+    x.add_argument("--min-visib", type=float, default=0.1, help="visible fraction of a target")
+    x.set_defaults(func=cmd_index)
 
 
 def add_demo_command(sub) -> None:

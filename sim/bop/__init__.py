@@ -1,6 +1,6 @@
 """BOP datasets: the reader (any BOP dataset) and the writer (ours)."""
 
-from sim.bop.index import complete_scene_dirs, write_split_index
+from sim.bop.index import complete_scene_dirs, write_split_index, write_targets_from_gt
 from sim.bop.models import ModelRecord, model_diameter, write_models, write_ply
 from sim.bop.reader import (
     LIBRARY_SOURCES,
@@ -54,4 +54,5 @@ __all__ = [
     "write_models",
     "write_ply",
     "write_split_index",
+    "write_targets_from_gt",
 ]

@@ -146,3 +146,35 @@ def write_split_index(root: Path, split: str, min_visib_fract: float = 0.1) -> N
         len(annotations),
         len(targets),
     )
+
+
+def write_targets_from_gt(root: Path, split: str = "test", min_visib_fract: float = 0.1) -> Path:
+    """Writes ``test_targets_bop19.json`` of a dataset another tool wrote (BlenderProc's
+    ``write_bop`` has none) from its ground truth, as the BOP toolkit derives targets: per
+    image and object, the instances visible at ``min_visib_fract`` or more (every instance
+    when the scene has no ``scene_gt_info.json``). Refuses to replace an existing file."""
+    from sim.bop.reader import BopGroundTruth, BopObservations
+
+    root = Path(root)
+    out = root / "test_targets_bop19.json"
+    if out.exists():
+        raise FileExistsError(f"{out} exists: not replacing it")
+    obs, gt = BopObservations(root, split), BopGroundTruth(root, split)
+    targets, no_info = [], 0
+    for s in obs.scene_ids():
+        no_info += not (root / split / f"{s:06d}" / "scene_gt_info.json").is_file()
+        for i in obs.image_ids(s):
+            counts: dict[int, int] = {}
+            for inst in gt.instances(s, i):
+                if inst.visib_fract is None or inst.visib_fract >= min_visib_fract:
+                    counts[inst.obj_id] = counts.get(inst.obj_id, 0) + 1
+            targets += [
+                {"im_id": i, "inst_count": n, "obj_id": o, "scene_id": s}
+                for o, n in sorted(counts.items())
+            ]
+    if no_info:
+        logger.warning(
+            "%d scene(s) without scene_gt_info.json: every instance is a target", no_info
+        )
+    write_json(out, targets)
+    return out

@@ -298,7 +298,9 @@ class BopObservations:
             path = self.root / "test_targets_bop19.json"
             if not path.is_file():
                 raise BopMissingFileError(
-                    path, "test targets file does not exist (write it with write_split_index)"
+                    path,
+                    "test targets file does not exist (a dataset with ground truth: "
+                    "`ossid index DATA` derives it)",
                 )
             data = _load_json(path)
             if not isinstance(data, list):
