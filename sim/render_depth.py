@@ -19,7 +19,7 @@ class PyrenderDepthRenderer:
     uploaded once; both faces of every triangle are drawn (a depth sensor sees back faces
     through holes). Pixel centres match ``K`` exactly (the half-pixel shift of
     ``sim/render.py``). ``models``: obj_id -> an object with ``vertices_mm`` (N, 3) and
-    ``faces`` (F, 3), e.g. :class:`sim.bop.reader.ObjectModel`.
+    ``faces`` (F, 3), e.g. :class:`sim.bop.ObjectModel`.
     """
 
     def __init__(

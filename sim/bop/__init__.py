@@ -1,19 +1,31 @@
 """BOP datasets: the reader (any BOP dataset) and the writer (ours)."""
 
+from sim.bop.files import (
+    BopFormatError,
+    BopMissingFileError,
+    find_image,
+    finite_numbers,
+    imread,
+    int_keyed,
+    load_json,
+    positive_number,
+)
 from sim.bop.index import complete_scene_dirs, write_split_index, write_targets_from_gt
+from sim.bop.model_reader import (
+    LIBRARY_SOURCES,
+    ObjectModel,
+    library_name,
+    listed_names,
+    load_models,
+    model_names,
+)
 from sim.bop.models import ModelRecord, model_diameter, write_models, write_ply
 from sim.bop.reader import (
-    LIBRARY_SOURCES,
     AnnotatedInstance,
-    BopFormatError,
     BopGroundTruth,
-    BopMissingFileError,
     BopObservations,
-    ObjectModel,
     Observation,
     Target,
-    library_name,
-    model_names,
     open_bop,
 )
 from sim.bop.writer import (
@@ -55,4 +67,12 @@ __all__ = [
     "write_ply",
     "write_split_index",
     "write_targets_from_gt",
+    "find_image",
+    "finite_numbers",
+    "imread",
+    "int_keyed",
+    "load_json",
+    "positive_number",
+    "listed_names",
+    "load_models",
 ]

@@ -11,6 +11,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
+from sim.bop.reader import BopGroundTruth, BopObservations
 from sim.bop.writer import SCENE_DIR_RE, SCENE_FILES, write_json
 
 logger = logging.getLogger(__name__)
@@ -153,8 +154,6 @@ def write_targets_from_gt(root: Path, split: str = "test", min_visib_fract: floa
     ``write_bop`` has none) from its ground truth, as the BOP toolkit derives targets: per
     image and object, the instances visible at ``min_visib_fract`` or more (every instance
     when the scene has no ``scene_gt_info.json``). Refuses to replace an existing file."""
-    from sim.bop.reader import BopGroundTruth, BopObservations
-
     root = Path(root)
     out = root / "test_targets_bop19.json"
     if out.exists():

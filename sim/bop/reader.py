@@ -16,9 +16,7 @@ read lazily, once per scene, and cached. Missing or malformed files raise
 
 from __future__ import annotations
 
-import json
 import logging
-import math
 import re
 from dataclasses import dataclass
 from pathlib import Path
@@ -26,6 +24,17 @@ from pathlib import Path
 import cv2
 import numpy as np
 
+from sim.bop.files import (
+    BopFormatError,
+    BopMissingFileError,
+    find_image,
+    finite_numbers,
+    imread,
+    int_keyed,
+    load_json,
+    positive_number,
+)
+from sim.bop.model_reader import ObjectModel, load_models
 from sim.transforms import T_from_bop, invert_T
 
 logger = logging.getLogger(__name__)
@@ -33,22 +42,6 @@ logger = logging.getLogger(__name__)
 _SCENE_DIR_RE = re.compile(r"^\d{6}$")
 _RGB_EXTS = (".png", ".jpg", ".jpeg", ".tif")
 _DEPTH_EXTS = (".png", ".tif")
-
-
-class BopFormatError(ValueError):
-    """A BOP dataset file or folder is missing or malformed; ``path`` names it."""
-
-    def __init__(self, path: Path | str, reason: str):
-        self.path = Path(path)
-        self.reason = reason
-        super().__init__(f"{self.path}: {reason}")
-
-
-class BopMissingFileError(BopFormatError, FileNotFoundError):
-    """A required BOP file or folder does not exist."""
-
-    def __init__(self, path: Path | str, reason: str = "does not exist"):
-        BopFormatError.__init__(self, path, reason)
 
 
 # --- records ----------------------------------------------------------------------------
@@ -64,20 +57,6 @@ class Observation:
     rgb: np.ndarray
     depth_mm: np.ndarray
     K: np.ndarray
-
-
-@dataclass(frozen=True)
-class ObjectModel:
-    """An object model from ``models/``: ``vertices_mm`` (N, 3) float64, ``faces`` (F, 3),
-    ``vertex_colors`` (N, 3) uint8 or None (e.g. textured models), ``info``: its
-    ``models_info.json`` entry (diameter, extents, symmetries in mm)."""
-
-    obj_id: int
-    name: str
-    vertices_mm: np.ndarray
-    faces: np.ndarray
-    vertex_colors: np.ndarray | None
-    info: dict
 
 
 @dataclass(frozen=True)
@@ -118,70 +97,6 @@ class AnnotatedInstance:
         return T_from_bop(self.R, self.t_mm)
 
 
-# --- file access ------------------------------------------------------------------------
-
-
-def _load_json(path: Path):
-    if not path.is_file():
-        raise BopMissingFileError(path)
-    try:
-        with open(path, "rb") as f:
-            return json.load(f)
-    except (json.JSONDecodeError, UnicodeDecodeError) as e:
-        raise BopFormatError(path, f"invalid JSON ({e})") from e
-
-
-def _numbers(path: Path, where: str, value, n: int) -> np.ndarray:
-    """``value`` as ``n`` finite float64 numbers, or a BopFormatError naming file and field."""
-    try:
-        a = np.asarray(value, dtype=np.float64).reshape(-1)
-    except (TypeError, ValueError) as e:
-        raise BopFormatError(path, f"{where}: expected {n} numbers ({e})") from e
-    if a.size != n:
-        raise BopFormatError(path, f"{where}: expected {n} numbers, got {a.size}")
-    if not np.isfinite(a).all():
-        raise BopFormatError(path, f"{where}: not finite ({a.tolist()})")
-    return a
-
-
-def _positive(path: Path, where: str, value) -> float:
-    """``value`` as a finite positive float, or a BopFormatError naming file and field."""
-    try:
-        v = float(value)
-    except (TypeError, ValueError) as e:
-        raise BopFormatError(path, f"{where}: expected a number ({e})") from e
-    if not (math.isfinite(v) and v > 0):
-        raise BopFormatError(path, f"{where}: must be a positive number, got {value!r}")
-    return v
-
-
-def _int_keyed(path: Path, data) -> dict:
-    if not isinstance(data, dict):
-        raise BopFormatError(path, f"expected a JSON object, got {type(data).__name__}")
-    try:
-        return {int(k): v for k, v in data.items()}
-    except ValueError as e:
-        raise BopFormatError(path, f"keys must be integer ids ({e})") from e
-
-
-def _find_image(folder: Path, im_id: int, exts: tuple[str, ...]) -> Path:
-    stem = f"{im_id:06d}"
-    for ext in exts:
-        p = folder / f"{stem}{ext}"
-        if p.is_file():
-            return p
-    raise BopMissingFileError(
-        folder / f"{stem}{exts[0]}", f"does not exist (tried {', '.join(exts)})"
-    )
-
-
-def _imread(path: Path, flags: int) -> np.ndarray:
-    im = cv2.imread(str(path), flags)
-    if im is None:
-        raise BopFormatError(path, "cannot be decoded as an image")
-    return im
-
-
 class _SplitFiles:
     """Per-split path logic and a lazy per-scene JSON cache (one per public object)."""
 
@@ -214,7 +129,7 @@ class _SplitFiles:
             if not required and not path.is_file():
                 self._json[key] = None
             else:
-                self._json[key] = _int_keyed(path, _load_json(path))
+                self._json[key] = int_keyed(path, load_json(path))
         data = self._json[key]
         if data is None and required:
             raise BopMissingFileError(self.scene_dir(scene_id) / name)
@@ -255,11 +170,11 @@ class BopObservations:
 
     def _dataset_depth_scale(self) -> float:
         if self._camera_json is None:
-            self._camera_json = _load_json(self.root / "camera.json")
+            self._camera_json = load_json(self.root / "camera.json")
         path = self.root / "camera.json"
         if not isinstance(self._camera_json, dict) or "depth_scale" not in self._camera_json:
             raise BopFormatError(path, "no depth_scale")
-        return _positive(path, "depth_scale", self._camera_json["depth_scale"])
+        return positive_number(path, "depth_scale", self._camera_json["depth_scale"])
 
     def observation(self, scene_id: int, im_id: int) -> Observation:
         cam = self._files.image_entry(scene_id, "scene_camera.json", im_id)
@@ -267,18 +182,18 @@ class BopObservations:
         cam_path = scene_dir / "scene_camera.json"
         if not isinstance(cam, dict) or "cam_K" not in cam:
             raise BopFormatError(cam_path, f"im_id {im_id} has no cam_K")
-        K = _numbers(cam_path, f"im_id {im_id}: cam_K", cam["cam_K"], 9).reshape(3, 3)
+        K = finite_numbers(cam_path, f"im_id {im_id}: cam_K", cam["cam_K"], 9).reshape(3, 3)
         depth_scale = (
-            _positive(cam_path, f"im_id {im_id}: depth_scale", cam["depth_scale"])
+            positive_number(cam_path, f"im_id {im_id}: depth_scale", cam["depth_scale"])
             if "depth_scale" in cam
             else self._dataset_depth_scale()
         )
 
-        rgb_path = _find_image(scene_dir / "rgb", im_id, _RGB_EXTS)
-        bgr = _imread(rgb_path, cv2.IMREAD_COLOR)
+        rgb_path = find_image(scene_dir / "rgb", im_id, _RGB_EXTS)
+        bgr = imread(rgb_path, cv2.IMREAD_COLOR)
         rgb = cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB)
-        depth_path = _find_image(scene_dir / "depth", im_id, _DEPTH_EXTS)
-        raw = _imread(depth_path, cv2.IMREAD_ANYDEPTH)
+        depth_path = find_image(scene_dir / "depth", im_id, _DEPTH_EXTS)
+        raw = imread(depth_path, cv2.IMREAD_ANYDEPTH)
         if raw.ndim != 2:
             raise BopFormatError(depth_path, f"depth must be single-channel, got {raw.shape}")
         if raw.shape != rgb.shape[:2]:
@@ -289,7 +204,7 @@ class BopObservations:
     def models(self) -> dict[int, ObjectModel]:
         """All object models of ``models/`` keyed by obj_id (loaded once)."""
         if self._models is None:
-            self._models = _load_models(self.root / "models")
+            self._models = load_models(self.root / "models")
         return dict(self._models)
 
     def targets(self) -> list[Target]:
@@ -302,7 +217,7 @@ class BopObservations:
                     "test targets file does not exist (a dataset with ground truth: "
                     "`ossid index DATA` derives it)",
                 )
-            data = _load_json(path)
+            data = load_json(path)
             if not isinstance(data, list):
                 raise BopFormatError(path, "expected a JSON list")
             scenes = set(self.scene_ids())
@@ -365,8 +280,8 @@ class BopGroundTruth:
         for i, gt in enumerate(gts):
             gt_path, where = scene_dir / "scene_gt.json", f"im_id {im_id}, gt {i}"
             try:
-                R = _numbers(gt_path, f"{where}: cam_R_m2c", gt["cam_R_m2c"], 9).reshape(3, 3)
-                t = _numbers(gt_path, f"{where}: cam_t_m2c", gt["cam_t_m2c"], 3)
+                R = finite_numbers(gt_path, f"{where}: cam_R_m2c", gt["cam_R_m2c"], 9).reshape(3, 3)
+                t = finite_numbers(gt_path, f"{where}: cam_t_m2c", gt["cam_t_m2c"], 3)
                 obj_id = int(gt["obj_id"])
             except (KeyError, TypeError, ValueError, OverflowError) as e:
                 if isinstance(e, BopFormatError):
@@ -413,7 +328,7 @@ class BopGroundTruth:
         )
         if not path.is_file():
             raise BopMissingFileError(path)
-        m = _imread(path, cv2.IMREAD_GRAYSCALE) > 0
+        m = imread(path, cv2.IMREAD_GRAYSCALE) > 0
         shape = self._image_shape(scene_id, im_id)
         if m.shape != shape:
             raise BopFormatError(path, f"mask is {m.shape[::-1]} (w, h), the image {shape[::-1]}")
@@ -423,8 +338,8 @@ class BopGroundTruth:
         """(H, W) of an image: from its RGB file's header (cached per scene)."""
         key = (int(scene_id), int(im_id))
         if key not in self._shapes:
-            rgb = _find_image(self._files.scene_dir(scene_id) / "rgb", im_id, _RGB_EXTS)
-            self._shapes[key] = _imread(rgb, cv2.IMREAD_GRAYSCALE).shape[:2]
+            rgb = find_image(self._files.scene_dir(scene_id) / "rgb", im_id, _RGB_EXTS)
+            self._shapes[key] = imread(rgb, cv2.IMREAD_GRAYSCALE).shape[:2]
         return self._shapes[key]
 
     def mask(self, scene_id: int, im_id: int, gt_index: int) -> np.ndarray:
@@ -441,109 +356,9 @@ class BopGroundTruth:
         if not isinstance(cam, dict) or "cam_R_w2c" not in cam or "cam_t_w2c" not in cam:
             return None
         path = self._files.scene_dir(scene_id) / "scene_camera.json"
-        R = _numbers(path, f"im_id {im_id}: cam_R_w2c", cam["cam_R_w2c"], 9)
-        t = _numbers(path, f"im_id {im_id}: cam_t_w2c", cam["cam_t_w2c"], 3)
+        R = finite_numbers(path, f"im_id {im_id}: cam_R_w2c", cam["cam_R_w2c"], 9)
+        t = finite_numbers(path, f"im_id {im_id}: cam_t_w2c", cam["cam_t_w2c"], 3)
         return invert_T(T_from_bop(R.tolist(), t.tolist()))
-
-
-# --- models -----------------------------------------------------------------------------
-
-
-#: asset sources resolved inside the installed asset libraries (sim.assets), not the disk
-LIBRARY_SOURCES = ("ycb", "proc", "pbd")
-
-
-def library_name(name: str) -> bool:
-    """Whether ``name`` is an object of the installed asset libraries (``ycb/``, ``proc/``,
-    ``pbd/`` and a relative key without ``..``): loading it reads no user-named file."""
-    source, _, key = name.partition("/")
-    parts = Path(key).parts
-    return (
-        source in LIBRARY_SOURCES
-        and bool(key)
-        and "\\" not in key
-        and not Path(key).is_absolute()
-        and ".." not in parts
-    )
-
-
-def model_names(root: str | Path, required: bool = True) -> dict[int, str]:
-    """obj_id -> the object name (an asset URI, :mod:`sim.assets`) a method loads meshes and
-    templates by, for every model of ``root/models``.
-
-    A name of ``models/models_names.json`` (written by ``ossid generate``) is kept when it
-    names an asset library object (:func:`library_name`). Any other object (a user mesh or
-    BOP model named by its path, an unsafe name, a dataset another tool wrote with no such
-    file) is loaded from the dataset's own ``models/obj_XXXXXX.ply``
-    (``bop/<root>/models/<obj_id>``): a dataset cannot make the loader read a file outside
-    its ``models/``. No model at all: :class:`BopMissingFileError`, or ``{}`` when not
-    ``required``."""
-    models_dir = Path(root) / "models"
-    listed = _listed_names(models_dir)
-    ids = set(listed)
-    if models_dir.is_dir():
-        for ply in models_dir.glob("obj_*.ply"):
-            digits = ply.stem[4:]
-            if digits.isdigit():
-                ids.add(int(digits))
-    if not ids:
-        if not required:
-            return {}
-        raise BopMissingFileError(
-            models_dir, "no object models (models/obj_XXXXXX.ply or models_names.json)"
-        )
-    own = models_dir.resolve()
-    return {
-        i: listed[i] if library_name(listed.get(i, "")) else f"bop/{own}/{i}" for i in sorted(ids)
-    }
-
-
-def _listed_names(models_dir: Path) -> dict[int, str]:
-    """``models_names.json`` as written (obj_id -> name), or ``{}`` without it."""
-    path = models_dir / "models_names.json"
-    if not path.is_file():
-        return {}
-    return {k: str(v) for k, v in _int_keyed(path, _load_json(path)).items()}
-
-
-def _load_models(models_dir: Path) -> dict[int, ObjectModel]:
-    import trimesh
-
-    info_path = models_dir / "models_info.json"
-    infos = _int_keyed(info_path, _load_json(info_path))
-    names = _listed_names(models_dir)  # as written: a label, never a path to load
-    out = {}
-    for obj_id in sorted(infos):
-        if not isinstance(infos[obj_id], dict) or "diameter" not in infos[obj_id]:
-            raise BopFormatError(info_path, f"obj {obj_id}: expected an object with a diameter")
-        _positive(info_path, f"obj {obj_id}: diameter", infos[obj_id]["diameter"])
-        path = models_dir / f"obj_{obj_id:06d}.ply"
-        if not path.is_file():
-            raise BopMissingFileError(path, "model listed in models_info.json does not exist")
-        try:
-            geom = trimesh.load(path, process=False, force=None)
-        except Exception as e:  # trimesh raises many types on bad files
-            raise BopFormatError(path, f"cannot be read as a mesh ({e})") from e
-        vertices = np.asarray(getattr(geom, "vertices", np.zeros((0, 3))), dtype=np.float64)
-        if not len(vertices) or not np.isfinite(vertices).all():
-            raise BopFormatError(path, "no vertices, or vertices that are not finite")
-        faces = np.asarray(getattr(geom, "faces", np.zeros((0, 3))), dtype=np.int64).reshape(-1, 3)
-        colors = None
-        visual = getattr(geom, "visual", None)
-        if visual is not None and getattr(visual, "kind", None) == "vertex":
-            colors = np.asarray(visual.vertex_colors)[:, :3].astype(np.uint8)
-        elif isinstance(geom, trimesh.PointCloud) and geom.colors is not None and len(geom.colors):
-            colors = np.asarray(geom.colors)[:, :3].astype(np.uint8)
-        out[obj_id] = ObjectModel(
-            obj_id=obj_id,
-            name=names.get(obj_id, str(obj_id)),
-            vertices_mm=vertices,
-            faces=faces,
-            vertex_colors=colors,
-            info=dict(infos[obj_id]),
-        )
-    logger.debug("loaded %d models from %s", len(out), models_dir)
-    return out
 
 
 def open_bop(root: str | Path, split: str = "test") -> tuple[BopObservations, BopGroundTruth]:
