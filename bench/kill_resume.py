@@ -172,7 +172,7 @@ def main() -> int:
     else:
         data = work / "data"
         if not (data / "ossid_dataset.json").is_file():
-            run(generate_cmd(data, 2, args.frames))
+            run(generate_cmd(data, args.scenes, args.frames))
         # separate parents: each run's pose cache (RUN_DIR/../pose_cache) is its own
         ref = work / "ref" / "run"
         shutil.rmtree(ref.parent, ignore_errors=True)
