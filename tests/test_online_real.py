@@ -61,22 +61,6 @@ def untrained_weights(tmp_path, scorer_meta: dict):
     return det, scorer
 
 
-def test_stream_works_without_any_ground_truth_file(data, tmp_path):
-    blind = tmp_path / "blind"
-    shutil.copytree(data, blind)
-    for scene in (blind / "test").iterdir():
-        for name in ("scene_gt.json", "scene_gt_info.json", "scene_gt_distractors.json"):
-            (scene / name).unlink(missing_ok=True)
-        for folder in ("mask", "mask_visib"):
-            shutil.rmtree(scene / folder, ignore_errors=True)
-    s = Stream(blind)
-    assert len(s.targets()) > 0
-    t = s.targets()[0]
-    o = s.observation(t.scene_id, t.im_id)
-    assert o.rgb.ndim == 3 and o.depth_mm.max() > 0
-    assert set(s.names) >= {t.obj_id for t in s.targets()}
-
-
 def strip_ground_truth(data, dest):
     """A copy of ``data`` with every ground-truth file deleted (poses, infos, masks, COCO)."""
     shutil.copytree(data, dest)
@@ -88,6 +72,15 @@ def strip_ground_truth(data, dest):
     for p in dest.glob("*_gt_coco.json"):
         p.unlink()
     return dest
+
+
+def test_stream_works_without_any_ground_truth_file(data, tmp_path):
+    s = Stream(strip_ground_truth(data, tmp_path / "blind"))
+    assert len(s.targets()) > 0
+    t = s.targets()[0]
+    o = s.observation(t.scene_id, t.im_id)
+    assert o.rgb.ndim == 3 and o.depth_mm.max() > 0
+    assert set(s.names) >= {t.obj_id for t in s.targets()}
 
 
 @pytest.mark.parametrize("variant", ["ossid", "ossid_conf_filter", "transductive"])
