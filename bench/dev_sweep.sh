@@ -31,6 +31,8 @@ declare -A RUNS=(
   [oracle_lr1e-3_b128_f020]="variants=[oracle] adapt.lr=1e-3 adapt.round_samples=128 adapt.oracle_fraction=0.2"
   [ossid_lr1e-3_w128_t50]="variants=[ossid] adapt.accept_on=joint adapt.lr=1e-3 adapt.warmup_targets=128 adapt.round_samples=128 adapt.threshold=0.5"
   [ossid_lr1e-3_w128_t45]="variants=[ossid] adapt.accept_on=joint adapt.lr=1e-3 adapt.warmup_targets=128 adapt.round_samples=128 adapt.threshold=0.45"
+  [ossid_t50_coarse]="variants=[ossid] full_frame_sampling=coarse adapt.accept_on=joint adapt.lr=1e-3 adapt.warmup_targets=128 adapt.round_samples=128 adapt.threshold=0.5"
+  [ossid_t50_coarse_heads]="variants=[ossid] full_frame_sampling=coarse adapt.accept_on=joint adapt.lr=1e-3 adapt.warmup_targets=128 adapt.round_samples=128 adapt.threshold=0.5 adapt.finetune_layers=heads"
   [ossid_lr1e-3_w128_t50_d2]="variants=[ossid] adapt.accept_on=joint adapt.lr=1e-3 adapt.warmup_targets=128 adapt.round_samples=128 adapt.threshold=0.5 adapt.distill=2"
 )
 names=("$@")

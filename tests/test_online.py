@@ -151,11 +151,56 @@ def test_acceptance_thresholds_the_configured_quantity(accept_on):
     assert [r.pose_confidence for r in state.records[:4]] == confidences
 
 
+@pytest.mark.parametrize("accept_on", ["confidence", "joint"])
+def test_full_frame_poses_meet_their_own_bar(accept_on):
+    """Warm-up targets (posed on the full frame) are accepted above full_frame_threshold,
+    the detector's crops above threshold; unset, one bar serves both."""
+    confidences = [0.55, 0.65, 0.75]
+    regions = []
+
+    class Pose(ScriptedPose):
+        def estimate(self, o, obj_id, region):
+            regions.append(region)
+            return super().estimate(o, obj_id, region)
+
+    def labelled(full_bar):
+        cfg = AdaptConfig(
+            variant="ossid",
+            threshold=0.5,
+            score_threshold=0.0,
+            accept_on=accept_on,
+            warmup_targets=6,
+            full_frame_threshold=full_bar,
+        )
+        regions.clear()
+        state = run_online(
+            FakeStream(6), cfg, FakeDetector([]), Pose([1.0], confidences), FakeLabeler(), None
+        )
+        return [r.labelled for r in state.records], [r is None for r in regions]
+
+    got, full = labelled(0.7)
+    assert full == [True] * 6 + [False] * 6
+    assert got == [c > 0.7 for c in confidences] * 2 + [c > 0.5 for c in confidences] * 2
+    assert labelled(None)[0] == [c > 0.5 for c in confidences] * 4
+
+
 def test_unknown_acceptance_quantity_is_rejected_by_name():
     from sim.configlib import ConfigError
 
     with pytest.raises(ConfigError, match="accept_on"):
         AdaptConfig(accept_on="vibes")
+
+
+@pytest.mark.parametrize(
+    "key,value",
+    [("finetune_layers", "backbone"), ("negatives", -1), ("lr_warmup_steps", -5)],
+)
+def test_bad_finetune_options_are_rejected_by_name(key, value):
+    from sim.configlib import ConfigError
+
+    with pytest.raises(ConfigError, match=key):
+        AdaptConfig(**{key: value})
+    AdaptConfig(finetune_layers="heads", negatives=2, lr_warmup_steps=10)  # good values pass
 
 
 @pytest.mark.parametrize("every", [1, 3, 7, 32])

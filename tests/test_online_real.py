@@ -357,6 +357,98 @@ def test_distillation_skips_labelled_objects_and_needs_the_frames_objects(data):
     assert "distill" not in ft.epoch([lb], 0)
 
 
+def test_heads_only_finetune_keeps_the_encoders_and_trains_the_heads(data):
+    from ossid.detection import TemplateDetector
+
+    stream = Stream(data)
+    bank = TemplateBank(stream.names, SMALL_TEMPLATES)
+    torch.manual_seed(0)
+    model = TemplateDetector()
+    before = {n: p.detach().clone() for n, p in model.named_parameters()}
+    cfg = FinetuneConfig(batch=2, lr=1e-3, scale=1.0, train="heads")
+    Finetuner(model, stream.rgb, bank, cfg).epoch(three_labels(stream), 0)
+    heads = ("fuse", "objectness", "heatmap", "box", "mask_up")
+    moved = {n for n, p in model.named_parameters() if not torch.equal(p, before[n])}
+    assert moved and all(n.split(".")[0] in heads for n in moved), sorted(moved)
+    assert any(n.startswith("fuse") for n in moved) and any(n.startswith("box") for n in moved)
+    assert not any(n.startswith(("stem", "s4", "s8", "s16", "local_encoder")) for n in moved)
+    with pytest.raises(ValueError, match="heads"):
+        Finetuner(model, stream.rgb, bank, FinetuneConfig(train="backbone"))
+
+
+def test_lr_warm_up_ramps_linearly_then_holds(data):
+    from ossid.detection import TemplateDetector
+
+    stream = Stream(data)
+    bank = TemplateBank(stream.names, SMALL_TEMPLATES)
+    ft = Finetuner(
+        TemplateDetector(), stream.rgb, bank, FinetuneConfig(batch=1, lr=1e-3, warmup_steps=4)
+    )
+    seen = []
+    step = ft.opt.step
+
+    def spy(*a, **k):
+        seen.append(ft.opt.param_groups[0]["lr"])
+        return step(*a, **k)
+
+    ft.opt.step = spy
+    lb = three_labels(stream)
+    ft.epoch(lb, 0)
+    ft.epoch(lb, 1)
+    np.testing.assert_allclose(seen, [2.5e-4, 5e-4, 7.5e-4, 1e-3, 1e-3, 1e-3])
+    ft.set_lr(1e-4)  # a later lr (the oracle's) is ramped the same way, here already past it
+    assert ft.opt.param_groups[0]["lr"] == pytest.approx(1e-4)
+
+
+def test_template_negatives_train_another_objects_template_off_the_labelled_box(data):
+    """A label of object A proves that A's box is not object B: the finetuner adds B's
+    template on A's box as a negative, and the negative loss's gradient lowers B's
+    objectness and heatmap there, and only there."""
+    from ossid.detection import TemplateDetector, make_targets, negative_loss
+
+    stream = Stream(data)
+    bank = TemplateBank(stream.names, SMALL_TEMPLATES)
+    lb = three_labels(stream)[0]
+    other = next(o for o in bank.objects() if o != lb.obj_id)
+    rgb = torch.from_numpy(stream.rgb(lb.scene_id, lb.im_id)).permute(2, 0, 1)[None].float() / 255
+    box = torch.tensor([lb.box], dtype=torch.float32)
+    torch.manual_seed(0)
+    model = TemplateDetector()
+    t = bank.tensor(other, 0)[None]
+    with torch.no_grad():
+        before = model(rgb, t)
+    opt = torch.optim.SGD(model.parameters(), lr=0.05)
+    for _ in range(3):
+        opt.zero_grad()
+        negative_loss(model(rgb, t), box).backward()
+        opt.step()
+    with torch.no_grad():
+        after = model(rgb, t)
+    pos = make_targets(box, *before["objectness"].shape[-2:])["positive"][0]
+    drop = (before["objectness"] - after["objectness"])[0]
+    assert drop[pos].min() > 0, drop[pos]
+    assert (before["heatmap"] - after["heatmap"])[0][pos].mean() > 0
+    # the loss reaches the box's positive cells only: the rest of the frame may hold B
+    out = model(rgb, t)
+    out["objectness"].retain_grad()
+    out["heatmap"].retain_grad()
+    negative_loss(out, box).backward()
+    for k in ("objectness", "heatmap"):
+        g = out[k].grad[0]
+        assert (g[pos] > 0).all() and (g[~pos] == 0).all(), k
+
+    # the finetuner's wiring: a "negative" term when the frame (or stream) has another object
+    cfg = FinetuneConfig(batch=2, scale=1.0, negatives=2)
+    ft = Finetuner(
+        TemplateDetector(), stream.rgb, bank, cfg, frame_objects=lambda s, i: [lb.obj_id]
+    )
+    assert "negative" in ft.epoch([lb], 0)
+    plain = Finetuner(TemplateDetector(), stream.rgb, bank, FinetuneConfig(batch=2, scale=1.0))
+    assert "negative" not in plain.epoch([lb], 0)
+    with pytest.raises(ValueError, match="frame_objects"):
+        Finetuner(TemplateDetector(), stream.rgb, bank, FinetuneConfig(negatives=1))
+
+
 @pytest.mark.slow
 def test_end_to_end_adapt_on_a_mini_stream(data, tmp_path):
     """Real detector, estimator, labeler and finetuner through the harness."""
@@ -510,3 +602,31 @@ def test_adapt_on_a_stream_with_no_targets_exits_2_and_writes_nothing(data, tmp_
     assert main(["adapt", str(cfg), "--out", str(tmp_path / "run")]) == 2
     assert "no test targets" in capsys.readouterr().err
     assert not (tmp_path / "run").exists()
+
+
+@pytest.mark.parametrize("region_mode", ["full", "gt-box"])
+def test_calibration_poses_on_the_region_it_names(data, tmp_path, monkeypatch, region_mode):
+    """``--region full`` calibrates the full-frame poses (warm-up, fallbacks): the estimator
+    is given no region and the configured sampling; ``gt-box`` the enlarged visible box."""
+    from ossid.pose import PoseEstimator, calibration_records, pose_config
+    from ossid.pose.region import Region
+
+    _, scorer = untrained_weights(tmp_path, {})
+    seen = []
+    real = PoseEstimator.estimate
+
+    def spy(self, o, obj, region=None, ctx=None):
+        seen.append((region, self.cfg.hypotheses.max_scene_points))
+        return real(self, o, obj, region, ctx)
+
+    monkeypatch.setattr(PoseEstimator, "estimate", spy)
+    cfg = pose_config(False, "coarse") if region_mode == "full" else None
+    recs = calibration_records(
+        data, "test", scorer, cfg=cfg, max_targets=2, region_mode=region_mode
+    )
+    assert len(seen) == 2 and len(recs) <= 2
+    for region, cap in seen:
+        if region_mode == "full":
+            assert region is None and cap == 5000
+        else:
+            assert isinstance(region, Region) and region.box is not None and cap is None

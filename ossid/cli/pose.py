@@ -128,7 +128,7 @@ def cmd_eval_pose(args) -> int:
 
 
 def _calibration_records(args, data, path):
-    from ossid.pose import calibration_records
+    from ossid.pose import calibration_records, pose_config
 
     if path and Path(path).is_file():
         print(f"records read from {path}")
@@ -148,6 +148,7 @@ def _calibration_records(args, data, path):
             progress=progress,
             region_mode=args.region,
             detector_path=args.detector,
+            cfg=pose_config(False, args.full_frame_sampling) if args.region == "full" else None,
         )
     if path:
         atomic_write_text(Path(path), json.dumps(recs, default=float))
@@ -206,9 +207,17 @@ def add_pose_commands(sub) -> None:
     c.add_argument("--plot", default="docs/scorer_calibration.png")
     c.add_argument(
         "--region",
-        choices=["gt-box", "detector"],
+        choices=["gt-box", "detector", "full"],
         default="gt-box",
-        help="search inside the visible box x1.2 or OSSID's crop from --detector",
+        help="search inside the visible box x1.2, OSSID's crop from --detector, or the whole "
+        "frame (the full-frame poses of OSSID's warm-up and fallbacks)",
+    )
+    c.add_argument(
+        "--full-frame-sampling",
+        choices=["equal", "coarse"],
+        default="equal",
+        help="with --region full: sampled as a crop (equal) or resampled above 5000 points "
+        "(coarse)",
     )
     c.add_argument("--detector", help="detector weights for --region detector")
     c.add_argument(

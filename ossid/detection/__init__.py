@@ -16,7 +16,7 @@ from ossid.detection.inference import (
     detect,
     scene_features,
 )
-from ossid.detection.losses import detection_loss, focal_loss, make_targets
+from ossid.detection.losses import detection_loss, focal_loss, make_targets, negative_loss
 from ossid.detection.model import (
     STRIDE,
     DetectorConfig,
@@ -80,6 +80,7 @@ __all__ = [
     "load_detector",
     "loss_log_path",
     "make_targets",
+    "negative_loss",
     "nms",
     "photometric",
     "pretrain",

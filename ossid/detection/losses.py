@@ -112,3 +112,19 @@ def detection_loss(
         if not torch.isfinite(v):
             raise FloatingPointError(f"non-finite {name} loss: {float(v.detach())}")
     return {"objectness": l_obj, "box": l_box, "heatmap": l_heat, "mask": l_mask, "total": total}
+
+
+def negative_loss(out: dict[str, torch.Tensor], boxes: torch.Tensor) -> torch.Tensor:
+    """The loss of template negatives: per sample, another object's template shown with a
+    frame whose ``boxes`` (B, 4) pixels hold a labelled object. That template must not fire
+    there: focal loss towards objectness 0 and L1 towards heatmap 0 at the box's positive
+    cells (:func:`make_targets`), each averaged over those cells; only what the label proves
+    (the rest of the frame may hold the other object)."""
+    h16, w16 = out["objectness"].shape[-2:]
+    pos = make_targets(boxes, h16, w16)["positive"]
+    n = pos.sum().float()
+    l_obj = focal_loss(
+        out["objectness"][pos], torch.zeros_like(out["objectness"][pos]), normaliser=n
+    )
+    l_heat = out["heatmap"][pos].abs().sum() / n.clamp(min=1.0)
+    return l_obj + 5.0 * l_heat

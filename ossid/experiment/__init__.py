@@ -38,7 +38,12 @@ from ossid.experiment.scoring import (
     variant_line,
     write_report,
 )
-from ossid.experiment.snapshots import load_snapshot, snapshot_curve, snapshot_files
+from ossid.experiment.snapshots import (
+    load_snapshot,
+    snapshot_curve,
+    snapshot_files,
+    snapshot_metrics,
+)
 
 __all__ = [
     "GT_VARIANTS",
@@ -67,6 +72,7 @@ __all__ = [
     "score_vs_error",
     "snapshot_curve",
     "snapshot_files",
+    "snapshot_metrics",
     "table_md",
     "table_unscored",
     "time_breakdown",

@@ -31,8 +31,6 @@ def snapshot_curve(exp: ExperimentConfig, out: Path) -> list[dict]:
 
     stream = Stream(exp.data, exp.split, exp.max_frames)
     gt = GroundTruthStore(exp.data, exp.split)
-    frames = set(stream.frames()[:: exp.snapshot_eval_stride])
-    targets = [t for t in stream.targets() if (t.scene_id, t.im_id) in frames]
     od = ObjectDetector(
         exp.detector, exp.adapt.n_templates, TemplateConfig(n_inplane=exp.adapt.n_inplane)
     )
@@ -43,22 +41,32 @@ def snapshot_curve(exp: ExperimentConfig, out: Path) -> list[dict]:
     for seen, path in snaps:
         if path is not None:
             load_snapshot(od, path)
-        recs = []
-        for k, t in enumerate(targets):
-            d = od.detect(
-                stream.rgb(t.scene_id, t.im_id), t.obj_id, stream.names[t.obj_id], 1, mask_top=1
-            )
-            recs.append(
-                TargetRecord(
-                    k,
-                    t.scene_id,
-                    t.im_id,
-                    t.obj_id,
-                    [float(v) for v in d.boxes[0]] if len(d.boxes) else None,
-                    float(d.scores[0]) if len(d.boxes) else 0.0,
-                    rle(d.masks[0].numpy()) if len(d.boxes) else None,
-                )
-            )
-        m = detection_metrics(recs, gt)
+        m = snapshot_metrics(exp, od, stream, gt)
         curve.append({"frames_seen": seen, "map50": m["map50"], "miou": m["miou"]})
     return curve
+
+
+def snapshot_metrics(
+    exp: ExperimentConfig, od: ObjectDetector, stream: Stream, gt: GroundTruthStore
+) -> dict:
+    """Detection metrics of detector ``od`` as it is (top-1 box per target) on every
+    ``snapshot_eval_stride``-th frame of ``stream``."""
+    frames = set(stream.frames()[:: exp.snapshot_eval_stride])
+    targets = [t for t in stream.targets() if (t.scene_id, t.im_id) in frames]
+    recs = []
+    for k, t in enumerate(targets):
+        d = od.detect(
+            stream.rgb(t.scene_id, t.im_id), t.obj_id, stream.names[t.obj_id], 1, mask_top=1
+        )
+        recs.append(
+            TargetRecord(
+                k,
+                t.scene_id,
+                t.im_id,
+                t.obj_id,
+                [float(v) for v in d.boxes[0]] if len(d.boxes) else None,
+                float(d.scores[0]) if len(d.boxes) else 0.0,
+                rle(d.masks[0].numpy()) if len(d.boxes) else None,
+            )
+        )
+    return detection_metrics(recs, gt)

@@ -17,7 +17,13 @@ import torch
 import torch.nn.functional as F
 
 from ossid.common import unrle
-from ossid.detection import PhotometricConfig, TemplateDetector, detection_loss, photometric
+from ossid.detection import (
+    PhotometricConfig,
+    TemplateDetector,
+    detection_loss,
+    negative_loss,
+    photometric,
+)
 from ossid.online.labels import Label, TemplateBank
 from ossid.online.replay import ReplaySource
 
@@ -35,6 +41,16 @@ class FinetuneConfig:
     # keep the pretrained detector's outputs (objectness and centre heatmap); 0: off
     distill: int = 0
     distill_weight: float = 1.0
+    # the learning rate rises linearly from lr / warmup_steps to lr over the first this
+    # many optimizer steps (fresh Adam's first steps move every weight by ~lr); 0: off
+    warmup_steps: int = 0
+    # which parameters train: "all", or "heads" (the fusion and prediction heads; the scene
+    # and template encoders stay as pretrained)
+    train: str = "all"
+    # template negatives: per label, this many other objects of its frame (or, when it has
+    # none, of the stream) whose templates must *not* fire on the label's box (objectness
+    # and heatmap 0 at its positive cells): only what the label itself proves; 0: off
+    negatives: int = 0
 
 
 class Finetuner:
@@ -58,13 +74,28 @@ class Finetuner:
             if frame_objects is None:
                 raise ValueError("distillation needs frame_objects (the frames' target objects)")
             self.teacher = copy.deepcopy(model).eval().requires_grad_(False)
+        if cfg.train not in ("all", "heads"):
+            raise ValueError(f"train: {cfg.train!r} is not 'all' or 'heads'")
+        if cfg.negatives > 0 and frame_objects is None:
+            raise ValueError("template negatives need frame_objects (the frames' target objects)")
         self.labelled: set[tuple[int, int, int]] = set()  # (scene, image, object) trained on
         self.opt = torch.optim.Adam(
-            model.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay, amsgrad=True
+            trained_parameters(model, cfg.train),
+            lr=cfg.lr,
+            weight_decay=cfg.weight_decay,
+            amsgrad=True,
         )
         self.steps = 0
+        self.base_lr = cfg.lr
 
     def set_lr(self, lr: float) -> None:
+        self.base_lr = lr
+        self._apply_lr()
+
+    def _apply_lr(self) -> None:
+        """The optimizer's lr for the next step: ``base_lr``, ramped during warm-up."""
+        w = self.cfg.warmup_steps
+        lr = self.base_lr * min(1.0, (self.steps + 1) / w) if w > 0 else self.base_lr
         for g in self.opt.param_groups:
             g["lr"] = lr
 
@@ -131,6 +162,12 @@ class Finetuner:
                 if companions is not None:
                     losses["distill"] = self._distill_loss(*companions)
                     total = total + self.cfg.distill_weight * losses["distill"]
+            if self.cfg.negatives > 0:
+                neg = self._negatives(batch, scenes, boxes, gen)
+                if neg is not None:
+                    losses["negative"] = negative_loss(self.model(neg[0], neg[1]), neg[2])
+                    total = total + losses["negative"]
+            self._apply_lr()
             self.opt.zero_grad()
             total.backward()
             self.opt.step()
@@ -162,6 +199,26 @@ class Finetuner:
             return None
         return torch.stack(imgs), torch.stack(temps)
 
+    def _negatives(self, batch, scenes: torch.Tensor, boxes: torch.Tensor, gen: torch.Generator):
+        """For each label of ``batch``: ``cfg.negatives`` (image, other object's template,
+        label box) triples; None when the batch has no label."""
+        imgs, temps, bxs = [], [], []
+        everyone = self.bank.objects()
+        for j, (kind, lb) in enumerate(batch):
+            if kind != "label":
+                continue
+            others = [o for o in self.frame_objects(lb.scene_id, lb.im_id) if o != lb.obj_id]
+            others = others or [o for o in everyone if o != lb.obj_id]
+            for _ in range(self.cfg.negatives if others else 0):
+                o = others[int(torch.randint(len(others), (1,), generator=gen))]
+                k = int(torch.randint(self.bank.count(o), (1,), generator=gen))
+                imgs.append(scenes[j])
+                temps.append(self.bank.tensor(o, k))
+                bxs.append(boxes[j])
+        if not imgs:
+            return None
+        return torch.stack(imgs), torch.stack(temps), torch.stack(bxs)
+
     def _distill_loss(self, scenes: torch.Tensor, templates: torch.Tensor) -> torch.Tensor:
         """The student's objectness (KL divergence from the teacher's cell probabilities) and
         centre heatmap (L1) kept at the pretrained teacher's: summed over cells and averaged
@@ -182,7 +239,7 @@ class Finetuner:
         other.__dict__.update(self.__dict__)  # frames, bank, config, replay, teacher: shared
         other.model = copy.deepcopy(self.model)
         other.opt = torch.optim.Adam(
-            other.model.parameters(),
+            trained_parameters(other.model, self.cfg.train),
             lr=self.cfg.lr,
             weight_decay=self.cfg.weight_decay,
             amsgrad=True,
@@ -211,6 +268,18 @@ class Finetuner:
         self.opt.load_state_dict(d["optim"])
         self.steps = d["steps"]
         self.labelled = {tuple(x) for x in d.get("labelled", [])}
+
+
+def trained_parameters(model: TemplateDetector, which: str) -> list[torch.nn.Parameter]:
+    """The parameters a finetune trains: all, or with ``"heads"`` the fusion and prediction
+    heads (``fuse``, ``objectness``, ``heatmap``, ``box``, ``mask_up``; the other parameters
+    of ``model`` are set not to require gradients)."""
+    if which == "all":
+        return list(model.parameters())
+    heads = ("fuse", "objectness", "heatmap", "box", "mask_up")
+    for n, p in model.named_parameters():  # no gradients computed for the frozen encoders
+        p.requires_grad_(n.split(".")[0] in heads)
+    return [p for n, p in model.named_parameters() if n.split(".")[0] in heads]
 
 
 def round_labels(

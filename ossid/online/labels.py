@@ -128,6 +128,10 @@ class TemplateBank:
         """The template nearest pose (R, t) (:meth:`TemplateSet.closeness`)."""
         return int(np.argmax(self.set(obj_id).closeness(R, t)))
 
+    def objects(self) -> list[int]:
+        """The object ids the bank can give templates for (the stream's objects)."""
+        return sorted(self.names)
+
     def count(self, obj_id: int) -> int:
         """How many training templates ``obj_id`` has."""
         self.set(obj_id)

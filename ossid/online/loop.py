@@ -56,6 +56,10 @@ class AdaptConfig:
     accept_on: str = "confidence"
     threshold: float | None = None  # pose acceptance; None: the scorer's calibrated value
     score_threshold: float | None = None  # joint only; None: the scorer's calibrated value
+    # the confidence bar for poses searched on the full frame (warm-up, the conf filter's
+    # fallback, transductive's labels: more wrong objects to fit than a crop offers; calibrate
+    # with ``ossid calibrate-scorer --region full``); None: threshold
+    full_frame_threshold: float | None = None
     finetune_every: int = 32
     # the oracle labels every target, so its rounds (one epoch over all labels each) cost
     # quadratically more than ossid's; None: the same as finetune_every
@@ -87,6 +91,13 @@ class AdaptConfig:
     # keep the pretrained detector's outputs (ossid.online.finetune); 0: off
     distill: int = 0
     distill_weight: float = 1.0
+    # the finetune's parameters: all, or heads (fusion and prediction heads; the scene and
+    # template encoders stay as pretrained)
+    finetune_layers: str = "all"
+    # template negatives per label: other objects' templates must not fire on its box; 0: off
+    negatives: int = 0
+    # the finetune lr rises linearly over this many first optimizer steps; 0: off
+    lr_warmup_steps: int = 0
     transductive_epochs: int = 50
     transductive_lr_drops: tuple[int, ...] = (20, 40)
     transductive_full_frame: bool = True  # the paper's: labels from full-frame poses
@@ -95,6 +106,11 @@ class AdaptConfig:
     def __post_init__(self) -> None:
         if self.variant not in VARIANTS:
             raise ConfigError("variant", self.variant, f"not one of {', '.join(VARIANTS)}")
+        if self.finetune_layers not in ("all", "heads"):
+            raise ConfigError("finetune_layers", self.finetune_layers, "not one of all, heads")
+        for key in ("negatives", "lr_warmup_steps"):
+            if getattr(self, key) < 0:
+                raise ConfigError(key, getattr(self, key), "must be >= 0")
         if self.accept_on not in ACCEPT_ON:
             raise ConfigError("accept_on", self.accept_on, f"not one of {', '.join(ACCEPT_ON)}")
         for key in ("n_templates", "n_inplane", "finetune_every", "batch", "lr", "min_label_px"):
@@ -235,7 +251,7 @@ def run_online(
             rec.R, rec.t_mm = T[:3, :3].reshape(-1).tolist(), (T[:3, 3] * 1000).tolist()
             rec.pose_score = float(est.score)
             rec.pose_confidence = float(est.confidence)
-            accepted = accepts(cfg, est.confidence, est.score)
+            accepted = accepts(cfg, est.confidence, est.score, full_frame=region is None)
             if cfg.variant == "zephyr":  # no detector: its box is the projected pose
                 shown = labeler.label(o, t.obj_id, T, frame=k)
                 if shown is not None:
@@ -287,13 +303,17 @@ def oracle_draws(cfg: AdaptConfig, n_targets: int) -> np.ndarray:
     return np.random.default_rng([cfg.seed, 7]).random(n_targets) < cfg.oracle_fraction
 
 
-def accepts(cfg: AdaptConfig, confidence: float, score: float) -> bool:
-    """Whether a pose of this confidence and score becomes a pseudo-label."""
+def accepts(cfg: AdaptConfig, confidence: float, score: float, full_frame: bool = False) -> bool:
+    """Whether a pose of this confidence and score becomes a pseudo-label; ``full_frame``:
+    it was searched on the whole frame (then ``full_frame_threshold`` is the bar, when set)."""
+    bar = cfg.threshold
+    if full_frame and cfg.full_frame_threshold is not None:
+        bar = cfg.full_frame_threshold
     if cfg.accept_on == "confidence":
-        return confidence > cfg.threshold
+        return confidence > bar
     if cfg.accept_on == "score":
-        return score > cfg.threshold
-    return confidence > cfg.threshold and score > cfg.score_threshold
+        return score > bar
+    return confidence > bar and score > cfg.score_threshold
 
 
 def _frame(target) -> tuple[int, int]:

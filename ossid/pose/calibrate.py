@@ -49,13 +49,15 @@ def calibration_records(
 ) -> list[dict]:
     """One record per instance (visib_fract >= 0.3): score, confidence (and its depth-agreement
     counts), mssd_frac, t_err_mm, t_err_frac (/ diameter), obj_id."""
-    if region_mode not in ("gt-box", "detector"):
-        raise ConfigError("--region", region_mode, "not one of gt-box, detector")
+    if region_mode not in ("gt-box", "detector", "full"):
+        raise ConfigError("--region", region_mode, "not one of gt-box, detector, full")
     obs, gt = open_bop(root, split)
     models = obs.models()
     estimator = PoseEstimator(load_scorer(scorer_path).model, cfg or PoseConfig())
     objects = ObjectCache.for_dataset(root)
-    detector = region_detector(region_mode, detector_path, n_templates)
+    detector = (
+        None if region_mode == "full" else region_detector(region_mode, detector_path, n_templates)
+    )
     jobs = [
         (s, i, g)
         for s in obs.scene_ids()
@@ -69,7 +71,9 @@ def calibration_records(
             o = obs.observation(s, i)
             ctx, key = FrameContext.from_frame(o.rgb, o.depth_mm / 1000.0, o.K), (s, i)
         obj = objects.get(g.obj_id)
-        if detector is None:
+        if region_mode == "full":  # the whole frame, as OSSID's warm-up and fallbacks pose
+            region = None
+        elif detector is None:
             region = Region(box=enlarge(xywh_to_xyxy(g.bbox_visib), 1.2, o.depth_mm.shape))
         else:
             d = detector.detect(o.rgb, g.obj_id, objects.names[g.obj_id], mask_top=0)
