@@ -156,3 +156,32 @@ def test_joint_thresholds_accept_the_most_at_the_precision_bar(seed):
     assert check["accepted"] == got["accepted"]
     assert check["precision"] == pytest.approx(got["precision"]) and got["precision"] >= 0.9
     assert choose_joint(recs, min_precision=1.01)["confidence"] is None
+
+
+def test_a_full_frame_calibration_is_stored_apart_and_used_for_full_frame_poses(tmp_path):
+    """``calibrate-scorer --region full`` stores its confidence bar as full_frame_threshold
+    and leaves the crop thresholds; the loop takes it when its config leaves it unset."""
+    from ossid.experiment import calibrated_thresholds
+    from ossid.online import AdaptConfig
+    from ossid.pose import PointScorer, save_scorer, write_threshold
+
+    path = tmp_path / "s.pt"
+    save_scorer(PointScorer(), path, {})
+    crop = {
+        "score": {"threshold": -16.7},
+        "confidence": {"threshold": 0.6},
+        "joint": {"confidence": 0.6, "score": -16.7},
+    }
+    write_threshold(path, crop, [{"n": 1}])
+    full = {"score": {"threshold": -3.0}, "confidence": {"threshold": 0.8}, "joint": {}}
+    write_threshold(path, full, [{"n": 2}], {"sampling": "coarse"})
+    meta = load_scorer(path).meta
+    assert meta["confidence_threshold"] == 0.6 and meta["threshold"] == -16.7
+    assert meta["joint_threshold"] == {"confidence": 0.6, "score": -16.7}
+    assert meta["full_frame_threshold"] == 0.8
+    assert meta["full_frame_calibration"]["sampling"] == "coarse"
+    got = calibrated_thresholds(AdaptConfig(accept_on="joint"), meta)
+    assert got == {"threshold": 0.6, "score_threshold": -16.7, "full_frame_threshold": 0.8}
+    mine = calibrated_thresholds(AdaptConfig(accept_on="joint", full_frame_threshold=0.7), meta)
+    assert mine["full_frame_threshold"] == 0.7
+    assert calibrated_thresholds(AdaptConfig(), {})["full_frame_threshold"] is None

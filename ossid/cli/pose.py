@@ -189,10 +189,12 @@ def cmd_calibrate_scorer(args) -> int:
                 **check_thresholds(check, thr, args.correct),
             }
     plot_calibration(recs, choices, Path(args.plot), args.correct)
-    write_threshold(args.scorer, choices, recs)
+    full = {"sampling": args.full_frame_sampling} if args.region == "full" else None
+    write_threshold(args.scorer, choices, recs, full)
     for choice in choices.values():
         print(f"calibration: {json.dumps(choice)}")
-    print(f"plot -> {args.plot}; stored in {args.scorer}")
+    where = " as full_frame_threshold" if full else ""
+    print(f"plot -> {args.plot}; stored in {args.scorer}{where}")
     return 0 if any(c.get("threshold") is not None for c in choices.values()) else 1
 
 

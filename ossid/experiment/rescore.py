@@ -67,6 +67,7 @@ def evaluate_run(run_dir: str | Path, data: str | Path, echo=log.info) -> dict:
             variant=v,
             threshold=before["threshold"],
             score_threshold=before["score_threshold"],
+            full_frame_threshold=before.get("full_frame_threshold"),
         )
         res = {"state": state, "cfg": cfg, "wall_s": before["wall_s"], "stream": stream}
         m = evaluate_variant(exp, vd, res)

@@ -153,17 +153,20 @@ def run_variant(
 
 
 def calibrated_thresholds(adapt, meta: dict) -> dict:
-    """``threshold`` and ``score_threshold`` of the loop: the config's, or else the scorer's
-    calibrated ones for the ``accept_on`` quantity (``joint``: its joint_threshold pair)."""
+    """``threshold``, ``score_threshold`` and ``full_frame_threshold`` of the loop: the
+    config's, or else the scorer's calibrated ones for the ``accept_on`` quantity (``joint``:
+    its joint_threshold pair; full frame: its ``--region full`` calibration, when made)."""
     if adapt.accept_on == "joint":
         joint = meta.get("joint_threshold") or {}
         cal_c, cal_s = joint.get("confidence"), joint.get("score")
     else:
         key = "confidence_threshold" if adapt.accept_on == "confidence" else "threshold"
         cal_c, cal_s = meta.get(key), None
+    full = adapt.full_frame_threshold
     return {
         "threshold": adapt.threshold if adapt.threshold is not None else cal_c,
         "score_threshold": adapt.score_threshold if adapt.score_threshold is not None else cal_s,
+        "full_frame_threshold": full if full is not None else meta.get("full_frame_threshold"),
     }
 
 
@@ -255,7 +258,13 @@ def variant_key(exp: ExperimentConfig, variant: str, scorer_meta: dict) -> str:
         )
     if variant in ACCEPTING:
         calibrated = [
-            scorer_meta.get(k) for k in ("threshold", "confidence_threshold", "joint_threshold")
+            scorer_meta.get(k)
+            for k in (
+                "threshold",
+                "confidence_threshold",
+                "joint_threshold",
+                *(("full_frame_threshold",) if "full_frame_threshold" in scorer_meta else ()),
+            )
         ]
         return settings_key({**settings, "calibrated": calibrated})
     return settings_key(settings)

@@ -53,6 +53,7 @@ def run_summary(res: dict) -> dict:
         "rounds": state.rounds,
         "threshold": res["cfg"].threshold,
         "score_threshold": res["cfg"].score_threshold,
+        "full_frame_threshold": res["cfg"].full_frame_threshold,
         "accept_on": res["cfg"].accept_on,
         "wall_s": res["wall_s"],
     }

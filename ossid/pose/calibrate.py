@@ -270,12 +270,23 @@ def plot_calibration(
     plt.close(fig)
 
 
-def write_threshold(scorer_path, choices: dict[str, dict], records: list[dict]) -> None:
+def write_threshold(
+    scorer_path, choices: dict[str, dict], records: list[dict], full_frame: dict | None = None
+) -> None:
     """Stores the thresholds (``threshold`` on the score, ``confidence_threshold`` on the
     confidence, ``joint_threshold`` {confidence, score} for both together) and the
-    calibration summary in the scorer weights (atomic)."""
+    calibration summary in the scorer weights (atomic). ``full_frame`` (the settings of a
+    calibration on whole frames, e.g. ``{"sampling": "coarse"}``): the confidence choice is
+    stored as ``full_frame_threshold`` (the bar for full-frame poses, the loop's
+    ``full_frame_threshold`` when unset) with its summary in ``full_frame_calibration``, and
+    the crop thresholds are left as they are."""
     path = Path(scorer_path)
     state = torch.load(path, map_location="cpu", weights_only=True)
+    if full_frame is not None:
+        state["full_frame_threshold"] = choices.get("confidence", {}).get("threshold")
+        state["full_frame_calibration"] = {**full_frame, **choices, "records": records}
+        atomic_torch_save(state, path)
+        return
     if "score" in choices:
         state["threshold"] = choices["score"].get("threshold")
     if "confidence" in choices:
