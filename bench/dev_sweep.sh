@@ -33,6 +33,8 @@ declare -A RUNS=(
   [ossid_lr1e-3_w128_t45]="variants=[ossid] adapt.accept_on=joint adapt.lr=1e-3 adapt.warmup_targets=128 adapt.round_samples=128 adapt.threshold=0.45"
   [ossid_t50_coarse]="variants=[ossid] full_frame_sampling=coarse adapt.accept_on=joint adapt.lr=1e-3 adapt.warmup_targets=128 adapt.round_samples=128 adapt.threshold=0.5"
   [ossid_t50_coarse_heads]="variants=[ossid] full_frame_sampling=coarse adapt.accept_on=joint adapt.lr=1e-3 adapt.warmup_targets=128 adapt.round_samples=128 adapt.threshold=0.5 adapt.finetune_layers=heads"
+  [oracle_lr1e-3_b128_heads]="variants=[oracle] adapt.lr=1e-3 adapt.round_samples=128 adapt.finetune_layers=heads"
+  [ossid_t50_coarse_heads_ff]="variants=[ossid] full_frame_sampling=coarse adapt.accept_on=joint adapt.lr=1e-3 adapt.warmup_targets=128 adapt.round_samples=128 adapt.threshold=0.5 adapt.finetune_layers=heads adapt.full_frame_threshold=0.6015"
   [ossid_lr1e-3_w128_t50_d2]="variants=[ossid] adapt.accept_on=joint adapt.lr=1e-3 adapt.warmup_targets=128 adapt.round_samples=128 adapt.threshold=0.5 adapt.distill=2"
 )
 names=("$@")

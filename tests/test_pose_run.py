@@ -173,15 +173,21 @@ def test_a_full_frame_calibration_is_stored_apart_and_used_for_full_frame_poses(
         "joint": {"confidence": 0.6, "score": -16.7},
     }
     write_threshold(path, crop, [{"n": 1}])
-    full = {"score": {"threshold": -3.0}, "confidence": {"threshold": 0.8}, "joint": {}}
+    full = {
+        "score": {"threshold": -3.0},
+        "confidence": {"threshold": None},
+        "joint": {"confidence": 0.8, "score": -18.0},
+    }
     write_threshold(path, full, [{"n": 2}], {"sampling": "coarse"})
     meta = load_scorer(path).meta
     assert meta["confidence_threshold"] == 0.6 and meta["threshold"] == -16.7
     assert meta["joint_threshold"] == {"confidence": 0.6, "score": -16.7}
-    assert meta["full_frame_threshold"] == 0.8
+    assert meta["full_frame_threshold"] == {"score": -3.0, "confidence": None, "joint": 0.8}
     assert meta["full_frame_calibration"]["sampling"] == "coarse"
     got = calibrated_thresholds(AdaptConfig(accept_on="joint"), meta)
     assert got == {"threshold": 0.6, "score_threshold": -16.7, "full_frame_threshold": 0.8}
     mine = calibrated_thresholds(AdaptConfig(accept_on="joint", full_frame_threshold=0.7), meta)
     assert mine["full_frame_threshold"] == 0.7
+    assert calibrated_thresholds(AdaptConfig(accept_on="score"), meta)["full_frame_threshold"] == -3
+    assert calibrated_thresholds(AdaptConfig(), meta)["full_frame_threshold"] is None  # none met
     assert calibrated_thresholds(AdaptConfig(), {})["full_frame_threshold"] is None

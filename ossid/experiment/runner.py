@@ -166,7 +166,11 @@ def calibrated_thresholds(adapt, meta: dict) -> dict:
     return {
         "threshold": adapt.threshold if adapt.threshold is not None else cal_c,
         "score_threshold": adapt.score_threshold if adapt.score_threshold is not None else cal_s,
-        "full_frame_threshold": full if full is not None else meta.get("full_frame_threshold"),
+        "full_frame_threshold": (
+            full
+            if full is not None
+            else (meta.get("full_frame_threshold") or {}).get(adapt.accept_on)
+        ),
     }
 
 

@@ -276,14 +276,19 @@ def write_threshold(
     """Stores the thresholds (``threshold`` on the score, ``confidence_threshold`` on the
     confidence, ``joint_threshold`` {confidence, score} for both together) and the
     calibration summary in the scorer weights (atomic). ``full_frame`` (the settings of a
-    calibration on whole frames, e.g. ``{"sampling": "coarse"}``): the confidence choice is
-    stored as ``full_frame_threshold`` (the bar for full-frame poses, the loop's
-    ``full_frame_threshold`` when unset) with its summary in ``full_frame_calibration``, and
-    the crop thresholds are left as they are."""
+    calibration on whole frames, e.g. ``{"sampling": "coarse"}``): the bars are stored as
+    ``full_frame_threshold`` = {accept_on: bar} (``score`` and ``confidence``: their
+    thresholds; ``joint``: its confidence bar; None where none met the precision), the bar on
+    full-frame poses the loop takes when its config leaves ``full_frame_threshold`` unset,
+    with the summary in ``full_frame_calibration``; the crop thresholds are left as they are."""
     path = Path(scorer_path)
     state = torch.load(path, map_location="cpu", weights_only=True)
     if full_frame is not None:
-        state["full_frame_threshold"] = choices.get("confidence", {}).get("threshold")
+        state["full_frame_threshold"] = {
+            "score": choices.get("score", {}).get("threshold"),
+            "confidence": choices.get("confidence", {}).get("threshold"),
+            "joint": choices.get("joint", {}).get("confidence"),
+        }
         state["full_frame_calibration"] = {**full_frame, **choices, "records": records}
         atomic_torch_save(state, path)
         return
