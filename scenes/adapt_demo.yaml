@@ -20,8 +20,17 @@ adapt:
   # a margin) accepted 220 labels at 98% there, 0.5 accepted 454 at 95%; the score bar
   # stays the calibrated one
   threshold: 0.5
+  # poses searched on the full frame (warm-up, conf-filter fallback, transductive labels)
+  # meet the scorer's full-frame calibration instead (full_frame_threshold unset: the joint
+  # confidence bar 0.601 of `calibrate-scorer --region full --full-frame-sampling coarse`,
+  # weights/scorer_pretrain.json): at 0.5 the development streams' full-frame labels were
+  # 62% precise (13, coarse sampling), their crop labels 99.7% (311)
   finetune_every: 32
   round_samples: 128
   lr: 1.0e-3
+  # finetune the fusion and prediction heads only (the scene and template encoders stay as
+  # pretrained): on the development streams +4.4 online mAP for OSSID's few labels over all
+  # layers, -8.6 for the oracle's label per target (docs/benchmarks.md, session 21)
+  finetune_layers: heads
   warmup_targets: 128
   seed: 0
