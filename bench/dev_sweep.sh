@@ -4,6 +4,9 @@
 # under runs/dev/, sharing runs/dev/pose_cache; each prints its table. Usage:
 #   bash bench/dev_sweep.sh NAME [NAME ...]   (names below; all when none given)
 # Replay data (pretrain objects): ossid generate scenes/pretrain.yaml --out data/replay1400 --scenes 10 --frames 5 --seed 1400
+# Runs before session 21 used a scorer without the full-frame calibration: their full-frame
+# poses met adapt.threshold; to repeat one now, add adapt.full_frame_threshold=<its threshold>
+# (unset, the shipped scorer's full-frame bar applies).
 set -euo pipefail
 declare -A RUNS=(
   [baseline]="variants=[baseline]"
@@ -31,8 +34,8 @@ declare -A RUNS=(
   [oracle_lr1e-3_b128_f020]="variants=[oracle] adapt.lr=1e-3 adapt.round_samples=128 adapt.oracle_fraction=0.2"
   [ossid_lr1e-3_w128_t50]="variants=[ossid] adapt.accept_on=joint adapt.lr=1e-3 adapt.warmup_targets=128 adapt.round_samples=128 adapt.threshold=0.5"
   [ossid_lr1e-3_w128_t45]="variants=[ossid] adapt.accept_on=joint adapt.lr=1e-3 adapt.warmup_targets=128 adapt.round_samples=128 adapt.threshold=0.45"
-  [ossid_t50_coarse]="variants=[ossid] full_frame_sampling=coarse adapt.accept_on=joint adapt.lr=1e-3 adapt.warmup_targets=128 adapt.round_samples=128 adapt.threshold=0.5"
-  [ossid_t50_coarse_heads]="variants=[ossid] full_frame_sampling=coarse adapt.accept_on=joint adapt.lr=1e-3 adapt.warmup_targets=128 adapt.round_samples=128 adapt.threshold=0.5 adapt.finetune_layers=heads"
+  [ossid_t50_coarse]="variants=[ossid] full_frame_sampling=coarse adapt.accept_on=joint adapt.lr=1e-3 adapt.warmup_targets=128 adapt.round_samples=128 adapt.threshold=0.5 adapt.full_frame_threshold=0.5"
+  [ossid_t50_coarse_heads]="variants=[ossid] full_frame_sampling=coarse adapt.accept_on=joint adapt.lr=1e-3 adapt.warmup_targets=128 adapt.round_samples=128 adapt.threshold=0.5 adapt.finetune_layers=heads adapt.full_frame_threshold=0.5"
   [oracle_lr1e-3_b128_heads]="variants=[oracle] adapt.lr=1e-3 adapt.round_samples=128 adapt.finetune_layers=heads"
   [ossid_t50_coarse_heads_ff]="variants=[ossid] full_frame_sampling=coarse adapt.accept_on=joint adapt.lr=1e-3 adapt.warmup_targets=128 adapt.round_samples=128 adapt.threshold=0.5 adapt.finetune_layers=heads adapt.full_frame_threshold=0.6015"
   [ossid_lr1e-3_w128_t50_d2]="variants=[ossid] adapt.accept_on=joint adapt.lr=1e-3 adapt.warmup_targets=128 adapt.round_samples=128 adapt.threshold=0.5 adapt.distill=2"

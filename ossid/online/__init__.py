@@ -2,16 +2,12 @@
 the adapters of the detector and the pose estimator."""
 
 from ossid.online.adapters import LoopDetector, LoopPose
+from ossid.online.config import ACCEPT_ON, ACCEPTING, VARIANTS, AdaptConfig, accepts
 from ossid.online.finetune import FinetuneConfig, Finetuner, round_labels
 from ossid.online.labels import Label, Labeler, TemplateBank
 from ossid.online.loop import (
-    ACCEPT_ON,
-    ACCEPTING,
-    VARIANTS,
-    AdaptConfig,
     LoopState,
     TargetRecord,
-    accepts,
     load_state,
     oracle_draws,
     run_online,

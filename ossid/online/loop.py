@@ -27,109 +27,13 @@ import numpy as np
 import torch
 
 from ossid.common import rle
+from ossid.online.config import ACCEPTING, AdaptConfig, accepts
 from ossid.online.finetune import Finetuner, round_labels
 from ossid.online.labels import Label
 from ossid.pose import Region, ossid_crop
 from sim.atomic import atomic_torch_save
-from sim.configlib import ConfigError
 
 log = logging.getLogger(__name__)
-
-VARIANTS = ("baseline", "zephyr", "ossid", "ossid_conf_filter", "oracle", "transductive")
-ACCEPTING = ("ossid", "ossid_conf_filter", "transductive")  # variants that accept poses
-ACCEPT_ON = ("confidence", "score", "joint")
-
-
-@dataclass(frozen=True)
-class AdaptConfig:
-    variant: str = "ossid"
-    n_templates: int = 10
-    # in-plane rotations of the detector's inference template set (42 views x n_inplane, of
-    # which n_templates are matched; finetune labels use the nearest of those same ones).
-    # 6 measured better than the pretraining's upright set (1) on the development stream
-    n_inplane: int = 6
-    crop_score: float = 0.5  # boxes at or above join the crop (with the top box)
-    crop_enlarge: float = 1.2
-    conf_filter: float = 0.5  # ossid_conf_filter: crop only when the top score exceeds this
-    # the pose quantity thresholded: confidence | score | joint (confidence above threshold
-    # and score above score_threshold: geometry and the scorer's colour-aware score)
-    accept_on: str = "confidence"
-    threshold: float | None = None  # pose acceptance; None: the scorer's calibrated value
-    score_threshold: float | None = None  # joint only; None: the scorer's calibrated value
-    # the confidence bar for poses searched on the full frame (warm-up, the conf filter's
-    # fallback, transductive's labels: more wrong objects to fit than a crop offers; calibrate
-    # with ``ossid calibrate-scorer --region full``); None: threshold
-    full_frame_threshold: float | None = None
-    finetune_every: int = 32
-    # the oracle labels every target, so its rounds (one epoch over all labels each) cost
-    # quadratically more than ossid's; None: the same as finetune_every
-    oracle_finetune_every: int | None = None
-    # the oracle's learning rate (it learns from every target's correct label, a different
-    # regime from a few pseudo-labels); None: lr
-    oracle_lr: float | None = None
-    # the oracle labels this fraction of targets (a seeded draw per target; 1: all): how
-    # the gain depends on the label count, with correct labels
-    oracle_fraction: float = 1.0
-    batch: int = 8
-    lr: float = 1e-4
-    weight_decay: float = 1e-6
-    visib_delta_mm: float = 15.0
-    min_label_px: int = 100  # smaller pseudo-label masks are dropped
-    background_finetune: bool = False
-    # the authors' --finetune_warmup: ossid variants pose the first N targets on the full
-    # frame (the detector's crop is not trusted yet); their detections are still recorded
-    warmup_targets: int = 0
-    # samples per finetune round: the labels new since the last round plus a seeded draw of
-    # older ones up to this count; None: one epoch over all labels so far (the paper's)
-    round_samples: int | None = None
-    # pretraining samples (pretrain objects, their ground truth) added to every finetune
-    # round against forgetting (ossid.online.replay); replay_data None: none
-    replay_data: str | None = None
-    replay_split: str = "train_pbr"
-    replay_samples: int = 0
-    # distillation against forgetting: per label, this many unlabelled objects of its frame
-    # keep the pretrained detector's outputs (ossid.online.finetune); 0: off
-    distill: int = 0
-    distill_weight: float = 1.0
-    # the finetune's parameters: all, or heads (fusion and prediction heads; the scene and
-    # template encoders stay as pretrained)
-    finetune_layers: str = "all"
-    # template negatives per label: other objects' templates must not fire on its box; 0: off
-    negatives: int = 0
-    # the finetune lr rises linearly over this many first optimizer steps; 0: off
-    lr_warmup_steps: int = 0
-    transductive_epochs: int = 50
-    transductive_lr_drops: tuple[int, ...] = (20, 40)
-    transductive_full_frame: bool = True  # the paper's: labels from full-frame poses
-    seed: int = 0
-
-    def __post_init__(self) -> None:
-        if self.variant not in VARIANTS:
-            raise ConfigError("variant", self.variant, f"not one of {', '.join(VARIANTS)}")
-        if self.finetune_layers not in ("all", "heads"):
-            raise ConfigError("finetune_layers", self.finetune_layers, "not one of all, heads")
-        for key in ("negatives", "lr_warmup_steps"):
-            if getattr(self, key) < 0:
-                raise ConfigError(key, getattr(self, key), "must be >= 0")
-        if self.accept_on not in ACCEPT_ON:
-            raise ConfigError("accept_on", self.accept_on, f"not one of {', '.join(ACCEPT_ON)}")
-        for key in ("n_templates", "n_inplane", "finetune_every", "batch", "lr", "min_label_px"):
-            if not getattr(self, key) > 0:
-                raise ConfigError(key, getattr(self, key), "must be positive")
-        for key in ("oracle_finetune_every", "round_samples", "oracle_lr"):
-            value = getattr(self, key)
-            if value is not None and not value > 0:
-                raise ConfigError(key, value, "must be positive")
-        if self.transductive_epochs < 0:
-            raise ConfigError("transductive_epochs", self.transductive_epochs, "must be >= 0")
-        if self.distill < 0 or self.distill_weight < 0:
-            raise ConfigError("distill", (self.distill, self.distill_weight), "must be >= 0")
-        if not 0.0 <= self.oracle_fraction <= 1.0:
-            raise ConfigError("oracle_fraction", self.oracle_fraction, "must be in [0, 1]")
-        if self.replay_samples < 0:
-            raise ConfigError("replay_samples", self.replay_samples, "must be >= 0")
-        if self.warmup_targets < 0:
-            raise ConfigError("warmup_targets", self.warmup_targets, "must be >= 0")
 
 
 @dataclass
@@ -301,19 +205,6 @@ def oracle_draws(cfg: AdaptConfig, n_targets: int) -> np.ndarray:
     if cfg.oracle_fraction >= 1.0:
         return np.ones(n_targets, bool)
     return np.random.default_rng([cfg.seed, 7]).random(n_targets) < cfg.oracle_fraction
-
-
-def accepts(cfg: AdaptConfig, confidence: float, score: float, full_frame: bool = False) -> bool:
-    """Whether a pose of this confidence and score becomes a pseudo-label; ``full_frame``:
-    it was searched on the whole frame (then ``full_frame_threshold`` is the bar, when set)."""
-    bar = cfg.threshold
-    if full_frame and cfg.full_frame_threshold is not None:
-        bar = cfg.full_frame_threshold
-    if cfg.accept_on == "confidence":
-        return confidence > bar
-    if cfg.accept_on == "score":
-        return score > bar
-    return confidence > bar and score > cfg.score_threshold
 
 
 def _frame(target) -> tuple[int, int]:

@@ -7,7 +7,8 @@ import time
 from dataclasses import replace
 from pathlib import Path
 
-from ossid.online.loop import AdaptConfig, load_state, run_online, save_state
+from ossid.online.config import AdaptConfig
+from ossid.online.loop import load_state, run_online, save_state
 
 
 def run_transductive(
