@@ -30,8 +30,9 @@ adapt:
   round_samples: 128
   lr: 1.0e-3
   # finetune the fusion and prediction heads only (the scene and template encoders stay as
-  # pretrained): on the development streams +4.4 online mAP for OSSID's few labels over all
-  # layers, -8.6 for the oracle's label per target (docs/benchmarks.md, session 21)
+  # pretrained): on the development streams +3.5 online mAP for OSSID's few labels over all
+  # layers (coarse full frame), -7.2 for the oracle's label per target (docs/benchmarks.md,
+  # session 21)
   finetune_layers: heads
   warmup_targets: 128
   seed: 0
