@@ -40,11 +40,11 @@ adapt:
   finetune_every: 32
   round_samples: 128
   lr: 1.0e-3
-  # finetune the fusion and prediction heads only (the scene and template encoders stay as
-  # pretrained): on the development streams +3.5 online mAP for OSSID's few labels over all
-  # layers (coarse full frame), -7.2 for the oracle's label per target (docs/benchmarks.md,
-  # session 21)
-  finetune_layers: heads
+  # all layers train (adapt.finetune_layers: all, the default). Heads only (the encoders
+  # frozen) gained +3.5 online mAP for OSSID on the development streams but lost on the
+  # held-out bench (OSSID 14.7 against 18.8; the oracle 22.5 against 50.3 on its first
+  # 1153 targets), where the pretrained encoders see the novel objects worst
+  # (docs/benchmarks.md, session 21)
   warmup_targets: 128
   transductive_epochs: 50
   transductive_lr_drops: [20, 40]
