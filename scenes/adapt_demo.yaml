@@ -1,8 +1,8 @@
 # The main job (`ossid demo`): OSSID on a small held-out stream of the novel objects (3 streams
-# x 50 frames, the bench's stream length, half its streams; seed 8000: used for nothing
-# else), with the shipped weights, next to the pretrained detector, full-frame pose and the
-# oracle; the bench's recipe (scenes/adapt_bench.yaml). Intervals: 95% bootstrap over the 3
-# streams.
+# x 30 frames, seed 8000: used for nothing else; `ossid demo --frames 50` gives the bench's
+# stream length, ~2x the time), with the shipped weights, next to the pretrained detector,
+# full-frame pose and the oracle; the bench's recipe (scenes/adapt_bench.yaml). Intervals:
+# 95% bootstrap over the 3 streams.
 name: demo
 data: runs/demo/data
 split: test
@@ -12,7 +12,7 @@ scorer: weights/scorer_pretrain.pt
 # the full frame (zephyr, warm-up, conf-filter fallback, transductive labels) at the coarse
 # sampling: at equal sampling it took 1.5 s per target (9.5 s per frame) on the bench stream
 full_frame_sampling: coarse
-snapshot_eval_stride: 10
+snapshot_eval_stride: 5
 adapt:
   n_templates: 10
   accept_on: joint

@@ -256,7 +256,7 @@ def add_demo_command(sub) -> None:
     d = sub.add_parser("demo", help="the main job on the built-in default")
     d.add_argument("--out", default="runs/demo", help="output folder (its data is cached)")
     d.add_argument("--scenes", type=int, default=3)
-    d.add_argument("--frames", type=int, default=50)
+    d.add_argument("--frames", type=int, default=30)
     d.add_argument(
         "--seed", type=int, default=8000, help="stream seed (8000: held out from all tuning)"
     )
