@@ -13,8 +13,8 @@ Prints a line per (setting, round) and a JSON line last.
 from __future__ import annotations
 
 import argparse
-import os
 import json
+import os
 import sys
 import time
 from dataclasses import replace

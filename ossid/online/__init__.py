@@ -3,7 +3,7 @@ the adapters of the detector and the pose estimator."""
 
 from ossid.online.adapters import LoopDetector, LoopPose
 from ossid.online.config import ACCEPT_ON, ACCEPTING, VARIANTS, AdaptConfig, accepts
-from ossid.online.finetune import FinetuneConfig, Finetuner, round_labels
+from ossid.online.finetune import FinetuneConfig, Finetuner, round_labels, trained_parameters
 from ossid.online.labels import Label, Labeler, TemplateBank
 from ossid.online.loop import (
     LoopState,
@@ -41,4 +41,5 @@ __all__ = [
     "run_online",
     "run_transductive",
     "save_state",
+    "trained_parameters",
 ]
