@@ -190,18 +190,26 @@ class Finetuner:
                 for o in self.frame_objects(lb.scene_id, lb.im_id)
                 if o != lb.obj_id and (lb.scene_id, lb.im_id, o) not in self.labelled
             ]
-            for _ in range(self.cfg.distill if others else 0):
-                o = others[int(torch.randint(len(others), (1,), generator=gen))]
-                k = int(torch.randint(self.bank.count(o), (1,), generator=gen))
+            for t in self._random_templates(others, self.cfg.distill, gen):
                 imgs.append(scenes[j])
-                temps.append(self.bank.tensor(o, k))
+                temps.append(t)
         if not imgs:
             return None
         return torch.stack(imgs), torch.stack(temps)
 
+    def _random_templates(self, objects: list[int], n: int, gen: torch.Generator) -> list:
+        """``n`` training templates, each of a seeded random one of ``objects`` (a random one
+        of its templates); none when ``objects`` is empty."""
+        out = []
+        for _ in range(n if objects else 0):
+            o = objects[int(torch.randint(len(objects), (1,), generator=gen))]
+            k = int(torch.randint(self.bank.count(o), (1,), generator=gen))
+            out.append(self.bank.tensor(o, k))
+        return out
+
     def _negatives(self, batch, scenes: torch.Tensor, boxes: torch.Tensor, gen: torch.Generator):
         """For each label of ``batch``: ``cfg.negatives`` (image, other object's template,
-        label box) triples; None when the batch has no label."""
+        label box) triples; None when there is none (no label, or no other object)."""
         imgs, temps, bxs = [], [], []
         everyone = self.bank.objects()
         for j, (kind, lb) in enumerate(batch):
@@ -209,11 +217,9 @@ class Finetuner:
                 continue
             others = [o for o in self.frame_objects(lb.scene_id, lb.im_id) if o != lb.obj_id]
             others = others or [o for o in everyone if o != lb.obj_id]
-            for _ in range(self.cfg.negatives if others else 0):
-                o = others[int(torch.randint(len(others), (1,), generator=gen))]
-                k = int(torch.randint(self.bank.count(o), (1,), generator=gen))
+            for t in self._random_templates(others, self.cfg.negatives, gen):
                 imgs.append(scenes[j])
-                temps.append(self.bank.tensor(o, k))
+                temps.append(t)
                 bxs.append(boxes[j])
         if not imgs:
             return None
