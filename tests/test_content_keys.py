@@ -70,3 +70,34 @@ def test_the_identity_file_name_is_the_generators():
     from sim.generate.identity import DATASET_FILE
 
     assert keyed == DATASET_FILE
+
+
+def test_a_variant_is_keyed_by_the_settings_it_reads_only(tmp_path):
+    from dataclasses import replace
+
+    root = tmp_path / "d"
+    (root / "test").mkdir(parents=True)
+    (root / "ossid_dataset.json").write_text("{}")
+    exp = ExperimentConfig(data=str(root), scorer="weights/scorer_pretrain.pt")
+    variants = ("baseline", "zephyr", "ossid", "oracle", "transductive")
+
+    def keys(**adapt):
+        e = replace(exp, adapt=replace(exp.adapt, **adapt))
+        return {v: variant_key(e, v, {}) for v in variants}
+
+    base = keys()
+
+    def changed(**adapt):
+        k = keys(**adapt)
+        return {v for v in variants if k[v] != base[v]}
+
+    assert changed(threshold=0.9) == {"ossid", "transductive"}  # the oracle accepts no pose
+    assert changed(oracle_label_noise=0.2) == {"oracle"}
+    assert changed(lr=3e-3) == {"ossid", "oracle", "transductive"}
+    assert changed(n_templates=20) == {"baseline", "ossid", "oracle", "transductive"}
+    assert changed(min_label_px=50) == set(variants) - {"baseline"}
+    assert changed(transductive_epochs=5) == {"transductive"}
+    assert changed(seed=1) == {"ossid", "oracle", "transductive"}
+    # run-level settings reach every variant
+    other = replace(exp, full_frame_sampling="coarse")
+    assert all(variant_key(other, v, {}) != base[v] for v in variants)

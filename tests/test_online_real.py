@@ -528,10 +528,9 @@ def test_adapt_cli_skips_a_finished_variant_and_shares_pose_searches(data, tmp_p
 
     records = json.loads((run / "zephyr" / "records.json").read_text())
     assert records and all(r["pose_cached"] for r in records)
-    # baseline ran under other settings (conf_filter is part of them): run again, same result
-    assert "not run again" not in out
-    m1, m2 = json.loads(first), json.loads((run / "baseline" / "metrics.json").read_text())
-    assert m1["det_map50"] == m2["det_map50"] and m1["pose_ar"] == m2["pose_ar"]
+    # the baseline does not read conf_filter (not part of its key): found finished
+    assert out.count("not run again") == 1 and "baseline: finished before" in out
+    assert (run / "baseline" / "metrics.json").read_text() == first
     assert main(["adapt", str(cfg), "--out", str(run), "adapt.n_templates=4", *args]) == 0
     assert capsys.readouterr().out.count("not run again") == 3
 

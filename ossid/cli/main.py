@@ -9,6 +9,7 @@ import sys
 from ossid.cli.adapt import add_adapt_commands
 from ossid.cli.common import PROJECT_ERRORS, USER_ERRORS
 from ossid.cli.detector import add_detector_commands
+from ossid.cli.experiment import add_experiment_command
 from ossid.cli.generate import add_demo_command, add_generate_commands
 from ossid.cli.pose import add_pose_commands
 
@@ -22,6 +23,7 @@ def build_parser() -> argparse.ArgumentParser:
     add_detector_commands(sub)
     add_pose_commands(sub)
     add_adapt_commands(sub)
+    add_experiment_command(sub)
     add_demo_command(sub)
 
     return p

@@ -22,6 +22,9 @@ class ExperimentConfig:
     full_frame_sampling: str = "equal"  # or "coarse" (ossid.pose.FULL_FRAME_SAMPLING)
     pose_cache: bool = True  # variants share identical pose searches (RUN_DIR/pose_cache)
     snapshot_eval_stride: int = 3  # snapshot mAP on every 3rd frame of the stream
+    # the progress curve (each round's detector scored on the stream: map_vs_images.png);
+    # false skips it (experiments that need only the online figures)
+    snapshot_curve: bool = True
     adapt: AdaptConfig = field(default_factory=AdaptConfig)
 
     def __post_init__(self) -> None:

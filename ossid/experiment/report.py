@@ -4,6 +4,7 @@ score, the time breakdown and the qualitative grid of the detector's snapshots."
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import numpy as np
@@ -156,6 +157,10 @@ def table_unscored(metrics: dict) -> str:
     return "\n".join(lines) + "\n"
 
 
+def _missing(value) -> bool:
+    return isinstance(value, float) and math.isnan(value)
+
+
 def table_md(metrics: dict, intervals: dict | None = None) -> str:
     """The paper's Table I layout: rows are metrics, columns the variants; with
     ``intervals`` (:func:`ossid.experiment.intervals.bench_intervals`), each mAP and AR with
@@ -178,7 +183,10 @@ def table_md(metrics: dict, intervals: dict | None = None) -> str:
         ("labels", "Labels (pseudo or oracle)", "{:d}", None),
     ):
         cells = [
-            fmt.format(metrics[v][key]) + (_ci(intervals, v, metric) if metric else "") for v in vs
+            "-"
+            if _missing(metrics[v][key])
+            else fmt.format(metrics[v][key]) + (_ci(intervals, v, metric) if metric else "")
+            for v in vs
         ]
         lines.append(f"| {label} | " + " | ".join(cells) + " |")
     if intervals:

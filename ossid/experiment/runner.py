@@ -244,22 +244,62 @@ def check_inputs(exp: ExperimentConfig) -> dict:
     return load_scorer(exp.scorer).meta
 
 
+# the adapt settings each variant's outputs depend on (the rest are left out of its key, so
+# a change to, say, the acceptance bar does not re-run the baseline or the oracle)
+ORACLE_KEYS = (
+    "oracle_finetune_every",
+    "oracle_lr",
+    "oracle_fraction",
+    "oracle_label_noise",
+    "oracle_noise",
+    "oracle_pose",
+)
+ACCEPT_KEYS = (
+    "threshold",
+    "score_threshold",
+    "full_frame_threshold",
+    "accept_on",
+    "conf_filter",
+    "warmup_targets",
+)
+TRANSDUCTIVE_KEYS = ("transductive_epochs", "transductive_lr_drops", "transductive_full_frame")
+DETECT_KEYS = ("n_templates", "n_inplane", "crop_score", "crop_enlarge")
+
+
+def variant_adapt_settings(adapt, variant: str) -> dict:
+    """The ``adapt:`` settings a variant's outputs depend on: the baseline only detects and
+    poses (detector and crop settings), ZePHyR's shown box is its pose's visible mask, the
+    oracle never accepts a pose, OSSID never reads the oracle's keys."""
+    settings = asdict(adapt)
+    if variant == "baseline":
+        keep = set(DETECT_KEYS)
+    elif variant == "zephyr":
+        keep = {"visib_delta_mm", "min_label_px"}
+    elif variant == "oracle":
+        keep = set(settings) - set(ACCEPT_KEYS) - set(TRANSDUCTIVE_KEYS)
+    elif variant == "transductive":
+        keep = set(settings) - set(ORACLE_KEYS)
+    else:
+        keep = set(settings) - set(ORACLE_KEYS) - set(TRANSDUCTIVE_KEYS)
+    return {k: v for k, v in settings.items() if k in keep and k != "variant"}
+
+
 def variant_key(exp: ExperimentConfig, variant: str, scorer_meta: dict) -> str:
-    """The settings a variant's finished outputs depend on, hashed: every setting but the
-    name and the variant list, the contents of what the paths name (the dataset, the
-    detector file, the scorer's weights: a file rewritten at the same path gives a new key),
-    and, for the variants that accept poses, the scorer's calibrated thresholds (a
-    recalibrated scorer changes what they do)."""
-    settings = {k: v for k, v in asdict(exp).items() if k not in ("name", "variants")}
+    """The settings a variant's finished outputs depend on, hashed: the run's settings but
+    the name and the variant list, the ``adapt:`` settings of :func:`variant_adapt_settings`,
+    the contents of what the paths name (the dataset, the detector file, the scorer's weights:
+    a file rewritten at the same path gives a new key), and, for the variants that accept
+    poses, the scorer's calibrated thresholds (a recalibrated scorer changes what they do)."""
+    settings = {k: v for k, v in asdict(exp).items() if k not in ("name", "variants", "adapt")}
+    settings["adapt"] = variant_adapt_settings(exp.adapt, variant)
     settings["contents"] = {
         "data": dataset_digest(exp.data, exp.split),
         "detector": file_digest(exp.detector),
         "scorer": model_digest(load_scorer(exp.scorer).model),
     }
-    if exp.adapt.replay_data and exp.adapt.replay_samples > 0:
-        settings["contents"]["replay"] = dataset_digest(
-            exp.adapt.replay_data, exp.adapt.replay_split
-        )
+    replay = settings["adapt"].get("replay_data")
+    if replay and settings["adapt"].get("replay_samples", 0) > 0:
+        settings["contents"]["replay"] = dataset_digest(replay, exp.adapt.replay_split)
     if variant in ACCEPTING:
         calibrated = [
             scorer_meta.get(k)
@@ -327,7 +367,7 @@ def run_experiment(
         if labelled:
             m = evaluate_variant(exp, out / v, res)
             scatter[v] = m.pop("score_vs_error")
-            if v != "zephyr":
+            if v != "zephyr" and exp.snapshot_curve:
                 curves[v] = snapshot_curve(exp, out / v)
                 m["map_curve"] = curves[v]
         else:

@@ -66,7 +66,10 @@ def evaluate_variant(exp: ExperimentConfig, out: Path, res: dict) -> dict:
     det = detection_metrics(state.records, gt)
     units = detection_units(state.records, gt)
     pose = evaluate_poses(exp.data, out / "results.csv", exp.split, images=set(stream.frames()))
-    return {
+    posed = res["cfg"].variant != "oracle" or res["cfg"].oracle_pose
+    if not posed:  # the oracle run for its detector only: no AR (not zero)
+        pose = {**pose, "ar": float("nan"), "per_scene": None}
+    scored = {
         **run_summary(res),
         "evaluated": True,
         "det_map50": det["map50"],
@@ -79,6 +82,9 @@ def evaluate_variant(exp: ExperimentConfig, out: Path, res: dict) -> dict:
         "det_units": units.to_dict(),
         "pose_scene_counts": pose["per_scene"],
     }
+    if not posed:
+        del scored["pose_scene_counts"]
+    return scored
 
 
 # the differences that matter, each over the same scene draws (a - b)

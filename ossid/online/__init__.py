@@ -2,8 +2,16 @@
 the adapters of the detector and the pose estimator."""
 
 from ossid.online.adapters import LoopDetector, LoopPose
-from ossid.online.config import ACCEPT_ON, ACCEPTING, VARIANTS, AdaptConfig, accepts
+from ossid.online.config import ACCEPT_ON, ACCEPTING, NOISE_KINDS, VARIANTS, AdaptConfig, accepts
 from ossid.online.finetune import FinetuneConfig, Finetuner, round_labels, trained_parameters
+from ossid.online.label_noise import (
+    box_mask,
+    corrupt_label,
+    dilated,
+    dilation_radius,
+    noise_draws,
+    random_box,
+)
 from ossid.online.labels import Label, Labeler, TemplateBank
 from ossid.online.loop import (
     LoopState,
@@ -26,6 +34,7 @@ __all__ = [
     "GroundTruthStore",
     "Label",
     "Labeler",
+    "NOISE_KINDS",
     "LoopDetector",
     "LoopPose",
     "LoopState",
@@ -35,6 +44,12 @@ __all__ = [
     "TemplateBank",
     "VARIANTS",
     "accepts",
+    "box_mask",
+    "corrupt_label",
+    "dilated",
+    "dilation_radius",
+    "noise_draws",
+    "random_box",
     "load_state",
     "oracle_draws",
     "round_labels",

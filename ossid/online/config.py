@@ -10,6 +10,7 @@ from sim.configlib import ConfigError
 VARIANTS = ("baseline", "zephyr", "ossid", "ossid_conf_filter", "oracle", "transductive")
 ACCEPTING = ("ossid", "ossid_conf_filter", "transductive")  # variants that accept poses
 ACCEPT_ON = ("confidence", "score", "joint")
+NOISE_KINDS = ("other_object", "random_box", "dilate")  # ossid.online.label_noise
 
 
 @dataclass(frozen=True)
@@ -42,6 +43,15 @@ class AdaptConfig:
     # the oracle labels this fraction of targets (a seeded draw per target; 1: all): how
     # the gain depends on the label count, with correct labels
     oracle_fraction: float = 1.0
+    # label-noise control (ossid.online.label_noise): this fraction of the oracle's labels
+    # (a seeded draw per target) is made wrong, the way oracle_noise names: other_object
+    # (another object's mask and box in the frame), random_box, or dilate (the mask grown
+    # just past box IoU 0.5)
+    oracle_label_noise: float = 0.0
+    oracle_noise: str = "other_object"
+    # whether the oracle also estimates poses (its AR); false: detection and finetune only,
+    # for experiments on the detector's learning (no pose AR for the oracle then)
+    oracle_pose: bool = True
     batch: int = 8
     lr: float = 1e-4
     weight_decay: float = 1e-6
@@ -98,6 +108,12 @@ class AdaptConfig:
             raise ConfigError("distill", (self.distill, self.distill_weight), "must be >= 0")
         if not 0.0 <= self.oracle_fraction <= 1.0:
             raise ConfigError("oracle_fraction", self.oracle_fraction, "must be in [0, 1]")
+        if not 0.0 <= self.oracle_label_noise <= 1.0:
+            raise ConfigError("oracle_label_noise", self.oracle_label_noise, "must be in [0, 1]")
+        if self.oracle_noise not in NOISE_KINDS:
+            raise ConfigError(
+                "oracle_noise", self.oracle_noise, f"not one of {', '.join(NOISE_KINDS)}"
+            )
         if self.replay_samples < 0:
             raise ConfigError("replay_samples", self.replay_samples, "must be >= 0")
         if self.warmup_targets < 0:

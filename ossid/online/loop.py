@@ -29,6 +29,7 @@ import torch
 from ossid.common import rle
 from ossid.online.config import ACCEPTING, AdaptConfig, accepts
 from ossid.online.finetune import Finetuner, round_labels
+from ossid.online.label_noise import corrupt_label, noise_draws
 from ossid.online.labels import Label
 from ossid.pose import Region, ossid_crop
 from sim.atomic import atomic_torch_save
@@ -115,6 +116,8 @@ def run_online(
         finetuner.set_lr(cfg.oracle_lr)
     bg: dict = {}
     oracle_pick = oracle_draws(cfg, len(targets))
+    noisy = noise_draws(cfg.seed, cfg.oracle_label_noise, len(targets))
+    skip_pose = cfg.variant == "oracle" and not cfg.oracle_pose
     for k in range(state.next_target, len(targets)):
         t = targets[k]
         o = stream.observation(t.scene_id, t.im_id)
@@ -144,13 +147,14 @@ def run_online(
                             cfg.crop_enlarge,
                         )
                     )
-        t0 = time.perf_counter()
-        est = pose.estimate(o, t.obj_id, region)
-        rec.t_pose = time.perf_counter() - t0
-        if est.times.get("cached"):  # a shared identical search: its measured time counts
-            rec.t_pose, rec.pose_cached = est.times["total"], True
-        label = None
-        if est.T_cam_obj is not None:
+        label, est = None, None
+        if not skip_pose:
+            t0 = time.perf_counter()
+            est = pose.estimate(o, t.obj_id, region)
+            rec.t_pose = time.perf_counter() - t0
+            if est.times.get("cached"):  # a shared identical search: its measured time counts
+                rec.t_pose, rec.pose_cached = est.times["total"], True
+        if est is not None and est.T_cam_obj is not None:
             T = est.T_cam_obj
             rec.R, rec.t_mm = T[:3, :3].reshape(-1).tolist(), (T[:3, 3] * 1000).tolist()
             rec.pose_score = float(est.score)
@@ -164,6 +168,11 @@ def run_online(
                 label = labeler.label(o, t.obj_id, T, frame=k)
         if cfg.variant == "oracle" and oracle_pick[k]:
             label = labeler.gt_label(gt, o, t.obj_id, frame=k)
+            if label is not None and noisy[k]:
+                rng = np.random.default_rng([cfg.seed, 13, k])
+                label = corrupt_label(
+                    label, cfg.oracle_noise, gt, o.rgb.shape[:2], rng, cfg.min_label_px
+                )
         if label is not None and cfg.variant != "baseline":
             rec.labelled, rec.label_box = True, list(label.box)
             state.labels.append(label)

@@ -24,6 +24,17 @@ ycbv:
   - ycb/051_large_clamp
   - ycb/052_extra_large_clamp
   - ycb/061_foam_brick
+# `lmo_like`: 8 of the novel objects, the smallest (about 8-14 cm across, like LineMOD's
+# ape, duck, can, glue): the targets of the LM-O-like regime (scenes/lmo_like.yaml).
+lmo_like:
+  - ycb/005_tomato_soup_can
+  - ycb/007_tuna_fish_can
+  - ycb/008_pudding_box
+  - ycb/009_gelatin_box
+  - ycb/010_potted_meat_can
+  - ycb/025_mug
+  - ycb/040_large_marker
+  - ycb/061_foam_brick
 pretrain:
   - ycb/012_strawberry
   - ycb/013_apple

@@ -1,0 +1,240 @@
+"""An experiment's results: per cell and variant, every metric's mean over the streams
+with its 95% bootstrap interval and the per-stream values; the paired differences the
+experiment names; ``results.json``, ``results.md`` and a figure per metric (metric against
+level, one line per variant, interval bands).
+
+Intervals are percentile intervals of the mean over 2000 resamples of the streams (with
+replacement, a fixed seed); a difference resamples the same streams for both variants. With
+few streams the interval is coarse (3 streams allow 10 distinct resamples): it says how far
+the streams disagree, no more.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+
+from ossid.experiment.sweeps import Experiment
+from sim.atomic import atomic_path, atomic_write_text
+
+METRICS = (
+    ("det_map50", "Detection mAP@0.5"),
+    ("seg_miou", "Mask mIoU"),
+    ("pose_ar", "Pose AR"),
+    ("label_precision", "Label precision (%)"),
+    ("labels", "Labels"),
+    ("ms_per_frame", "Time per frame (ms)"),
+)
+DIFF_METRICS = ("det_map50", "seg_miou", "pose_ar")
+N_BOOT = 2000
+
+
+def mean_interval(values, seed: int = 0) -> dict:
+    """Mean of the finite ``values`` and its 95% bootstrap interval; ``None`` entries when no
+    value is finite."""
+    v = np.asarray([x for x in values if x is not None and math.isfinite(x)], float)
+    if not len(v):
+        return {"mean": None, "ci95": [None, None], "n": 0}
+    rng = np.random.default_rng(seed)
+    draws = v[rng.integers(0, len(v), size=(N_BOOT, len(v)))].mean(axis=1)
+    lo, hi = np.percentile(draws, [2.5, 97.5])
+    return {"mean": float(v.mean()), "ci95": [float(lo), float(hi)], "n": len(v)}
+
+
+def aggregate(exp: Experiment, executed: dict) -> dict:
+    """``results.json``'s content from :func:`ossid.experiment.sweep_run.execute`'s output."""
+    summaries, plan = executed["summaries"], executed["plan"]
+    cells = []
+    for cell in exp.cells:
+        per_stream = plan[cell.index]
+        ks = sorted(per_stream)
+        variants = {}
+        for v in exp.cfg.variants:
+            rows = [summaries[per_stream[k][v]] for k in ks]
+            variants[v] = {
+                key: {**mean_interval([r[key] for r in rows]), "values": [r[key] for r in rows]}
+                for key, _ in METRICS
+            }
+            # each stream's run folder, relative to the experiment's
+            variants[v]["runs"] = [
+                f"runs/{Path(per_stream[k][v][0]).name}/{v}-{per_stream[k][v][2]}" for k in ks
+            ]
+            variants[v]["targets"] = int(sum(r["targets"] for r in rows))
+            variants[v]["frames"] = int(sum(r["frames"] for r in rows))
+        diffs = {}
+        for d in exp.cfg.differences:
+            a, _, b = d.partition("-")
+            for key in DIFF_METRICS:
+                va = [summaries[per_stream[k][a]][key] for k in ks]
+                vb = [summaries[per_stream[k][b]][key] for k in ks]
+                vals = [x - y for x, y in zip(va, vb)]
+                diffs[f"{d}:{key}"] = {**mean_interval(vals), "values": vals}
+        ratios = {}
+        for r in exp.cfg.ratios:
+            a, _, b = r.partition("/")
+            vals = [
+                summaries[per_stream[k][a]]["ms_per_frame"]
+                / summaries[per_stream[k][b]]["ms_per_frame"]
+                for k in ks
+            ]
+            ratios[f"{r}:ms_per_frame"] = {**mean_interval(vals), "values": vals}
+        cells.append(
+            {
+                "id": cell.id,
+                "levels": cell.levels,
+                "variants": variants,
+                "differences": diffs,
+                "ratios": ratios,
+            }
+        )
+    task_s = sum(s["wall_s"] for s in summaries.values())
+    return {
+        "name": exp.cfg.name,
+        "description": exp.cfg.description,
+        "source": exp.source,
+        "factors": [
+            {"key": f.key, "levels": list(f.levels), "label": f.axis} for f in exp.cfg.factors
+        ],
+        "variants": list(exp.cfg.variants),
+        "streams": exp.cfg.streams,
+        "seeds": exp.seeds(),
+        "tasks": len(summaries),
+        "task_wall_s": task_s,
+        "wall_s": executed["wall_s"],
+        "cells": cells,
+    }
+
+
+def _fmt(s: dict, digits: int = 1) -> str:
+    if s["mean"] is None:
+        return "-"
+    lo, hi = s["ci95"]
+    return f"{s['mean']:.{digits}f} [{lo:.{digits}f}, {hi:.{digits}f}]"
+
+
+def results_md(results: dict) -> str:
+    """Tables of every metric (rows: cells, columns: variants) and of the differences."""
+    keys = [f["key"] for f in results["factors"]]
+    lines = [
+        f"# Experiment {results['name']}",
+        "",
+        *([results["description"], ""] if results["description"] else []),
+        f"{results['streams']} stream(s) per cell (seeds {results['seeds'][0]}.."
+        f"{results['seeds'][-1]}); mean over the streams and its 95% bootstrap interval. "
+        f"{results['tasks']} variant runs, {results['task_wall_s']:.0f} s of task time; "
+        f"this invocation {results['wall_s']:.0f} s wall.",
+    ]
+    head = "| " + " | ".join(keys) + " | "
+    for key, title in METRICS:
+        lines += ["", f"## {title}", "", head + " | ".join(results["variants"]) + " | targets |"]
+        lines.append("|---" * (len(keys) + len(results["variants"]) + 1) + "|")
+        for c in results["cells"]:
+            digits = 0 if key in ("labels", "ms_per_frame") else 1
+            vals = [_fmt(c["variants"][v][key], digits) for v in results["variants"]]
+            n = c["variants"][results["variants"][0]]["targets"]
+            lvl = [repr(c["levels"][k]) for k in keys]
+            lines.append("| " + " | ".join(lvl + vals) + f" | {n} |")
+    diffs = sorted({d for c in results["cells"] for d in c["differences"]})
+    if diffs:
+        lines += ["", "## Paired differences", "", head + " | ".join(diffs) + " |"]
+        lines.append("|---" * (len(keys) + len(diffs)) + "|")
+        for c in results["cells"]:
+            lvl = [repr(c["levels"][k]) for k in keys]
+            vals = []
+            for d in diffs:
+                s = c["differences"][d]
+                vals.append(
+                    "-"
+                    if s["mean"] is None
+                    else f"{s['mean']:+.1f} [{s['ci95'][0]:+.1f}, {s['ci95'][1]:+.1f}]"
+                )
+            lines.append("| " + " | ".join(lvl + vals) + " |")
+    ratios = sorted({r for c in results["cells"] for r in c.get("ratios", {})})
+    if ratios:
+        lines += ["", "## Time ratios (ms per frame)", "", head + " | ".join(ratios) + " |"]
+        lines.append("|---" * (len(keys) + len(ratios)) + "|")
+        for c in results["cells"]:
+            lvl = [repr(c["levels"][k]) for k in keys]
+            lines.append("| " + " | ".join(lvl + [_fmt(c["ratios"][r], 2) for r in ratios]) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def _positions(levels: list):
+    if all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in levels):
+        return [float(v) for v in levels], None
+    return list(range(len(levels))), [str(v) for v in levels]
+
+
+def plot_metric(results: dict, key: str, title: str, path: Path, kind: str = "variants"):
+    """Metric against the first factor's levels, one line per variant (``kind`` variants),
+    per named difference of it (differences) or per time ratio (ratios), with interval bands;
+    one panel per level of a second factor."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    f1 = results["factors"][0]
+    f2 = results["factors"][1] if len(results["factors"]) > 1 else None
+    panels = f2["levels"] if f2 else [None]
+    fig, axes = plt.subplots(1, len(panels), figsize=(4.2 * len(panels), 3.4), squeeze=False)
+    xs, ticks = _positions(f1["levels"])
+    names = (
+        sorted({d.split(":")[0] for c in results["cells"] for d in c.get(kind, {})})
+        if kind != "variants"
+        else results["variants"]
+    )
+    for ax, p in zip(axes[0], panels):
+        for name in names:
+            mean, lo, hi = [], [], []
+            for level in f1["levels"]:
+                c = next(
+                    c
+                    for c in results["cells"]
+                    if c["levels"][f1["key"]] == level
+                    and (f2 is None or c["levels"][f2["key"]] == p)
+                )
+                s = c[kind][f"{name}:{key}"] if kind != "variants" else c["variants"][name][key]
+                nan = s["mean"] is None
+                mean.append(np.nan if nan else s["mean"])
+                lo.append(np.nan if nan else s["ci95"][0])
+                hi.append(np.nan if nan else s["ci95"][1])
+            (line,) = ax.plot(xs, mean, marker="o", label=name)
+            ax.fill_between(xs, lo, hi, color=line.get_color(), alpha=0.2)
+        if kind != "variants":
+            ax.axhline(0.0 if kind == "differences" else 1.0, color="grey", lw=0.8)
+        if ticks:
+            ax.set_xticks(xs, ticks)
+        ax.set_xlabel(f1["label"])
+        ax.set_ylabel({"differences": "difference: ", "ratios": "ratio: "}.get(kind, "") + title)
+        if f2:
+            ax.set_title(f"{f2['label']} = {p}")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
+    fig.suptitle(f"{results['name']}: {results['streams']} streams per cell, 95% intervals")
+    fig.tight_layout()
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=110, format="png")
+    plt.close(fig)
+
+
+def write_results(results: dict, out: Path) -> list[Path]:
+    """``results.json``, ``results.md`` and the figures; returns the figure paths."""
+    out = Path(out)
+    atomic_write_text(out / "results.json", json.dumps(results, indent=1, default=float))
+    atomic_write_text(out / "results.md", results_md(results))
+    figures = []
+    for key, title in METRICS:
+        figures.append(out / f"{key}.png")
+        plot_metric(results, key, title, figures[-1])
+    if any(c["differences"] for c in results["cells"]):
+        for key in ("det_map50", "pose_ar"):
+            figures.append(out / f"difference_{key}.png")
+            plot_metric(results, key, dict(METRICS)[key], figures[-1], "differences")
+    if any(c.get("ratios") for c in results["cells"]):
+        figures.append(out / "ratio_ms_per_frame.png")
+        plot_metric(results, "ms_per_frame", "time per frame", figures[-1], "ratios")
+    return figures

@@ -1,0 +1,276 @@
+"""Running an experiment (:mod:`ossid.experiment.sweeps`): its stream datasets, then one
+task per (stream, variant, settings), locally or as Ray tasks, resumed after a kill.
+
+Layout under the experiment's folder::
+
+    experiment_resolved.json    the experiment, every cell's resolved configs, the seeds
+    data/DATA_ID/               one dataset per distinct (scene config, seed) (ossid generate)
+    runs/DATA_ID/VARIANT-KEY/   one variant under one settings key (ossid adapt's outputs)
+    runs/DATA_ID/pose_cache/    pose searches shared by the variants of the stream
+    results.json, results.md, PLOTS
+
+A task's key is :func:`ossid.experiment.variant_key`: cells whose settings a variant does not
+read share its run (the baseline runs once per stream in an experiment on the oracle's label
+noise). A finished task (its ``metrics.json`` holds its key) is not run again; a killed one
+resumes from its checkpoint; a killed generation resumes as ``ossid generate`` does.
+
+Both backends run every task with ``threads_per_task`` torch threads, so they compute the
+same numbers (a reduction over another thread count differs in its last bits, which can
+reorder two detections).
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import multiprocessing as mp
+import os
+import time
+from collections.abc import Callable
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import asdict, dataclass, replace
+from pathlib import Path
+
+import torch
+
+from ossid.experiment.config import ExperimentConfig
+from ossid.experiment.runner import check_inputs, run_variant, variant_key, write_variant_outputs
+from ossid.experiment.scoring import evaluate_variant
+from ossid.experiment.snapshots import snapshot_curve
+from ossid.experiment.sweeps import Experiment, data_id
+from sim.atomic import atomic_write_text
+from sim.config import GenerateConfig
+from sim.configlib import to_dict
+from sim.generate import RaySession, generate
+
+log = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class StreamTask:
+    """Generate one stream dataset into ``data``."""
+
+    data: str
+    scene: GenerateConfig
+
+
+@dataclass(frozen=True)
+class VariantTask:
+    """Run one variant of ``run`` (its ``data`` one stream) into ``run_dir/VARIANT-KEY``."""
+
+    run: ExperimentConfig
+    variant: str
+    run_dir: str
+    key: str
+
+    @property
+    def out(self) -> Path:
+        return Path(self.run_dir) / f"{self.variant}-{self.key}"
+
+
+def set_threads(n: int) -> None:
+    """Torch threads and llvmpipe's rasteriser threads of this process."""
+    torch.set_num_threads(n)
+    os.environ["LP_NUM_THREADS"] = str(n)
+
+
+def run_stream_task(task: StreamTask, threads: int) -> str:
+    """Generates (or completes) one stream dataset; returns its folder."""
+    set_threads(threads)
+    generate(task.scene, task.data)
+    return task.data
+
+
+def summary_of(m: dict) -> dict:
+    """The figures an experiment aggregates, from a variant's ``metrics.json``."""
+    rounds = m.get("label_rounds") or []
+    n = sum(r["labels"] for r in rounds)
+    ok = sum(r["labels"] * r["precision"] / 100.0 for r in rounds if r["labels"])
+    return {
+        "det_map50": m["det_map50"],
+        "seg_miou": m["seg_miou"],
+        "pose_ar": m["pose_ar"],
+        "ms_per_frame": m["ms_per_frame"],
+        "labels": m["labels"],
+        "label_precision": 100.0 * ok / n if n else float("nan"),
+        "rounds": m["rounds"],
+        "targets": m["targets"],
+        "frames": m["frames"],
+        "wall_s": m["wall_s"],
+    }
+
+
+def run_variant_task(task: VariantTask, threads: int) -> dict:
+    """Runs (or resumes, or finds finished) one variant task; returns :func:`summary_of` its
+    metrics."""
+    done = task.out / "metrics.json"
+    if done.is_file():
+        m = json.loads(done.read_text())
+        if m.get("settings_key") == task.key:
+            return summary_of(m)
+    set_threads(threads)
+    res = run_variant(task.run, task.variant, task.out, None, task.key)
+    write_variant_outputs(task.out, res)
+    m = evaluate_variant(task.run, task.out, res)
+    m.pop("score_vs_error")
+    if task.variant != "zephyr" and task.run.snapshot_curve:
+        m["map_curve"] = snapshot_curve(task.run, task.out)
+    m["settings_key"] = task.key
+    atomic_write_text(done, json.dumps(m, indent=1, default=float))
+    return summary_of(m)
+
+
+def stream_tasks(exp: Experiment, out: Path) -> dict[str, StreamTask]:
+    """Every distinct stream dataset of the experiment, by folder."""
+    tasks = {}
+    for cell in exp.cells:
+        for seed in exp.seeds():
+            scene = cell.scene_for(seed)
+            folder = str(out / "data" / data_id(scene))
+            tasks.setdefault(folder, StreamTask(folder, scene))
+    return tasks
+
+
+def variant_tasks(exp: Experiment, out: Path) -> tuple[dict[tuple, VariantTask], dict]:
+    """Every distinct variant task (the streams generated) and, per cell, stream and
+    variant, the task that answers it: ``(tasks, plan)`` with ``plan[cell][k][variant]``."""
+    tasks: dict[tuple, VariantTask] = {}
+    plan: dict = {}
+    metas: dict = {}
+    for cell in exp.cells:
+        for k, seed in enumerate(exp.seeds()):
+            scene = cell.scene_for(seed)
+            run = replace(cell.run, data=str(out / "data" / data_id(scene)))
+            if run.scorer not in metas:
+                metas[run.scorer] = check_inputs(run)
+            run_dir = str(out / "runs" / data_id(scene))
+            for v in exp.cfg.variants:
+                key = variant_key(run, v, metas[run.scorer])
+                ident = (run_dir, v, key)
+                tasks.setdefault(ident, VariantTask(run, v, run_dir, key))
+                plan.setdefault(cell.index, {}).setdefault(k, {})[v] = ident
+    return tasks, plan
+
+
+def write_resolved(exp: Experiment, out: Path) -> None:
+    atomic_write_text(
+        out / "experiment_resolved.json",
+        json.dumps(
+            {
+                "source": exp.source,
+                "experiment": to_dict(exp.cfg),
+                "seeds": exp.seeds(),
+                "cells": [
+                    {
+                        "id": c.id,
+                        "levels": c.levels,
+                        "scene": to_dict(c.scene),
+                        "run": asdict(c.run),
+                    }
+                    for c in exp.cells
+                ],
+            },
+            indent=1,
+            default=str,
+        ),
+    )
+
+
+def _init_worker(threads: int) -> None:
+    logging.basicConfig(level=logging.WARNING)
+    os.environ.setdefault("PYOPENGL_PLATFORM", "egl")
+    os.environ["LP_NUM_THREADS"] = str(threads)
+
+
+def _run_local(fn, items: list, threads: int, workers: int, done: Callable) -> list:
+    if workers <= 1:
+        results = []
+        for it in items:
+            results.append(fn(it, threads))
+            done(it)
+        return results
+    with ProcessPoolExecutor(
+        max_workers=workers,
+        mp_context=mp.get_context("spawn"),  # each worker makes its own GL context
+        initializer=_init_worker,
+        initargs=(threads,),
+    ) as pool:
+        futures = {pool.submit(fn, it, threads): i for i, it in enumerate(items)}
+        results = [None] * len(items)
+        try:
+            for fut in as_completed(futures):
+                results[futures[fut]] = fut.result()
+                done(items[futures[fut]])
+        except BaseException:
+            pool.shutdown(wait=True, cancel_futures=True)
+            raise
+    return results
+
+
+def _ray_task(fn, item, threads: int, env: dict):
+    os.environ.update(env)
+    return fn(item, threads)
+
+
+def _run_ray(ray, fn, items: list, threads: int, done: Callable) -> list:
+    task = ray.remote(num_cpus=threads, max_retries=2, retry_exceptions=True)(_ray_task)
+    env = {"PYOPENGL_PLATFORM": os.environ.get("PYOPENGL_PLATFORM", "egl")}
+    refs = {task.remote(fn, it, threads, env): i for i, it in enumerate(items)}
+    results = [None] * len(items)
+    pending = list(refs)
+    while pending:
+        ready, pending = ray.wait(pending, num_returns=1)
+        i = refs[ready[0]]
+        results[i] = ray.get(ready[0])
+        done(items[i])
+    return results
+
+
+def execute(
+    exp: Experiment,
+    out: Path,
+    backend: str = "local",
+    workers: int = 1,
+    ray_options=None,
+    progress: Callable[[str, int, int], None] | None = None,
+) -> dict:
+    """Generates the streams, then runs every variant task (``backend`` local with
+    ``workers`` processes, or ray with :class:`sim.generate.RayOptions`); returns
+    ``{"summaries": {task ident: summary}, "plan": ..., "wall_s": ...}``. ``progress(stage,
+    done, total)`` after each task."""
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    write_resolved(exp, out)
+    threads = exp.cfg.threads_per_task
+    t0 = time.perf_counter()
+    gens = list(stream_tasks(exp, out).values())
+
+    def counter(stage: str, total: int):
+        n = [0]
+
+        def done(_item) -> None:
+            n[0] += 1
+            if progress:
+                progress(stage, n[0], total)
+
+        return done
+
+    if backend == "ray":
+        with RaySession(ray_options) as session:
+            _run_ray(session.ray, run_stream_task, gens, threads, counter("generate", len(gens)))
+            tasks, plan = variant_tasks(exp, out)
+            items = list(tasks.values())
+            results = _run_ray(
+                session.ray, run_variant_task, items, threads, counter("variants", len(items))
+            )
+    elif backend == "local":
+        _run_local(run_stream_task, gens, threads, workers, counter("generate", len(gens)))
+        tasks, plan = variant_tasks(exp, out)
+        items = list(tasks.values())
+        results = _run_local(
+            run_variant_task, items, threads, workers, counter("variants", len(items))
+        )
+    else:
+        raise ValueError(f"backend {backend!r}: not local or ray")
+    summaries = {ident: r for ident, r in zip(tasks, results)}
+    return {"summaries": summaries, "plan": plan, "wall_s": time.perf_counter() - t0}

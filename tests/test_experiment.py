@@ -1,0 +1,195 @@
+"""``ossid experiment``: validation before anything runs, the tiny label-noise experiment end
+to end (killed and resumed), the Ray backend giving the local results, the intervals."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from ossid.cli import main
+from ossid.evaluation import box_iou, gt_boxes_masks
+from ossid.experiment import load_experiment, mean_interval
+from ossid.online import GroundTruthStore
+from sim.configlib import ConfigError
+
+REPO = Path(__file__).resolve().parents[1]
+LABEL_NOISE = REPO / "scenes" / "experiments" / "label_noise.yaml"
+FIGURES = (
+    "det_map50",
+    "seg_miou",
+    "pose_ar",
+    "label_precision",
+    "labels",
+    "ms_per_frame",
+    "difference_det_map50",
+)
+
+
+def write(tmp_path, text: str) -> Path:
+    p = tmp_path / "exp.yaml"
+    p.write_text(text)
+    return p
+
+
+BASE = (
+    f"scene: {REPO / 'scenes/ycbv_novel.yaml'}\nadapt: {REPO / 'scenes/adapt_bench.yaml'}\n"
+    "variants: [baseline, oracle]\ndifferences: [oracle-baseline]\n"
+)
+
+
+@pytest.mark.parametrize(
+    "body, named",
+    [
+        ("factors:\n  - {key: adapt.adapt.oracle_label_noise, levels: [0.1, 1.5]}\n", "1.5"),
+        ("factors:\n  - {key: scene.camera.no_such_key, levels: [1]}\n", "no_such_key"),
+        ("factors:\n  - {key: adapt.adapt.lr, levels: [0.001, 0.001]}\n", "repeats"),
+        ("factors:\n  - {key: lr, levels: [1]}\n", "must be scene or adapt"),
+        ("factors: []\n", "one or two factors"),
+        ("stream: 3\nfactors:\n  - {key: adapt.adapt.lr, levels: [0.001]}\n", "stream"),
+        (
+            "factors:\n  - {key: adapt.adapt.lr, levels: [0.001]}\n"
+            "scene_overrides: [objects.count=-1]\n",
+            "objects.count",
+        ),
+    ],
+)
+def test_a_bad_experiment_file_is_refused_naming_key_and_value(tmp_path, body, named):
+    path = write(tmp_path, BASE + body)
+    with pytest.raises(ConfigError) as err:
+        load_experiment(path)
+    assert str(path) in str(err.value) and named in str(err.value)
+
+
+def test_a_difference_of_a_variant_not_run_is_refused(tmp_path):
+    path = write(
+        tmp_path,
+        BASE + "differences: [ossid-baseline]\nfactors:\n  - {key: adapt.adapt.lr, levels: [1]}\n",
+    )
+    with pytest.raises(ConfigError, match="differences"):
+        load_experiment(path)
+
+
+def test_the_cli_refuses_a_bad_file_before_writing_anything(tmp_path, capsys):
+    path = write(tmp_path, BASE + "factors:\n  - {key: adapt.adapt.oracle_noise, levels: [x]}\n")
+    out = tmp_path / "out"
+    assert main(["experiment", str(path), "--out", str(out)]) == 2
+    assert "oracle_noise" in capsys.readouterr().err and not out.exists()
+
+
+def test_cells_are_the_product_of_two_factors_with_shared_seeds():
+    exp = load_experiment(
+        LABEL_NOISE,
+        [
+            "factors=[{key: adapt.adapt.oracle_label_noise, levels: [0.0, 0.2]},"
+            " {key: scene.lighting.ambient, levels: [0.1, 0.3]}]",
+            "streams=3",
+        ],
+    )
+    assert [c.levels for c in exp.cells] == [
+        {"adapt.adapt.oracle_label_noise": a, "scene.lighting.ambient": b}
+        for a in (0.0, 0.2)
+        for b in (0.1, 0.3)
+    ]
+    assert exp.cells[3].scene.lighting.ambient == (0.3, 0.3)
+    assert exp.cells[3].run.adapt.oracle_label_noise == 0.2
+    assert exp.seeds() == [9100, 9101, 9102]
+    assert all(c.run.variants == ("baseline", "oracle") for c in exp.cells)
+
+
+def test_the_bootstrap_interval_of_two_streams_is_the_analytic_one():
+    # resampled means of [0, 10]: 0 (1/4), 5 (1/2), 10 (1/4): percentiles 2.5 and 97.5 are 0, 10
+    s = mean_interval([0.0, 10.0])
+    assert s["mean"] == 5.0 and s["ci95"] == [0.0, 10.0] and s["n"] == 2
+    assert mean_interval([3.0, 3.0, 3.0])["ci95"] == [3.0, 3.0]
+    nan = mean_interval([float("nan"), 4.0])
+    assert nan["mean"] == 4.0 and nan["n"] == 1
+    assert mean_interval([float("nan")])["mean"] is None
+
+
+@pytest.fixture(scope="module")
+def tiny_run(tmp_path_factory):
+    """The tiny label-noise experiment, killed after its third variant task, then resumed."""
+    import ossid.experiment.sweep_run as sweep_run
+
+    out = tmp_path_factory.mktemp("experiment") / "local"
+    real = sweep_run.run_variant_task
+    calls = []
+
+    def dying(task, threads):
+        if len(calls) == 3:
+            raise KeyboardInterrupt("killed")
+        calls.append(task.out)
+        return real(task, threads)
+
+    sweep_run.run_variant_task = dying
+    try:
+        assert main(["experiment", str(LABEL_NOISE), "--tiny", "--out", str(out)]) == 130
+    finally:
+        sweep_run.run_variant_task = real
+    finished = {p: (p / "metrics.json").stat().st_mtime_ns for p in calls}
+    assert main(["experiment", str(LABEL_NOISE), "--tiny", "--out", str(out)]) == 0
+    return out, finished
+
+
+def test_the_tiny_experiment_runs_end_to_end_and_resumes(tiny_run):
+    out, finished = tiny_run
+    # tasks finished before the kill were not run again
+    assert len(finished) == 3
+    assert all((p / "metrics.json").stat().st_mtime_ns == t for p, t in finished.items())
+    res = json.loads((out / "results.json").read_text())
+    assert [c["levels"] for c in res["cells"]] == [
+        {"adapt.adapt.oracle_label_noise": 0.0},
+        {"adapt.adapt.oracle_label_noise": 0.5},
+    ]
+    # the baseline does not read the oracle's noise: one run per stream serves both cells
+    assert res["tasks"] == 2 * (1 + 2)
+    base = [c["variants"]["baseline"]["det_map50"]["values"] for c in res["cells"]]
+    assert base[0] == base[1] and len(base[0]) == 2
+    for f in FIGURES:
+        assert (out / f"{f}.png").stat().st_size > 1000, f
+    assert "Paired differences" in (out / "results.md").read_text()
+    resolved = json.loads((out / "experiment_resolved.json").read_text())
+    assert resolved["seeds"] == [9100, 9101] and len(resolved["cells"]) == 2
+
+
+def test_label_precision_follows_the_noise_checked_against_the_ground_truth(tiny_run):
+    out, _ = tiny_run
+    res = json.loads((out / "results.json").read_text())
+    for cell in res["cells"]:
+        noise = cell["levels"]["adapt.adapt.oracle_label_noise"]
+        got = cell["variants"]["oracle"]["label_precision"]["values"]
+        # recomputed here from the labels each run wrote, against its stream's ground truth
+        want = []
+        for run in cell["variants"]["oracle"]["runs"]:
+            labels = json.loads((out / run / "labels.json").read_text())
+            gt = GroundTruthStore(out / "data" / Path(run).parent.name)
+            ok = []
+            for lb in labels:
+                boxes = gt_boxes_masks(gt, lb["scene_id"], lb["im_id"], lb["obj_id"])[1]
+                ok.append(max([box_iou(lb["box"], b) for b in boxes] or [0.0]) >= 0.5)
+            want.append(100.0 * np.mean(ok))
+        assert got == pytest.approx(want)
+        if noise == 0.0:
+            assert got == [100.0, 100.0]
+        else:
+            assert all(g < 100.0 for g in got)
+
+
+def test_the_ray_backend_gives_the_local_results(tiny_run, tmp_path):
+    pytest.importorskip("ray")
+    out, _ = tiny_run
+    ray_out = tmp_path / "ray"
+    args = ["experiment", str(LABEL_NOISE), "--tiny", "--out", str(ray_out), "--backend", "ray"]
+    assert main([*args, "--workers", "2"]) == 0
+    local = json.loads((out / "results.json").read_text())
+    remote = json.loads((ray_out / "results.json").read_text())
+    timed = ("ms_per_frame", "runs")  # times, and folders named by keys that hold paths
+    for a, b in zip(local["cells"], remote["cells"]):
+        for v in a["variants"]:
+            for k, s in a["variants"][v].items():
+                if k not in timed:
+                    assert s == b["variants"][v][k], (v, k)
+        assert a["differences"] == b["differences"]
