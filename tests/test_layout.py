@@ -26,7 +26,8 @@ STAGES = {
     "ossid.pose": 3,
     "ossid.online": 4,
     "ossid.experiment": 5,
-    "ossid.cli": 6,
+    "ossid.testbed": 6,
+    "ossid.cli": 7,
 }
 # function-local imports in library code are for optional or heavy third-party packages only
 LAZY_OK = {
@@ -156,7 +157,9 @@ def test_function_local_imports_only_for_optional_or_heavy_packages():
     above is the whole truth); only third-party packages may be imported lazily."""
     offenders = []
     for m, p in modules().items():
-        if m.startswith("ossid.cli"):
+        # the CLI, and the pytest plugin (loaded in every pytest session where the package is
+        # installed: it imports the library only when a test asks for its fixtures)
+        if m.startswith("ossid.cli") or m == "ossid.pytest_plugin":
             continue
         for fn in ast.walk(ast.parse(p.read_text())):
             if not isinstance(fn, ast.FunctionDef | ast.AsyncFunctionDef):

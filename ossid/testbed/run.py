@@ -1,0 +1,92 @@
+"""Running one variant of the online loop on a stream, for users' own tests: the harness of
+``ossid adapt`` (same code, same outputs), called from Python."""
+
+from __future__ import annotations
+
+import json
+import tempfile
+from dataclasses import dataclass, replace
+from pathlib import Path
+
+from ossid.experiment import (
+    ExperimentConfig,
+    evaluate_variant,
+    write_variant_outputs,
+)
+from ossid.experiment import run_variant as harness_run_variant
+from ossid.online import VARIANTS
+from ossid.testbed.stream import SimStream
+from sim.configlib import ConfigError, load_config
+
+REPO = Path(__file__).resolve().parents[2]
+#: the adapt config :func:`run_variant` starts from: the bench's recipe and shipped weights
+DEFAULT_ADAPT = REPO / "scenes" / "adapt_bench.yaml"
+#: what :func:`run_variant` applies by default, for tiny streams (seconds): 4 templates,
+#: rounds every 2 labels, no warm-up, no progress curve
+TINY_ADAPT = (
+    "adapt.n_templates=4",
+    "adapt.finetune_every=2",
+    "adapt.round_samples=4",
+    "adapt.warmup_targets=0",
+    "snapshot_curve=false",
+)
+
+
+@dataclass(frozen=True)
+class VariantResult:
+    """What one variant did on a stream: ``metrics`` (``det_map50``, ``seg_miou``,
+    ``pose_ar`` in percent, ``ms_per_frame``, ``labels``, ``rounds``, ...: the ``metrics.json``
+    of ``ossid adapt``), ``records`` (one dict per target: box, score, pose, label) and
+    ``out``, the folder with its files (detections.json, results.csv, labels.json)."""
+
+    variant: str
+    metrics: dict
+    records: list[dict]
+    out: Path
+
+    @property
+    def map50(self) -> float:
+        return self.metrics["det_map50"]
+
+
+def variant_config(
+    stream: SimStream | str | Path,
+    adapt: str | Path | None = None,
+    overrides: list[str] | tuple[str, ...] | None = None,
+) -> ExperimentConfig:
+    """The run's config: ``adapt`` (None: scenes/adapt_bench.yaml) on the stream's folder,
+    with its weights paths resolved against the repository, and ``overrides`` (None:
+    :data:`TINY_ADAPT`)."""
+    root = stream.root if isinstance(stream, SimStream) else Path(stream)
+    extra = list(TINY_ADAPT if overrides is None else overrides)
+    exp = load_config(ExperimentConfig, adapt or DEFAULT_ADAPT, [f"data={root}", *extra])
+    fixed = {}
+    for key in ("detector", "scorer"):
+        p = Path(getattr(exp, key))
+        if not p.is_absolute() and not p.exists() and (REPO / p).exists():
+            fixed[key] = str(REPO / p)
+    return replace(exp, **fixed)
+
+
+def run_variant(
+    stream: SimStream | str | Path,
+    variant: str = "ossid",
+    overrides: list[str] | tuple[str, ...] | None = None,
+    adapt: str | Path | None = None,
+    out: str | Path | None = None,
+) -> VariantResult:
+    """Runs ``variant`` (baseline, zephyr, ossid, ossid_conf_filter, oracle, transductive) on
+    a stream (a :class:`SimStream` or a BOP folder) with :func:`variant_config`'s config and
+    scores it against the stream's ground truth; outputs go to ``out`` (None: a temporary
+    folder)."""
+    if variant not in VARIANTS:
+        raise ConfigError("variant", variant, f"not one of {', '.join(VARIANTS)}")
+    exp = variant_config(stream, adapt, overrides)
+    exp = replace(exp, variants=(variant,))
+    out = Path(out) if out is not None else Path(tempfile.mkdtemp(prefix=f"ossid_{variant}_"))
+    res = harness_run_variant(exp, variant, out)
+    write_variant_outputs(out, res)
+    metrics = evaluate_variant(exp, out, res)
+    metrics.pop("score_vs_error", None)
+    records = json.loads((out / "records.json").read_text())
+    return VariantResult(variant, metrics, records, out)
