@@ -7,7 +7,9 @@ results.json (e.g. `ossid experiment scenes/experiments/label_noise.yaml`).
 x: the variant's label precision (box IoU >= 0.5, per stream), y: its online mAP minus the
 baseline's (paired, per stream); one small dot per stream, a large one per cell with its 95%
 bootstrap intervals on both axes. ``--also`` adds another variant's points (e.g. OSSID's own
-labels in an experiment that runs it). Last line: one JSON line with the per-cell figures.
+labels in an experiment that runs it). Each cell's gain is also compared with the first
+cell's on the same streams (``loss_vs_first``: paired over streams, the sharper test of what
+the noise costs). Last line: one JSON line with the per-cell figures.
 """
 
 from __future__ import annotations
@@ -24,16 +26,19 @@ from ossid.experiment import mean_interval
 
 def points(results: dict, variant: str, baseline: str) -> list[dict]:
     rows = []
+    first = None
     for c in results["cells"]:
         v, b = c["variants"][variant], c["variants"][baseline]
         prec = v["label_precision"]["values"]
         gain = [x - y for x, y in zip(v["det_map50"]["values"], b["det_map50"]["values"])]
+        first = gain if first is None else first
         rows.append(
             {
                 "levels": c["levels"],
                 "variant": variant,
                 "precision": mean_interval(prec),
                 "gain": mean_interval(gain),
+                "loss_vs_first": mean_interval([a - g for a, g in zip(first, gain)]),
                 "per_stream": list(zip(prec, gain)),
                 "labels": v["labels"]["mean"],
             }
@@ -98,6 +103,8 @@ def main(argv: list[str] | None = None) -> int:
             "precision_ci95": r["precision"]["ci95"],
             "gain": r["gain"]["mean"],
             "gain_ci95": r["gain"]["ci95"],
+            "loss_vs_first": r["loss_vs_first"]["mean"],
+            "loss_vs_first_ci95": r["loss_vs_first"]["ci95"],
             "labels": r["labels"],
         }
         for r in every

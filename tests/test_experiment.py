@@ -103,6 +103,7 @@ def test_the_bootstrap_interval_of_two_streams_is_the_analytic_one():
     # resampled means of [0, 10]: 0 (1/4), 5 (1/2), 10 (1/4): percentiles 2.5 and 97.5 are 0, 10
     s = mean_interval([0.0, 10.0])
     assert s["mean"] == 5.0 and s["ci95"] == [0.0, 10.0] and s["n"] == 2
+    assert mean_interval([1.0, 2.0, 9.0])["median"] == 2.0
     assert mean_interval([3.0, 3.0, 3.0])["ci95"] == [3.0, 3.0]
     nan = mean_interval([float("nan"), 4.0])
     assert nan["mean"] == 4.0 and nan["n"] == 1
@@ -186,10 +187,43 @@ def test_the_ray_backend_gives_the_local_results(tiny_run, tmp_path):
     assert main([*args, "--workers", "2"]) == 0
     local = json.loads((out / "results.json").read_text())
     remote = json.loads((ray_out / "results.json").read_text())
-    timed = ("ms_per_frame", "runs")  # times, and folders named by keys that hold paths
+    timed = (
+        "ms_per_frame",
+        "pose_ms_per_frame",
+        "detector_ms_per_frame",
+        "runs",
+    )  # times, and folders named by keys that hold paths
     for a, b in zip(local["cells"], remote["cells"]):
         for v in a["variants"]:
             for k, s in a["variants"][v].items():
                 if k not in timed:
                     assert s == b["variants"][v][k], (v, k)
         assert a["differences"] == b["differences"]
+
+
+@pytest.mark.parametrize("name", ["regimes", "depth_noise", "templates"])
+def test_every_shipped_experiments_tiny_version_runs_end_to_end(name, tmp_path):
+    path = REPO / "scenes" / "experiments" / f"{name}.yaml"
+    out = tmp_path / name
+    assert main(["experiment", str(path), "--tiny", "--out", str(out)]) == 0
+    res = json.loads((out / "results.json").read_text())
+    exp = load_experiment(path, tiny=True)
+    assert len(res["cells"]) == len(exp.cells) and res["streams"] == exp.cfg.streams
+    for cell in res["cells"]:
+        for v in exp.cfg.variants:
+            s = cell["variants"][v]["det_map50"]
+            assert len(s["values"]) == exp.cfg.streams
+            assert s["ci95"][0] <= s["mean"] <= s["ci95"][1]
+        for d in exp.cfg.differences:
+            a, _, b = d.partition("-")
+            diff = cell["differences"][f"{d}:det_map50"]["values"]
+            va, vb = (cell["variants"][x]["det_map50"]["values"] for x in (a, b))
+            assert diff == pytest.approx([x - y for x, y in zip(va, vb)])
+        for r in exp.cfg.ratios:
+            a, _, b = r.partition("/")
+            for key in ("ms_per_frame", "pose_ms_per_frame"):
+                ratio = cell["ratios"][f"{r}:{key}"]["values"]
+                va, vb = (cell["variants"][x][key]["values"] for x in (a, b))
+                assert ratio == pytest.approx([x / y for x, y in zip(va, vb)])
+    if exp.cfg.ratios:
+        assert (out / "ratio_pose_ms_per_frame.png").is_file()

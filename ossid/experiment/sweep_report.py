@@ -27,21 +27,28 @@ METRICS = (
     ("label_precision", "Label precision (%)"),
     ("labels", "Labels"),
     ("ms_per_frame", "Time per frame (ms)"),
+    ("pose_ms_per_frame", "Pose time per frame (ms)"),
 )
+RATIO_METRICS = ("ms_per_frame", "pose_ms_per_frame")
 DIFF_METRICS = ("det_map50", "seg_miou", "pose_ar")
 N_BOOT = 2000
 
 
 def mean_interval(values, seed: int = 0) -> dict:
-    """Mean of the finite ``values`` and its 95% bootstrap interval; ``None`` entries when no
-    value is finite."""
+    """Mean of the finite ``values``, its 95% bootstrap interval and the median; ``None``
+    entries when no value is finite."""
     v = np.asarray([x for x in values if x is not None and math.isfinite(x)], float)
     if not len(v):
-        return {"mean": None, "ci95": [None, None], "n": 0}
+        return {"mean": None, "ci95": [None, None], "median": None, "n": 0}
     rng = np.random.default_rng(seed)
     draws = v[rng.integers(0, len(v), size=(N_BOOT, len(v)))].mean(axis=1)
     lo, hi = np.percentile(draws, [2.5, 97.5])
-    return {"mean": float(v.mean()), "ci95": [float(lo), float(hi)], "n": len(v)}
+    return {
+        "mean": float(v.mean()),
+        "ci95": [float(lo), float(hi)],
+        "median": float(np.median(v)),
+        "n": len(v),
+    }
 
 
 def aggregate(exp: Experiment, executed: dict) -> dict:
@@ -75,12 +82,11 @@ def aggregate(exp: Experiment, executed: dict) -> dict:
         ratios = {}
         for r in exp.cfg.ratios:
             a, _, b = r.partition("/")
-            vals = [
-                summaries[per_stream[k][a]]["ms_per_frame"]
-                / summaries[per_stream[k][b]]["ms_per_frame"]
-                for k in ks
-            ]
-            ratios[f"{r}:ms_per_frame"] = {**mean_interval(vals), "values": vals}
+            for key in RATIO_METRICS:
+                va = [summaries[per_stream[k][a]][key] for k in ks]
+                vb = [summaries[per_stream[k][b]][key] for k in ks]
+                vals = [x / y if y else float("nan") for x, y in zip(va, vb)]
+                ratios[f"{r}:{key}"] = {**mean_interval(vals), "values": vals}
         cells.append(
             {
                 "id": cell.id,
@@ -132,7 +138,7 @@ def results_md(results: dict) -> str:
         lines += ["", f"## {title}", "", head + " | ".join(results["variants"]) + " | targets |"]
         lines.append("|---" * (len(keys) + len(results["variants"]) + 1) + "|")
         for c in results["cells"]:
-            digits = 0 if key in ("labels", "ms_per_frame") else 1
+            digits = 0 if key in ("labels", "ms_per_frame", "pose_ms_per_frame") else 1
             vals = [_fmt(c["variants"][v][key], digits) for v in results["variants"]]
             n = c["variants"][results["variants"][0]]["targets"]
             lvl = [repr(c["levels"][k]) for k in keys]
@@ -154,11 +160,17 @@ def results_md(results: dict) -> str:
             lines.append("| " + " | ".join(lvl + vals) + " |")
     ratios = sorted({r for c in results["cells"] for r in c.get("ratios", {})})
     if ratios:
-        lines += ["", "## Time ratios (ms per frame)", "", head + " | ".join(ratios) + " |"]
+        lines += [
+            "",
+            "## Time ratios (mean [95% interval], median)",
+            "",
+            head + " | ".join(ratios) + " |",
+        ]
         lines.append("|---" * (len(keys) + len(ratios)) + "|")
         for c in results["cells"]:
             lvl = [repr(c["levels"][k]) for k in keys]
-            lines.append("| " + " | ".join(lvl + [_fmt(c["ratios"][r], 2) for r in ratios]) + " |")
+            cells = [f"{_fmt(c['ratios'][r], 2)}, {c['ratios'][r]['median']:.2f}" for r in ratios]
+            lines.append("| " + " | ".join(lvl + cells) + " |")
     return "\n".join(lines) + "\n"
 
 
@@ -235,6 +247,7 @@ def write_results(results: dict, out: Path) -> list[Path]:
             figures.append(out / f"difference_{key}.png")
             plot_metric(results, key, dict(METRICS)[key], figures[-1], "differences")
     if any(c.get("ratios") for c in results["cells"]):
-        figures.append(out / "ratio_ms_per_frame.png")
-        plot_metric(results, "ms_per_frame", "time per frame", figures[-1], "ratios")
+        for key in RATIO_METRICS:
+            figures.append(out / f"ratio_{key}.png")
+            plot_metric(results, key, dict(METRICS)[key], figures[-1], "ratios")
     return figures

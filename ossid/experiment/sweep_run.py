@@ -91,6 +91,9 @@ def summary_of(m: dict) -> dict:
         "seg_miou": m["seg_miou"],
         "pose_ar": m["pose_ar"],
         "ms_per_frame": m["ms_per_frame"],
+        # the parts of the time per frame: pose search (the crop's saving), detector
+        "pose_ms_per_frame": m["ms_breakdown"]["pose"],
+        "detector_ms_per_frame": m["ms_breakdown"]["detector"],
         "labels": m["labels"],
         "label_precision": 100.0 * ok / n if n else float("nan"),
         "rounds": m["rounds"],
