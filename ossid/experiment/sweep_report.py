@@ -177,7 +177,9 @@ def results_md(results: dict) -> str:
 def _positions(levels: list):
     if all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in levels):
         return [float(v) for v in levels], None
-    return list(range(len(levels))), [str(v) for v in levels]
+    # config files (a whole-file factor) by their names
+    names = [Path(v).stem if str(v).endswith((".yaml", ".yml")) else str(v) for v in levels]
+    return list(range(len(levels))), names
 
 
 def plot_metric(results: dict, key: str, title: str, path: Path, kind: str = "variants"):
