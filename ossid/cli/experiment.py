@@ -48,7 +48,20 @@ def cmd_experiment(args) -> int:
         if done == total:
             bar.close()
 
-    executed = execute(exp, out, args.backend, args.workers, ray_options, progress)
+    def task_progress(task):  # a bar over one run's targets (one local worker)
+        bars = []
+
+        def update(done: int, total: int) -> None:
+            if not bars:  # made on the first target: a finished run shows none
+                desc = f"  {task.variant} {Path(task.run_dir).name}"
+                bars.append(tqdm(desc=desc, total=total, unit="target", leave=False))
+            bars[0].update(done - bars[0].n)
+            if done == total:
+                bars[0].close()
+
+        return update
+
+    executed = execute(exp, out, args.backend, args.workers, ray_options, progress, task_progress)
     results = aggregate(exp, executed)
     figures = write_results(results, out)
     print((out / "results.md").read_text(), end="")

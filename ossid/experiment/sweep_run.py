@@ -103,16 +103,16 @@ def summary_of(m: dict) -> dict:
     }
 
 
-def run_variant_task(task: VariantTask, threads: int) -> dict:
+def run_variant_task(task: VariantTask, threads: int, progress=None) -> dict:
     """Runs (or resumes, or finds finished) one variant task; returns :func:`summary_of` its
-    metrics."""
+    metrics. ``progress(done, total)`` after each target (in this process only)."""
     done = task.out / "metrics.json"
     if done.is_file():
         m = json.loads(done.read_text())
         if m.get("settings_key") == task.key:
             return summary_of(m)
     set_threads(threads)
-    res = run_variant(task.run, task.variant, task.out, None, task.key)
+    res = run_variant(task.run, task.variant, task.out, progress, task.key)
     write_variant_outputs(task.out, res)
     m = evaluate_variant(task.run, task.out, res)
     m.pop("score_vs_error")
@@ -185,11 +185,16 @@ def _init_worker(threads: int) -> None:
     os.environ["LP_NUM_THREADS"] = str(threads)
 
 
-def _run_local(fn, items: list, threads: int, workers: int, done: Callable) -> list:
+def _run_local(
+    fn, items: list, threads: int, workers: int, done: Callable, task_progress=None
+) -> list:
     if workers <= 1:
         results = []
         for it in items:
-            results.append(fn(it, threads))
+            if task_progress is not None and fn is run_variant_task:
+                results.append(fn(it, threads, task_progress(it)))
+            else:
+                results.append(fn(it, threads))
             done(it)
         return results
     with ProcessPoolExecutor(
@@ -236,11 +241,13 @@ def execute(
     workers: int = 1,
     ray_options=None,
     progress: Callable[[str, int, int], None] | None = None,
+    task_progress: Callable[[VariantTask], Callable[[int, int], None]] | None = None,
 ) -> dict:
     """Generates the streams, then runs every variant task (``backend`` local with
     ``workers`` processes, or ray with :class:`sim.generate.RayOptions`); returns
     ``{"summaries": {task ident: summary}, "plan": ..., "wall_s": ...}``. ``progress(stage,
-    done, total)`` after each task."""
+    done, total)`` after each task; with one local worker, ``task_progress(task)`` gives the
+    ``progress(done, total)`` callback of a task's targets."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     write_resolved(exp, out)
@@ -271,7 +278,12 @@ def execute(
         tasks, plan = variant_tasks(exp, out)
         items = list(tasks.values())
         results = _run_local(
-            run_variant_task, items, threads, workers, counter("variants", len(items))
+            run_variant_task,
+            items,
+            threads,
+            workers,
+            counter("variants", len(items)),
+            task_progress,
         )
     else:
         raise ValueError(f"backend {backend!r}: not local or ray")
