@@ -67,6 +67,8 @@ def main(argv: list[str] | None = None) -> int:
         every += rows
         color = f"C{k}"
         for r in rows:
+            if r["precision"]["mean"] is None:  # no labels in any stream: no precision
+                continue
             xs, ys = zip(*r["per_stream"])
             ax.scatter(xs, ys, s=10, color=color, alpha=0.4)
             px, py = r["precision"], r["gain"]
