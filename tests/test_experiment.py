@@ -119,11 +119,11 @@ def tiny_run(tmp_path_factory):
     real = sweep_run.run_variant_task
     calls = []
 
-    def dying(task, threads):
+    def dying(task, threads, progress=None):
         if len(calls) == 3:
             raise KeyboardInterrupt("killed")
         calls.append(task.out)
-        return real(task, threads)
+        return real(task, threads, progress)
 
     sweep_run.run_variant_task = dying
     try:

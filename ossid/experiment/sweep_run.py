@@ -191,7 +191,7 @@ def _run_local(
     if workers <= 1:
         results = []
         for it in items:
-            if task_progress is not None and fn is run_variant_task:
+            if task_progress is not None:  # fn takes a progress callback
                 results.append(fn(it, threads, task_progress(it)))
             else:
                 results.append(fn(it, threads))
