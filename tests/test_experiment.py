@@ -227,3 +227,17 @@ def test_every_shipped_experiments_tiny_version_runs_end_to_end(name, tmp_path):
                 assert ratio == pytest.approx([x / y for x, y in zip(va, vb)])
     if exp.cfg.ratios:
         assert (out / "ratio_pose_ms_per_frame.png").is_file()
+
+
+def test_a_local_experiment_leaves_the_callers_thread_settings(monkeypatch):
+    import torch
+
+    from ossid.experiment import set_threads, threads_restored
+
+    before = torch.get_num_threads()
+    monkeypatch.setenv("LP_NUM_THREADS", "7")
+    with threads_restored():
+        set_threads(1)  # what each task does in the caller's process
+        assert torch.get_num_threads() == 1
+    assert torch.get_num_threads() == before
+    assert __import__("os").environ["LP_NUM_THREADS"] == "7"

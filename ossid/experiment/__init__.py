@@ -61,6 +61,7 @@ from ossid.experiment.sweep_run import (
     set_threads,
     stream_tasks,
     summary_of,
+    threads_restored,
     variant_tasks,
     write_resolved,
 )
@@ -125,6 +126,7 @@ __all__ = [
     "table_md",
     "table_unscored",
     "time_breakdown",
+    "threads_restored",
     "timing",
     "tiny_version",
     "variant_adapt_settings",

@@ -28,6 +28,7 @@ import os
 import time
 from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor, as_completed
+from contextlib import contextmanager
 from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 
@@ -72,6 +73,21 @@ def set_threads(n: int) -> None:
     """Torch threads and llvmpipe's rasteriser threads of this process."""
     torch.set_num_threads(n)
     os.environ["LP_NUM_THREADS"] = str(n)
+
+
+@contextmanager
+def threads_restored():
+    """Leaves this process's thread settings as it found them (tasks run in the caller's
+    process with one local worker)."""
+    n, lp = torch.get_num_threads(), os.environ.get("LP_NUM_THREADS")
+    try:
+        yield
+    finally:
+        torch.set_num_threads(n)
+        if lp is None:
+            os.environ.pop("LP_NUM_THREADS", None)
+        else:
+            os.environ["LP_NUM_THREADS"] = lp
 
 
 def run_stream_task(task: StreamTask, threads: int) -> str:
@@ -274,17 +290,18 @@ def execute(
                 session.ray, run_variant_task, items, threads, counter("variants", len(items))
             )
     elif backend == "local":
-        _run_local(run_stream_task, gens, threads, workers, counter("generate", len(gens)))
-        tasks, plan = variant_tasks(exp, out)
-        items = list(tasks.values())
-        results = _run_local(
-            run_variant_task,
-            items,
-            threads,
-            workers,
-            counter("variants", len(items)),
-            task_progress,
-        )
+        with threads_restored():
+            _run_local(run_stream_task, gens, threads, workers, counter("generate", len(gens)))
+            tasks, plan = variant_tasks(exp, out)
+            items = list(tasks.values())
+            results = _run_local(
+                run_variant_task,
+                items,
+                threads,
+                workers,
+                counter("variants", len(items)),
+                task_progress,
+            )
     else:
         raise ValueError(f"backend {backend!r}: not local or ray")
     summaries = {ident: r for ident, r in zip(tasks, results)}
