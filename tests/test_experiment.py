@@ -201,6 +201,18 @@ def test_the_ray_backend_gives_the_local_results(tiny_run, tmp_path):
         assert a["differences"] == b["differences"]
 
 
+@pytest.mark.parametrize("path", sorted((REPO / "scenes" / "experiments").glob("*.yaml")))
+def test_every_shipped_experiment_file_and_its_tiny_version_validate(path):
+    """Each committed experiment resolves every cell's scene and adapt config (full and tiny):
+    a typo in a level or key fails here, not an hour into a run."""
+    for tiny in (False, True):
+        exp = load_experiment(path, tiny=tiny)
+        n_levels = 1
+        for f in exp.cfg.factors:
+            n_levels *= len(f.levels)
+        assert len(exp.cells) == n_levels >= 2, (path.name, tiny)
+
+
 @pytest.mark.parametrize("name", ["regimes", "depth_noise", "templates"])
 def test_every_shipped_experiments_tiny_version_runs_end_to_end(name, tmp_path):
     path = REPO / "scenes" / "experiments" / f"{name}.yaml"
