@@ -6,7 +6,7 @@ STAMP := $(VENV)/.installed
 APT_PACKAGES := libegl1 libegl-mesa0 libgl1-mesa-dri libgbm1 libusb-1.0-0
 export PYOPENGL_PLATFORM ?= egl
 
-.PHONY: setup test test-all lint format demo bench clean
+.PHONY: setup photoreal test test-all lint format demo bench clean
 
 setup: $(STAMP)
 
@@ -25,6 +25,10 @@ $(STAMP): requirements.txt pyproject.toml
 	$(PY) -m pip install -q -r requirements.txt
 	$(PY) -m pip install -q --no-deps -e .
 	@touch $(STAMP)
+
+# the optional Blender render backend (~900 MB; Python 3.11): render.backend=blenderproc
+photoreal: setup
+	$(PY) -m pip install -q -r requirements-photoreal.txt
 
 test: setup
 	$(PY) -m pytest -m "not slow" -q

@@ -237,18 +237,42 @@ class LightingConfig:
 
 @dataclass(frozen=True)
 class RenderConfig:
-    backend: str = "egl"  # or "osmesa" (needs libosmesa6 and PyOpenGL >= 3.1.5)
+    # "pyrender": the fast rasteriser (default). "blenderproc": Cycles path tracing through
+    # BlenderProc, in a worker process per generating process (the extra ossid-sim[photoreal];
+    # sim.photoreal), with the same scene and pyrender's ground-truth masks
+    backend: str = "pyrender"
+    gl_platform: str = "egl"  # or "osmesa" (needs libosmesa6 and PyOpenGL >= 3.1.5)
     # "pbr": pyrender's PBR shader (bit-reproducible: tests/test_generate.py). "fast": our
     # Lambert + Blinn-Phong shader, ~7 ms/frame cheaper in the benchmark, but the first frame a
     # process renders may differ from run to run by one grey level on a few pixels (seen; cause
     # not found), so byte-identical datasets need "pbr".
     shading: str = "pbr"
+    # blenderproc only: Cycles samples per pixel, denoiser ("none" or "intel":
+    # OpenImageDenoise), CPU threads per Blender worker
+    samples: int = 16
+    denoiser: str = "none"
+    threads: int = 1
 
     def validate(self) -> None:
-        if self.backend not in ("egl", "osmesa"):
-            raise ConfigError("backend", self.backend, "must be 'egl' or 'osmesa'")
+        if self.backend in ("egl", "osmesa"):
+            raise ConfigError(
+                "backend",
+                self.backend,
+                "render.backend is the renderer now (pyrender or blenderproc); "
+                f"the GL platform is render.gl_platform={self.backend}",
+            )
+        if self.backend not in ("pyrender", "blenderproc"):
+            raise ConfigError("backend", self.backend, "must be 'pyrender' or 'blenderproc'")
+        if self.gl_platform not in ("egl", "osmesa"):
+            raise ConfigError("gl_platform", self.gl_platform, "must be 'egl' or 'osmesa'")
         if self.shading not in ("fast", "pbr"):
             raise ConfigError("shading", self.shading, "must be 'fast' or 'pbr'")
+        if not 1 <= self.samples <= 4096:
+            raise ConfigError("samples", self.samples, "must be in [1, 4096]")
+        if self.denoiser not in ("none", "intel"):
+            raise ConfigError("denoiser", self.denoiser, "must be 'none' or 'intel'")
+        if not 1 <= self.threads <= 256:
+            raise ConfigError("threads", self.threads, "must be in [1, 256]")
 
 
 @dataclass(frozen=True)

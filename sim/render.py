@@ -17,11 +17,10 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-import trimesh
 
 from sim.assets import ObjectAsset
-from sim.physics import FLOOR_Z_M, TABLE_THICKNESS_M
-from sim.textures import shift_hsv, table_texture
+from sim.scene_geometry import EnvMesh, environment_meshes
+from sim.textures import shift_hsv
 from sim.transforms import T_world_camgl_from_cv, invert_T, look_at
 from sim.types import Environment, Intrinsics, SceneObject
 
@@ -31,8 +30,6 @@ log = logging.getLogger(__name__)
 # shifting the principal point by half a pixel makes rendered pixels match K exactly
 # (tests/test_render.py measures it on a tilted plane and on projected points).
 GL_PIXEL_CENTRE = 0.5
-ROOM_HALF_SIZE_M = 2.5
-ROOM_HEIGHT_M = 2.5
 OBJECTS_ONLY = Environment(
     table_size_m=(0.0, 0.0),
     table_texture=("plain", 0),
@@ -140,20 +137,6 @@ def _bit_stats(bits: np.ndarray, n: int) -> tuple[list[int], list[tuple[int, int
                     (int(xs[0]), int(ys[0]), int(xs[-1] - xs[0] + 1), int(ys[-1] - ys[0] + 1))
                 )
     return counts, boxes
-
-
-def _quad(size_x: float, size_y: float, z: float, uv_repeat: float) -> trimesh.Trimesh:
-    v = np.array(
-        [
-            [-size_x / 2, -size_y / 2, z],
-            [size_x / 2, -size_y / 2, z],
-            [size_x / 2, size_y / 2, z],
-            [-size_x / 2, size_y / 2, z],
-        ]
-    )
-    return trimesh.Trimesh(v, [[0, 1, 2], [0, 2, 3]], process=False), np.array(
-        [[0, 0], [uv_repeat, 0], [uv_repeat, uv_repeat], [0, uv_repeat]], float
-    )
 
 
 SHADER_DIR = Path(__file__).with_name("shaders")
@@ -295,13 +278,13 @@ class Renderer:
             self._mesh_cache[key] = self.pyrender.Mesh([prim])
         return self._mesh_cache[key]
 
-    def _textured(self, mesh: trimesh.Trimesh, uv: np.ndarray, image: np.ndarray, roughness=0.8):
+    def _textured(self, m: EnvMesh):
         prim = self.pyrender.Primitive(
-            positions=np.asarray(mesh.vertices, np.float32),
-            normals=np.asarray(mesh.vertex_normals, np.float32),
-            texcoord_0=uv.astype(np.float32),
-            indices=np.asarray(mesh.faces, np.uint32),
-            material=self._material(image, roughness, repeat=True),
+            positions=m.vertices.astype(np.float32),
+            normals=m.normals.astype(np.float32),
+            texcoord_0=m.uv.astype(np.float32),
+            indices=m.faces.astype(np.uint32),
+            material=self._material(m.image, m.roughness, repeat=m.repeat),
         )
         return self.pyrender.Mesh([prim])
 
@@ -324,38 +307,9 @@ class Renderer:
         ]
         self._assets = list(assets)
         self._poses = [o.T_world_obj for o in objects]
-        others = []
-        sx, sy = env.table_size_m
-        if env.table_kind == "none":
-            pass
-        elif env.table_kind == "slab":
-            table_img = table_texture(*env.table_texture, size=1024)
-            slab = trimesh.creation.box([sx, sy, TABLE_THICKNESS_M])
-            slab.apply_translation([0, 0, -TABLE_THICKNESS_M / 2])
-            slab.unmerge_vertices()  # flat normals per face, not averaged over the box corners
-            uv = slab.vertices[:, :2] / np.array([sx, sy]) + 0.5  # one texture over the top
-            slab_mesh = trimesh.Trimesh(slab.vertices, slab.faces, process=False)
-            others.append(scene.add(self._textured(slab_mesh, uv, table_img)))
-        else:
-            quad, uv = _quad(sx, sy, 0.0, 1.0)
-            table_img = table_texture(*env.table_texture, size=1024)
-            others.append(scene.add(self._textured(quad, uv, table_img)))
-        if env.background == "room":
-            wall_img = table_texture(*env.background_texture)
-            L, H = ROOM_HALF_SIZE_M, ROOM_HEIGHT_M
-            floor, uv = _quad(2 * L, 2 * L, FLOOR_Z_M, 2 * L)
-            others.append(scene.add(self._textured(floor, uv, wall_img, 0.9)))
-            for k in range(4):  # four walls facing the centre
-                wall, uv = _quad(2 * L, H, 0.0, 2 * L)
-                R = trimesh.transformations.rotation_matrix(-np.pi / 2, [1, 0, 0])  # normal -> +y
-                R = trimesh.transformations.rotation_matrix(k * np.pi / 2, [0, 0, 1]) @ R
-                T = R.copy()
-                T[:3, 3] = [
-                    L * np.sin(k * np.pi / 2),
-                    -L * np.cos(k * np.pi / 2),
-                    FLOOR_Z_M + H / 2,
-                ]
-                others.append(scene.add(self._textured(wall, uv, wall_img, 0.9), pose=T))
+        others = [
+            scene.add(self._textured(m), pose=m.T_world_mesh) for m in environment_meshes(env)
+        ]
         for light in env.lights:
             if light.kind == "point":  # only its position matters
                 T_gl = np.eye(4)

@@ -20,6 +20,7 @@ from sim.bop import open_bop
 from sim.config import GenerateConfig
 from sim.configlib import load_config
 from sim.generate import generate
+from sim.photoreal import EXTRA, photoreal_available
 from sim.render import Renderer
 from sim.transforms import backproject, invert_T, transform_points
 from sim.types import Intrinsics, SceneObject
@@ -64,10 +65,20 @@ def tree_hashes(root: Path) -> dict[str, str]:
     }
 
 
-@pytest.fixture(scope="module")
-def mini_dataset(tmp_path_factory):
-    tmp = tmp_path_factory.mktemp("mini")
-    cfg = mini_config(tmp)
+# Every check below runs on a dataset of each render backend: the Blender one (Cycles,
+# sim.photoreal) must meet the pyrender one's ground-truth checks (skipped without the extra).
+BACKENDS = {
+    "pyrender": [],
+    "blenderproc": ["render.backend=blenderproc", "render.samples=2"],
+}
+
+
+@pytest.fixture(scope="module", params=list(BACKENDS))
+def mini_dataset(request, tmp_path_factory):
+    if request.param == "blenderproc" and not photoreal_available():
+        pytest.skip(f"the Blender backend needs the extra {EXTRA}")
+    tmp = tmp_path_factory.mktemp(f"mini_{request.param}")
+    cfg = mini_config(tmp, extra=BACKENDS[request.param])
     generate(cfg, tmp / "data")
     return cfg, tmp / "data"
 

@@ -31,6 +31,8 @@ STAGES = {
 }
 # function-local imports in library code are for optional or heavy third-party packages only
 LAZY_OK = {
+    "blenderproc",
+    "bpy",
     "cv2",
     "matplotlib",
     "open3d",
@@ -188,6 +190,7 @@ def test_function_local_imports_only_for_optional_or_heavy_packages():
         "ossid.experiment",
         "sim.bop",
         "sim.generate",
+        "sim.photoreal",
     ],
 )
 def test_package_re_exports_its_public_names(package):

@@ -21,7 +21,7 @@ differences: [ossid-baseline]
 factors:
   - key: adapt.adapt.threshold
     label: confidence bar (joint rule)
-    levels: [0.6, 0.5, 0.4, 0.3]
+    levels: [0.6, 0.5, 0.4, 0.3, 0.2, 0.1, 0.0]
 streams: 3
 seed: 5600
 tiny:

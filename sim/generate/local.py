@@ -26,6 +26,7 @@ from sim.cameras import intrinsics_from_config
 from sim.config import GenerateConfig
 from sim.generate.identity import publish_scene, scene_dir
 from sim.generate.sampling import build_scene, object_table, scene_record
+from sim.photoreal import BlenderRenderer, BlenderSettings
 from sim.render import Renderer
 from sim.sensor import apply_sensor
 from sim.transforms import invert_T
@@ -100,13 +101,14 @@ _RENDERERS: dict = {}
 
 
 def _renderer_for(cfg: GenerateConfig):
+    """This process's renderer for ``cfg`` (kept across scenes; a new one when the camera or
+    the render settings change)."""
     intr = intrinsics_from_config(cfg.camera)
     key = (
         intr.width,
         intr.height,
         tuple(intr.K.reshape(-1)),
-        cfg.render.backend,
-        cfg.render.shading,
+        cfg.render,
         cfg.camera.znear_m,
         cfg.camera.zfar_m,
     )
@@ -114,13 +116,19 @@ def _renderer_for(cfg: GenerateConfig):
         for r in _RENDERERS.values():
             r.close()
         _RENDERERS.clear()
-        _RENDERERS[key] = Renderer(
-            intr,
-            cfg.render.backend,
-            cfg.camera.znear_m,
-            cfg.camera.zfar_m,
-            shading=cfg.render.shading,
-        )
+        if cfg.render.backend == "blenderproc":
+            settings = BlenderSettings(cfg.render.samples, cfg.render.denoiser, cfg.render.threads)
+            _RENDERERS[key] = BlenderRenderer(
+                intr, settings, cfg.camera.znear_m, cfg.camera.zfar_m, cfg.render.gl_platform
+            )
+        else:
+            _RENDERERS[key] = Renderer(
+                intr,
+                cfg.render.gl_platform,
+                cfg.camera.znear_m,
+                cfg.camera.zfar_m,
+                shading=cfg.render.shading,
+            )
     return _RENDERERS[key]
 
 
