@@ -19,6 +19,7 @@ written as the BOP model, and used for ground truth. Processed objects are cache
 from __future__ import annotations
 
 import hashlib
+import json
 import logging
 import os
 import tempfile
@@ -30,11 +31,12 @@ import numpy as np
 import trimesh
 
 from sim.atomic import atomic_path
+from sim.own_appearance import has_own_colours, own_appearance
 from sim.textures import object_texture, stable_seed
 
 log = logging.getLogger(__name__)
 
-ASSET_VERSION = 4  # bump when processing changes: invalidates the on-disk cache
+ASSET_VERSION = 5  # bump when processing changes: invalidates the on-disk cache
 CONCAVITY_THRESHOLD = 0.04  # 90th pct hull-to-surface gap / diameter above which we decompose
 
 # Continuous symmetries we declare (axis in the re-centred object frame). Only objects whose
@@ -65,6 +67,10 @@ class ObjectAsset:
     roughness: float
     geometry_hash: str
     symmetries_continuous: list[dict] = field(default_factory=list)
+    # (4, 4) transforms, translation in metres (BOP models_info.json's, for bop/ objects)
+    symmetries_discrete: list[np.ndarray] = field(default_factory=list)
+    # the texture is the mesh file's own colours baked (sim.own_appearance), not procedural
+    own_colours: bool = False
 
     @property
     def diameter_m(self) -> float:
@@ -195,6 +201,33 @@ def _bop_mesh(key: str) -> trimesh.Trimesh:
     return mesh
 
 
+def bop_symmetries(name: str) -> tuple[list[dict], list[np.ndarray]]:
+    """The symmetries of BOP object ``bop/<models dir>/<obj_id>`` from the folder's
+    ``models_info.json`` (none when the file or the entry is missing), in metres:
+    continuous ``{"axis", "offset_m"}`` and discrete (4, 4) transforms."""
+    models_dir, _, obj_id = name.partition("/")[2].rpartition("/")
+    path = Path(models_dir) / "models_info.json"
+    if not obj_id.isdigit() or not path.is_file():
+        return [], []
+    try:
+        entry = json.loads(path.read_text()).get(str(int(obj_id)), {})
+        cont = [
+            {
+                "axis": [float(x) for x in s["axis"]],
+                "offset_m": [float(x) / 1000.0 for x in s.get("offset", [0, 0, 0])],
+            }
+            for s in entry.get("symmetries_continuous", [])
+        ]
+        disc = []
+        for flat in entry.get("symmetries_discrete", []):
+            S = np.asarray(flat, np.float64).reshape(4, 4).copy()
+            S[:3, 3] /= 1000.0
+            disc.append(S)
+    except (ValueError, KeyError, TypeError, AttributeError) as err:
+        raise AssetError(f"object '{name}': bad symmetries in {path}: {err}") from None
+    return cont, disc
+
+
 def raw_mesh(name: str) -> trimesh.Trimesh:
     """The unprocessed mesh of object ``name`` (metres, object frame)."""
     source, _, key = name.partition("/")
@@ -316,9 +349,42 @@ def _source_fingerprint(name: str) -> bytes:
     else:
         return b""
     try:
-        return hashlib.sha256(path.read_bytes()).digest()
+        h = hashlib.sha256(path.read_bytes())
     except OSError:
         return b"missing"  # raw_mesh reports the missing file by name
+    for extra in appearance_files(path):  # its material and texture files: edits count too
+        h.update(extra.name.encode())
+        h.update(extra.read_bytes())
+    return h.digest()
+
+
+def appearance_files(path: Path) -> list[Path]:
+    """The files a mesh file takes its colours from: a PLY's ``comment TextureFile`` image,
+    an OBJ's ``mtllib`` materials and their ``map_Kd`` images (those that exist)."""
+    found: list[Path] = []
+    try:
+        if path.suffix.lower() == ".ply":
+            head = path.read_bytes()[:65536].split(b"end_header")[0].decode("latin-1")
+            found = [
+                path.parent / line.split(None, 2)[2].strip()
+                for line in head.splitlines()
+                if line.startswith("comment TextureFile") and len(line.split(None, 2)) == 3
+            ]
+        elif path.suffix.lower() == ".obj":
+            with open(path, encoding="latin-1") as fh:
+                libs = [ln.split(None, 1)[1].strip() for ln in fh if ln.startswith("mtllib ")]
+            for lib in libs:
+                mtl = path.parent / lib
+                found.append(mtl)
+                if mtl.is_file():
+                    found += [
+                        mtl.parent / ln.split()[-1]
+                        for ln in mtl.read_text(encoding="latin-1").splitlines()
+                        if ln.strip().startswith("map_Kd")
+                    ]
+    except OSError:
+        return []
+    return [p for p in found if p.is_file()]
 
 
 def cache_dir() -> Path:
@@ -339,23 +405,34 @@ def process_object(
     key.update(_source_fingerprint(name))  # user files: edits invalidate the cache
     cache_file = cache_dir() / "assets" / f"{key.hexdigest()[:24]}.npz"
     symmetric = name in DECLARED_SYMMETRIES
+    user_source = name.split("/", 1)[0] in ("bop", "mesh")
+    sym_cont, sym_disc = DECLARED_SYMMETRIES.get(name, []), []
+    if name.startswith("bop/"):
+        sym_cont, sym_disc = bop_symmetries(name)
     if use_cache and cache_file.exists():
         with np.load(cache_file) as z:
             n_parts = int(z["n_parts"])
+            own = "own_texture" in z.files
             return ObjectAsset(
                 name=name,
                 vertices=z["vertices"],
                 faces=z["faces"],
                 uv=z["uv"],
-                texture=object_texture(appearance_key(name), symmetric=symmetric),
+                texture=z["own_texture"]
+                if own
+                else object_texture(appearance_key(name), symmetric=symmetric),
                 collision_parts=[z[f"part_{i}"] for i in range(n_parts)],
                 mass_kg=float(z["mass_kg"]),
                 roughness=float(z["roughness"]),
                 geometry_hash=str(z["geometry_hash"]),
-                symmetries_continuous=DECLARED_SYMMETRIES.get(name, []),
+                symmetries_continuous=sym_cont,
+                symmetries_discrete=sym_disc,
+                own_colours=own,
             )
     raw = raw_mesh(name)
     ghash = geometry_hash(raw.vertices, raw.faces)
+    # a user's mesh file with its own colours keeps them (library objects stay procedural)
+    colour_source = raw.copy() if user_source and has_own_colours(raw) else None
     mesh = _decimate(raw, face_budget)
     if name.split("/", 1)[0] in CENTRED_SOURCES:
         # Decimation moves the extreme vertices: re-centre the mesh we actually use.
@@ -375,19 +452,28 @@ def process_object(
     if not volume > 0:
         raise AssetError(f"object '{name}': degenerate mesh with zero volume")
     rng = np.random.default_rng(stable_seed("material", appearance_key(name)))
+    own = own_appearance(colour_source, vertices, faces) if colour_source is not None else None
+    if own is not None:
+        uv, texture = own
+    else:
+        uv = triplanar_uv(vertices, faces, symmetric)
+        texture = object_texture(appearance_key(name), symmetric=symmetric)
     asset = ObjectAsset(
         name=name,
         vertices=vertices,
         faces=faces,
-        uv=triplanar_uv(vertices, faces, symmetric),
-        texture=object_texture(appearance_key(name), symmetric=symmetric),
+        uv=uv,
+        texture=texture,
         collision_parts=[np.asarray(pt, np.float64) for pt in parts],
         mass_kg=max(float(volume) * density_kg_m3, 0.01),
         roughness=float(rng.uniform(0.35, 0.9)),
         geometry_hash=ghash,
-        symmetries_continuous=DECLARED_SYMMETRIES.get(name, []),
+        symmetries_continuous=sym_cont,
+        symmetries_discrete=sym_disc,
+        own_colours=own is not None,
     )
     if use_cache:
+        extra = {"own_texture": texture} if own is not None else {}
         save_npz_atomic(
             cache_file,
             vertices=asset.vertices,
@@ -397,6 +483,7 @@ def process_object(
             roughness=asset.roughness,
             geometry_hash=asset.geometry_hash,
             n_parts=len(parts),
+            **extra,
             **{f"part_{i}": pt for i, pt in enumerate(asset.collision_parts)},
         )
     return asset

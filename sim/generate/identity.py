@@ -128,6 +128,7 @@ def prepare_root(cfg: GenerateConfig, root: Path) -> None:
                 faces=a.faces,
                 vertex_colors=a.vertex_colors(),
                 symmetries_continuous=a.symmetries_continuous,
+                symmetries_discrete=a.symmetries_discrete,
             )
             for i, a in enumerate(assets)
         ]
