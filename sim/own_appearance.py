@@ -3,7 +3,8 @@ baked onto the processed (decimated) mesh as a texture atlas, so every renderer 
 templates draw the object as it looks. Meshes without colours keep the procedural
 appearance (:func:`sim.textures.object_texture`).
 
-The bake: the source mesh's surface is sampled densely with its colour at each sample; each
+A textured mesh that needs no decimation keeps its own uv and image. The bake: the source
+mesh's surface is sampled densely with its colour at each sample; each
 face of the processed mesh gets a square cell of the atlas holding a right triangle, and
 every texel of the cell takes the colour of the nearest surface sample to the point it maps
 to (texels off the triangle map to its nearest point, so bilinear filtering at the
@@ -132,9 +133,20 @@ def bake_atlas(
 def own_appearance(
     source: trimesh.Trimesh, vertices: np.ndarray, faces: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray] | None:
-    """``(uv, texture)`` of :func:`bake_atlas` from the source mesh's own colours, or None
-    when the mesh has none."""
+    """``(uv (3F, 2), texture)`` from the source mesh's own colours, or None when it has none.
+    A textured source that is the processed mesh itself (not decimated: same vertices and
+    faces) keeps its own uv and image exactly; otherwise the colours are baked
+    (:func:`bake_atlas`)."""
     if not has_own_colours(source):
         return None
+    same = (
+        len(source.vertices) == len(vertices)
+        and np.array_equal(np.asarray(source.faces), faces)
+        and np.allclose(source.vertices, vertices)
+    )
+    if same and isinstance(source.visual, trimesh.visual.TextureVisuals):
+        image, _ = _material_image_and_colour(source.visual.material)
+        uv = np.asarray(source.visual.uv, np.float64)[np.asarray(faces)].reshape(-1, 2)
+        return uv, image
     points, colours = surface_colour_samples(source)
     return bake_atlas(vertices, faces, points, colours)

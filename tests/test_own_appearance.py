@@ -117,6 +117,8 @@ def test_a_bop_textured_model_keeps_its_texture_and_its_symmetries(tmp_path):
     write_bop_textured_box(models)
     asset = process_object(f"bop/{models}/1", use_cache=False)
     assert asset.own_colours
+    # 12 faces, below the face budget: its own uv and image are kept as they are
+    assert asset.texture.shape == (16, 16, 3) and (asset.texture == GREEN).all()
     assert np.abs(asset.vertex_colors().astype(int) - GREEN).max() <= 2
     assert np.abs(mean_object_colour(asset, np.array([0.3, -0.5, 0.8])) - GREEN).max() < 90
     assert asset.symmetries_continuous == [{"axis": [0.0, 0.0, 1.0], "offset_m": [0, 0, 0.005]}]

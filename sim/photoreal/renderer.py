@@ -57,7 +57,7 @@ class BlenderRenderer:
         zfar_m: float = 6.0,
         gl_platform: str = "egl",
     ):
-        self._conn = self._proc = self._gt = None  # close() is safe from here on
+        self._conn = self._proc = self._gt = self._spare = None  # close() is safe from here on
         for module in ("bpy", "blenderproc"):
             if find_spec(module) is None:
                 raise PhotorealUnavailable(missing_extra_message(f"no module {module!r}"))
@@ -69,27 +69,38 @@ class BlenderRenderer:
         self._start()
         self.last_index: np.ndarray | None = None
 
-    def _start(self) -> None:
-        """Starts a worker and sends it the settings."""
+    def _spawn(self):
+        """A new worker process, sent the settings (its reply is read when it is used)."""
         ctx = mp.get_context("spawn")  # a fresh interpreter: no GL or torch state inherited
-        self._conn, child = ctx.Pipe()
-        self._proc = ctx.Process(target=serve, args=(child,), daemon=True, name="blender")
-        self._proc.start()
+        conn, child = ctx.Pipe()
+        proc = ctx.Process(target=serve, args=(child,), daemon=True, name="blender")
+        proc.start()
         child.close()
-        self._call(
-            "init",
-            {
-                "width": self.intrinsics.width,
-                "height": self.intrinsics.height,
-                "K": np.asarray(self.intrinsics.K, float),
-                "znear_m": self._znear_m,
-                "zfar_m": self._zfar_m,
-                "samples": self.settings.samples,
-                "denoiser": None if self.settings.denoiser == "none" else "INTEL",
-                "threads": self.settings.threads,
-                "filter_width_px": self.settings.filter_width_px,
-            },
+        conn.send(
+            (
+                "init",
+                {
+                    "width": self.intrinsics.width,
+                    "height": self.intrinsics.height,
+                    "K": np.asarray(self.intrinsics.K, float),
+                    "znear_m": self._znear_m,
+                    "zfar_m": self._zfar_m,
+                    "samples": self.settings.samples,
+                    "denoiser": None if self.settings.denoiser == "none" else "INTEL",
+                    "threads": self.settings.threads,
+                    "filter_width_px": self.settings.filter_width_px,
+                },
+            )
         )
+        return conn, proc
+
+    def _start(self) -> None:
+        """Makes the spare worker (or a new one) the current one, once it is initialised."""
+        if self._spare is not None:
+            (self._conn, self._proc), self._spare = self._spare, None
+        else:
+            self._conn, self._proc = self._spawn()
+        self._reply("init")
 
     def _stop(self) -> None:
         conn, self._conn = self._conn, None
@@ -112,12 +123,18 @@ class BlenderRenderer:
             raise BlenderWorkerError("the Blender worker is closed")
         try:
             self._conn.send(msg)
+        except (BrokenPipeError, ConnectionResetError) as err:
+            raise BlenderWorkerError(f"the Blender worker died: {err}") from None
+        return self._reply(msg[0])
+
+    def _reply(self, what: str):
+        try:
             reply = self._conn.recv()
-        except (EOFError, BrokenPipeError, ConnectionResetError) as err:
+        except (EOFError, ConnectionResetError) as err:
             code = self._proc.exitcode if self._proc is not None else None
             raise BlenderWorkerError(f"the Blender worker died (exit code {code}): {err}") from None
         if reply[0] != "ok":
-            raise BlenderWorkerError(f"the Blender worker failed on {msg[0]!r}:\n{reply[1]}")
+            raise BlenderWorkerError(f"the Blender worker failed on {what!r}:\n{reply[1]}")
         return reply[1:]
 
     def set_scene(
@@ -125,13 +142,15 @@ class BlenderRenderer:
     ) -> None:
         """As :meth:`sim.render.Renderer.set_scene`; the worker builds the same scene.
 
-        Each scene after the first gets a fresh worker (~5 s to start): Cycles renders a
-        rebuilt scene with other noise than the same scene built in a fresh process (seen;
-        cause not found), and a dataset's bytes must not depend on which scenes a process
-        made before."""
+        Each scene after the first gets a fresh worker (~5 s to start; from the second scene
+        on, the next scene's worker starts while this one renders): Cycles renders a rebuilt
+        scene with other noise than the same scene built in a fresh process (seen; cause not
+        found), and a dataset's bytes must not depend on which scenes a process made before."""
         if self._scenes:
             self._stop()
             self._start()
+            if self._spare is None:
+                self._spare = self._spawn()
         self._scenes += 1
         self._gt.set_scene(objects, assets, env)
         self._call("scene", *scene_payload(objects, assets, env))
@@ -167,6 +186,9 @@ class BlenderRenderer:
 
     def close(self) -> None:
         self._stop()
+        if self._spare is not None:
+            (self._conn, self._proc), self._spare = self._spare, None
+            self._stop()
         if self._gt is not None:
             self._gt.close()
             self._gt = None
