@@ -404,11 +404,12 @@ def process_object(
     key = hashlib.sha256(f"{ASSET_VERSION}|{name}|{face_budget}|{density_kg_m3}".encode())
     key.update(_source_fingerprint(name))  # user files: edits invalidate the cache
     cache_file = cache_dir() / "assets" / f"{key.hexdigest()[:24]}.npz"
-    symmetric = name in DECLARED_SYMMETRIES
     user_source = name.split("/", 1)[0] in ("bop", "mesh")
     sym_cont, sym_disc = DECLARED_SYMMETRIES.get(name, []), []
     if name.startswith("bop/"):
         sym_cont, sym_disc = bop_symmetries(name)
+    # the procedural texture keeps a continuous symmetry about z (the only one it can keep)
+    symmetric = any(np.allclose(np.abs(s["axis"]), [0, 0, 1]) for s in sym_cont)
     if use_cache and cache_file.exists():
         with np.load(cache_file) as z:
             n_parts = int(z["n_parts"])

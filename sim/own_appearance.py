@@ -3,7 +3,8 @@ baked onto the processed (decimated) mesh as a texture atlas, so every renderer 
 templates draw the object as it looks. Meshes without colours keep the procedural
 appearance (:func:`sim.textures.object_texture`).
 
-A textured mesh that needs no decimation keeps its own uv and image. The bake: the source
+A textured mesh that needs no decimation (and whose uv stay inside [0, 1]: both renderers
+clamp) keeps its own uv and image. The bake: the source
 mesh's surface is sampled densely with its colour at each sample; each
 face of the processed mesh gets a square cell of the atlas holding a right triangle, and
 every texel of the cell takes the colour of the nearest surface sample to the point it maps
@@ -43,12 +44,20 @@ def _material_image_and_colour(material) -> tuple[np.ndarray | None, np.ndarray 
     return _image_rgb(image), colour
 
 
+def _textured(mesh: trimesh.Trimesh) -> bool:
+    visual = mesh.visual
+    if not isinstance(visual, trimesh.visual.TextureVisuals) or visual.uv is None:
+        return False
+    image, _ = _material_image_and_colour(visual.material)
+    return image is not None and len(visual.uv) == len(mesh.vertices)
+
+
 def has_own_colours(mesh: trimesh.Trimesh) -> bool:
-    """Whether the mesh file gave colours: per vertex, per face, or a textured material."""
+    """Whether the mesh file gave colours: per vertex, per face, a textured material, or a
+    material's colour (an OBJ's ``Kd`` without a texture: one colour)."""
     visual = mesh.visual
     if isinstance(visual, trimesh.visual.TextureVisuals):
-        image, _ = _material_image_and_colour(visual.material)
-        return image is not None and visual.uv is not None and len(visual.uv) == len(mesh.vertices)
+        return _textured(mesh) or _material_image_and_colour(visual.material)[1] is not None
     return getattr(visual, "kind", None) in ("vertex", "face")
 
 
@@ -62,6 +71,9 @@ def surface_colour_samples(
     bary = trimesh.triangles.points_to_barycentric(tri, points)
     corners = mesh.faces[face_idx]  # (n, 3)
     visual = mesh.visual
+    if isinstance(visual, trimesh.visual.TextureVisuals) and not _textured(mesh):
+        _, colour = _material_image_and_colour(visual.material)
+        return points, np.broadcast_to(colour, (len(points), 3)).copy()
     if isinstance(visual, trimesh.visual.TextureVisuals):
         image, _ = _material_image_and_colour(visual.material)
         uv = np.einsum("nk,nkc->nc", bary, np.asarray(visual.uv, np.float64)[corners])
@@ -144,9 +156,10 @@ def own_appearance(
         and np.array_equal(np.asarray(source.faces), faces)
         and np.allclose(source.vertices, vertices)
     )
-    if same and isinstance(source.visual, trimesh.visual.TextureVisuals):
-        image, _ = _material_image_and_colour(source.visual.material)
+    if same and _textured(source):
         uv = np.asarray(source.visual.uv, np.float64)[np.asarray(faces)].reshape(-1, 2)
-        return uv, image
+        if uv.min() >= 0.0 and uv.max() <= 1.0:  # the renderers clamp uv; the bake wraps
+            image, _ = _material_image_and_colour(source.visual.material)
+            return uv, image
     points, colours = surface_colour_samples(source)
     return bake_atlas(vertices, faces, points, colours)

@@ -56,3 +56,33 @@ def black_environment(table_kind: str = "none", table_size_m=(2.0, 2.0)):
         ambient=0.8,
         lights=(),
     )
+
+
+TOP_RED, BOTTOM_BLUE = (220, 30, 30), (30, 40, 210)
+
+
+def write_two_colour_mesh(folder, mesh, name: str = "obj_000001"):
+    """Writes ``mesh`` (mm) as a BOP-style textured PLY ``folder/name.ply`` with
+    ``comment TextureFile name.png``: a 16 x 16 texture red in its top half, blue in its
+    bottom half; vertices above z = 0 map to v = 0.75 (red: row 0 is v = 1), the others to
+    v = 0.25 (blue). A renderer that flips v or the image rows shows the top blue."""
+    from pathlib import Path
+
+    from PIL import Image
+
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    img = np.zeros((16, 16, 3), np.uint8)
+    img[:8], img[8:] = TOP_RED, BOTTOM_BLUE
+    Image.fromarray(img).save(folder / f"{name}.png")
+    v = np.asarray(mesh.vertices, np.float64)
+    uv = np.stack([np.full(len(v), 0.5), np.where(v[:, 2] > 0, 0.75, 0.25)], 1)
+    props = ("x", "y", "z", "texture_u", "texture_v")
+    lines = ["ply", "format ascii 1.0", f"comment TextureFile {name}.png"]
+    lines += [f"element vertex {len(v)}", *[f"property float {p}" for p in props]]
+    lines += [f"element face {len(mesh.faces)}", "property list uchar int vertex_indices"]
+    lines += ["end_header"]
+    lines += [f"{a} {b} {c} {uu} {vv}" for (a, b, c), (uu, vv) in zip(v, uv)]
+    lines += [f"3 {a} {b} {c}" for a, b, c in mesh.faces]
+    (folder / f"{name}.ply").write_text("\n".join(lines) + "\n")
+    return folder / f"{name}.ply"

@@ -23,6 +23,7 @@ from sim.photoreal import EXTRA, photoreal_available
 from sim.render import OBJECTS_ONLY, Renderer
 from sim.transforms import look_at
 from sim.types import Intrinsics, SceneObject
+from tests.helpers import write_two_colour_mesh
 
 REPO = Path(__file__).resolve().parents[1]
 RED, BLUE, GREEN = (220, 30, 30), (30, 40, 210), (20, 190, 60)
@@ -74,6 +75,24 @@ def test_a_vertex_coloured_mesh_file_is_rendered_in_its_colours(tmp_path):
     dirs_x = t.view_dirs[:, 0]
     assert (mean[dirs_x > 0.5, 0] > mean[dirs_x > 0.5, 2]).all()
     assert (mean[dirs_x < -0.5, 2] > mean[dirs_x < -0.5, 0]).all()
+
+
+@pytest.mark.parametrize("faces", [12, 1280])
+def test_a_two_colour_texture_shows_its_top_half_on_top(tmp_path, faces):
+    """12 faces: the model's own uv and image are kept; 1280 faces (over a 300-face budget):
+    the texture is baked. Either way the top (z > 0) is red and the bottom blue, from the
+    side of each, so no path flips v or the image rows."""
+    mesh = trimesh.creation.box(extents=(40.0, 40.0, 40.0))
+    if faces > 12:
+        mesh = trimesh.creation.icosphere(3, radius=25.0)
+    mesh.unmerge_vertices()
+    write_two_colour_mesh(tmp_path / "models", mesh)
+    asset = process_object(f"bop/{tmp_path / 'models'}/1", face_budget=300, use_cache=False)
+    assert asset.own_colours
+    assert (asset.texture.shape == (16, 16, 3)) == (faces == 12)  # kept, or baked
+    top = mean_object_colour(asset, np.array([0.2, 0.1, 1.0]))
+    bottom = mean_object_colour(asset, np.array([0.2, 0.1, -1.0]))
+    assert top[0] > 2 * top[2] and bottom[2] > 2 * bottom[0], (top, bottom)
 
 
 def write_bop_textured_box(models: Path) -> None:

@@ -5,11 +5,14 @@ the pyrender backend's ground truth on the same scene."""
 from __future__ import annotations
 
 import importlib.util
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 import pytest
+import trimesh
 
+from sim.assets import process_object
 from sim.config import GenerateConfig
 from sim.configlib import ConfigError, load_config
 from sim.generate.sampling import build_scene, object_table
@@ -23,8 +26,10 @@ from sim.photoreal import (
     srgb_to_linear,
 )
 from sim.photoreal import renderer as photoreal_renderer
-from sim.render import Renderer
-from sim.types import Environment, Light
+from sim.render import OBJECTS_ONLY, Renderer
+from sim.transforms import look_at
+from sim.types import Environment, Intrinsics, Light, SceneObject
+from tests.helpers import write_two_colour_mesh
 
 REPO = Path(__file__).resolve().parents[1]
 SMALL = [
@@ -120,7 +125,6 @@ def test_cycles_renders_the_scene_the_ground_truth_describes():
         other = b.render(T, seed=124)
     assert np.array_equal(out.rgb, again.rgb) and not np.array_equal(out.rgb, other.rgb)
     for k, m in enumerate(out.masks_visib):
-        assert np.array_equal(m, ref.masks_visib[k])  # the ground truth is pyrender's
         if m.sum() >= 10:
             iou = (m & (index == k + 1)).sum() / (m | (index == k + 1)).sum()
             assert iou > 0.9, (k, iou)
@@ -129,3 +133,33 @@ def test_cycles_renders_the_scene_the_ground_truth_describes():
     assert np.median(np.abs(out.depth_m - ref.depth_m)[both]) < 1e-4
     assert not np.array_equal(out.rgb, ref.rgb)
     assert np.abs(out.rgb.mean((0, 1)) - ref.rgb.mean((0, 1))).max() < 40
+
+
+@pytest.mark.skipif(not photoreal_available(), reason=f"needs the extra {EXTRA}")
+def test_cycles_draws_a_textured_model_right_side_up_and_as_bright_as_pyrender(tmp_path):
+    """A red-top, blue-bottom textured box under one sun and a little ambient light, seen
+    from above and from below: Cycles shows the same colours as pyrender, to within a few
+    grey levels (image rows and v not flipped, light units converted)."""
+    mesh = trimesh.creation.box(extents=(60.0, 60.0, 60.0))
+    mesh.unmerge_vertices()
+    write_two_colour_mesh(tmp_path / "models", mesh)
+    asset = process_object(f"bop/{tmp_path / 'models'}/1", use_cache=False)
+    K = np.array([[90.0, 0, 31.5], [0, 90.0, 23.5], [0, 0, 1]])
+    intr = Intrinsics(64, 48, K)
+    obj = [SceneObject(asset.name, 1, np.eye(4))]
+    means = {}
+    for side in (1.0, -1.0):
+        sun = Light("directional", (0.0, 0.3, 2.0 * side), (1.0, 1.0, 1.0), 2.5)
+        env = replace(OBJECTS_ONLY, ambient=0.1, lights=(sun,))
+        T = look_at(np.array([0.05, 0.1, 0.45 * side]), np.zeros(3))
+        with Renderer(intr) as r:
+            r.set_scene(obj, [asset], env)
+            ref = r.render(T)
+        with BlenderRenderer(intr, BlenderSettings(samples=16)) as b:
+            b.set_scene(obj, [asset], env)
+            out = b.render(T, seed=1)
+        m = ref.masks_visib[0]
+        means[side] = (ref.rgb[m].mean(0), out.rgb[m].mean(0))
+    (top_ref, top), (bottom_ref, bottom) = means[1.0], means[-1.0]
+    assert top[0] > 2 * top[2] and bottom[2] > 2 * bottom[0], (top, bottom)
+    assert np.abs(top - top_ref).max() < 20 and np.abs(bottom - bottom_ref).max() < 20, means

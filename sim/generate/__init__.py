@@ -12,7 +12,13 @@ from sim.generate.identity import (
     remove_stale_tmp,
     scene_dir,
 )
-from sim.generate.local import SceneStats, generate_scene, generate_scenes_local, render_frames
+from sim.generate.local import (
+    SceneStats,
+    close_renderers,
+    generate_scene,
+    generate_scenes_local,
+    render_frames,
+)
 from sim.generate.ray import (
     RAY_EXTRA_HINT,
     RayOptions,
@@ -39,6 +45,7 @@ __all__ = [
     "SceneTaskError",
     "SceneTaskResult",
     "build_scene",
+    "close_renderers",
     "generate",
     "generate_scene",
     "generate_scenes_local",

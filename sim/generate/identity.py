@@ -49,6 +49,7 @@ def _dataset_identity(cfg: GenerateConfig) -> dict:
     count), the resolved objects, and the versions of the format and of asset processing."""
     d = to_dict(cfg)
     d.pop("scenes")  # a dataset may be extended with more scenes
+    d["render"].pop("threads")  # Blender's CPU threads: the same bytes (bench/photoreal.py)
     targets, distractors = object_table(cfg)
     d["resolved_objects"] = {"targets": targets, "distractors": distractors}
     d["versions"] = {"format": FORMAT_VERSION, "assets": ASSET_VERSION}

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import logging
 import multiprocessing as mp
+import multiprocessing.util as mp_util
 import os
 import shutil
 import time
@@ -100,6 +101,18 @@ def render_frames(
 _RENDERERS: dict = {}
 
 
+def close_renderers() -> None:
+    """Closes this process's kept renderers (at exit: before multiprocessing terminates the
+    Blender workers, so they end cleanly)."""
+    for r in _RENDERERS.values():
+        r.close()
+    _RENDERERS.clear()
+
+
+# runs at exit before multiprocessing stops daemonic child processes (exit priority >= 0)
+mp_util.Finalize(None, close_renderers, exitpriority=10)
+
+
 def _renderer_for(cfg: GenerateConfig):
     """This process's renderer for ``cfg`` (kept across scenes; a new one when the camera or
     the render settings change)."""
@@ -113,9 +126,7 @@ def _renderer_for(cfg: GenerateConfig):
         cfg.camera.zfar_m,
     )
     if key not in _RENDERERS:
-        for r in _RENDERERS.values():
-            r.close()
-        _RENDERERS.clear()
+        close_renderers()
         if cfg.render.backend == "blenderproc":
             settings = BlenderSettings(cfg.render.samples, cfg.render.denoiser, cfg.render.threads)
             _RENDERERS[key] = BlenderRenderer(

@@ -12,12 +12,15 @@ crashes at exit once it is loaded.
 from __future__ import annotations
 
 import importlib
+import logging
 import os
 import sys
 from importlib.util import find_spec
 
 EXTRA = "ossid-sim[photoreal]"
+TESTED_VERSION = "2.8.0"
 INSIDE = "INSIDE_OF_THE_INTERNAL_BLENDER_PYTHON_ENVIRONMENT"
+log = logging.getLogger(__name__)
 RUN_SCRIPT = "OUTSIDE_OF_THE_INTERNAL_BLENDER_PYTHON_ENVIRONMENT_BUT_IN_RUN_SCRIPT"
 
 
@@ -25,7 +28,8 @@ class PhotorealUnavailable(ImportError):
     """The photoreal extra (pip ``bpy`` and ``blenderproc``) is not installed."""
 
 
-def missing_extra_message(err: BaseException) -> str:
+def missing_extra_message(err) -> str:
+    """What to install, naming the extra (``err``: what was missing)."""
     return (
         f"render.backend=blenderproc needs the photoreal extra ({err}): "
         f"pip install '{EXTRA}' (Python 3.11; bpy 4.2 and blenderproc 2.8.0, ~900 MB)"
@@ -65,6 +69,12 @@ def import_blenderproc():
         os.environ.pop(INSIDE, None)
         if saved_pythonpath is not None:  # it unsets PYTHONPATH too
             os.environ["PYTHONPATH"] = saved_pythonpath
+    if getattr(bproc, "__version__", None) != TESTED_VERSION:
+        log.warning(
+            "blenderproc %s: this shim was written for %s (its private start-up calls may differ)",
+            getattr(bproc, "__version__", "?"),
+            TESTED_VERSION,
+        )
     _init(bproc)
     return bproc
 

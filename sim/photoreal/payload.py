@@ -59,6 +59,8 @@ def environment_records(env: Environment) -> list[dict]:
 
 
 def light_records(env: Environment) -> list[dict]:
+    """One record per light: Blender type (``POINT`` or ``SUN``), energy (W or W / m^2, see
+    the module docstring), colour, position (metres, world) and a sun's rotation (3, 3)."""
     out = []
     for light in env.lights:
         if light.kind == "point":

@@ -5,7 +5,7 @@ The colour image and the depth come from Cycles in a worker process
 (:mod:`sim.photoreal.worker`). The masks, their pixel counts and boxes come from the pyrender
 passes of the same geometry, so a Blender dataset's ground truth is made exactly as a
 pyrender dataset's is. The Blender object-index pass of every frame is kept
-(``last_index``) so the agreement of the two can be measured (bench/photoreal_check.py).
+(``last_index``) so the agreement of the two can be measured (bench/photoreal.py).
 """
 
 from __future__ import annotations

@@ -14,13 +14,17 @@ Messages over one pipe, each a tuple (requests from the caller, replies ``("ok",
 - ``("close",)``: replies, then ends the process with ``os._exit`` (Blender crashes in its
   own exit handlers once BlenderProc is loaded).
 
-Only this module imports ``bpy``; nothing imports this module but the worker process.
+Only this module (and :mod:`sim.photoreal.bproc_import`, which it calls) imports ``bpy``, and
+only inside the worker process: importing the module elsewhere (it is the spawn target)
+loads no Blender.
 """
 
 from __future__ import annotations
 
 import os
 import shutil
+import signal
+import sys
 import tempfile
 import traceback
 from pathlib import Path
@@ -29,9 +33,7 @@ import numpy as np
 from PIL import Image
 
 from sim.photoreal.bproc_import import import_blenderproc
-
-# Blender's camera looks down its -z with y up; OpenCV's down +z with y down.
-CV_TO_BLENDER_CAM = np.diag([1.0, -1.0, -1.0, 1.0])
+from sim.transforms import T_world_camgl_from_cv
 
 
 class BlenderScene:
@@ -145,7 +147,8 @@ class BlenderScene:
             light.set_location(list(rec["location_m"]))
             if rec["type"] == "SUN":
                 light.set_rotation_mat(np.asarray(rec["R_world_light"], float))
-            light.blender_obj.data.shadow_soft_size = float(rec.get("radius_m", 0.05))
+            else:  # a sun's softness is its angle; a point light's, its radius
+                light.blender_obj.data.shadow_soft_size = float(rec.get("radius_m", 0.05))
         self._world(world["ambient_rgb"], world["background_rgb"])
 
     def _world(self, ambient_rgb, background_rgb) -> None:
@@ -188,7 +191,8 @@ class BlenderScene:
     def render(self, T_world_cam: np.ndarray, seed: int):
         bproc = self.bproc
         bproc.utility.reset_keyframes()
-        bproc.camera.add_camera_pose(np.asarray(T_world_cam, float) @ CV_TO_BLENDER_CAM)
+        # Blender's camera looks down its -z with y up, as OpenGL's
+        bproc.camera.add_camera_pose(T_world_camgl_from_cv(np.asarray(T_world_cam, float)))
         self.bpy.context.scene.cycles.seed = int(seed) % (2**31)
         for p in self.tmp.iterdir():
             if p.is_file():
@@ -207,6 +211,9 @@ class BlenderScene:
 def serve(conn) -> None:
     """The worker's loop (the target of the spawned process)."""
     scene = None
+    # the caller's process may end with this one still alive (multiprocessing terminates its
+    # daemon children): leave through ``finally``, which removes the frame files
+    signal.signal(signal.SIGTERM, lambda *_: sys.exit(0))
     if not os.environ.get("OSSID_BLENDER_VERBOSE"):  # Blender prints every sample on fd 1
         devnull = os.open(os.devnull, os.O_WRONLY)
         os.dup2(devnull, 1)
