@@ -5,8 +5,10 @@
 # (the calibrated bars were 0.5 / -16.72), the detector's crop trusted from the first target
 # (warmup_targets 0; the authors' YCB-V run uses 128). On the development streams: 180 labels
 # per 50-frame stream at 78% precision, +13.5 [+7.1, +21.1] mAP over the pretrained detector,
-# against 40 labels at 99% and +0.2 for the bench's bars. Held-out check:
-# scenes/experiments/recipe_heldout.yaml.
+# against 40 labels at 99% and +0.2 for the bench's bars. Held-out check
+# (scenes/experiments/recipe_heldout.yaml, 6 fresh streams x 50 frames): 191 labels per
+# stream at 63% precision, +3.2 [-5.7, +10.9] mAP (the bench's recipe +0.0 [-0.5, +0.4]);
+# on the demo stream -16.7. Not adopted: the shipped recipes stay the bench's.
 name: coverage
 data: data/bench7000
 split: test
