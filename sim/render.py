@@ -11,14 +11,12 @@ from __future__ import annotations
 
 import hashlib
 import logging
-import os
-import sys
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 
 from sim.assets import ObjectAsset
+from sim.pyrender_setup import UNIFORM_LOCATIONS, import_pyrender, use_our_shaders
 from sim.scene_geometry import EnvMesh, environment_meshes
 from sim.textures import shift_hsv
 from sim.transforms import T_world_camgl_from_cv, invert_T, look_at
@@ -62,57 +60,6 @@ class RenderOutput:
     silhouette_bbox: list[list[int]]
 
 
-def _import_pyrender(backend: str):
-    """Imports pyrender for ``backend``; the platform must be chosen before OpenGL loads."""
-    current = os.environ.get("PYOPENGL_PLATFORM")
-
-    if "OpenGL" in sys.modules and current not in (None, backend):
-        raise RuntimeError(
-            f"OpenGL was already loaded for platform '{current}'; cannot switch "
-            f"to '{backend}' in this process"
-        )
-    os.environ["PYOPENGL_PLATFORM"] = backend
-    try:
-        import OpenGL.contextdata
-        import pyrender
-        import pyrender.renderer
-        from OpenGL import GL
-    except ImportError as err:  # pragma: no cover - depends on the machine
-        raise ImportError(
-            f"pyrender with the '{backend}' backend is not available ({err}); "
-            "run `make setup` (Debian packages libegl1 libegl-mesa0 libgl1-mesa-dri "
-            "libgbm1; libosmesa6 for osmesa)"
-        ) from None
-    # pyrender hard-codes 4x multisampling. On a CPU rasteriser it costs ~2x, and the resolve
-    # blends segmentation colours at object edges into ids that do not exist: render single-sample.
-    if not getattr(pyrender.renderer, "_ossid_single_sample", False):
-        pyrender.renderer.glRenderbufferStorageMultisample = lambda target, _samples, fmt, w, h: (
-            GL.glRenderbufferStorageMultisample(target, 0, fmt, w, h)
-        )
-        pyrender.renderer._ossid_single_sample = True
-    # pyrender looks every uniform up by name on every draw (~400 lookups per frame, ~4 ms of
-    # PyOpenGL overhead here): memoise per (GL context, program, name). Program ids are only
-    # reused after a program is deleted, which happens in Renderer.close (it clears the memo).
-    import pyrender.shader_program as shader_program
-
-    if not getattr(shader_program, "_ossid_cached_locations", False):
-        lookup = shader_program.glGetUniformLocation
-
-        def cached_location(program_id, name):
-            key = (OpenGL.contextdata.getContext(), int(program_id), name)
-            loc = _UNIFORM_LOCATIONS.get(key)
-            if loc is None:
-                loc = _UNIFORM_LOCATIONS[key] = lookup(program_id, name)
-            return loc
-
-        shader_program.glGetUniformLocation = cached_location
-        shader_program._ossid_cached_locations = True
-    return pyrender
-
-
-_UNIFORM_LOCATIONS: dict = {}
-
-
 _BIT_TABLE = ((np.arange(256)[:, None] >> np.arange(8)[None]) & 1).astype(np.int64)  # (256, 8)
 
 
@@ -139,29 +86,6 @@ def _bit_stats(bits: np.ndarray, n: int) -> tuple[list[int], list[tuple[int, int
     return counts, boxes
 
 
-SHADER_DIR = Path(__file__).with_name("shaders")
-
-
-def _use_our_shaders(offscreen_renderer, fast_fragment: bool) -> None:
-    """Routes pyrender's mesh shaders to ours, on this renderer only.
-
-    Always: our vertex shader (rotates normals by the model matrix instead of inverting a 4x4
-    matrix per vertex: exact for rigid poses, ~1.4x faster RGB passes on llvmpipe). With
-    ``fast_fragment``: our Lambert + Blinn-Phong fragment shader instead of pyrender's PBR one.
-    """
-    cache = offscreen_renderer._renderer._program_cache
-    original = cache.get_program
-
-    def get_program(vertex_shader, fragment_shader, geometry_shader=None, defines=None):
-        if fragment_shader == "mesh.frag":  # os.path.join keeps an absolute path as is
-            vertex_shader = str(SHADER_DIR / "mesh.vert")
-            if fast_fragment:
-                fragment_shader = str(SHADER_DIR / "mesh.frag")
-        return original(vertex_shader, fragment_shader, geometry_shader, defines)
-
-    cache.get_program = get_program
-
-
 class Renderer:
     """Renders frames of one scene at a time. Not thread-safe; one GL context per instance.
 
@@ -176,11 +100,11 @@ class Renderer:
         zfar_m: float = 6.0,
         shading: str = "pbr",
     ):
-        self.pyrender = _import_pyrender(backend)
+        self.pyrender = import_pyrender(backend)
         self.intrinsics = intrinsics
         self.znear_m, self.zfar_m = znear_m, zfar_m
         self._r = self.pyrender.OffscreenRenderer(intrinsics.width, intrinsics.height)
-        _use_our_shaders(self._r, fast_fragment=(shading == "fast"))
+        use_our_shaders(self._r, fast_fragment=(shading == "fast"))
         self._scene = None
         self._object_nodes: list = []
         self._other_nodes: list = []
@@ -197,7 +121,7 @@ class Renderer:
         r, self._r = self._r, None
         if r is None:
             return
-        _UNIFORM_LOCATIONS.clear()  # program ids of this context may be reused
+        UNIFORM_LOCATIONS.clear()  # program ids of this context may be reused
         platform = r._platform
         if not hasattr(platform, "_egl_display"):
             r.delete()
@@ -405,7 +329,7 @@ class Renderer:
 
         def read_colour(_scene, _flags):
             w, h = renderer._main_fb_dims
-            # Single-sampled (see _import_pyrender), so it can be read without a resolve blit.
+            # Single-sampled (see import_pyrender), so it can be read without a resolve blit.
             GL.glBindFramebuffer(GL.GL_READ_FRAMEBUFFER, renderer._main_fb_ms)
             GL.glPixelStorei(GL.GL_PACK_ALIGNMENT, 1)
             buf = GL.glReadPixels(0, 0, w, h, GL.GL_RGB, GL.GL_UNSIGNED_BYTE)
