@@ -67,7 +67,6 @@ class BlenderScene:
         scene.cycles.filter_width = float(settings["filter_width_px"])
         bpy.context.view_layer.use_pass_object_index = True
         self._index_output()
-        self.objects: list = []
 
     def _index_output(self) -> None:
         """The object-index pass to an EXR file (BlenderProc's own segmentation output
@@ -90,7 +89,6 @@ class BlenderScene:
         """Removes every data block but the camera (BlenderProc's ``clean_up``), so the next
         scene's names, and so its bytes, do not depend on the scenes before it."""
         self.bproc.clean_up(clean_up_camera=False)
-        self.objects = []
 
     def _image(self, name: str, rgb: np.ndarray):
         h, w = rgb.shape[:2]
@@ -132,7 +130,6 @@ class BlenderScene:
             b = obj.blender_obj
             b.visible_diffuse = b.visible_glossy = b.visible_shadow = False
             b.visible_transmission = b.visible_volume_scatter = False
-        self.objects.append(obj)
         return obj
 
     def set_scene(self, meshes: list[dict], lights: list[dict], world: dict) -> None:
