@@ -184,6 +184,46 @@ def test_full_frame_poses_meet_their_own_bar(accept_on):
     assert labelled(None)[0] == [c > 0.5 for c in confidences] * 4
 
 
+def test_appearance_bar_rejects_poses_of_disagreeing_colour():
+    """With appearance_threshold set, a pose is accepted only when its colour agreement
+    exceeds it as well; unset, the colour is not read."""
+    from ossid.online import accepts
+
+    cfg = AdaptConfig(variant="ossid", threshold=0.5, accept_on="confidence")
+    assert accepts(cfg, 0.9, 0.0, appearance=0.0)
+    cfg = AdaptConfig(
+        variant="ossid", threshold=0.5, accept_on="confidence", appearance_threshold=0.6
+    )
+    assert accepts(cfg, 0.9, 0.0, appearance=0.7)
+    assert not accepts(cfg, 0.9, 0.0, appearance=0.6)
+    assert not accepts(cfg, 0.4, 0.0, appearance=0.9)
+
+    class Coloured(ScriptedPose):
+        """Alternates colour agreement 0.9 / 0.2 with confidence 0.9."""
+
+        def estimate(self, o, obj_id, region):
+            from ossid.pose import DepthAgreement
+
+            est = super().estimate(o, obj_id, region)
+            agree = 9 if self.k % 2 else 2
+            est.agreement = DepthAgreement(10, 10, 0, 0, 0, colour_points=10, colour_agree=agree)
+            return est
+
+    state = run_online(
+        FakeStream(3), cfg, FakeDetector([]), Coloured([1.0], [0.9]), FakeLabeler(), None
+    )
+    assert [r.labelled for r in state.records] == [True, False] * 3
+    assert [r.pose_appearance for r in state.records[:2]] == [0.9, 0.2]
+
+
+@pytest.mark.parametrize("value", [-0.1, 1.5])
+def test_appearance_bar_outside_the_unit_interval_is_rejected(value):
+    from sim.configlib import ConfigError
+
+    with pytest.raises(ConfigError, match="appearance_threshold"):
+        AdaptConfig(appearance_threshold=value)
+
+
 def test_unknown_acceptance_quantity_is_rejected_by_name():
     from sim.configlib import ConfigError
 

@@ -317,6 +317,73 @@ def test_confidence_of_a_half_occluded_patch_is_hand_computed():
         assert a.confidence(w) == pytest.approx(1 / (1 + w))
 
 
+def test_appearance_of_a_patch_half_on_another_colour_is_hand_computed():
+    """A camera-facing patch at 0.5 m, red on the left half (model colours), seen as red on
+    the left and green on the right, with the top quarter too dark to carry a colour: the
+    colour-bearing inliers are 300, of which the left half's 150 agree, so appearance 0.5.
+    A white model seen as light grey under a tinted light (saturation 0.1) agrees."""
+    from ossid.pose import ConfidenceConfig, depth_agreement
+
+    g = np.linspace(-0.04, 0.04, 20)
+    xs, ys = np.meshgrid(g, g)
+    pts = np.stack([xs.ravel(), ys.ravel(), np.zeros(xs.size)], 1)
+    normals = np.tile([0.0, 0.0, -1.0], (len(pts), 1))
+    red = np.tile([0.9, 0.1, 0.1], (len(pts), 1))
+    depth = np.full((H, W), 0.5, np.float32)
+    n_img = np.zeros((H, W, 3), np.float32)
+    n_img[..., 2] = -1.0
+    hsv = np.zeros((H, W, 3), np.float32)
+    hsv[..., 1], hsv[..., 2] = 0.85, 0.8
+    hsv[:, W // 2 :, 0] = 1.0 / 3.0  # green on the right half; red (hue 0) on the left
+    T = make_T(np.eye(3), [0, 0, 0.5])
+    # the patch's rows project to v = K[1,1] * y / 0.5 + cy: the top 5 rows of 20 are y < -0.025
+    v_top = int(np.floor(K[1, 1] * (g[4] + g[5]) / 2 / 0.5 + K[1, 2]))
+    hsv[: v_top + 1, :, 2] = 0.05
+    ctx = FrameContext(hsv, depth, n_img, K)
+    cfg = ConfidenceConfig()
+    a = depth_agreement(T, PoseObject("patch", pts, normals, red, 0.11), ctx, cfg)
+    assert a.inliers == 400 and a.colour_points == 300 and a.colour_agree == 150, a
+    assert a.appearance() == pytest.approx(0.5)
+    grey = FrameContext(
+        np.dstack([np.full((H, W), 0.1), np.full((H, W), 0.1), np.full((H, W), 0.7)]).astype(
+            np.float32
+        ),
+        depth,
+        n_img,
+        K,
+    )
+    white = PoseObject("patch", pts, normals, np.ones_like(red), 0.11)
+    assert depth_agreement(T, white, grey, cfg).appearance() == 1.0
+    assert (
+        depth_agreement(T, PoseObject("patch", pts, normals, red, 0.11), grey, cfg).appearance()
+        == 0.0
+    )
+
+
+def test_appearance_of_the_true_pose_and_of_the_shape_in_other_colours(frame, obj):
+    """The L at its true pose agrees in colour; the same shape with its colours' hues turned
+    half way round the circle (another object of the same shape) agrees in depth, not colour."""
+    import cv2
+
+    from ossid.pose import ConfidenceConfig, depth_agreement
+
+    rgb, depth, _ = frame
+    ctx = FrameContext.from_frame(rgb, depth, K)
+    cfg = ConfidenceConfig()
+    hsv = cv2.cvtColor(obj.colors.astype(np.float32).reshape(-1, 1, 3), cv2.COLOR_RGB2HSV)
+    assert np.median(hsv[:, 0, 1]) > 0.3  # the texture is coloured enough for the check
+    hsv[:, 0, 0] = (hsv[:, 0, 0] + 180.0) % 360.0
+    other_rgb = cv2.cvtColor(hsv, cv2.COLOR_HSV2RGB).reshape(-1, 3).astype(np.float64)
+    other = PoseObject("other", obj.points_m, obj.normals, other_rgb, obj.diameter_m)
+    a_true, a_other = (
+        depth_agreement(T_TRUE, obj, ctx, cfg),
+        depth_agreement(T_TRUE, other, ctx, cfg),
+    )
+    assert a_true.inliers == a_other.inliers  # depth cannot tell them apart
+    assert a_true.appearance() > 0.7, a_true
+    assert a_other.appearance() < 0.3, a_other
+
+
 def test_full_frame_sampling_modes():
     from ossid.experiment import ExperimentConfig
     from ossid.pose import pose_config

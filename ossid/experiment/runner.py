@@ -257,6 +257,7 @@ ORACLE_KEYS = (
 ACCEPT_KEYS = (
     "threshold",
     "score_threshold",
+    "appearance_threshold",
     "full_frame_threshold",
     "accept_on",
     "conf_filter",

@@ -29,6 +29,10 @@ class AdaptConfig:
     accept_on: str = "confidence"
     threshold: float | None = None  # pose acceptance; None: the scorer's calibrated value
     score_threshold: float | None = None  # joint only; None: the scorer's calibrated value
+    # appearance in the acceptance: a pose is accepted only when its colour agreement
+    # (ossid.pose.confidence: the share of depth inliers whose observed colour matches the
+    # model's) exceeds this; None: no appearance check
+    appearance_threshold: float | None = None
     # the confidence bar for poses searched on the full frame (warm-up, the conf filter's
     # fallback, transductive's labels: more wrong objects to fit than a crop offers; calibrate
     # with ``ossid calibrate-scorer --region full``); None: threshold
@@ -116,13 +120,26 @@ class AdaptConfig:
             )
         if self.replay_samples < 0:
             raise ConfigError("replay_samples", self.replay_samples, "must be >= 0")
+        if self.appearance_threshold is not None and not 0.0 <= self.appearance_threshold <= 1.0:
+            raise ConfigError(
+                "appearance_threshold", self.appearance_threshold, "must be in [0, 1]"
+            )
         if self.warmup_targets < 0:
             raise ConfigError("warmup_targets", self.warmup_targets, "must be >= 0")
 
 
-def accepts(cfg: AdaptConfig, confidence: float, score: float, full_frame: bool = False) -> bool:
-    """Whether a pose of this confidence and score becomes a pseudo-label; ``full_frame``:
-    it was searched on the whole frame (then ``full_frame_threshold`` is the bar, when set)."""
+def accepts(
+    cfg: AdaptConfig,
+    confidence: float,
+    score: float,
+    full_frame: bool = False,
+    appearance: float = 1.0,
+) -> bool:
+    """Whether a pose of this confidence, score and colour agreement (``appearance``, read
+    only with ``appearance_threshold`` set) becomes a pseudo-label; ``full_frame``: it was
+    searched on the whole frame (then ``full_frame_threshold`` is the bar, when set)."""
+    if cfg.appearance_threshold is not None and not appearance > cfg.appearance_threshold:
+        return False
     bar = cfg.threshold
     if full_frame and cfg.full_frame_threshold is not None:
         bar = cfg.full_frame_threshold

@@ -41,8 +41,8 @@ log = logging.getLogger(__name__)
 class TargetRecord:
     """What the loop output for one (frame, object) target, before training on its frame:
     the top-1 detection (``box`` [x0, y0, x1, y1] pixels, ``score``, ``mask_rle`` COCO RLE),
-    the pose (``R``, ``t_mm``, ``pose_score``, ``pose_confidence``; None without one), whether
-    a label was made,
+    the pose (``R``, ``t_mm``, ``pose_score``, ``pose_confidence``, ``pose_appearance``: the
+    colour agreement; None without one), whether a label was made,
     and seconds spent (detector, pose, finetune charged to this target)."""
 
     frame: int
@@ -56,6 +56,7 @@ class TargetRecord:
     t_mm: list[float] | None = None
     pose_score: float | None = None
     pose_confidence: float | None = None
+    pose_appearance: float | None = None
     pose_cached: bool = False
     labelled: bool = False
     label_box: list[float] | None = None
@@ -159,7 +160,10 @@ def run_online(
             rec.R, rec.t_mm = T[:3, :3].reshape(-1).tolist(), (T[:3, 3] * 1000).tolist()
             rec.pose_score = float(est.score)
             rec.pose_confidence = float(est.confidence)
-            accepted = accepts(cfg, est.confidence, est.score, full_frame=region is None)
+            rec.pose_appearance = float(est.appearance)
+            accepted = accepts(
+                cfg, est.confidence, est.score, full_frame=region is None, appearance=est.appearance
+            )
             if cfg.variant == "zephyr":  # no detector: its box is the projected pose
                 shown = labeler.label(o, t.obj_id, T, frame=k)
                 if shown is not None:

@@ -12,7 +12,14 @@ from ossid.pose.calibrate import (
     plot_calibration,
     write_threshold,
 )
-from ossid.pose.confidence import ConfidenceConfig, DepthAgreement, depth_agreement, pose_confidence
+from ossid.pose.confidence import (
+    ConfidenceConfig,
+    DepthAgreement,
+    colours_agree,
+    depth_agreement,
+    model_hue_saturation,
+    pose_confidence,
+)
 from ossid.pose.estimate_poses import (
     distinct_top,
     estimate_dataset,
@@ -115,7 +122,9 @@ __all__ = [
     "cluster_poses",
     "cluster_poses_reference",
     "collect_targets",
+    "colours_agree",
     "depth_agreement",
+    "model_hue_saturation",
     "depth_normals",
     "distinct_top",
     "enlarge",

@@ -62,7 +62,8 @@ class EstimateResult:
     its ``score`` (scorer logit; -inf without a hypothesis), ``n_hypotheses`` scored,
     ``times`` in seconds per stage (features, ppf, sift, pnp, prune, scoring, icp, total), and
     the best pose's ``confidence`` in [0, 1] (depth agreement, comparable across targets:
-    ``ossid.pose.confidence``; 0 without a pose) with its ``agreement`` counts."""
+    ``ossid.pose.confidence``; 0 without a pose) with its ``agreement`` counts (and from them
+    the colour agreement, :attr:`appearance`)."""
 
     T_cam_obj: np.ndarray | None
     score: float
@@ -72,6 +73,12 @@ class EstimateResult:
     all_scores: np.ndarray | None = None  # (N,)
     confidence: float = 0.0
     agreement: DepthAgreement | None = None
+
+    @property
+    def appearance(self) -> float:
+        """The best pose's colour agreement in [0, 1] (``DepthAgreement.appearance``); 0
+        without a pose."""
+        return self.agreement.appearance() if self.agreement is not None else 0.0
 
 
 @dataclass
