@@ -216,6 +216,77 @@ def test_appearance_bar_rejects_poses_of_disagreeing_colour():
     assert [r.pose_appearance for r in state.records[:2]] == [0.9, 0.2]
 
 
+def test_conflicting_labels_of_a_frame_by_hand():
+    """Masks: A (object 1) and B (object 2) share 8 of 10 columns (IoU 0.8 / 1.2 = 2/3), B
+    and C (object 3) share half of C's columns, D (object 1 again) lies on A, E stands
+    apart. Same-object overlaps are no conflict; A-B-C form one group at IoU >= 0.3."""
+    from ossid.online import conflicting_labels, mask_iou
+
+    def cols(a, b):
+        m = np.zeros((H, W), bool)
+        m[4:20, a:b] = True
+        return m
+
+    A, B, C, D, E = cols(0, 10), cols(2, 12), cols(8, 14), cols(0, 10), cols(40, 50)
+    assert mask_iou(A, B) == pytest.approx(8 / 12)
+    masks = [rle(m) for m in (A, B, C, D, E)]
+    objs = [1, 2, 3, 1, 5]
+    ranks = [(0.5, 0.9), (0.8, 0.1), (0.8, 0.2), (0.9, 0.9), (0.1, 0.1)]
+    # A-B 0.67, B-C 4/12 = 0.33, D-B 0.67 (D is object 1 like A): one group A, B, C, D
+    assert conflicting_labels(masks, objs, ranks, 0.3, "best") == [0, 1, 2]
+    assert conflicting_labels(masks, objs, ranks, 0.3, "none") == [0, 1, 2, 3]
+    # at 0.5 B-C no longer conflict: group A, B, D; C and E stand alone
+    assert conflicting_labels(masks, objs, ranks, 0.5, "best") == [0, 1]
+    assert conflicting_labels(masks[:1], objs[:1], ranks[:1], 0.5, "best") == []
+
+
+@pytest.mark.parametrize("keep", ["best", "none"])
+def test_frame_conflicts_drop_labels_before_any_round(keep):
+    """Both objects of every frame get the same mask (FakeLabeler): at each frame end the
+    lower colour agreement's label is dropped (best) or both are (none), the labels list
+    matches the records, and rounds count only the kept labels."""
+
+    class Coloured(ScriptedPose):
+        def estimate(self, o, obj_id, region):
+            from ossid.pose import DepthAgreement
+
+            est = super().estimate(o, obj_id, region)
+            agree = 9 if self.k % 2 else 2
+            est.agreement = DepthAgreement(10, 10, 0, 0, 0, colour_points=10, colour_agree=agree)
+            return est
+
+    cfg = AdaptConfig(
+        variant="ossid",
+        threshold=0.5,
+        accept_on="confidence",
+        conflict_iou=0.5,
+        conflict_keep=keep,
+        finetune_every=4,
+    )
+    ft = FakeFinetuner([])
+    state = run_online(
+        FakeStream(10), cfg, FakeDetector([]), Coloured([1.0], [0.9]), FakeLabeler(), ft
+    )
+    labelled = [r.labelled for r in state.records]
+    dropped = [r.conflict_dropped for r in state.records]
+    if keep == "best":
+        assert labelled == [True, False] * 10 and dropped == [False, True] * 10
+    else:
+        assert labelled == [False] * 20 and dropped == [True] * 20
+    assert [lb.frame for lb in state.labels] == [r.frame for r in state.records if r.labelled]
+    # best: 10 labels kept, rounds after the 4th and the 8th; none: no label, no round
+    assert [len(e) for e in ft.epochs] == ([4, 8] if keep == "best" else [])
+
+
+def test_bad_conflict_settings_are_rejected_by_name():
+    from sim.configlib import ConfigError
+
+    with pytest.raises(ConfigError, match="conflict_iou"):
+        AdaptConfig(conflict_iou=0.0)
+    with pytest.raises(ConfigError, match="conflict_keep"):
+        AdaptConfig(conflict_keep="all")
+
+
 @pytest.mark.parametrize("value", [-0.1, 1.5])
 def test_appearance_bar_outside_the_unit_interval_is_rejected(value):
     from sim.configlib import ConfigError

@@ -258,6 +258,8 @@ ACCEPT_KEYS = (
     "threshold",
     "score_threshold",
     "appearance_threshold",
+    "conflict_iou",
+    "conflict_keep",
     "full_frame_threshold",
     "accept_on",
     "conf_filter",

@@ -3,6 +3,7 @@ the adapters of the detector and the pose estimator."""
 
 from ossid.online.adapters import LoopDetector, LoopPose
 from ossid.online.config import ACCEPT_ON, ACCEPTING, NOISE_KINDS, VARIANTS, AdaptConfig, accepts
+from ossid.online.conflicts import CONFLICT_KEEP, conflicting_labels, mask_iou
 from ossid.online.finetune import FinetuneConfig, Finetuner, round_labels, trained_parameters
 from ossid.online.label_noise import (
     box_mask,
@@ -28,6 +29,7 @@ from ossid.online.transductive import run_transductive
 __all__ = [
     "ACCEPT_ON",
     "ACCEPTING",
+    "CONFLICT_KEEP",
     "AdaptConfig",
     "FinetuneConfig",
     "Finetuner",
@@ -44,6 +46,8 @@ __all__ = [
     "TemplateBank",
     "VARIANTS",
     "accepts",
+    "conflicting_labels",
+    "mask_iou",
     "box_mask",
     "corrupt_label",
     "dilated",

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from ossid.online.conflicts import CONFLICT_KEEP
 from sim.configlib import ConfigError
 
 VARIANTS = ("baseline", "zephyr", "ossid", "ossid_conf_filter", "oracle", "transductive")
@@ -33,6 +34,11 @@ class AdaptConfig:
     # (ossid.pose.confidence: the share of depth inliers whose observed colour matches the
     # model's) exceeds this; None: no appearance check
     appearance_threshold: float | None = None
+    # labels of different objects of one frame whose masks overlap with IoU >= this claim
+    # the same pixels (ossid.online.conflicts); None: not checked. conflict_keep: best (the
+    # pose with the highest colour agreement keeps its label) or none (all are dropped)
+    conflict_iou: float | None = None
+    conflict_keep: str = "best"
     # the confidence bar for poses searched on the full frame (warm-up, the conf filter's
     # fallback, transductive's labels: more wrong objects to fit than a crop offers; calibrate
     # with ``ossid calibrate-scorer --region full``); None: threshold
@@ -123,6 +129,12 @@ class AdaptConfig:
         if self.appearance_threshold is not None and not 0.0 <= self.appearance_threshold <= 1.0:
             raise ConfigError(
                 "appearance_threshold", self.appearance_threshold, "must be in [0, 1]"
+            )
+        if self.conflict_iou is not None and not 0.0 < self.conflict_iou <= 1.0:
+            raise ConfigError("conflict_iou", self.conflict_iou, "must be in (0, 1]")
+        if self.conflict_keep not in CONFLICT_KEEP:
+            raise ConfigError(
+                "conflict_keep", self.conflict_keep, f"not one of {', '.join(CONFLICT_KEEP)}"
             )
         if self.warmup_targets < 0:
             raise ConfigError("warmup_targets", self.warmup_targets, "must be >= 0")

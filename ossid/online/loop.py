@@ -28,6 +28,7 @@ import torch
 
 from ossid.common import rle
 from ossid.online.config import ACCEPTING, AdaptConfig, accepts
+from ossid.online.conflicts import conflicting_labels
 from ossid.online.finetune import Finetuner, round_labels
 from ossid.online.label_noise import corrupt_label, noise_draws
 from ossid.online.labels import Label
@@ -59,6 +60,7 @@ class TargetRecord:
     pose_appearance: float | None = None
     pose_cached: bool = False
     labelled: bool = False
+    conflict_dropped: bool = False  # its label was dropped at the frame end (a conflict)
     label_box: list[float] | None = None
     round: int = 0  # finetune rounds completed before this target
     t_detector: float = 0.0
@@ -185,6 +187,8 @@ def run_online(
         # rounds start between frames only: every target of a frame is detected and posed
         # before any training on a label from that frame
         frame_ends = k + 1 == len(targets) or _frame(targets[k + 1]) != _frame(t)
+        if frame_ends and cfg.conflict_iou is not None and cfg.variant in ACCEPTING:
+            _drop_frame_conflicts(state, cfg)
         train_now = (
             finetuner is not None
             and cfg.variant not in ("baseline", "zephyr", "transductive")
@@ -210,6 +214,33 @@ def run_online(
         _swap_background(bg, detector, finetuner, state, checkpoint, on_round)
     state.next_target = len(targets)
     return state
+
+
+def _drop_frame_conflicts(state: LoopState, cfg: AdaptConfig) -> None:
+    """At a frame end: drops the frame's pseudo-labels that claim another object's label's
+    pixels (:mod:`ossid.online.conflicts`); their records keep ``conflict_dropped``."""
+    frame = (state.records[-1].scene_id, state.records[-1].im_id)
+    recs = []
+    for r in reversed(state.records):
+        if (r.scene_id, r.im_id) != frame:
+            break
+        if r.labelled:
+            recs.append(r)
+    recs.reverse()
+    if len(recs) < 2:
+        return
+    labels = state.labels[-len(recs) :]
+    drop = conflicting_labels(
+        [lb.mask_rle for lb in labels],
+        [lb.obj_id for lb in labels],
+        [(r.pose_appearance or 0.0, r.pose_confidence or 0.0) for r in recs],
+        cfg.conflict_iou,
+        cfg.conflict_keep,
+    )
+    for i in drop:
+        recs[i].labelled, recs[i].conflict_dropped = False, True
+    state.labels[-len(recs) :] = [lb for i, lb in enumerate(labels) if i not in drop]
+    state.new_labels -= len(drop)
 
 
 def oracle_draws(cfg: AdaptConfig, n_targets: int) -> np.ndarray:
