@@ -217,10 +217,10 @@ def test_appearance_bar_rejects_poses_of_disagreeing_colour():
 
 
 def test_conflicting_labels_of_a_frame_by_hand():
-    """Masks: A (object 1) and B (object 2) share 8 of 10 columns (IoU 0.8 / 1.2 = 2/3), B
-    and C (object 3) share half of C's columns, D (object 1 again) lies on A, E stands
-    apart. Same-object overlaps are no conflict; A-B-C form one group at IoU >= 0.3."""
-    from ossid.online import conflicting_labels, mask_iou
+    """Masks (16 rows each): A (object 1) columns 0-10, B (object 2) 2-12, C (object 3)
+    8-14, D (object 1 again) on A, E apart. Overlap over the smaller mask: A-B 8/10, B-C
+    4/6, D-B 8/10. Same-object overlaps are no conflict; conflict groups are connected."""
+    from ossid.online import conflicting_labels, mask_overlap
 
     def cols(a, b):
         m = np.zeros((H, W), bool)
@@ -228,15 +228,16 @@ def test_conflicting_labels_of_a_frame_by_hand():
         return m
 
     A, B, C, D, E = cols(0, 10), cols(2, 12), cols(8, 14), cols(0, 10), cols(40, 50)
-    assert mask_iou(A, B) == pytest.approx(8 / 12)
+    assert mask_overlap(A, B) == pytest.approx(0.8)
+    assert mask_overlap(B, C) == pytest.approx(4 / 6)
     masks = [rle(m) for m in (A, B, C, D, E)]
     objs = [1, 2, 3, 1, 5]
     ranks = [(0.5, 0.9), (0.8, 0.1), (0.8, 0.2), (0.9, 0.9), (0.1, 0.1)]
-    # A-B 0.67, B-C 4/12 = 0.33, D-B 0.67 (D is object 1 like A): one group A, B, C, D
-    assert conflicting_labels(masks, objs, ranks, 0.3, "best") == [0, 1, 2]
-    assert conflicting_labels(masks, objs, ranks, 0.3, "none") == [0, 1, 2, 3]
-    # at 0.5 B-C no longer conflict: group A, B, D; C and E stand alone
-    assert conflicting_labels(masks, objs, ranks, 0.5, "best") == [0, 1]
+    # at 0.5 A, B, C, D form one group; D agrees best in colour
+    assert conflicting_labels(masks, objs, ranks, 0.5, "best") == [0, 1, 2]
+    assert conflicting_labels(masks, objs, ranks, 0.5, "none") == [0, 1, 2, 3]
+    # at 0.7 B-C is no conflict: group A, B, D; C and E stand alone
+    assert conflicting_labels(masks, objs, ranks, 0.7, "best") == [0, 1]
     assert conflicting_labels(masks[:1], objs[:1], ranks[:1], 0.5, "best") == []
 
 
@@ -259,7 +260,7 @@ def test_frame_conflicts_drop_labels_before_any_round(keep):
         variant="ossid",
         threshold=0.5,
         accept_on="confidence",
-        conflict_iou=0.5,
+        conflict_overlap=0.5,
         conflict_keep=keep,
         finetune_every=4,
     )
@@ -281,8 +282,8 @@ def test_frame_conflicts_drop_labels_before_any_round(keep):
 def test_bad_conflict_settings_are_rejected_by_name():
     from sim.configlib import ConfigError
 
-    with pytest.raises(ConfigError, match="conflict_iou"):
-        AdaptConfig(conflict_iou=0.0)
+    with pytest.raises(ConfigError, match="conflict_overlap"):
+        AdaptConfig(conflict_overlap=0.0)
     with pytest.raises(ConfigError, match="conflict_keep"):
         AdaptConfig(conflict_keep="all")
 

@@ -258,7 +258,7 @@ ACCEPT_KEYS = (
     "threshold",
     "score_threshold",
     "appearance_threshold",
-    "conflict_iou",
+    "conflict_overlap",
     "conflict_keep",
     "full_frame_threshold",
     "accept_on",

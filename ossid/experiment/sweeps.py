@@ -61,7 +61,7 @@ class Factor:
     ``levels`` (any YAML values the key accepts) and an axis ``label`` for the figures."""
 
     key: str
-    levels: tuple[Any, ...]
+    levels: tuple[Any | None, ...]  # None: the setting unset (e.g. a check off)
     label: str | None = None
 
     def __post_init__(self) -> None:

@@ -3,7 +3,7 @@ the adapters of the detector and the pose estimator."""
 
 from ossid.online.adapters import LoopDetector, LoopPose
 from ossid.online.config import ACCEPT_ON, ACCEPTING, NOISE_KINDS, VARIANTS, AdaptConfig, accepts
-from ossid.online.conflicts import CONFLICT_KEEP, conflicting_labels, mask_iou
+from ossid.online.conflicts import CONFLICT_KEEP, conflicting_labels, mask_overlap
 from ossid.online.finetune import FinetuneConfig, Finetuner, round_labels, trained_parameters
 from ossid.online.label_noise import (
     box_mask,
@@ -47,7 +47,7 @@ __all__ = [
     "VARIANTS",
     "accepts",
     "conflicting_labels",
-    "mask_iou",
+    "mask_overlap",
     "box_mask",
     "corrupt_label",
     "dilated",

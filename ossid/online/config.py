@@ -34,10 +34,10 @@ class AdaptConfig:
     # (ossid.pose.confidence: the share of depth inliers whose observed colour matches the
     # model's) exceeds this; None: no appearance check
     appearance_threshold: float | None = None
-    # labels of different objects of one frame whose masks overlap with IoU >= this claim
-    # the same pixels (ossid.online.conflicts); None: not checked. conflict_keep: best (the
+    # labels of different objects of one frame whose masks overlap by this share of the
+    # smaller mask or more claim the same pixels (ossid.online.conflicts); None: not checked. conflict_keep: best (the
     # pose with the highest colour agreement keeps its label) or none (all are dropped)
-    conflict_iou: float | None = None
+    conflict_overlap: float | None = None
     conflict_keep: str = "best"
     # the confidence bar for poses searched on the full frame (warm-up, the conf filter's
     # fallback, transductive's labels: more wrong objects to fit than a crop offers; calibrate
@@ -130,8 +130,8 @@ class AdaptConfig:
             raise ConfigError(
                 "appearance_threshold", self.appearance_threshold, "must be in [0, 1]"
             )
-        if self.conflict_iou is not None and not 0.0 < self.conflict_iou <= 1.0:
-            raise ConfigError("conflict_iou", self.conflict_iou, "must be in (0, 1]")
+        if self.conflict_overlap is not None and not 0.0 < self.conflict_overlap <= 1.0:
+            raise ConfigError("conflict_overlap", self.conflict_overlap, "must be in (0, 1]")
         if self.conflict_keep not in CONFLICT_KEEP:
             raise ConfigError(
                 "conflict_keep", self.conflict_keep, f"not one of {', '.join(CONFLICT_KEEP)}"

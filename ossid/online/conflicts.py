@@ -4,7 +4,9 @@ A pose of the target fitted onto a neighbouring object of a similar shape and co
 every per-pose test, but if that neighbour is itself a target of the frame, its own label
 claims the same pixels. At each frame end, before any finetune round (the loop's rounds
 start between frames), labels of *different* objects of the frame whose visible masks
-overlap with IoU >= ``conflict_iou`` are in conflict; ``conflict_keep`` decides:
+overlap by ``conflict_overlap`` or more of the smaller mask (intersection over the smaller:
+a small object's pose fitted inside a larger neighbour's mask is caught, which IoU would
+miss) are in conflict; ``conflict_keep`` decides:
 
 - ``best``: the label whose pose has the highest colour agreement (then confidence) keeps
   its place, the others of its conflict group are dropped;
@@ -22,14 +24,14 @@ from ossid.common import unrle
 CONFLICT_KEEP = ("best", "none")
 
 
-def mask_iou(a: np.ndarray, b: np.ndarray) -> float:
-    """IoU of two (H, W) bool masks (0 when both are empty)."""
-    union = np.logical_or(a, b).sum()
-    return float(np.logical_and(a, b).sum() / union) if union else 0.0
+def mask_overlap(a: np.ndarray, b: np.ndarray) -> float:
+    """Intersection over the smaller of two (H, W) bool masks (0 when one is empty)."""
+    smaller = min(int(a.sum()), int(b.sum()))
+    return float(np.logical_and(a, b).sum() / smaller) if smaller else 0.0
 
 
 def conflicting_labels(
-    masks: list[dict], obj_ids: list[int], ranks: list[tuple], iou: float, keep: str
+    masks: list[dict], obj_ids: list[int], ranks: list[tuple], overlap: float, keep: str
 ) -> list[int]:
     """Indices of the labels to drop among one frame's labels: ``masks`` COCO RLE, their
     ``obj_ids``, ``ranks`` (higher is better: (appearance, confidence) of each pose).
@@ -51,7 +53,7 @@ def conflicting_labels(
     in_conflict = [False] * n
     for i in range(n):
         for j in range(i + 1, n):
-            if obj_ids[i] != obj_ids[j] and mask_iou(dense[i], dense[j]) >= iou:
+            if obj_ids[i] != obj_ids[j] and mask_overlap(dense[i], dense[j]) >= overlap:
                 parent[root(i)] = root(j)
                 in_conflict[i] = in_conflict[j] = True
     groups: dict[int, list[int]] = {}

@@ -187,7 +187,7 @@ def run_online(
         # rounds start between frames only: every target of a frame is detected and posed
         # before any training on a label from that frame
         frame_ends = k + 1 == len(targets) or _frame(targets[k + 1]) != _frame(t)
-        if frame_ends and cfg.conflict_iou is not None and cfg.variant in ACCEPTING:
+        if frame_ends and cfg.conflict_overlap is not None and cfg.variant in ACCEPTING:
             _drop_frame_conflicts(state, cfg)
         train_now = (
             finetuner is not None
@@ -234,7 +234,7 @@ def _drop_frame_conflicts(state: LoopState, cfg: AdaptConfig) -> None:
         [lb.mask_rle for lb in labels],
         [lb.obj_id for lb in labels],
         [(r.pose_appearance or 0.0, r.pose_confidence or 0.0) for r in recs],
-        cfg.conflict_iou,
+        cfg.conflict_overlap,
         cfg.conflict_keep,
     )
     for i in drop:

@@ -1,8 +1,8 @@
 # Development sweep of the frame-conflict rule (ossid/online/conflicts.py; issue 14, session
 # 24) on the development streams (seeds 5600..; tuning only, never reported as results),
 # with the appearance recipe (scenes/adapt_appearance.yaml). Labels of different objects of
-# one frame whose masks overlap with IoU >= 0.5 claim the same pixels: keep the one whose
-# pose agrees best in colour, or drop them all. The reference without the rule is
+# one frame whose masks overlap by half of the smaller mask or more claim the same pixels:
+# keep the one whose pose agrees best in colour, or drop them all. The reference without the rule is
 # scenes/experiments/appearance_dev.yaml's cell (bar 0.6, no warm-up).
 # Run: ossid experiment scenes/experiments/conflict_dev.yaml --out runs/exp_conflict_dev
 name: conflict_dev
@@ -19,8 +19,8 @@ factors:
   - key: adapt.adapt.conflict_keep
     label: conflicting labels kept
     levels: [best, none]
-  - key: adapt.adapt.conflict_iou
-    label: conflict mask IoU
+  - key: adapt.adapt.conflict_overlap
+    label: conflict overlap (of the smaller mask)
     levels: [0.5]
 streams: 3
 seed: 5600
