@@ -1,10 +1,8 @@
 # The main job (`ossid demo`): OSSID on a small held-out stream of the novel objects (3 streams
 # x 30 frames, seed 8000: used for nothing else; `ossid demo --frames 50` gives the bench's
 # stream length, ~2x the time), with the shipped weights, next to the pretrained detector,
-# full-frame pose and the oracle; the appearance recipe (scenes/adapt_appearance.yaml: the
-# joint rule's bars 0.1 / -25, the pose's colour agreement > 0.6, no full-frame warm-up;
-# chosen on development streams, checked on held-out ones). Intervals: 95% bootstrap over
-# the 3 streams.
+# full-frame pose and the oracle; the bench's recipe (scenes/adapt_bench.yaml). Intervals:
+# 95% bootstrap over the 3 streams.
 name: demo
 data: runs/demo/data
 split: test
@@ -18,12 +16,16 @@ snapshot_eval_stride: 5
 adapt:
   n_templates: 10
   accept_on: joint
-  # the appearance recipe's bars (scenes/adapt_appearance.yaml, docs/benchmarks.md,
-  # "Appearance in the acceptance"): low geometric bars, and the colour agreement of the
-  # pose (ossid.pose.confidence) above 0.6, which rejects a model fitted onto another object
-  threshold: 0.1
-  score_threshold: -25.0
-  appearance_threshold: 0.6
+  # the joint rule's confidence bar, chosen on the development streams (bench/dev_sweep.sh,
+  # docs/benchmarks.md): the scorer's calibrated 0.606 (95% precise on calibration data,
+  # a margin) accepted 220 labels at 98% there, 0.5 accepted 454 at 95%; the score bar
+  # stays the calibrated one
+  threshold: 0.5
+  # poses searched on the full frame (warm-up, conf-filter fallback, transductive labels)
+  # meet the scorer's full-frame calibration instead (full_frame_threshold unset: the joint
+  # confidence bar 0.601 of `calibrate-scorer --region full --full-frame-sampling coarse`,
+  # weights/scorer_pretrain.json): at 0.5 the development streams' full-frame labels were
+  # 62% precise (13, coarse sampling), their crop labels 99.7% (311)
   finetune_every: 32
   round_samples: 128
   lr: 1.0e-3
@@ -32,7 +34,5 @@ adapt:
   # held-out bench (OSSID 14.7 against 18.8; the oracle 22.5 against 50.3 on its first
   # 1153 targets), where the pretrained encoders see the novel objects worst
   # (docs/benchmarks.md, session 21)
-  # the detector's crop is trusted from the first target (the bench's recipe poses the
-  # first 128 on the full frame)
-  warmup_targets: 0
+  warmup_targets: 128
   seed: 0
