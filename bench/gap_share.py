@@ -3,7 +3,10 @@
 streams for all three variants).
 
     python bench/gap_share.py runs/exp_appearance_heldout/results.json [--metric det_map50]
+    python bench/gap_share.py A/results.json B/results.json --pool 0,0
 
+``--pool``: one cell index per file, their streams pooled (independent streams of one
+recipe), with OSSID - baseline and its interval over the pooled streams too.
 Prints a line per cell and a JSON line last.
 """
 
@@ -32,12 +35,33 @@ def gap_share(base, ossid, oracle, n_boot: int = 10000, seed: int = 0):
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("results")
+    ap.add_argument("results", nargs="+")
     ap.add_argument("--metric", default="det_map50")
+    ap.add_argument("--pool", help="a cell index per results file: pool their streams")
     args = ap.parse_args()
-    res = json.loads(open(args.results).read())
+    files = [json.loads(open(f).read()) for f in args.results]
+    if args.pool:
+        picks = [int(k) for k in args.pool.split(",")]
+        if len(picks) != len(files):
+            ap.error("--pool needs one cell index per results file")
+        cells = [f["cells"][k] for f, k in zip(files, picks)]
+        v = {
+            k: sum((c["variants"][k][args.metric]["values"] for c in cells), [])
+            for k in ("baseline", "ossid", "oracle")
+        }
+        point, (lo, hi) = gap_share(v["baseline"], v["ossid"], v["oracle"])
+        d = np.subtract(v["ossid"], v["baseline"])
+        idx = np.random.default_rng(0).integers(0, len(d), (10000, len(d)))
+        dlo, dhi = np.percentile(d[idx].mean(-1), [2.5, 97.5])
+        print(
+            f"pooled {len(d)} streams: ossid - baseline {d.mean():+.1f} [{dlo:+.1f}, {dhi:+.1f}],"
+            f" gap share {point:.1f}% [{lo:.1f}, {hi:.1f}]"
+        )
+        pooled = {"streams": len(d), "difference": float(d.mean()), "difference_ci95": [dlo, dhi]}
+        print(json.dumps({**pooled, "gap_share": point, "ci95": [lo, hi]}))
+        return 0
     out = []
-    for cell in res["cells"]:
+    for cell in (c for f in files for c in f["cells"]):
         v = {k: cell["variants"][k][args.metric]["values"] for k in ("baseline", "ossid", "oracle")}
         point, (lo, hi) = gap_share(v["baseline"], v["ossid"], v["oracle"])
         print(
