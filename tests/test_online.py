@@ -279,6 +279,28 @@ def test_frame_conflicts_drop_labels_before_any_round(keep):
     assert [len(e) for e in ft.epochs] == ([4, 8] if keep == "best" else [])
 
 
+def test_round_epochs_pass_over_each_rounds_samples_that_many_times():
+    """round_epochs 3: each round's samples three times, each pass seeded apart (the first as
+    the one-pass round's), the rounds themselves unchanged."""
+
+    class Seeds(FakeFinetuner):
+        def epoch(self, labels, round_index):
+            self.seeds = getattr(self, "seeds", []) + [round_index]
+            super().epoch(labels, round_index)
+
+    def rounds(epochs):
+        cfg = AdaptConfig(variant="ossid", threshold=0.5, finetune_every=4, round_epochs=epochs)
+        ft = Seeds([])
+        run_online(FakeStream(6), cfg, FakeDetector([]), ScriptedPose([1.0]), FakeLabeler(), ft)
+        return ft
+
+    one, three = rounds(1), rounds(3)
+    assert len(one.epochs) == 3 and three.epochs == [e for e in one.epochs for _ in range(3)]
+    assert three.seeds[::3] == one.seeds and len(set(three.seeds)) == 9
+    with pytest.raises(Exception, match="round_epochs"):
+        AdaptConfig(round_epochs=0)
+
+
 def test_bad_conflict_settings_are_rejected_by_name():
     from sim.configlib import ConfigError
 

@@ -21,6 +21,7 @@ from ossid.online.loop import (
     oracle_draws,
     run_online,
     save_state,
+    train_round,
 )
 from ossid.online.replay import ReplaySource
 from ossid.online.stream import GroundTruthStore, Stream
@@ -60,5 +61,6 @@ __all__ = [
     "run_online",
     "run_transductive",
     "save_state",
+    "train_round",
     "trained_parameters",
 ]

@@ -74,6 +74,9 @@ class AdaptConfig:
     # samples per finetune round: the labels new since the last round plus a seeded draw of
     # older ones up to this count; None: one epoch over all labels so far (the paper's)
     round_samples: int | None = None
+    # passes over each round's samples (1: one, the paper's epoch; more: more steps per label
+    # when labels are few)
+    round_epochs: int = 1
     # pretraining samples (pretrain objects, their ground truth) added to every finetune
     # round against forgetting (ossid.online.replay); replay_data None: none
     replay_data: str | None = None
@@ -105,7 +108,15 @@ class AdaptConfig:
                 raise ConfigError(key, getattr(self, key), "must be >= 0")
         if self.accept_on not in ACCEPT_ON:
             raise ConfigError("accept_on", self.accept_on, f"not one of {', '.join(ACCEPT_ON)}")
-        for key in ("n_templates", "n_inplane", "finetune_every", "batch", "lr", "min_label_px"):
+        for key in (
+            "n_templates",
+            "n_inplane",
+            "finetune_every",
+            "batch",
+            "lr",
+            "min_label_px",
+            "round_epochs",
+        ):
             if not getattr(self, key) > 0:
                 raise ConfigError(key, getattr(self, key), "must be positive")
         for key in ("oracle_finetune_every", "round_samples", "oracle_lr"):

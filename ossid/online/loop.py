@@ -200,10 +200,10 @@ def run_online(
             round_set = round_labels(state.labels, n_new, cfg.round_samples, cfg.seed, state.rounds)
             if cfg.background_finetune:
                 if not bg.get("thread"):
-                    _start_background(bg, finetuner, state, round_set)
+                    _start_background(bg, finetuner, state, round_set, cfg.round_epochs)
             else:
                 t0 = time.perf_counter()
-                finetuner.epoch(round_set, state.rounds)
+                train_round(finetuner, round_set, state.rounds, cfg.round_epochs)
                 detector.refresh()
                 rec.t_finetune = time.perf_counter() - t0
                 _finish_round(state, rec, finetuner, checkpoint, on_round, k)
@@ -243,6 +243,14 @@ def _drop_frame_conflicts(state: LoopState, cfg: AdaptConfig) -> None:
     state.new_labels -= len(drop)
 
 
+def train_round(finetuner, labels: list[Label], round_index: int, epochs: int = 1) -> None:
+    """One finetune round: ``epochs`` passes over the round's ``labels``, each in its own
+    seeded order (the first pass seeded as a one-pass round is, so epochs 1 is the plain
+    round)."""
+    for e in range(epochs):
+        finetuner.epoch(labels, round_index if e == 0 else round_index + 100_003 * e)
+
+
 def oracle_draws(cfg: AdaptConfig, n_targets: int) -> np.ndarray:
     """(n_targets,) bool: which targets the oracle labels (all unless ``oracle_fraction``
     < 1: a draw seeded by ``seed``, the same for every run of the stream)."""
@@ -272,7 +280,9 @@ def _finish_round(state: LoopState, rec: TargetRecord, finetuner, checkpoint, on
         save_state(checkpoint, state, finetuner)
 
 
-def _start_background(bg: dict, finetuner: Finetuner, state: LoopState, labels) -> None:
+def _start_background(
+    bg: dict, finetuner: Finetuner, state: LoopState, labels, epochs: int = 1
+) -> None:
     """Finetunes a copy of the model in a thread; inference keeps the old weights meanwhile."""
     shadow = finetuner.clone()
     labels = list(labels)
@@ -281,7 +291,7 @@ def _start_background(bg: dict, finetuner: Finetuner, state: LoopState, labels) 
     def work():
         t0 = time.perf_counter()
         try:
-            shadow.epoch(labels, rnd)
+            train_round(shadow, labels, rnd, epochs)
         except BaseException as e:  # re-raised by _swap_background in the loop's thread
             bg["error"] = e
         bg["seconds"] = time.perf_counter() - t0
