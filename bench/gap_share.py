@@ -45,20 +45,21 @@ def main() -> int:
         if len(picks) != len(files):
             ap.error("--pool needs one cell index per results file")
         cells = [f["cells"][k] for f, k in zip(files, picks)]
-        v = {
-            k: sum((c["variants"][k][args.metric]["values"] for c in cells), [])
-            for k in ("baseline", "ossid", "oracle")
-        }
-        point, (lo, hi) = gap_share(v["baseline"], v["ossid"], v["oracle"])
+        names = ("baseline", "ossid") + (
+            ("oracle",) if all("oracle" in c["variants"] for c in cells) else ()
+        )
+        v = {k: sum((c["variants"][k][args.metric]["values"] for c in cells), []) for k in names}
         d = np.subtract(v["ossid"], v["baseline"])
         idx = np.random.default_rng(0).integers(0, len(d), (10000, len(d)))
         dlo, dhi = np.percentile(d[idx].mean(-1), [2.5, 97.5])
-        print(
-            f"pooled {len(d)} streams: ossid - baseline {d.mean():+.1f} [{dlo:+.1f}, {dhi:+.1f}],"
-            f" gap share {point:.1f}% [{lo:.1f}, {hi:.1f}]"
-        )
+        line = f"pooled {len(d)} streams: ossid - baseline {d.mean():+.1f} [{dlo:+.1f}, {dhi:+.1f}]"
         pooled = {"streams": len(d), "difference": float(d.mean()), "difference_ci95": [dlo, dhi]}
-        print(json.dumps({**pooled, "gap_share": point, "ci95": [lo, hi]}))
+        if "oracle" in v:  # the gap share needs the oracle in every pooled cell
+            point, (lo, hi) = gap_share(v["baseline"], v["ossid"], v["oracle"])
+            line += f", gap share {point:.1f}% [{lo:.1f}, {hi:.1f}]"
+            pooled.update(gap_share=point, ci95=[lo, hi])
+        print(line)
+        print(json.dumps(pooled))
         return 0
     out = []
     for cell in (c for f in files for c in f["cells"]):
