@@ -12,7 +12,7 @@ import torch
 from ossid.common import rle
 from ossid.detection import Detections
 from ossid.online import AdaptConfig, Label, run_online, run_transductive
-from ossid.pose import EstimateResult
+from ossid.pose import DepthAgreement, EstimateResult
 from sim.bop import Target
 from sim.transforms import make_T
 
@@ -68,6 +68,16 @@ class ScriptedPose:
         c = self.confidences[self.k % len(self.confidences)]
         self.k += 1
         return EstimateResult(make_T(np.eye(3), [0, 0, 1.0]), s, 5, {}, confidence=c)
+
+
+class Coloured(ScriptedPose):
+    """ScriptedPose whose poses alternate colour agreement 0.9 / 0.2 (odd / even targets)."""
+
+    def estimate(self, o, obj_id, region):
+        est = super().estimate(o, obj_id, region)
+        agree = 9 if self.k % 2 else 2
+        est.agreement = DepthAgreement(10, 10, 0, 0, 0, colour_points=10, colour_agree=agree)
+        return est
 
 
 class FakeLabeler:
@@ -198,17 +208,6 @@ def test_appearance_bar_rejects_poses_of_disagreeing_colour():
     assert not accepts(cfg, 0.9, 0.0, appearance=0.6)
     assert not accepts(cfg, 0.4, 0.0, appearance=0.9)
 
-    class Coloured(ScriptedPose):
-        """Alternates colour agreement 0.9 / 0.2 with confidence 0.9."""
-
-        def estimate(self, o, obj_id, region):
-            from ossid.pose import DepthAgreement
-
-            est = super().estimate(o, obj_id, region)
-            agree = 9 if self.k % 2 else 2
-            est.agreement = DepthAgreement(10, 10, 0, 0, 0, colour_points=10, colour_agree=agree)
-            return est
-
     state = run_online(
         FakeStream(3), cfg, FakeDetector([]), Coloured([1.0], [0.9]), FakeLabeler(), None
     )
@@ -246,15 +245,6 @@ def test_frame_conflicts_drop_labels_before_any_round(keep):
     """Both objects of every frame get the same mask (FakeLabeler): at each frame end the
     lower colour agreement's label is dropped (best) or both are (none), the labels list
     matches the records, and rounds count only the kept labels."""
-
-    class Coloured(ScriptedPose):
-        def estimate(self, o, obj_id, region):
-            from ossid.pose import DepthAgreement
-
-            est = super().estimate(o, obj_id, region)
-            agree = 9 if self.k % 2 else 2
-            est.agreement = DepthAgreement(10, 10, 0, 0, 0, colour_points=10, colour_agree=agree)
-            return est
 
     cfg = AdaptConfig(
         variant="ossid",
