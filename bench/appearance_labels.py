@@ -64,15 +64,7 @@ def label_rows(
         _, boxes, _ = gt_boxes_masks(gt, r.scene_id, r.im_id, r.obj_id)
         ok = bool(boxes) and max(box_iou(box, b) for b in boxes) >= 0.5
         if ctx_key != (r.scene_id, r.im_id):
-            depth_m = np.asarray(o.depth_mm, np.float32) / 1000.0
-            depth_m = np.where(np.isfinite(depth_m), depth_m, np.float32(0))
-            ctx, ctx_key = (
-                FrameContext.from_frame(o.rgb, depth_m, np.asarray(o.K)),
-                (
-                    r.scene_id,
-                    r.im_id,
-                ),
-            )
+            ctx, ctx_key = FrameContext.from_observation(o), (r.scene_id, r.im_id)
         obj = objects.get(r.obj_id)
         app = [depth_agreement(T, obj, ctx, c).appearance() for c in cfgs]
         rows.append(

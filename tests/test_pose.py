@@ -15,6 +15,7 @@ from ossid.pose import (
     PoseEstimator,
     PoseObject,
     Region,
+    depth_mm_to_m,
     free_space_violation,
     generate_hypotheses,
     make_pose_object,
@@ -185,6 +186,28 @@ def test_free_space_violation_of_true_and_too_close_poses(frame, obj):
     near[:3, 3] *= 0.8  # 8 cm closer to the camera: in front of the observed surface
     v = free_space_violation(np.stack([T_TRUE, near]), obj, depth, K, 20.0)
     assert v[0] < 0.05 and v[1] > 0.8
+
+
+def test_depth_mm_to_m_and_the_observation_context(frame):
+    depth_mm = np.array([[1500.0, np.nan], [np.inf, 0.0]], np.float64)
+    m = depth_mm_to_m(depth_mm)
+    assert m.dtype == np.float32
+    assert_close(m, np.array([[1.5, 0.0], [0.0, 0.0]], np.float32))
+    rgb, depth, _ = frame  # depth in metres; its observation in millimetres with a hole
+    depth_mm = depth * 1000.0
+    depth_mm[0, 0] = np.nan
+
+    class Obs:
+        pass
+
+    o = Obs()
+    o.rgb, o.depth_mm, o.K = rgb, depth_mm, K
+    ctx = FrameContext.from_observation(o)
+    ref = FrameContext.from_frame(rgb, np.where(np.isfinite(depth_mm), depth_mm / 1000, 0), K)
+    assert ctx.depth_m[0, 0] == 0.0
+    assert_close(ctx.depth_m, ref.depth_m, atol=1e-6)
+    assert_close(ctx.normals, ref.normals, atol=1e-4)
+    assert_close(ctx.hsv, ref.hsv)
 
 
 def test_features_of_the_true_pose(frame, obj):

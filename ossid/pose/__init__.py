@@ -36,7 +36,7 @@ from ossid.pose.estimator import (
     load_scorer,
     pose_config,
 )
-from ossid.pose.features import FrameContext, depth_normals
+from ossid.pose.features import FrameContext, depth_mm_to_m, depth_normals
 from ossid.pose.hypotheses import (
     SIFT_MARGIN_PX,
     Hypotheses,
@@ -125,6 +125,7 @@ __all__ = [
     "colours_agree",
     "depth_agreement",
     "model_hue_saturation",
+    "depth_mm_to_m",
     "depth_normals",
     "distinct_top",
     "enlarge",

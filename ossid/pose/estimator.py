@@ -16,7 +16,7 @@ import torch
 
 from ossid.common.numerics import flush_tiny_weights
 from ossid.pose.confidence import ConfidenceConfig, DepthAgreement, depth_agreement
-from ossid.pose.features import FrameContext
+from ossid.pose.features import FrameContext, depth_mm_to_m
 from ossid.pose.hypotheses import HypothesisConfig, generate_hypotheses, model_ppf, template_sift
 from ossid.pose.objects import PoseObject
 from ossid.pose.region import Region, region_box
@@ -168,8 +168,7 @@ class PoseEstimator:
         ``depth_mm`` (H, W) and ``K``), searched inside ``region`` (None: the full frame).
         ``ctx``: the frame's feature context, to share between objects of one frame."""
         t_start = time.perf_counter()
-        depth_m = np.asarray(observation.depth_mm, np.float32) / 1000.0
-        depth_m = np.where(np.isfinite(depth_m), depth_m, np.float32(0))  # NaN = missing
+        depth_m = depth_mm_to_m(observation.depth_mm)
         K = np.asarray(observation.K, np.float64)
         hyp = generate_hypotheses(
             observation.rgb,

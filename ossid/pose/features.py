@@ -19,12 +19,26 @@ class FrameContext:
     K: np.ndarray
 
     @classmethod
+    def from_observation(cls, observation) -> FrameContext:
+        """The context of an observation (``rgb`` (H, W, 3) uint8, ``depth_mm`` (H, W), ``K``)."""
+        return cls.from_frame(
+            observation.rgb, depth_mm_to_m(observation.depth_mm), np.asarray(observation.K)
+        )
+
+    @classmethod
     def from_frame(cls, rgb: np.ndarray, depth_m: np.ndarray, K: np.ndarray) -> FrameContext:
         import cv2
 
         blurred = cv2.GaussianBlur(rgb, (5, 5), 0)
         hsv = cv2.cvtColor(blurred, cv2.COLOR_RGB2HSV_FULL).astype(np.float32) / 255.0
         return cls(hsv, depth_m.astype(np.float32), depth_normals(depth_m, K), np.asarray(K))
+
+
+def depth_mm_to_m(depth_mm) -> np.ndarray:
+    """(H, W) float32 metres of a depth image in millimetres; missing depth (NaN, inf) is 0,
+    the pose search's "no depth"."""
+    depth_m = np.asarray(depth_mm, np.float32) / np.float32(1000.0)
+    return np.where(np.isfinite(depth_m), depth_m, np.float32(0))
 
 
 def depth_normals(depth_m: np.ndarray, K: np.ndarray) -> np.ndarray:
