@@ -4,6 +4,7 @@ to end (killed and resumed), the Ray backend giving the local results, the inter
 from __future__ import annotations
 
 import json
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -11,9 +12,9 @@ import pytest
 
 from ossid.cli import main
 from ossid.evaluation import box_iou, gt_boxes_masks
-from ossid.experiment import load_experiment, mean_interval
+from ossid.experiment import ExperimentConfig, load_experiment, mean_interval
 from ossid.online import GroundTruthStore
-from sim.configlib import ConfigError
+from sim.configlib import ConfigError, load_config
 
 REPO = Path(__file__).resolve().parents[1]
 LABEL_NOISE = REPO / "scenes" / "experiments" / "label_noise.yaml"
@@ -211,6 +212,21 @@ def test_every_shipped_experiment_file_and_its_tiny_version_validate(path):
         for f in exp.cfg.factors:
             n_levels *= len(f.levels)
         assert len(exp.cells) == n_levels >= 2, (path.name, tiny)
+
+
+@pytest.mark.parametrize("path", sorted((REPO / "scenes").glob("adapt_*.yaml")))
+def test_every_shipped_adapt_recipe_validates(path):
+    exp = load_config(ExperimentConfig, str(path), [])
+    assert exp.variants and exp.adapt.n_templates >= 1, path.name
+
+
+def test_the_wide_crop_recipe_is_the_appearance_recipe_with_a_lower_crop_score():
+    """scenes/adapt_wide_crop.yaml differs from scenes/adapt_appearance.yaml only by its name
+    and the score a box needs to join the pose region (the setting its experiments chose)."""
+    app = load_config(ExperimentConfig, str(REPO / "scenes/adapt_appearance.yaml"), [])
+    wide = load_config(ExperimentConfig, str(REPO / "scenes/adapt_wide_crop.yaml"), [])
+    assert (app.adapt.crop_score, wide.adapt.crop_score) == (0.5, 0.2)
+    assert replace(wide, name=app.name, adapt=replace(wide.adapt, crop_score=0.5)) == app
 
 
 @pytest.mark.parametrize("name", ["regimes", "depth_noise", "templates"])

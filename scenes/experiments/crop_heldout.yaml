@@ -4,18 +4,19 @@
 # 142 labels per stream against 113, both ~99% precise) with the appearance recipe
 # (scenes/adapt_appearance.yaml), on fresh streams, seeds 10000-10005 (used for nothing
 # else), 6 x 1 scene x 50 frames; crop_score 0.5 is the fourth held-out replicate of the
-# appearance recipe. The oracle runs detection only (the gap share).
+# appearance recipe. The oracle runs detection only (the gap share); ZePHyR-like (the full
+# frame, no detector) for the pose AR, run after the others by the same command.
 # Run: ossid experiment scenes/experiments/crop_heldout.yaml --out runs/exp_crop_heldout --workers 2
 name: crop_heldout
 description: >-
   OSSID with the appearance recipe, the detector's boxes scoring >= 0.5 or >= 0.2 in the pose
-  region, on held-out streams, with the oracle.
+  region, on held-out streams, with the oracle and the full-frame estimator.
 scene: scenes/ycbv_novel.yaml
 scene_overrides: [scenes=1, frames=50]
 adapt: scenes/adapt_appearance.yaml
 adapt_overrides: [snapshot_curve=false, adapt.oracle_pose=false]
-variants: [baseline, ossid, oracle]
-differences: [ossid-baseline, oracle-baseline, ossid-oracle]
+variants: [baseline, ossid, oracle, zephyr]
+differences: [ossid-baseline, oracle-baseline, ossid-oracle, ossid-zephyr]
 factors:
   - key: adapt.adapt.crop_score
     label: score to join the crop
