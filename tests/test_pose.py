@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from types import SimpleNamespace
+
 import numpy as np
 import pytest
 import torch
@@ -196,13 +198,7 @@ def test_depth_mm_to_m_and_the_observation_context(frame):
     rgb, depth, _ = frame  # depth in metres; its observation in millimetres with a hole
     depth_mm = depth * 1000.0
     depth_mm[0, 0] = np.nan
-
-    class Obs:
-        pass
-
-    o = Obs()
-    o.rgb, o.depth_mm, o.K = rgb, depth_mm, K
-    ctx = FrameContext.from_observation(o)
+    ctx = FrameContext.from_observation(SimpleNamespace(rgb=rgb, depth_mm=depth_mm, K=K))
     ref = FrameContext.from_frame(rgb, np.where(np.isfinite(depth_mm), depth_mm / 1000, 0), K)
     assert ctx.depth_m[0, 0] == 0.0
     assert_close(ctx.depth_m, ref.depth_m, atol=1e-6)
