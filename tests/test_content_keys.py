@@ -98,6 +98,12 @@ def test_a_variant_is_keyed_by_the_settings_it_reads_only(tmp_path):
     assert changed(min_label_px=50) == set(variants) - {"baseline"}
     assert changed(transductive_epochs=5) == {"transductive"}
     assert changed(seed=1) == {"ossid", "oracle", "transductive"}
+    assert changed(crop_score=0.2) == {"baseline", "ossid", "oracle", "transductive"}
+    # an oracle that searches no pose never reads the pose region's settings
+    no_pose = keys(oracle_pose=False)
+    crop = keys(oracle_pose=False, crop_score=0.2, crop_enlarge=1.6)
+    assert crop["oracle"] == no_pose["oracle"]
+    assert {v for v in variants if crop[v] != no_pose[v]} == {"baseline", "ossid", "transductive"}
     # run-level settings reach every variant
     other = replace(exp, full_frame_sampling="coarse")
     assert all(variant_key(other, v, {}) != base[v] for v in variants)

@@ -266,13 +266,15 @@ ACCEPT_KEYS = (
     "warmup_targets",
 )
 TRANSDUCTIVE_KEYS = ("transductive_epochs", "transductive_lr_drops", "transductive_full_frame")
-DETECT_KEYS = ("n_templates", "n_inplane", "crop_score", "crop_enlarge")
+CROP_KEYS = ("crop_score", "crop_enlarge")  # the pose region: read only where a pose is searched
+DETECT_KEYS = ("n_templates", "n_inplane", *CROP_KEYS)
 
 
 def variant_adapt_settings(adapt, variant: str) -> dict:
     """The ``adapt:`` settings a variant's outputs depend on: the baseline only detects and
     poses (detector and crop settings), ZePHyR's shown box is its pose's visible mask, the
-    oracle never accepts a pose, OSSID never reads the oracle's keys."""
+    oracle never accepts a pose (and without ``oracle_pose`` searches none, so it never reads
+    the pose region's settings), OSSID never reads the oracle's keys."""
     settings = asdict(adapt)
     if variant == "baseline":
         keep = set(DETECT_KEYS)
@@ -280,6 +282,8 @@ def variant_adapt_settings(adapt, variant: str) -> dict:
         keep = {"visib_delta_mm", "min_label_px"}
     elif variant == "oracle":
         keep = set(settings) - set(ACCEPT_KEYS) - set(TRANSDUCTIVE_KEYS)
+        if not adapt.oracle_pose:
+            keep -= set(CROP_KEYS)
     elif variant == "transductive":
         keep = set(settings) - set(ORACLE_KEYS)
     else:
