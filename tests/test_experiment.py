@@ -269,3 +269,23 @@ def test_a_local_experiment_leaves_the_callers_thread_settings(monkeypatch):
         assert torch.get_num_threads() == 1
     assert torch.get_num_threads() == before
     assert __import__("os").environ["LP_NUM_THREADS"] == "7"
+
+
+def test_variant_tasks_start_longest_first_and_the_baseline_last():
+    """The full-frame tasks start first, the baseline's last (after OSSID's, whose searches
+    before its first round it can reuse); streams in order within a variant; every task once."""
+    from ossid.experiment import VariantTask, scheduled
+
+    variants = ("baseline", "ossid", "oracle", "zephyr", "transductive")
+    tasks = {
+        (f"s{k}", v, "key"): VariantTask(None, v, f"s{k}", "key")
+        for k in range(3)
+        for v in variants
+    }
+    order = scheduled(tasks)
+    assert sorted(order) == sorted(tasks)
+    assert [(tasks[i].variant, tasks[i].run_dir) for i in order] == [
+        (v, f"s{k}")
+        for v in ("zephyr", "transductive", "ossid", "oracle", "baseline")
+        for k in range(3)
+    ]

@@ -53,11 +53,13 @@ from ossid.experiment.sweep_report import (
     write_results,
 )
 from ossid.experiment.sweep_run import (
+    SCHEDULE,
     StreamTask,
     VariantTask,
     execute,
     run_stream_task,
     run_variant_task,
+    scheduled,
     set_threads,
     stream_tasks,
     summary_of,
@@ -78,6 +80,7 @@ from ossid.experiment.sweeps import (
 
 __all__ = [
     "Cell",
+    "SCHEDULE",
     "TinyConfig",
     "DetectionUnits",
     "Experiment",
@@ -115,6 +118,7 @@ __all__ = [
     "run_summary",
     "run_variant",
     "run_variant_task",
+    "scheduled",
     "scene_draws",
     "score_vs_error",
     "set_threads",

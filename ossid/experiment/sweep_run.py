@@ -171,6 +171,20 @@ def variant_tasks(exp: Experiment, out: Path) -> tuple[dict[tuple, VariantTask],
     return tasks, plan
 
 
+#: the order variant tasks start in: the longest first (the full frame, transductive's 50
+#: epochs), so that the workers finish together; the baseline last, so that it finds OSSID's
+#: searches of the frames before OSSID's first round (the same detector, the same crop) in
+#: the stream's pose cache. Outputs do not depend on the order, only the wall time does.
+SCHEDULE = ("zephyr", "transductive", "ossid", "ossid_conf_filter", "oracle", "baseline")
+
+
+def scheduled(tasks: dict[tuple, VariantTask]) -> list[tuple]:
+    """The task idents in their start order (:data:`SCHEDULE`; streams in order within a
+    variant)."""
+    rank = {v: i for i, v in enumerate(SCHEDULE)}
+    return sorted(tasks, key=lambda ident: rank.get(tasks[ident].variant, len(SCHEDULE)))
+
+
 def write_resolved(exp: Experiment, out: Path) -> None:
     atomic_write_text(
         out / "experiment_resolved.json",
@@ -285,7 +299,8 @@ def execute(
         with RaySession(ray_options) as session:
             _run_ray(session.ray, run_stream_task, gens, threads, counter("generate", len(gens)))
             tasks, plan = variant_tasks(exp, out)
-            items = list(tasks.values())
+            idents = scheduled(tasks)
+            items = [tasks[i] for i in idents]
             results = _run_ray(
                 session.ray, run_variant_task, items, threads, counter("variants", len(items))
             )
@@ -293,7 +308,8 @@ def execute(
         with threads_restored():
             _run_local(run_stream_task, gens, threads, workers, counter("generate", len(gens)))
             tasks, plan = variant_tasks(exp, out)
-            items = list(tasks.values())
+            idents = scheduled(tasks)
+            items = [tasks[i] for i in idents]
             results = _run_local(
                 run_variant_task,
                 items,
@@ -304,5 +320,5 @@ def execute(
             )
     else:
         raise ValueError(f"backend {backend!r}: not local or ray")
-    summaries = {ident: r for ident, r in zip(tasks, results)}
+    summaries = {ident: r for ident, r in zip(idents, results)}
     return {"summaries": summaries, "plan": plan, "wall_s": time.perf_counter() - t0}
