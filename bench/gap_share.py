@@ -7,6 +7,13 @@ streams for all three variants).
 
 ``--pool``: one cell index per file, their streams pooled (independent streams of one
 recipe), with OSSID - baseline and its interval over the pooled streams too.
+``--oracle FILE``: the oracle's per-stream values from another experiment's results on the
+very same streams (its seeds must match; its first cell holding the oracle), for files run
+without it (the oracle, detection only, reads no crop setting: one run per stream serves
+every crop cell):
+
+    python bench/gap_share.py docs/experiments/crop_heldout2/results.json \
+        --oracle docs/experiments/crop_heldout2_oracle/results.json
 Prints a line per cell and a JSON line last.
 """
 
@@ -38,8 +45,18 @@ def main() -> int:
     ap.add_argument("results", nargs="+")
     ap.add_argument("--metric", default="det_map50")
     ap.add_argument("--pool", help="a cell index per results file: pool their streams")
+    ap.add_argument("--oracle", help="results.json of the oracle on the same streams")
+    ap.add_argument("--draws", type=int, default=10000, help="bootstrap draws (10000)")
     args = ap.parse_args()
     files = [json.loads(open(f).read()) for f in args.results]
+    if args.oracle:
+        other = json.loads(open(args.oracle).read())
+        source = next(c for c in other["cells"] if "oracle" in c["variants"])
+        for f in files:
+            if f["seeds"] != other["seeds"]:
+                ap.error(f"--oracle: seeds {other['seeds']} are not those of {f['seeds']}")
+            for c in f["cells"]:
+                c["variants"].setdefault("oracle", source["variants"]["oracle"])
     if args.pool:
         picks = [int(k) for k in args.pool.split(",")]
         if len(picks) != len(files):
@@ -50,12 +67,12 @@ def main() -> int:
         )
         v = {k: sum((c["variants"][k][args.metric]["values"] for c in cells), []) for k in names}
         d = np.subtract(v["ossid"], v["baseline"])
-        idx = np.random.default_rng(0).integers(0, len(d), (10000, len(d)))
+        idx = np.random.default_rng(0).integers(0, len(d), (args.draws, len(d)))
         dlo, dhi = np.percentile(d[idx].mean(-1), [2.5, 97.5])
         line = f"pooled {len(d)} streams: ossid - baseline {d.mean():+.1f} [{dlo:+.1f}, {dhi:+.1f}]"
         pooled = {"streams": len(d), "difference": float(d.mean()), "difference_ci95": [dlo, dhi]}
         if "oracle" in v:  # the gap share needs the oracle in every pooled cell
-            point, (lo, hi) = gap_share(v["baseline"], v["ossid"], v["oracle"])
+            point, (lo, hi) = gap_share(v["baseline"], v["ossid"], v["oracle"], args.draws)
             line += f", gap share {point:.1f}% [{lo:.1f}, {hi:.1f}]"
             pooled.update(gap_share=point, ci95=[lo, hi])
         print(line)
@@ -64,7 +81,7 @@ def main() -> int:
     out = []
     for cell in (c for f in files for c in f["cells"]):
         v = {k: cell["variants"][k][args.metric]["values"] for k in ("baseline", "ossid", "oracle")}
-        point, (lo, hi) = gap_share(v["baseline"], v["ossid"], v["oracle"])
+        point, (lo, hi) = gap_share(v["baseline"], v["ossid"], v["oracle"], args.draws)
         print(
             f"{cell['levels']}: gap share {point:.1f}% [{lo:.1f}, {hi:.1f}] ({len(v['ossid'])} streams)"
         )

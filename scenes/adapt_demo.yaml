@@ -1,8 +1,10 @@
-# The main job (`ossid demo`): OSSID on a small held-out stream of the novel objects (3 streams
-# x 30 frames, seed 8000: used for nothing else; `ossid demo --frames 50` gives the bench's
-# stream length, ~2x the time), with the shipped weights, next to the pretrained detector,
-# full-frame pose and the oracle; the bench's recipe (scenes/adapt_bench.yaml). Intervals:
-# 95% bootstrap over the 3 streams.
+# The demo's recipe until session 27 (`ossid demo` now runs scenes/experiments/demo.yaml):
+# the bench's recipe (scenes/adapt_bench.yaml) on the old demo stream, 3 scenes x 30 frames
+# of scenes/ycbv_novel.yaml as one stream, seed 8000 (`ossid generate scenes/ycbv_novel.yaml
+# --out runs/demo/data --scenes 3 --frames 30 --seed 8000`, then `ossid adapt
+# scenes/adapt_demo.yaml`), with the shipped weights, next to the pretrained detector,
+# full-frame pose and the oracle. Kept for bench/kill_resume.py and the documented runs
+# (docs/benchmarks.md). Intervals: 95% bootstrap over the 3 scenes.
 name: demo
 data: runs/demo/data
 split: test

@@ -211,7 +211,7 @@ def test_every_shipped_experiment_file_and_its_tiny_version_validate(path):
         n_levels = 1
         for f in exp.cfg.factors:
             n_levels *= len(f.levels)
-        assert len(exp.cells) == n_levels >= 2, (path.name, tiny)
+        assert len(exp.cells) == n_levels >= 1, (path.name, tiny)
 
 
 @pytest.mark.parametrize("path", sorted((REPO / "scenes").glob("adapt_*.yaml")))

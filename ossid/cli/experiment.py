@@ -9,10 +9,45 @@ from pathlib import Path
 from ossid.cli.common import config_error
 
 
-def cmd_experiment(args) -> int:
+def run_with_bars(exp, out: Path, backend: str = "local", workers: int = 1, ray_options=None):
+    """Runs an experiment (resumed where its folder holds finished tasks) with tqdm bars per
+    stage and per task; writes ``results.json``, ``results.md`` and the figures into ``out``;
+    returns ``(results, figure paths)``."""
     from tqdm import tqdm
 
-    from ossid.experiment import aggregate, execute, load_experiment, write_results
+    from ossid.experiment import aggregate, execute, write_results
+
+    bars: dict = {}
+
+    def progress(stage: str, done: int, total: int) -> None:
+        bar = bars.get(stage)
+        if bar is None:
+            bar = bars[stage] = tqdm(total=total, desc=f"{exp.cfg.name} {stage}", unit="task")
+        bar.update(done - bar.n)
+        if done == total:
+            bar.close()
+
+    def task_progress(task):  # a bar over one run's targets (one local worker)
+        bars = []
+
+        def update(done: int, total: int) -> None:
+            if not bars:  # made on the first target: a finished run shows none
+                desc = f"  {task.variant} {Path(task.run_dir).name}"
+                bars.append(tqdm(desc=desc, total=total, unit="target", leave=False))
+            bars[0].update(done - bars[0].n)
+            if done == total:
+                bars[0].close()
+
+        return update
+
+    executed = execute(exp, out, backend, workers, ray_options, progress, task_progress)
+    results = aggregate(exp, executed)
+    figures = write_results(results, out)
+    return results, figures
+
+
+def cmd_experiment(args) -> int:
+    from ossid.experiment import load_experiment
 
     if args.workers < 1:
         raise config_error("--workers", args.workers, "must be >= 1")
@@ -38,32 +73,7 @@ def cmd_experiment(args) -> int:
         f"{len(exp.cfg.variants)} variant(s) ({', '.join(exp.cfg.variants)}), "
         f"backend {args.backend} -> {out}"
     )
-    bars: dict = {}
-
-    def progress(stage: str, done: int, total: int) -> None:
-        bar = bars.get(stage)
-        if bar is None:
-            bar = bars[stage] = tqdm(total=total, desc=f"{exp.cfg.name} {stage}", unit="task")
-        bar.update(done - bar.n)
-        if done == total:
-            bar.close()
-
-    def task_progress(task):  # a bar over one run's targets (one local worker)
-        bars = []
-
-        def update(done: int, total: int) -> None:
-            if not bars:  # made on the first target: a finished run shows none
-                desc = f"  {task.variant} {Path(task.run_dir).name}"
-                bars.append(tqdm(desc=desc, total=total, unit="target", leave=False))
-            bars[0].update(done - bars[0].n)
-            if done == total:
-                bars[0].close()
-
-        return update
-
-    executed = execute(exp, out, args.backend, args.workers, ray_options, progress, task_progress)
-    results = aggregate(exp, executed)
-    figures = write_results(results, out)
+    _, figures = run_with_bars(exp, out, args.backend, args.workers, ray_options)
     print((out / "results.md").read_text(), end="")
     print(f"wrote {out / 'results.json'}, {out / 'results.md'} and {len(figures)} figures")
     return 0

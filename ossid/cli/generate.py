@@ -1,19 +1,12 @@
-"""``ossid generate``, ``ossid preview`` and ``ossid demo``."""
+"""``ossid generate``, ``ossid preview`` and ``ossid index``."""
 
 from __future__ import annotations
 
-import argparse
-import shutil
 import sys
 import time
 from pathlib import Path
 
 from ossid.cli.common import config_error
-
-REPO = Path(__file__).resolve().parents[2]
-
-
-DEFAULT_DEMO_CONFIG = REPO / "scenes" / "ycbv_novel.yaml"
 
 
 def _load_generate_config(config: str, overrides: list[str], args) -> object:
@@ -153,55 +146,6 @@ def cmd_index(args) -> int:
     return 0
 
 
-def cmd_demo(args) -> int:
-    """The main job: a small cached stream of the novel objects, then OSSID and its baselines
-    on it with the shipped weights (``scenes/adapt_demo.yaml``): table and figures."""
-    out = Path(args.out)
-    data = out / "data"
-    overrides = [f"scenes={args.scenes}", f"frames={args.frames}", f"seed={args.seed}"]
-    cfg = _load_generate_config(str(DEFAULT_DEMO_CONFIG), overrides, argparse.Namespace())
-    print(
-        f"demo: {cfg.scenes} stream(s) x {cfg.frames} frames of the 21 novel YCB-Video objects "
-        f"({DEFAULT_DEMO_CONFIG.relative_to(REPO)}) -> {data}"
-    )
-    from sim.generate import DATASET_FILE, DatasetMismatchError
-
-    try:
-        _run_generate(cfg, data, workers=args.workers)
-    except DatasetMismatchError:
-        if not (data / DATASET_FILE).is_file():
-            raise
-        # the demo's own cached stream, written by another version of the generator
-        print(f"demo: {data} holds the stream of another generator version; making it again")
-        shutil.rmtree(data)
-        _run_generate(cfg, data, workers=args.workers)
-    from sim.preview import write_contact_sheet
-
-    sheet = write_contact_sheet(data, out / "contact_sheet.png", split=cfg.output.split)
-    print(f"demo: contact sheet -> {sheet}")
-    missing = [
-        w
-        for w in (REPO / "weights/detector_pretrain.pt", REPO / "weights/scorer_pretrain.pt")
-        if not w.exists()
-    ]
-    if missing:
-        print(f"demo: no adaptation run: missing shipped weights {', '.join(map(str, missing))}")
-        return 0
-    from ossid.cli.adapt import cmd_adapt
-
-    print("demo: OSSID and its baselines on the stream (scenes/adapt_demo.yaml)")
-    ns = argparse.Namespace(
-        config=str(REPO / "scenes" / "adapt_demo.yaml"),
-        out=str(out / "adapt"),
-        data=str(data),
-        overrides=[
-            f"detector={REPO / 'weights/detector_pretrain.pt'}",
-            f"scorer={REPO / 'weights/scorer_pretrain.pt'}",
-        ],
-    )
-    return cmd_adapt(ns)
-
-
 def add_generate_commands(sub) -> None:
     g = sub.add_parser("generate", help="generate a BOP dataset of simulated RGB-D streams")
     g.add_argument("config", help="scene config YAML (e.g. scenes/ycbv_novel.yaml)")
@@ -250,15 +194,3 @@ def add_generate_commands(sub) -> None:
     x.add_argument("--split", default="test")
     x.add_argument("--min-visib", type=float, default=0.1, help="visible fraction of a target")
     x.set_defaults(func=cmd_index)
-
-
-def add_demo_command(sub) -> None:
-    d = sub.add_parser("demo", help="the main job on the built-in default")
-    d.add_argument("--out", default="runs/demo", help="output folder (its data is cached)")
-    d.add_argument("--scenes", type=int, default=3)
-    d.add_argument("--frames", type=int, default=30)
-    d.add_argument(
-        "--seed", type=int, default=8000, help="stream seed (8000: held out from all tuning)"
-    )
-    d.add_argument("--workers", type=int, default=1)
-    d.set_defaults(func=cmd_demo)

@@ -8,9 +8,10 @@ import sys
 
 from ossid.cli.adapt import add_adapt_commands
 from ossid.cli.common import PROJECT_ERRORS, USER_ERRORS
+from ossid.cli.demo import add_demo_command
 from ossid.cli.detector import add_detector_commands
 from ossid.cli.experiment import add_experiment_command
-from ossid.cli.generate import add_demo_command, add_generate_commands
+from ossid.cli.generate import add_generate_commands
 from ossid.cli.pose import add_pose_commands
 
 

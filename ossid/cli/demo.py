@@ -1,0 +1,145 @@
+"""``ossid demo``: the main job. OSSID and its baselines on a few short held-out streams of
+the novel objects with the shipped weights (the experiment ``scenes/experiments/demo.yaml``),
+then one table: detection mAP, pose AR, pseudo-labels and time per frame, with 95% bootstrap
+intervals over the streams, and the paired differences."""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+
+from ossid.cli.common import config_error
+
+REPO = Path(__file__).resolve().parents[2]
+DEMO_EXPERIMENT = REPO / "scenes" / "experiments" / "demo.yaml"
+WEIGHTS = (REPO / "weights/detector_pretrain.pt", REPO / "weights/scorer_pretrain.pt")
+# the rows of the demo's table: variant, what it is
+ROWS = (
+    ("baseline", "pretrained detector, pose in its crop"),
+    ("zephyr", "full-frame pose (ZePHyR-like)"),
+    ("ossid", "OSSID (pseudo-labels, online)"),
+    ("oracle", "oracle (ground-truth labels)"),
+)
+
+
+def demo_overrides(args, base_scene_overrides: tuple[str, ...]) -> list[str]:
+    """Experiment-file overrides from the demo's flags (the stream length is a scene
+    override, appended so that it wins)."""
+    extra = []
+    if args.streams is not None:
+        extra.append(f"streams={args.streams}")
+    if args.seed is not None:
+        extra.append(f"seed={args.seed}")
+    if args.frames is not None:
+        extra.append(
+            f"scene_overrides={json.dumps([*base_scene_overrides, f'frames={args.frames}'])}"
+        )
+    return extra
+
+
+def _stat(s: dict, digits: int = 1, signed: bool = False) -> str:
+    if s is None or s["mean"] is None:
+        return "-"
+    f = f"{{:{'+' if signed else ''}.{digits}f}}"
+    lo, hi = s["ci95"]
+    return f"{f.format(s['mean'])} [{f.format(lo)}, {f.format(hi)}]"
+
+
+def demo_table(results: dict) -> str:
+    """The demo's table (Markdown) from an experiment's ``results.json`` content: one row per
+    method, then the paired differences, then whether OSSID's gain exceeds its interval."""
+    cell = results["cells"][0]
+    var = cell["variants"]
+    shown = [(v, what) for v, what in ROWS if v in var]
+    n = var[shown[0][0]]["targets"]
+    seeds = results["seeds"]
+    lines = [
+        f"{results['streams']} held-out stream(s) (seeds {seeds[0]}..{seeds[-1]}), {n} targets; "
+        "mean over the streams [95% bootstrap interval over the streams]",
+        "",
+        "| method | det mAP@0.5 | pose AR | pseudo-labels per stream | label precision (%) | ms / frame (median) |",
+        "|---|---|---|---|---|---|",
+    ]
+    for v, what in shown:
+        m = var[v]
+        labels = "-" if v in ("baseline", "zephyr") else f"{m['labels']['mean']:.0f}"
+        lines.append(
+            f"| {what} | {_stat(m['det_map50'])} | {_stat(m['pose_ar'])} | {labels} | "
+            f"{_stat(m['label_precision'])} | {m['ms_per_frame']['median']:.0f} |"
+        )
+    diffs = cell["differences"]
+    names = [d.partition(":")[0] for d in diffs if d.endswith(":det_map50")]
+    if names:
+        lines += ["", "| paired difference | det mAP@0.5 | pose AR |", "|---|---|---|"]
+        for d in names:
+            lines.append(
+                f"| {d} | {_stat(diffs[f'{d}:det_map50'], signed=True)} | "
+                f"{_stat(diffs.get(f'{d}:pose_ar'), signed=True)} |"
+            )
+    gain = diffs.get("ossid-baseline:det_map50")
+    if gain is not None and gain["mean"] is not None:
+        lo, hi = gain["ci95"]
+        half = (hi - lo) / 2
+        verdict = "larger than" if gain["mean"] > half else "NOT larger than"
+        lines += [
+            "",
+            f"OSSID - pretrained: {gain['mean']:+.1f} mAP, {verdict} the interval's half-width "
+            f"{half:.1f} (interval [{lo:+.1f}, {hi:+.1f}], {results['streams']} streams).",
+        ]
+    return "\n".join(lines) + "\n"
+
+
+def cmd_demo(args) -> int:
+    from ossid.cli.experiment import run_with_bars
+    from ossid.experiment import load_experiment
+
+    if args.workers < 1:
+        raise config_error("--workers", args.workers, "must be >= 1")
+    missing = [str(w.relative_to(REPO)) for w in WEIGHTS if not w.exists()]
+    if missing:
+        print(f"demo: no adaptation run: missing shipped weights {', '.join(missing)}")
+        return 0
+    base = load_experiment(DEMO_EXPERIMENT)  # the file's own scene overrides (not the tiny's)
+    exp = load_experiment(
+        DEMO_EXPERIMENT, demo_overrides(args, base.cfg.scene_overrides), args.tiny
+    )
+    out = Path(args.out)
+    frames = exp.cells[0].scene.frames
+    print(
+        f"demo: {exp.cfg.streams} held-out stream(s) x {frames} frames of the 21 novel "
+        f"YCB-Video objects, {', '.join(exp.cfg.variants)} with the shipped weights "
+        f"({DEMO_EXPERIMENT.relative_to(REPO)}, {args.workers} worker(s)) -> {out}"
+    )
+    results, figures = run_with_bars(exp, out, "local", args.workers)
+    from sim.preview import write_contact_sheet
+
+    first = sorted(p for p in (out / "data").iterdir() if p.is_dir())[0]
+    sheet = write_contact_sheet(first, out / "contact_sheet.png", split=exp.cells[0].run.split)
+    table = demo_table(results)
+    print(table, end="")
+    print(
+        f"demo: {results['wall_s']:.0f} s; wrote {out / 'results.md'} (every metric), "
+        f"{len(figures)} figures and the first stream's contact sheet {sheet}"
+    )
+    return 0
+
+
+def add_demo_command(sub) -> None:
+    d = sub.add_parser(
+        "demo", help="the main job: OSSID and its baselines on short held-out streams"
+    )
+    d.add_argument("--out", default="runs/demo", help="output folder (resumed when re-run)")
+    d.add_argument("--streams", type=int, help="independent streams (the file's: 4)")
+    d.add_argument("--frames", type=int, help="frames per stream (the file's: 30)")
+    d.add_argument("--seed", type=int, help="first stream's seed (the file's, held out)")
+    d.add_argument(
+        "--workers",
+        type=int,
+        default=max(1, min(os.cpu_count() or 1, 8)),
+        help="tasks at once (default: the CPUs, at most 8; the numbers do not depend on it)",
+    )
+    d.add_argument(
+        "--tiny", action="store_true", help="the file's tiny version (seconds; what tests run)"
+    )
+    d.set_defaults(func=cmd_demo)

@@ -1,0 +1,97 @@
+"""``ossid demo``: its experiment file, its flags, its table, and its tiny version end to end."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from dataclasses import replace
+
+from ossid.cli import main
+from ossid.cli.demo import DEMO_EXPERIMENT, demo_overrides, demo_table
+from ossid.experiment import load_experiment
+
+
+def _stat(mean, lo, hi, values=()):
+    return {"mean": mean, "ci95": [lo, hi], "median": mean, "n": len(values), "values": values}
+
+
+def _results(gain: tuple[float, float, float]) -> dict:
+    variant = {
+        "det_map50": _stat(40.0, 30.0, 50.0),
+        "pose_ar": _stat(30.0, 25.0, 35.0),
+        "labels": _stat(0.0, 0.0, 0.0),
+        "label_precision": _stat(None, None, None),
+        "ms_per_frame": _stat(1000.0, 900.0, 1100.0),
+        "targets": 321,
+    }
+    ossid = dict(variant, labels=_stat(120.0, 100.0, 140.0), label_precision=_stat(97.5, 95, 99))
+    return {
+        "streams": 4,
+        "seeds": [12000, 12001, 12002, 12003],
+        "cells": [
+            {
+                "variants": {"baseline": variant, "ossid": ossid, "oracle": variant},
+                "differences": {
+                    "ossid-baseline:det_map50": _stat(*gain),
+                    "ossid-baseline:pose_ar": _stat(1.0, -1.0, 3.0),
+                },
+            }
+        ],
+    }
+
+
+def test_the_table_says_whether_the_gain_exceeds_its_interval():
+    # +6 with [+2, +12]: half-width 5 < 6
+    table = demo_table(_results((6.0, 2.0, 12.0)))
+    assert (
+        "| OSSID (pseudo-labels, online) | 40.0 [30.0, 50.0] | 30.0 [25.0, 35.0] | 120 |" in table
+    )
+    assert "97.5 [95.0, 99.0]" in table and "321 targets" in table
+    assert "| ossid-baseline | +6.0 [+2.0, +12.0] | +1.0 [-1.0, +3.0] |" in table
+    assert "+6.0 mAP, larger than the interval's half-width 5.0" in table
+    assert "zephyr" not in table.lower()  # a variant the run lacks has no row
+    # +6 with [-1, +14]: half-width 7.5 > 6
+    assert "+6.0 mAP, NOT larger than the interval's half-width 7.5" in demo_table(
+        _results((6.0, -1.0, 14.0))
+    )
+
+
+def test_the_flags_override_the_demo_file():
+    base = load_experiment(DEMO_EXPERIMENT)
+    args = argparse.Namespace(streams=2, frames=7, seed=123)
+    exp = load_experiment(DEMO_EXPERIMENT, demo_overrides(args, base.cfg.scene_overrides))
+    assert exp.cfg.streams == 2 and exp.seeds() == [123, 124]
+    scene, base_scene = exp.cells[0].scene, base.cells[0].scene
+    assert scene.frames == 7 != base_scene.frames
+    assert scene.objects == base_scene.objects and scene.camera == base_scene.camera
+    none = argparse.Namespace(streams=None, frames=None, seed=None)
+    assert demo_overrides(none, base.cfg.scene_overrides) == []
+
+
+def test_the_demo_is_its_development_design_on_held_out_seeds():
+    """scenes/experiments/demo.yaml is scenes/experiments/demo_dev.yaml (where its design was
+    chosen) but for its name, description and seeds, which no other experiment uses."""
+    exp = load_experiment(DEMO_EXPERIMENT)
+    dev = load_experiment(DEMO_EXPERIMENT.with_name("demo_dev.yaml"))
+    assert set(exp.cfg.variants) == {"baseline", "zephyr", "ossid", "oracle"}
+    assert "ossid-baseline" in exp.cfg.differences and len(exp.cells) == 1
+    same = {"name": "x", "description": "", "seed": 0}
+    assert replace(exp.cfg, **same) == replace(dev.cfg, **same)
+    assert exp.cells[0].run == dev.cells[0].run
+    others = [
+        load_experiment(p).seeds()
+        for p in DEMO_EXPERIMENT.parent.glob("*.yaml")
+        if p.name not in ("demo.yaml",)
+    ]
+    assert not set(exp.seeds()) & {s for seeds in others for s in seeds}
+
+
+def test_the_tiny_demo_runs_end_to_end_and_prints_its_table(tmp_path, capsys):
+    out = tmp_path / "demo"
+    assert main(["demo", "--tiny", "--out", str(out), "--workers", "1"]) == 0
+    printed = capsys.readouterr().out
+    res = json.loads((out / "results.json").read_text())
+    assert demo_table(res) in printed
+    assert (out / "contact_sheet.png").stat().st_size > 0
+    cell = res["cells"][0]
+    assert len(cell["variants"]["ossid"]["det_map50"]["values"]) == res["streams"]
