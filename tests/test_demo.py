@@ -70,20 +70,25 @@ def test_the_flags_override_the_demo_file():
 
 def test_the_demo_is_its_development_design_on_held_out_seeds():
     """scenes/experiments/demo.yaml is scenes/experiments/demo_dev.yaml (where its design was
-    chosen) but for its name, description and seeds, which no other experiment uses."""
+    chosen) but for its name, description, stream length and seeds, which no other experiment
+    uses."""
     exp = load_experiment(DEMO_EXPERIMENT)
     dev = load_experiment(DEMO_EXPERIMENT.with_name("demo_dev.yaml"))
     assert set(exp.cfg.variants) == {"baseline", "zephyr", "ossid", "oracle"}
     assert "ossid-baseline" in exp.cfg.differences and len(exp.cells) == 1
-    same = {"name": "x", "description": "", "seed": 0}
+    same = {"name": "x", "description": "", "seed": 0, "scene_overrides": ()}
     assert replace(exp.cfg, **same) == replace(dev.cfg, **same)
     assert exp.cells[0].run == dev.cells[0].run
+    scene, dev_scene = exp.cells[0].scene, dev.cells[0].scene
+    assert (scene.frames, dev_scene.frames) == (32, 45)
+    assert replace(scene, frames=0, seed=0) == replace(dev_scene, frames=0, seed=0)
     others = [
         load_experiment(p).seeds()
         for p in DEMO_EXPERIMENT.parent.glob("*.yaml")
-        if p.name not in ("demo.yaml",)
+        if p.name != "demo.yaml"
     ]
     assert not set(exp.seeds()) & {s for seeds in others for s in seeds}
+    assert not set(exp.seeds()) & set(range(12000, 12004))  # the first held-out run's
 
 
 def test_the_tiny_demo_runs_end_to_end_and_prints_its_table(tmp_path, capsys):

@@ -2,18 +2,21 @@
 # (scenes/adapt_wide_crop.yaml, chosen on development streams and checked on two held-out
 # sets) on short independent single-scene streams of the 21 novel objects, next to the
 # pretrained detector, the full-frame estimator (ZePHyR-like) and the oracle (ground-truth
-# labels, detection only), with the shipped weights. Seeds 12000.. are used for nothing else.
-# The design (4 streams x 45 frames, 2-4 novel objects per stream, a round every 16 labels of
-# 64 samples: what fits the demo's 15 minutes on 2 cores and still gives OSSID rounds) was
-# chosen on development seeds: this file is scenes/experiments/demo_dev.yaml on other seeds
-# (a test holds them equal); the demo's own numbers were first seen after it was fixed.
+# labels, detection only), with the shipped weights. Intervals: 95% bootstrap over the streams.
+# The design (single-scene streams of 2-4 novel objects, a round every 16 labels of 64
+# samples) was chosen on development seeds (scenes/experiments/demo_dev.yaml, 4 x 45 frames:
+# OSSID +24.5 [+8.4, +37.7] there). Its first held-out run (4 x 45 frames, seeds 12000-12003,
+# from a fresh clone) gave OSSID -2.3 [-16.0, +11.4] and took 17.6 minutes with setup, over
+# the demo's 15; the streams were then cut to 32 frames for time alone, on fresh seeds
+# (12100..: used for nothing else). A test holds this file equal to demo_dev.yaml but for
+# its name, description, seeds and stream length.
 # Run: ossid demo (or: ossid experiment scenes/experiments/demo.yaml --out runs/demo --workers 2)
 name: demo
 description: >-
   OSSID (wide-crop recipe) against the pretrained detector, the full-frame estimator and the
   oracle on short held-out single-scene streams of the 21 novel objects.
 scene: scenes/ycbv_novel.yaml
-scene_overrides: [scenes=1, frames=45, "objects.count=[2, 4]"]
+scene_overrides: [scenes=1, frames=32, "objects.count=[2, 4]"]
 adapt_overrides:
   [snapshot_curve=false, adapt.oracle_pose=false, adapt.finetune_every=16, adapt.round_samples=64]
 variants: [baseline, zephyr, ossid, oracle]
@@ -24,7 +27,7 @@ factors:
     label: recipe
     levels: [scenes/adapt_wide_crop.yaml]
 streams: 4
-seed: 12000
+seed: 12100
 tiny:
   streams: 2
   scene_overrides:
