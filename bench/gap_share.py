@@ -8,11 +8,14 @@ streams for all three variants).
 ``--pool``: one cell index per file, their streams pooled (independent streams of one
 recipe), with OSSID - baseline and its interval over the pooled streams too.
 ``--oracle FILE``: the oracle's per-stream values from another experiment's results on the
-very same streams (its seeds must match; its first cell holding the oracle), for files run
-without it (the oracle, detection only, reads no crop setting: one run per stream serves
+very same streams (its seeds must match; its first cell holding the oracle), for the files
+run without it (the oracle, detection only, reads no crop setting: one run per stream serves
 every crop cell):
 
     python bench/gap_share.py docs/experiments/crop_heldout2/results.json \
+        --oracle docs/experiments/crop_heldout2_oracle/results.json
+    python bench/gap_share.py docs/experiments/crop_heldout/results.json \
+        docs/experiments/crop_heldout2/results.json --pool 1,1 \
         --oracle docs/experiments/crop_heldout2_oracle/results.json
 Prints a line per cell and a JSON line last.
 """
@@ -53,6 +56,8 @@ def main() -> int:
         other = json.loads(open(args.oracle).read())
         source = next(c for c in other["cells"] if "oracle" in c["variants"])
         for f in files:
+            if all("oracle" in c["variants"] for c in f["cells"]):
+                continue  # a file with its own oracle keeps it
             if f["seeds"] != other["seeds"]:
                 ap.error(f"--oracle: seeds {other['seeds']} are not those of {f['seeds']}")
             for c in f["cells"]:

@@ -1,0 +1,55 @@
+"""bench/gap_share.py: the gap share against hand-computed answers, and its --oracle merge."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parents[1]
+SCRIPT = REPO / "bench" / "gap_share.py"
+
+
+def _results(seeds, variants: dict) -> dict:
+    cell = {
+        "levels": {"x": 1},
+        "variants": {v: {"det_map50": {"values": vals}} for v, vals in variants.items()},
+    }
+    return {"seeds": seeds, "cells": [cell]}
+
+
+def _run(tmp_path, *files_and_flags) -> subprocess.CompletedProcess:
+    return subprocess.run(
+        [sys.executable, str(SCRIPT), *map(str, files_and_flags)],
+        capture_output=True,
+        text=True,
+        cwd=tmp_path,
+    )
+
+
+def test_the_gap_share_of_known_means(tmp_path):
+    # means: baseline 10, OSSID 16, oracle 30 -> 30%; every stream alike -> a point interval
+    f = tmp_path / "a.json"
+    f.write_text(
+        json.dumps(_results([1, 2], {"baseline": [10, 10], "ossid": [16, 16], "oracle": [30, 30]}))
+    )
+    out = _run(tmp_path, f)
+    assert out.returncode == 0, out.stderr
+    (row,) = json.loads(out.stdout.strip().splitlines()[-1])
+    assert row["gap_share"] == pytest.approx(30.0) and row["ci95"] == pytest.approx([30.0, 30.0])
+
+
+def test_the_oracle_comes_from_a_file_on_the_same_seeds_only(tmp_path):
+    a, o, bad = tmp_path / "a.json", tmp_path / "o.json", tmp_path / "bad.json"
+    a.write_text(json.dumps(_results([1, 2], {"baseline": [10, 20], "ossid": [15, 25]})))
+    o.write_text(json.dumps(_results([1, 2], {"oracle": [30, 40]})))
+    bad.write_text(json.dumps(_results([3, 4], {"oracle": [30, 40]})))
+    out = _run(tmp_path, a, "--oracle", o)
+    assert out.returncode == 0, out.stderr
+    (row,) = json.loads(out.stdout.strip().splitlines()[-1])
+    assert row["gap_share"] == pytest.approx(100 * (20 - 15) / (35 - 15))
+    refused = _run(tmp_path, a, "--oracle", bad)
+    assert refused.returncode == 2 and "seeds" in refused.stderr
