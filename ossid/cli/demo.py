@@ -92,7 +92,7 @@ def demo_table(results: dict) -> str:
 
 def cmd_demo(args) -> int:
     from ossid.cli.experiment import run_with_bars
-    from ossid.experiment import load_experiment
+    from ossid.experiment import data_id, load_experiment
 
     if args.workers < 1:
         raise config_error("--workers", args.workers, "must be >= 1")
@@ -114,7 +114,7 @@ def cmd_demo(args) -> int:
     results, figures = run_with_bars(exp, out, "local", args.workers)
     from sim.preview import write_contact_sheet
 
-    first = sorted(p for p in (out / "data").iterdir() if p.is_dir())[0]
+    first = out / "data" / data_id(exp.cells[0].scene_for(exp.seeds()[0]))
     sheet = write_contact_sheet(first, out / "contact_sheet.png", split=exp.cells[0].run.split)
     table = demo_table(results)
     print(table, end="")
