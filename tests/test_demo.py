@@ -6,6 +6,8 @@ import argparse
 import json
 from dataclasses import replace
 
+import pytest
+
 from ossid.cli import main
 from ossid.cli.demo import DEMO_EXPERIMENT, demo_overrides, demo_table
 from ossid.experiment import load_experiment
@@ -89,6 +91,24 @@ def test_the_demo_is_its_development_design_on_held_out_seeds():
     ]
     assert not set(exp.seeds()) & {s for seeds in others for s in seeds}
     assert not set(exp.seeds()) & set(range(12000, 12004))  # the first held-out run's
+
+
+@pytest.mark.parametrize(
+    "flag, value, needle",
+    [
+        ("--streams", "0", "'streams'"),
+        ("--frames", "0", "'scene.frames'"),
+        ("--seed", "-1", "'seed'"),
+    ],
+)
+def test_bad_flags_exit_2_naming_the_file_and_key_and_write_nothing(
+    tmp_path, capsys, flag, value, needle
+):
+    out = tmp_path / "demo"
+    assert main(["demo", "--out", str(out), flag, value]) == 2
+    err = capsys.readouterr().err
+    assert needle in err and "demo.yaml" in err and value in err
+    assert not out.exists()
 
 
 def test_the_tiny_demo_runs_end_to_end_and_prints_its_table(tmp_path, capsys):

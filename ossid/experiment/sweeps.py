@@ -141,6 +141,8 @@ class SweepConfig:
             raise ConfigError("factors", [f.key for f in self.factors], "a key appears twice")
         if self.streams < 1:
             raise ConfigError("streams", self.streams, "must be >= 1")
+        if self.seed < 0:
+            raise ConfigError("seed", self.seed, "must be >= 0 (stream k's seed is seed + k)")
         if self.threads_per_task < 1:
             raise ConfigError("threads_per_task", self.threads_per_task, "must be >= 1")
         if not self.variants:
