@@ -25,7 +25,7 @@ ROWS = (
 
 def demo_overrides(args, base_scene_overrides: tuple[str, ...]) -> list[str]:
     """Experiment-file overrides from the demo's flags (the stream length is a scene
-    override, appended so that it wins)."""
+    override, appended to the file's own ``base_scene_overrides`` so that it wins)."""
     extra = []
     if args.streams is not None:
         extra.append(f"streams={args.streams}")
@@ -38,17 +38,11 @@ def demo_overrides(args, base_scene_overrides: tuple[str, ...]) -> list[str]:
     return extra
 
 
-def _stat(s: dict, digits: int = 1, signed: bool = False) -> str:
-    if s is None or s["mean"] is None:
-        return "-"
-    f = f"{{:{'+' if signed else ''}.{digits}f}}"
-    lo, hi = s["ci95"]
-    return f"{f.format(s['mean'])} [{f.format(lo)}, {f.format(hi)}]"
-
-
 def demo_table(results: dict) -> str:
     """The demo's table (Markdown) from an experiment's ``results.json`` content: one row per
     method, then the paired differences, then whether OSSID's gain exceeds its interval."""
+    from ossid.experiment import format_interval
+
     cell = results["cells"][0]
     var = cell["variants"]
     shown = [(v, what) for v, what in ROWS if v in var]
@@ -65,8 +59,8 @@ def demo_table(results: dict) -> str:
         m = var[v]
         labels = "-" if v in ("baseline", "zephyr") else f"{m['labels']['mean']:.0f}"
         lines.append(
-            f"| {what} | {_stat(m['det_map50'])} | {_stat(m['pose_ar'])} | {labels} | "
-            f"{_stat(m['label_precision'])} | {m['ms_per_frame']['median']:.0f} |"
+            f"| {what} | {format_interval(m['det_map50'])} | {format_interval(m['pose_ar'])} | {labels} | "
+            f"{format_interval(m['label_precision'])} | {m['ms_per_frame']['median']:.0f} |"
         )
     diffs = cell["differences"]
     names = [d.partition(":")[0] for d in diffs if d.endswith(":det_map50")]
@@ -74,8 +68,8 @@ def demo_table(results: dict) -> str:
         lines += ["", "| paired difference | det mAP@0.5 | pose AR |", "|---|---|---|"]
         for d in names:
             lines.append(
-                f"| {d} | {_stat(diffs[f'{d}:det_map50'], signed=True)} | "
-                f"{_stat(diffs.get(f'{d}:pose_ar'), signed=True)} |"
+                f"| {d} | {format_interval(diffs[f'{d}:det_map50'], signed=True)} | "
+                f"{format_interval(diffs.get(f'{d}:pose_ar'), signed=True)} |"
             )
     gain = diffs.get("ossid-baseline:det_map50")
     if gain is not None and gain["mean"] is not None:
@@ -100,10 +94,9 @@ def cmd_demo(args) -> int:
     if missing:
         print(f"demo: no adaptation run: missing shipped weights {', '.join(missing)}")
         return 0
-    base = load_experiment(DEMO_EXPERIMENT)  # the file's own scene overrides (not the tiny's)
-    exp = load_experiment(
-        DEMO_EXPERIMENT, demo_overrides(args, base.cfg.scene_overrides), args.tiny
-    )
+    # the file's own scene overrides (not the tiny's), read only where --frames extends them
+    base = () if args.frames is None else load_experiment(DEMO_EXPERIMENT).cfg.scene_overrides
+    exp = load_experiment(DEMO_EXPERIMENT, demo_overrides(args, base), args.tiny)
     out = Path(args.out)
     frames = exp.cells[0].scene.frames
     print(

@@ -47,6 +47,7 @@ from ossid.experiment.snapshots import (
 )
 from ossid.experiment.sweep_report import (
     aggregate,
+    format_interval,
     mean_interval,
     plot_metric,
     results_md,
@@ -101,6 +102,7 @@ __all__ = [
     "evaluate_run",
     "evaluate_variant",
     "execute",
+    "format_interval",
     "has_ground_truth",
     "label_precision",
     "load_experiment",

@@ -114,11 +114,13 @@ def aggregate(exp: Experiment, executed: dict) -> dict:
     }
 
 
-def _fmt(s: dict, digits: int = 1) -> str:
-    if s["mean"] is None:
+def format_interval(s: dict | None, digits: int = 1, signed: bool = False) -> str:
+    """``mean [lo, hi]`` of a summary (``mean``, ``ci95``), ``-`` where it has none."""
+    if s is None or s["mean"] is None:
         return "-"
+    f = f"{{:{'+' if signed else ''}.{digits}f}}"
     lo, hi = s["ci95"]
-    return f"{s['mean']:.{digits}f} [{lo:.{digits}f}, {hi:.{digits}f}]"
+    return f"{f.format(s['mean'])} [{f.format(lo)}, {f.format(hi)}]"
 
 
 def results_md(results: dict) -> str:
@@ -139,7 +141,7 @@ def results_md(results: dict) -> str:
         lines.append("|---" * (len(keys) + len(results["variants"]) + 1) + "|")
         for c in results["cells"]:
             digits = 0 if key in ("labels", "ms_per_frame", "pose_ms_per_frame") else 1
-            vals = [_fmt(c["variants"][v][key], digits) for v in results["variants"]]
+            vals = [format_interval(c["variants"][v][key], digits) for v in results["variants"]]
             n = c["variants"][results["variants"][0]]["targets"]
             lvl = [repr(c["levels"][k]) for k in keys]
             lines.append("| " + " | ".join(lvl + vals) + f" | {n} |")
@@ -149,14 +151,7 @@ def results_md(results: dict) -> str:
         lines.append("|---" * (len(keys) + len(diffs)) + "|")
         for c in results["cells"]:
             lvl = [repr(c["levels"][k]) for k in keys]
-            vals = []
-            for d in diffs:
-                s = c["differences"][d]
-                vals.append(
-                    "-"
-                    if s["mean"] is None
-                    else f"{s['mean']:+.1f} [{s['ci95'][0]:+.1f}, {s['ci95'][1]:+.1f}]"
-                )
+            vals = [format_interval(c["differences"][d], signed=True) for d in diffs]
             lines.append("| " + " | ".join(lvl + vals) + " |")
     ratios = sorted({r for c in results["cells"] for r in c.get("ratios", {})})
     if ratios:
@@ -169,7 +164,10 @@ def results_md(results: dict) -> str:
         lines.append("|---" * (len(keys) + len(ratios)) + "|")
         for c in results["cells"]:
             lvl = [repr(c["levels"][k]) for k in keys]
-            cells = [f"{_fmt(c['ratios'][r], 2)}, {c['ratios'][r]['median']:.2f}" for r in ratios]
+            cells = [
+                f"{format_interval(c['ratios'][r], 2)}, {c['ratios'][r]['median']:.2f}"
+                for r in ratios
+            ]
             lines.append("| " + " | ".join(lvl + cells) + " |")
     return "\n".join(lines) + "\n"
 

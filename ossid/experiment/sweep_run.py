@@ -185,6 +185,14 @@ def scheduled(tasks: dict[tuple, VariantTask]) -> list[tuple]:
     return sorted(tasks, key=lambda ident: rank.get(tasks[ident].variant, len(SCHEDULE)))
 
 
+def _ordered_tasks(exp: Experiment, out: Path) -> tuple[list[tuple], list[VariantTask], dict]:
+    """``(idents, tasks, plan)``: every variant task in its start order (the streams must
+    exist: the inputs are checked)."""
+    tasks, plan = variant_tasks(exp, out)
+    idents = scheduled(tasks)
+    return idents, [tasks[i] for i in idents], plan
+
+
 def write_resolved(exp: Experiment, out: Path) -> None:
     atomic_write_text(
         out / "experiment_resolved.json",
@@ -298,18 +306,14 @@ def execute(
     if backend == "ray":
         with RaySession(ray_options) as session:
             _run_ray(session.ray, run_stream_task, gens, threads, counter("generate", len(gens)))
-            tasks, plan = variant_tasks(exp, out)
-            idents = scheduled(tasks)
-            items = [tasks[i] for i in idents]
+            idents, items, plan = _ordered_tasks(exp, out)
             results = _run_ray(
                 session.ray, run_variant_task, items, threads, counter("variants", len(items))
             )
     elif backend == "local":
         with threads_restored():
             _run_local(run_stream_task, gens, threads, workers, counter("generate", len(gens)))
-            tasks, plan = variant_tasks(exp, out)
-            idents = scheduled(tasks)
-            items = [tasks[i] for i in idents]
+            idents, items, plan = _ordered_tasks(exp, out)
             results = _run_local(
                 run_variant_task,
                 items,
