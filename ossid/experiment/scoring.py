@@ -51,6 +51,8 @@ def run_summary(res: dict) -> dict:
         "targets": len(state.records),
         "labels": len(state.labels),
         "rounds": state.rounds,
+        # rounds whose weights were kept (all, without the round gate: ossid.online.gate)
+        "rounds_kept": sum(r.get("gate", {}).get("kept", True) for r in state.round_log),
         "threshold": res["cfg"].threshold,
         "score_threshold": res["cfg"].score_threshold,
         "full_frame_threshold": res["cfg"].full_frame_threshold,

@@ -5,6 +5,7 @@ from ossid.online.adapters import LoopDetector, LoopPose
 from ossid.online.config import ACCEPT_ON, ACCEPTING, NOISE_KINDS, VARIANTS, AdaptConfig, accepts
 from ossid.online.conflicts import CONFLICT_KEEP, conflicting_labels, mask_overlap
 from ossid.online.finetune import FinetuneConfig, Finetuner, round_labels, trained_parameters
+from ossid.online.gate import gated_round, held_out_hits, top_hit
 from ossid.online.label_noise import (
     box_mask,
     corrupt_label,
@@ -53,6 +54,8 @@ __all__ = [
     "corrupt_label",
     "dilated",
     "dilation_radius",
+    "gated_round",
+    "held_out_hits",
     "noise_draws",
     "random_box",
     "load_state",
@@ -61,6 +64,7 @@ __all__ = [
     "run_online",
     "run_transductive",
     "save_state",
+    "top_hit",
     "train_round",
     "trained_parameters",
 ]

@@ -93,6 +93,10 @@ class AdaptConfig:
     negatives: int = 0
     # the finetune lr rises linearly over this many first optimizer steps; 0: off
     lr_warmup_steps: int = 0
+    # the round gate (ossid.online.gate): the newest this many labels of each round are held
+    # back from it, and its weights are kept only if their top boxes hit those labels at least
+    # as often as the weights before; 0: off (every round kept)
+    gate_labels: int = 0
     transductive_epochs: int = 50
     transductive_lr_drops: tuple[int, ...] = (20, 40)
     transductive_full_frame: bool = True  # the paper's: labels from full-frame poses
@@ -146,6 +150,17 @@ class AdaptConfig:
         if self.conflict_keep not in CONFLICT_KEEP:
             raise ConfigError(
                 "conflict_keep", self.conflict_keep, f"not one of {', '.join(CONFLICT_KEEP)}"
+            )
+        if self.gate_labels < 0:
+            raise ConfigError("gate_labels", self.gate_labels, "must be >= 0")
+        every = (self.finetune_every, self.oracle_finetune_every or self.finetune_every)
+        if self.gate_labels and not self.gate_labels < min(every):
+            raise ConfigError(
+                "gate_labels", self.gate_labels, "must be below finetune_every (and the oracle's)"
+            )
+        if self.gate_labels and self.background_finetune:
+            raise ConfigError(
+                "gate_labels", self.gate_labels, "the gate needs background_finetune: false"
             )
         if self.warmup_targets < 0:
             raise ConfigError("warmup_targets", self.warmup_targets, "must be >= 0")

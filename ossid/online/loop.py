@@ -30,6 +30,7 @@ from ossid.common import rle
 from ossid.online.config import ACCEPTING, AdaptConfig, accepts
 from ossid.online.conflicts import conflicting_labels
 from ossid.online.finetune import Finetuner, round_labels
+from ossid.online.gate import gated_round
 from ossid.online.label_noise import corrupt_label, noise_draws
 from ossid.online.labels import Label
 from ossid.pose import Region, ossid_crop
@@ -78,6 +79,7 @@ class LoopState:
     new_labels: int = 0
     rounds: int = 0
     round_log: list[dict] = field(default_factory=list)
+    held: int = 0  # the newest labels the last round held back for its gate (not trained)
 
 
 def run_online(
@@ -197,16 +199,31 @@ def run_online(
         )
         if train_now:
             n_new, state.new_labels = state.new_labels, 0
-            round_set = round_labels(state.labels, n_new, cfg.round_samples, cfg.seed, state.rounds)
+            # with a gate, the newest gate_labels labels judge the round instead of training
+            # in it (ossid.online.gate); the last round's held-back ones are new to this one
+            n_held = cfg.gate_labels
+            pool = state.labels[: len(state.labels) - n_held]
+            n_train = n_new + state.held - n_held
+            held, state.held = state.labels[len(pool) :], n_held
+            round_set = round_labels(pool, n_train, cfg.round_samples, cfg.seed, state.rounds)
             if cfg.background_finetune:
                 if not bg.get("thread"):
                     _start_background(bg, finetuner, state, round_set, cfg.round_epochs)
             else:
                 t0 = time.perf_counter()
-                train_round(finetuner, round_set, state.rounds, cfg.round_epochs)
-                detector.refresh()
+                rnd = state.rounds
+
+                def train(rnd=rnd, round_set=round_set):
+                    train_round(finetuner, round_set, rnd, cfg.round_epochs)
+
+                gate = None
+                if held:
+                    gate = gated_round(train, finetuner, detector, stream, held, state.records)
+                else:
+                    train()
+                    detector.refresh()
                 rec.t_finetune = time.perf_counter() - t0
-                _finish_round(state, rec, finetuner, checkpoint, on_round, k)
+                _finish_round(state, rec, finetuner, checkpoint, on_round, k, gate)
         if progress:
             progress(k + 1, len(targets))
     if bg.get("thread"):
@@ -263,16 +280,19 @@ def _frame(target) -> tuple[int, int]:
     return (target.scene_id, target.im_id)
 
 
-def _finish_round(state: LoopState, rec: TargetRecord, finetuner, checkpoint, on_round, k):
+def _finish_round(
+    state: LoopState, rec: TargetRecord, finetuner, checkpoint, on_round, k, gate=None
+):
     state.rounds += 1
-    state.round_log.append(
-        {
-            "round": state.rounds,
-            "labels": len(state.labels),
-            "after_target": k,
-            "seconds": rec.t_finetune,
-        }
-    )
+    entry = {
+        "round": state.rounds,
+        "labels": len(state.labels),
+        "after_target": k,
+        "seconds": rec.t_finetune,
+    }
+    if gate is not None:
+        entry["gate"] = gate
+    state.round_log.append(entry)
     state.next_target = k + 1
     if on_round:  # the round's snapshot first: a state that names a round has its snapshot
         on_round(state)
@@ -348,6 +368,7 @@ def save_state(
             "new_labels": state.new_labels,
             "rounds": state.rounds,
             "round_log": state.round_log,
+            "held": state.held,
         },
         "finetuner": finetuner.state_dict() if finetuner else None,
         "extra": extra or {},
@@ -369,5 +390,6 @@ def load_state(path: Path, finetuner: Finetuner | None) -> tuple[LoopState, dict
         new_labels=s["new_labels"],
         rounds=s["rounds"],
         round_log=s["round_log"],
+        held=s.get("held", 0),
     )
     return state, blob.get("extra", {})
