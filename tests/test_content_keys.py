@@ -65,6 +65,25 @@ def test_a_detector_retrained_at_the_same_path_changes_every_variant_key(tmp_pat
     assert all(before[v] != after[v] for v in before)
 
 
+def test_a_copied_dataset_and_weights_keep_every_variant_key(tmp_path):
+    root = tmp_path / "a" / "d"
+    (root / "test" / "000000").mkdir(parents=True)
+    (root / "ossid_dataset.json").write_text('{"seed": 1}')
+    det = tmp_path / "a" / "detector.pt"
+    shutil.copy("weights/detector_pretrain.pt", det)
+    exp = ExperimentConfig(data=str(root), detector=str(det), scorer="weights/scorer_pretrain.pt")
+    shutil.copytree(tmp_path / "a", tmp_path / "b")  # the experiment folder copied
+    moved = ExperimentConfig(
+        data=str(tmp_path / "b" / "d"),
+        detector=str(tmp_path / "b" / "detector.pt"),
+        scorer="weights/scorer_pretrain.pt",
+    )
+    for v in ("baseline", "zephyr", "ossid", "oracle"):
+        assert variant_key(moved, v, {}) == variant_key(exp, v, {})
+    (tmp_path / "b" / "d" / "test" / "000001").mkdir()  # then the copy changes: a new key
+    assert variant_key(moved, "baseline", {}) != variant_key(exp, "baseline", {})
+
+
 def test_the_identity_file_name_is_the_generators():
     from ossid.common.hashing import DATASET_FILE as keyed
     from sim.generate.identity import DATASET_FILE

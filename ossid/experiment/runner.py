@@ -293,11 +293,15 @@ def variant_adapt_settings(adapt, variant: str) -> dict:
 
 def variant_key(exp: ExperimentConfig, variant: str, scorer_meta: dict) -> str:
     """The settings a variant's finished outputs depend on, hashed: the run's settings but
-    the name and the variant list, the ``adapt:`` settings of :func:`variant_adapt_settings`,
+    the name, the variant list and the paths, the ``adapt:`` settings of :func:`variant_adapt_settings`,
     the contents of what the paths name (the dataset, the detector file, the scorer's weights:
     a file rewritten at the same path gives a new key), and, for the variants that accept
     poses, the scorer's calibrated thresholds (a recalibrated scorer changes what they do)."""
-    settings = {k: v for k, v in asdict(exp).items() if k not in ("name", "variants", "adapt")}
+    # the paths are left out: their contents are keyed below (a moved or copied experiment
+    # folder, its datasets inside it, keeps its finished runs)
+    paths = ("data", "detector", "scorer")
+    skip = ("name", "variants", "adapt", *paths)
+    settings = {k: v for k, v in asdict(exp).items() if k not in skip}
     settings["adapt"] = variant_adapt_settings(exp.adapt, variant)
     settings["contents"] = {
         "data": dataset_digest(exp.data, exp.split),
