@@ -112,6 +112,10 @@ def _spawned(local_rank: int, world: int, port: int, device: str, threads: int, 
     )
     try:
         fn(DistContext(local_rank, world, local_rank, dev), *args)
+        # every rank reaches teardown before any leaves: a rank that destroyed its gloo group
+        # while its peer was still in a collective once aborted the peer (SIGABRT, "terminate
+        # called without an active exception", 1 of 3 test-suite runs)
+        dist.barrier()
     finally:
         dist.destroy_process_group()
 
