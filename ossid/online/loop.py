@@ -21,6 +21,7 @@ import logging
 import threading
 import time
 from dataclasses import asdict, dataclass, field
+from functools import partial
 from pathlib import Path
 
 import numpy as np
@@ -211,11 +212,7 @@ def run_online(
                     _start_background(bg, finetuner, state, round_set, cfg.round_epochs)
             else:
                 t0 = time.perf_counter()
-                rnd = state.rounds
-
-                def train(rnd=rnd, round_set=round_set):
-                    train_round(finetuner, round_set, rnd, cfg.round_epochs)
-
+                train = partial(train_round, finetuner, round_set, state.rounds, cfg.round_epochs)
                 gate = None
                 if held:
                     gate = gated_round(train, finetuner, detector, stream, held, state.records)
