@@ -22,8 +22,10 @@ import hashlib
 import logging
 import os
 import tempfile
+from collections.abc import Callable
+from contextlib import contextmanager
 from dataclasses import dataclass, field
-from functools import lru_cache
+from functools import lru_cache, partial
 from pathlib import Path
 
 import numpy as np
@@ -50,13 +52,22 @@ CONCAVITY_THRESHOLD = 0.04  # 90th pct hull-to-surface gap / diameter above whic
 DECLARED_SYMMETRIES = {"ycb/024_bowl": [{"axis": [0.0, 0.0, 1.0], "offset_m": [0.0, 0.0, 0.0]}]}
 
 
+@dataclass(frozen=True)
+class CollisionShape:
+    """What the physics needs of an object: ``parts``, a list of (M, 3) vertex arrays of
+    convex parts (metres, object frame), and ``mass_kg`` (their volume times the density)."""
+
+    parts: list[np.ndarray]
+    mass_kg: float
+
+
 @dataclass
 class ObjectAsset:
     """A processed object. All lengths in metres, object frame.
 
     ``vertices``/``faces``: the render/eval mesh (merged vertices). ``uv``: (3F, 2) texture
     coordinates of the unmerged corners ``vertices[faces].reshape(-1, 3)``. ``texture``: (H, W, 3)
-    uint8 atlas. ``collision_parts``: list of (M, 3) convex-part vertex arrays.
+    uint8 atlas. ``collision_parts`` and ``mass_kg``: from :meth:`collision_shape`.
     """
 
     name: str
@@ -64,8 +75,9 @@ class ObjectAsset:
     faces: np.ndarray
     uv: np.ndarray
     texture: np.ndarray
-    collision_parts: list[np.ndarray]
-    mass_kg: float
+    #: the collision shape, or a function that makes it (V-HACD is slow: it runs only when
+    #: the physics first asks, see :meth:`collision_shape`)
+    collision: CollisionShape | Callable[[], CollisionShape]
     roughness: float
     geometry_hash: str
     symmetries_continuous: list[dict] = field(default_factory=list)
@@ -73,6 +85,21 @@ class ObjectAsset:
     symmetries_discrete: list[np.ndarray] = field(default_factory=list)
     # the texture is the mesh file's own colours baked (sim.own_appearance), not procedural
     own_colours: bool = False
+
+    def collision_shape(self) -> CollisionShape:
+        """The collision parts and mass (made on first use, then kept)."""
+        if not isinstance(self.collision, CollisionShape):
+            self.collision = self.collision()
+        return self.collision
+
+    @property
+    def collision_parts(self) -> list[np.ndarray]:
+        """(M, 3) vertex arrays of the convex collision parts, metres, object frame."""
+        return self.collision_shape().parts
+
+    @property
+    def mass_kg(self) -> float:
+        return self.collision_shape().mass_kg
 
     @property
     def diameter_m(self) -> float:
@@ -223,20 +250,25 @@ def process_object(
         sym_cont, sym_disc = bop_symmetries(name)
     # the procedural texture keeps a continuous symmetry about z (the only one it can keep)
     symmetric = any(np.allclose(np.abs(s["axis"]), [0, 0, 1]) for s in sym_cont)
+    collision_file = cache_file.with_name(cache_file.stem + "_collision.npz")
     if use_cache and cache_file.exists():
         with np.load(cache_file) as z:
-            n_parts = int(z["n_parts"])
             own = "own_texture" in z.files
+            vertices, faces = z["vertices"], z["faces"]
             return ObjectAsset(
                 name=name,
-                vertices=z["vertices"],
-                faces=z["faces"],
+                vertices=vertices,
+                faces=faces,
                 uv=z["uv"],
                 texture=z["own_texture"]
                 if own
                 else object_texture(appearance_key(name), symmetric=symmetric),
-                collision_parts=[z[f"part_{i}"] for i in range(n_parts)],
-                mass_kg=float(z["mass_kg"]),
+                # entries written before the collision parts were made lazily hold them
+                collision=CollisionShape(
+                    [z[f"part_{i}"] for i in range(int(z["n_parts"]))], float(z["mass_kg"])
+                )
+                if "n_parts" in z.files
+                else partial(collision_shape, name, vertices, faces, density_kg_m3, collision_file),
                 roughness=float(z["roughness"]),
                 geometry_hash=str(z["geometry_hash"]),
                 symmetries_continuous=sym_cont,
@@ -253,17 +285,11 @@ def process_object(
         mesh.apply_translation(-mesh.bounds.mean(axis=0))
     vertices = np.asarray(mesh.vertices, np.float64)
     faces = np.asarray(mesh.faces, np.int64)
-    diameter = float(np.linalg.norm(mesh.extents))
-    try:
-        hull = mesh.convex_hull
-        parts = _convex_decomposition(mesh) if _is_concave(mesh, diameter) else [hull.vertices]
-        volume = sum(trimesh.convex.convex_hull(pt).volume for pt in parts)
-    except Exception as err:  # qhull raises on flat or degenerate geometry
-        raise AssetError(
-            f"object '{name}': degenerate mesh, no solid collision shape "
-            f"({type(err).__name__}: {str(err).splitlines()[0][:120]})"
-        ) from None
-    if not volume > 0:
+    # checked now (cheap), so that a degenerate mesh fails before anything is written; the
+    # collision parts themselves are made when the physics first needs them
+    with degenerate_mesh_errors(name):
+        hull_volume = trimesh.convex.convex_hull(vertices).volume
+    if not hull_volume > 0:
         raise AssetError(f"object '{name}': degenerate mesh with zero volume")
     rng = np.random.default_rng(stable_seed("material", appearance_key(name)))
     own = own_appearance(colour_source, vertices, faces) if colour_source is not None else None
@@ -278,8 +304,14 @@ def process_object(
         faces=faces,
         uv=uv,
         texture=texture,
-        collision_parts=[np.asarray(pt, np.float64) for pt in parts],
-        mass_kg=max(float(volume) * density_kg_m3, 0.01),
+        collision=partial(
+            collision_shape,
+            name,
+            vertices,
+            faces,
+            density_kg_m3,
+            collision_file if use_cache else None,
+        ),
         roughness=float(rng.uniform(0.35, 0.9)),
         geometry_hash=ghash,
         symmetries_continuous=sym_cont,
@@ -293,14 +325,60 @@ def process_object(
             vertices=asset.vertices,
             faces=asset.faces,
             uv=asset.uv,
-            mass_kg=asset.mass_kg,
             roughness=asset.roughness,
             geometry_hash=asset.geometry_hash,
-            n_parts=len(parts),
             **extra,
-            **{f"part_{i}": pt for i, pt in enumerate(asset.collision_parts)},
         )
     return asset
+
+
+@contextmanager
+def degenerate_mesh_errors(name: str):
+    """Turns qhull's errors on flat or degenerate geometry into an :class:`AssetError`."""
+    try:
+        yield
+    except AssetError:
+        raise
+    except Exception as err:
+        raise AssetError(
+            f"object '{name}': degenerate mesh, no solid collision shape "
+            f"({type(err).__name__}: {str(err).splitlines()[0][:120]})"
+        ) from None
+
+
+def collision_shape(
+    name: str,
+    vertices: np.ndarray,
+    faces: np.ndarray,
+    density_kg_m3: float,
+    cache_file: Path | None = None,
+) -> CollisionShape:
+    """The convex collision parts of a processed mesh (V-HACD when it is concave, else its
+    hull) and its mass at ``density_kg_m3``; read from / written to ``cache_file`` (keyed
+    with the object's cache entry) unless None."""
+    if cache_file is not None and cache_file.exists():
+        with np.load(cache_file) as z:
+            parts = [z[f"part_{i}"] for i in range(int(z["n_parts"]))]
+            return CollisionShape(parts, float(z["mass_kg"]))
+    mesh = trimesh.Trimesh(vertices, faces, process=False)
+    diameter = float(np.linalg.norm(mesh.extents))
+    with degenerate_mesh_errors(name):
+        hull = mesh.convex_hull
+        parts = _convex_decomposition(mesh) if _is_concave(mesh, diameter) else [hull.vertices]
+        volume = sum(trimesh.convex.convex_hull(pt).volume for pt in parts)
+    if not volume > 0:
+        raise AssetError(f"object '{name}': degenerate mesh with zero volume")
+    shape = CollisionShape(
+        [np.asarray(pt, np.float64) for pt in parts], max(float(volume) * density_kg_m3, 0.01)
+    )
+    if cache_file is not None:
+        save_npz_atomic(
+            cache_file,
+            mass_kg=shape.mass_kg,
+            n_parts=len(shape.parts),
+            **{f"part_{i}": pt for i, pt in enumerate(shape.parts)},
+        )
+    return shape
 
 
 @lru_cache(maxsize=512)

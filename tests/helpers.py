@@ -24,7 +24,7 @@ def box_asset(extents=(0.05, 0.05, 0.05), name: str = "test/box"):
     """A textured box ObjectAsset built by hand (no cache, no files): metres, centred."""
     import trimesh
 
-    from sim.assets import ObjectAsset, geometry_hash, triplanar_uv
+    from sim.assets import CollisionShape, ObjectAsset, geometry_hash, triplanar_uv
     from sim.textures import object_texture
 
     mesh = trimesh.creation.box(extents=extents)
@@ -35,8 +35,7 @@ def box_asset(extents=(0.05, 0.05, 0.05), name: str = "test/box"):
         faces=f,
         uv=triplanar_uv(v, f, False),
         texture=object_texture(name),
-        collision_parts=[v.copy()],
-        mass_kg=float(np.prod(extents)) * 400,
+        collision=CollisionShape([v.copy()], float(np.prod(extents)) * 400),
         roughness=0.6,
         geometry_hash=geometry_hash(v, f),
     )

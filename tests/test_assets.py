@@ -283,13 +283,18 @@ def test_a_cached_load_equals_the_fresh_result(mug_fresh, tmp_path, monkeypatch)
     monkeypatch.setenv("OSSID_SIM_CACHE", str(tmp_path))
     first = process_object("ycb/025_mug", face_budget=800, use_cache=True)  # writes the cache
     files = list((tmp_path / "assets").glob("*.npz"))
-    assert len(files) == 1
-    _assert_same_asset(mug_fresh, first)
+    assert len(files) == 1, "the collision parts are made only when first asked for"
+    _assert_same_asset(mug_fresh, first)  # asks for them: V-HACD runs, its entry is written
+    assert len(list((tmp_path / "assets").glob("*_collision.npz"))) == 1
 
     def no_raw(name):
         raise AssertionError(f"cached load re-read the raw mesh of {name}")
 
+    def no_vhacd(mesh):
+        raise AssertionError("cached load ran V-HACD again")
+
     monkeypatch.setattr(assets, "raw_mesh", no_raw)  # proves the next load reads the cache
+    monkeypatch.setattr(assets, "_convex_decomposition", no_vhacd)
     cached = process_object("ycb/025_mug", face_budget=800, use_cache=True)
     _assert_same_asset(mug_fresh, cached)
     # another face budget is another cache entry, not the same one
@@ -297,7 +302,7 @@ def test_a_cached_load_equals_the_fresh_result(mug_fresh, tmp_path, monkeypatch)
     monkeypatch.setenv("OSSID_SIM_CACHE", str(tmp_path))
     other = process_object("ycb/025_mug", face_budget=400, use_cache=True)
     assert len(other.faces) <= 400 < len(cached.faces)
-    assert len(list((tmp_path / "assets").glob("*.npz"))) == 2
+    assert len(list((tmp_path / "assets").glob("*.npz"))) == 3  # 2 meshes, 1 collision shape
 
 
 def test_editing_a_user_mesh_file_is_not_hidden_by_the_cache(tmp_path, monkeypatch):
@@ -479,3 +484,25 @@ def test_shift_hsv_zero_is_identity_and_hue_shift_changes_colours():
     assert np.abs(shifted.astype(int) - img.astype(int)).mean() > 3
     # a hue shift keeps the brightness (HSV value = max channel) nearly unchanged
     assert np.abs(shifted.max(-1).astype(int) - img.max(-1).astype(int)).mean() < 3
+
+
+def test_a_cache_entry_holding_its_collision_parts_is_read_without_v_hacd(
+    mug_fresh, tmp_path, monkeypatch
+):
+    """Entries written before the parts were made lazily hold them in the mesh's own file."""
+    monkeypatch.setenv("OSSID_SIM_CACHE", str(tmp_path))
+    process_object("ycb/025_mug", face_budget=800, use_cache=True).collision_shape()
+    (shape_file,) = (tmp_path / "assets").glob("*_collision.npz")
+    (mesh_file,) = set((tmp_path / "assets").glob("*.npz")) - {shape_file}
+    with np.load(mesh_file) as m, np.load(shape_file) as c:
+        merged = {k: m[k] for k in m.files} | {k: c[k] for k in c.files}
+    np.savez(mesh_file, **merged)
+    shape_file.unlink()
+
+    def no_vhacd(mesh):
+        raise AssertionError("an entry holding its parts ran V-HACD again")
+
+    monkeypatch.setattr(assets, "_convex_decomposition", no_vhacd)
+    monkeypatch.setattr(assets, "_is_concave", no_vhacd)
+    _assert_same_asset(mug_fresh, process_object("ycb/025_mug", face_budget=800, use_cache=True))
+    assert not shape_file.exists()

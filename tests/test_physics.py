@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 import trimesh
 
-from sim.assets import ObjectAsset, process_object
+from sim.assets import CollisionShape, ObjectAsset, process_object
 from sim.config import PhysicsConfig
 from sim.physics import PhysicsSimulator, SettleError, drop_poses, settle
 from sim.transforms import make_T, random_rotation, transform_points
@@ -35,8 +35,7 @@ def cube_asset(size: float = 0.05, name: str = "cube", density: float = 400.0) -
         faces=f,
         uv=np.zeros((3 * len(f), 2)),
         texture=np.zeros((4, 4, 3), np.uint8),
-        collision_parts=[v.copy()],
-        mass_kg=size**3 * density,
+        collision=CollisionShape([v.copy()], size**3 * density),
         roughness=0.5,
         geometry_hash=f"cube{size}",
     )

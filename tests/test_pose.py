@@ -37,7 +37,7 @@ def l_asset():
     """An asymmetric L of two boxes (no pose ambiguity), textured, metres."""
     import trimesh
 
-    from sim.assets import ObjectAsset, geometry_hash, triplanar_uv
+    from sim.assets import CollisionShape, ObjectAsset, geometry_hash, triplanar_uv
     from sim.textures import object_texture
 
     a = trimesh.creation.box(extents=(0.08, 0.03, 0.03))
@@ -54,8 +54,7 @@ def l_asset():
         faces=f,
         uv=triplanar_uv(v, f, False),
         texture=object_texture("test/L"),
-        collision_parts=[v.copy()],
-        mass_kg=0.1,
+        collision=CollisionShape([v.copy()], 0.1),
         roughness=0.8,
         geometry_hash=geometry_hash(v, f),
     )
