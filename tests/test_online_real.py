@@ -279,6 +279,45 @@ def test_finetune_epoch_changes_weights_and_is_repeatable(data):
     assert all(torch.equal(x, y) for x, y in zip(a1, a2)) and l1 == l2
 
 
+def test_finetune_rounds_read_each_frame_once_and_train_as_without_the_cache(data):
+    from ossid.detection import TemplateDetector
+    from ossid.online.finetune import FrameCache
+
+    stream = Stream(data)
+    bank = TemplateBank(stream.names, SMALL_TEMPLATES)
+    labels = three_labels(stream)  # three labels of one frame
+    reads = []
+
+    def frames(scene_id, im_id):
+        reads.append((scene_id, im_id))
+        return stream.rgb(scene_id, im_id)
+
+    def train(cache_size: int):
+        torch.manual_seed(0)
+        model = TemplateDetector()
+        ft = Finetuner(model, frames, bank, FinetuneConfig(batch=2, lr=1e-3, scale=0.5))
+        ft.frame_cache = FrameCache(cache_size)
+        losses = [ft.epoch(labels, r) for r in range(3)]
+        return [p.detach() for p in model.parameters()], losses
+
+    cached, l_cached = train(8)
+    assert reads == [(labels[0].scene_id, labels[0].im_id)], reads
+    reads.clear()
+    plain, l_plain = train(0)  # nothing kept: every sample reads its frame
+    assert len(reads) == 3 * len(labels)
+    assert l_cached == l_plain and all(torch.equal(x, y) for x, y in zip(cached, plain))
+
+
+def test_frame_cache_keeps_the_most_recently_used():
+    from ossid.online.finetune import FrameCache
+
+    c = FrameCache(2)
+    c.put("a", 1), c.put("b", 2)
+    assert c.get("a") == 1  # "a" is now the most recent
+    c.put("c", 3)
+    assert c.get("b") is None and c.get("a") == 1 and c.get("c") == 3
+
+
 def test_replay_adds_its_draw_of_pretraining_samples_to_each_round(data):
     from ossid.detection import PretrainConfig, TemplateDetector
     from ossid.online import ReplaySource

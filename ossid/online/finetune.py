@@ -10,6 +10,8 @@ from __future__ import annotations
 
 import copy
 import math
+import threading
+from collections import OrderedDict
 from dataclasses import dataclass
 
 import numpy as np
@@ -53,6 +55,31 @@ class FinetuneConfig:
     negatives: int = 0
 
 
+#: how many resized frames a finetuner keeps (about 0.9 MB each at 640 x 480, scale 0.5)
+FRAME_CACHE_FRAMES = 256
+
+
+class FrameCache:
+    """A thread-safe least-recently-used map (the background finetune reads it too)."""
+
+    def __init__(self, size: int):
+        self.size, self.items, self.lock = size, OrderedDict(), threading.Lock()
+
+    def get(self, key):
+        with self.lock:
+            if key not in self.items:
+                return None
+            self.items.move_to_end(key)
+            return self.items[key]
+
+    def put(self, key, value) -> None:
+        with self.lock:
+            self.items[key] = value
+            self.items.move_to_end(key)
+            while len(self.items) > self.size:
+                self.items.popitem(last=False)
+
+
 class Finetuner:
     """Finetunes ``model`` in place on labels; ``frames(scene_id, im_id)`` gives the rgb."""
 
@@ -87,6 +114,9 @@ class Finetuner:
         )
         self.steps = 0
         self.base_lr = cfg.lr
+        # the resized frames of recent labels: every round draws old labels again, and
+        # reading and resizing a frame costs more than its training step's data
+        self.frame_cache = FrameCache(FRAME_CACHE_FRAMES)
 
     def set_lr(self, lr: float) -> None:
         self.base_lr = lr
@@ -99,15 +129,26 @@ class Finetuner:
         for g in self.opt.param_groups:
             g["lr"] = lr
 
-    def _item(self, lb: Label, gen: torch.Generator):
-        rgb = self.frames(lb.scene_id, lb.im_id)
+    def _frame(self, scene_id: int, im_id: int) -> tuple[torch.Tensor, int, int]:
+        """``(img, h, w)``: the frame resized to the finetune input (3, hi, wi) float in
+        [0, 1], and its size before (from the cache when recent)."""
+        hit = self.frame_cache.get((scene_id, im_id))
+        if hit is not None:
+            return hit
+        rgb = self.frames(scene_id, im_id)
         h, w = rgb.shape[:2]
         hi, wi = self._size(h, w)
         img = torch.from_numpy(np.ascontiguousarray(rgb)).permute(2, 0, 1)[None].float() / 255
         img = F.interpolate(
             img, size=(hi, wi), mode="bilinear", align_corners=False, antialias=True
         )[0]
-        if self.cfg.photometric:
+        self.frame_cache.put((scene_id, im_id), (img, h, w))
+        return img, h, w
+
+    def _item(self, lb: Label, gen: torch.Generator):
+        img, h, w = self._frame(lb.scene_id, lb.im_id)
+        hi, wi = img.shape[1:]
+        if self.cfg.photometric:  # (returns a new tensor: the cached frame stays as read)
             img = photometric(img, PhotometricConfig(), gen)
         m = torch.from_numpy(unrle(lb.mask_rle))[None, None].float()
         m = F.interpolate(m, size=(hi, wi), mode="nearest")[0, 0] > 0.5
