@@ -72,13 +72,13 @@ def test_the_flags_override_the_demo_file():
 
 def test_the_demo_is_its_development_design_on_held_out_seeds():
     """scenes/experiments/demo.yaml is scenes/experiments/demo_dev.yaml (where its design was
-    chosen) but for its name, description, stream length and seeds, which no other experiment
-    uses."""
+    chosen) but for its name, description, stream count and length, and seeds, which no
+    other experiment uses."""
     exp = load_experiment(DEMO_EXPERIMENT)
     dev = load_experiment(DEMO_EXPERIMENT.with_name("demo_dev.yaml"))
     assert set(exp.cfg.variants) == {"baseline", "zephyr", "ossid", "oracle"}
     assert "ossid-baseline" in exp.cfg.differences and len(exp.cells) == 1
-    same = {"name": "x", "description": "", "seed": 0, "scene_overrides": ()}
+    same = {"name": "x", "description": "", "seed": 0, "scene_overrides": (), "streams": 1}
     assert replace(exp.cfg, **same) == replace(dev.cfg, **same)
     assert exp.cells[0].run == dev.cells[0].run
     scene, dev_scene = exp.cells[0].scene, dev.cells[0].scene
@@ -90,7 +90,9 @@ def test_the_demo_is_its_development_design_on_held_out_seeds():
         if p.name != "demo.yaml"
     ]
     assert not set(exp.seeds()) & {s for seeds in others for s in seeds}
-    assert not set(exp.seeds()) & set(range(12000, 12004))  # the first held-out run's
+    assert (exp.cfg.streams, dev.cfg.streams) == (5, 4)
+    # the earlier held-out runs' seeds (4 x 45 frames, then 4 x 32)
+    assert not set(exp.seeds()) & (set(range(12000, 12004)) | set(range(12100, 12104)))
 
 
 @pytest.mark.parametrize(

@@ -123,7 +123,7 @@ def add_demo_command(sub) -> None:
         "demo", help="the main job: OSSID and its baselines on short held-out streams"
     )
     d.add_argument("--out", default="runs/demo", help="output folder (resumed when re-run)")
-    d.add_argument("--streams", type=int, help="independent streams (the file's: 4)")
+    d.add_argument("--streams", type=int, help="independent streams (the file's: 5)")
     d.add_argument("--frames", type=int, help="frames per stream (the file's: 32)")
     d.add_argument("--seed", type=int, help="first stream's seed (the file's, held out)")
     d.add_argument(

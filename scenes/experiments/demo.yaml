@@ -8,8 +8,11 @@
 # OSSID +24.5 [+8.4, +37.7] there). Its first held-out run (4 x 45 frames, seeds 12000-12003,
 # from a fresh clone) gave OSSID -2.3 [-16.0, +11.4] and took 17.6 minutes with setup, over
 # the demo's 15; the streams were then cut to 32 frames for time alone, on fresh seeds
-# (12100..: used for nothing else). A test holds this file equal to demo_dev.yaml but for
-# its name, description, seeds and stream length.
+# (12100-12103: +8.5 [-5.5, +21.4], the interval's half-width 13.4). Session 29 made a cold
+# start cheaper (collision shapes only for the objects dropped) and, to narrow the interval,
+# took 5 streams instead of 4 within the 15 minutes, on fresh seeds again (12200..: used for
+# nothing else). A test holds this file equal to demo_dev.yaml but for its name,
+# description, seeds, stream count and stream length.
 # Run: ossid demo (or: ossid experiment scenes/experiments/demo.yaml --out runs/demo --workers 2)
 name: demo
 description: >-
@@ -26,8 +29,8 @@ factors:
   - key: adapt
     label: recipe
     levels: [scenes/adapt_wide_crop.yaml]
-streams: 4
-seed: 12100
+streams: 5
+seed: 12200
 tiny:
   streams: 2
   scene_overrides:
