@@ -243,14 +243,18 @@ def process_object(
     """Loads and processes object ``name`` (see the module docstring for name forms)."""
     key = hashlib.sha256(f"{ASSET_VERSION}|{name}|{face_budget}|{density_kg_m3}".encode())
     key.update(source_fingerprint(name))  # user files: edits invalidate the cache
-    cache_file = cache_dir() / "assets" / f"{key.hexdigest()[:24]}.npz"
+    # the mesh's entry and, made on demand, its collision shape's; an entry of the layout
+    # before (one file with the parts, ``<key>.npz``) is still read, never written
+    stem = cache_dir() / "assets" / key.hexdigest()[:24]
+    cache_file, collision_file = stem.with_suffix(".mesh.npz"), stem.with_suffix(".collision.npz")
+    if use_cache and not cache_file.exists() and stem.with_suffix(".npz").exists():
+        cache_file = stem.with_suffix(".npz")
     user_source = name.split("/", 1)[0] in ("bop", "mesh")
     sym_cont, sym_disc = DECLARED_SYMMETRIES.get(name, []), []
     if name.startswith("bop/"):
         sym_cont, sym_disc = bop_symmetries(name)
     # the procedural texture keeps a continuous symmetry about z (the only one it can keep)
     symmetric = any(np.allclose(np.abs(s["axis"]), [0, 0, 1]) for s in sym_cont)
-    collision_file = cache_file.with_name(cache_file.stem + "_collision.npz")
     if use_cache and cache_file.exists():
         with np.load(cache_file) as z:
             own = "own_texture" in z.files
@@ -321,7 +325,7 @@ def process_object(
     if use_cache:
         extra = {"own_texture": texture} if own is not None else {}
         save_npz_atomic(
-            cache_file,
+            stem.with_suffix(".mesh.npz"),
             vertices=asset.vertices,
             faces=asset.faces,
             uv=asset.uv,

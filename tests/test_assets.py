@@ -285,7 +285,7 @@ def test_a_cached_load_equals_the_fresh_result(mug_fresh, tmp_path, monkeypatch)
     files = list((tmp_path / "assets").glob("*.npz"))
     assert len(files) == 1, "the collision parts are made only when first asked for"
     _assert_same_asset(mug_fresh, first)  # asks for them: V-HACD runs, its entry is written
-    assert len(list((tmp_path / "assets").glob("*_collision.npz"))) == 1
+    assert len(list((tmp_path / "assets").glob("*.collision.npz"))) == 1
 
     def no_raw(name):
         raise AssertionError(f"cached load re-read the raw mesh of {name}")
@@ -492,12 +492,13 @@ def test_a_cache_entry_holding_its_collision_parts_is_read_without_v_hacd(
     """Entries written before the parts were made lazily hold them in the mesh's own file."""
     monkeypatch.setenv("OSSID_SIM_CACHE", str(tmp_path))
     process_object("ycb/025_mug", face_budget=800, use_cache=True).collision_shape()
-    (shape_file,) = (tmp_path / "assets").glob("*_collision.npz")
-    (mesh_file,) = set((tmp_path / "assets").glob("*.npz")) - {shape_file}
+    (shape_file,) = (tmp_path / "assets").glob("*.collision.npz")
+    (mesh_file,) = (tmp_path / "assets").glob("*.mesh.npz")
     with np.load(mesh_file) as m, np.load(shape_file) as c:
         merged = {k: m[k] for k in m.files} | {k: c[k] for k in c.files}
-    np.savez(mesh_file, **merged)
-    shape_file.unlink()
+    old_layout = mesh_file.with_name(mesh_file.name.replace(".mesh.npz", ".npz"))
+    np.savez(old_layout, **merged)  # <key>.npz, as the code before wrote it
+    shape_file.unlink(), mesh_file.unlink()
 
     def no_vhacd(mesh):
         raise AssertionError("an entry holding its parts ran V-HACD again")
@@ -505,4 +506,4 @@ def test_a_cache_entry_holding_its_collision_parts_is_read_without_v_hacd(
     monkeypatch.setattr(assets, "_convex_decomposition", no_vhacd)
     monkeypatch.setattr(assets, "_is_concave", no_vhacd)
     _assert_same_asset(mug_fresh, process_object("ycb/025_mug", face_budget=800, use_cache=True))
-    assert not shape_file.exists()
+    assert not shape_file.exists() and not mesh_file.exists(), "an old entry is not rewritten"
