@@ -7,6 +7,11 @@ streams for all three variants).
 
 ``--pool``: one cell index per file, their streams pooled (independent streams of one
 recipe), with OSSID - baseline and its interval over the pooled streams too.
+``--paired I,J``: cells I and J of one file (the same streams), each variant of J minus the
+same variant of I, per stream, with a bootstrap interval over the streams:
+
+    python bench/gap_share.py runs/exp_schedule_heldout/results.json --paired 0,1
+
 ``--oracle FILE``: the oracle's per-stream values from another experiment's results on the
 very same streams (its seeds must match; its first cell holding the oracle), for the files
 run without it (the oracle, detection only, reads no crop setting: one run per stream serves
@@ -43,14 +48,41 @@ def gap_share(base, ossid, oracle, n_boot: int = 10000, seed: int = 0):
     return point, (float(lo), float(hi))
 
 
+def paired(ap, args) -> int:
+    """Per variant, cell J minus cell I over the same streams (mean and 95% interval)."""
+    if len(args.results) != 1:
+        ap.error("--paired compares two cells of one results file")
+    i, j = (int(k) for k in args.paired.split(","))
+    cells = json.loads(open(args.results[0]).read())["cells"]
+    a, b = cells[i]["variants"], cells[j]["variants"]
+    out = {}
+    for name in (v for v in a if v in b):
+        d = np.subtract(b[name][args.metric]["values"], a[name][args.metric]["values"])
+        idx = np.random.default_rng(0).integers(0, len(d), (args.draws, len(d)))
+        lo, hi = np.percentile(d[idx].mean(-1), [2.5, 97.5])
+        out[name] = {
+            "difference": float(d.mean()),
+            "ci95": [float(lo), float(hi)],
+            "streams": len(d),
+        }
+        print(
+            f"{name}: cell {j} - cell {i} {d.mean():+.1f} [{lo:+.1f}, {hi:+.1f}] ({len(d)} streams)"
+        )
+    print(json.dumps(out))
+    return 0
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("results", nargs="+")
     ap.add_argument("--metric", default="det_map50")
     ap.add_argument("--pool", help="a cell index per results file: pool their streams")
     ap.add_argument("--oracle", help="results.json of the oracle on the same streams")
+    ap.add_argument("--paired", help="I,J: cell J minus cell I of one file, per variant")
     ap.add_argument("--draws", type=int, default=10000, help="bootstrap draws (10000)")
     args = ap.parse_args()
+    if args.paired:
+        return paired(ap, args)
     files = [json.loads(open(f).read()) for f in args.results]
     if args.oracle:
         other = json.loads(open(args.oracle).read())

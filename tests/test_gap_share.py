@@ -53,3 +53,25 @@ def test_the_oracle_comes_from_a_file_on_the_same_seeds_only(tmp_path):
     assert row["gap_share"] == pytest.approx(100 * (20 - 15) / (35 - 15))
     refused = _run(tmp_path, a, "--oracle", bad)
     assert refused.returncode == 2 and "seeds" in refused.stderr
+
+
+def test_paired_cells_give_per_variant_differences_over_the_same_streams(tmp_path):
+    f = tmp_path / "a.json"
+    two = _results([1, 2], {"baseline": [10, 20], "ossid": [15, 25]})
+    two["cells"].append(
+        {
+            "levels": {"x": 2},
+            "variants": {
+                "baseline": {"det_map50": {"values": [10, 20]}},
+                "ossid": {"det_map50": {"values": [19, 27]}},
+            },
+        }
+    )
+    f.write_text(json.dumps(two))
+    out = _run(tmp_path, f, "--paired", "0,1")
+    assert out.returncode == 0, out.stderr
+    rows = json.loads(out.stdout.strip().splitlines()[-1])
+    assert rows["baseline"]["difference"] == 0 and rows["baseline"]["ci95"] == [0, 0]
+    assert rows["ossid"]["difference"] == pytest.approx(3.0)  # (4 + 2) / 2
+    assert rows["ossid"]["ci95"][0] >= 2.0 and rows["ossid"]["ci95"][1] <= 4.0
+    assert _run(tmp_path, f, f, "--paired", "0,1").returncode == 2

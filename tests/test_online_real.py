@@ -281,7 +281,7 @@ def test_finetune_epoch_changes_weights_and_is_repeatable(data):
 
 def test_finetune_rounds_read_each_frame_once_and_train_as_without_the_cache(data):
     from ossid.detection import TemplateDetector
-    from ossid.online.finetune import FrameCache
+    from ossid.online import FrameCache
 
     stream = Stream(data)
     bank = TemplateBank(stream.names, SMALL_TEMPLATES)
@@ -309,7 +309,7 @@ def test_finetune_rounds_read_each_frame_once_and_train_as_without_the_cache(dat
 
 
 def test_frame_cache_keeps_the_most_recently_used():
-    from ossid.online.finetune import FrameCache
+    from ossid.online import FrameCache
 
     c = FrameCache(2)
     c.put("a", 1), c.put("b", 2)

@@ -4,7 +4,13 @@ the adapters of the detector and the pose estimator."""
 from ossid.online.adapters import LoopDetector, LoopPose
 from ossid.online.config import ACCEPT_ON, ACCEPTING, NOISE_KINDS, VARIANTS, AdaptConfig, accepts
 from ossid.online.conflicts import CONFLICT_KEEP, conflicting_labels, mask_overlap
-from ossid.online.finetune import FinetuneConfig, Finetuner, round_labels, trained_parameters
+from ossid.online.finetune import (
+    FinetuneConfig,
+    Finetuner,
+    FrameCache,
+    round_labels,
+    trained_parameters,
+)
 from ossid.online.gate import gated_round, held_out_hits, top_hit
 from ossid.online.label_noise import (
     box_mask,
@@ -35,6 +41,7 @@ __all__ = [
     "AdaptConfig",
     "FinetuneConfig",
     "Finetuner",
+    "FrameCache",
     "GroundTruthStore",
     "Label",
     "Labeler",
