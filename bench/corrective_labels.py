@@ -19,12 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-
-def box_iou(a, b) -> float:
-    x0, y0, x1, y1 = max(a[0], b[0]), max(a[1], b[1]), min(a[2], b[2]), min(a[3], b[3])
-    inter = max(0.0, x1 - x0) * max(0.0, y1 - y0)
-    union = (a[2] - a[0]) * (a[3] - a[1]) + (b[2] - b[0]) * (b[3] - b[1]) - inter
-    return inter / union if union > 0 else 0.0
+from ossid.online import top_hit
 
 
 def main() -> None:
@@ -45,11 +40,7 @@ def main() -> None:
                 recs = json.loads((run / "records.json").read_text())
                 m = json.loads((run / "metrics.json").read_text())
                 labelled = [r for r in recs if r["labelled"]]
-                corr = [
-                    r
-                    for r in labelled
-                    if r["box"] is None or box_iou(r["box"], r["label_box"]) < 0.5
-                ]
+                corr = [r for r in labelled if not top_hit(r["box"], r["label_box"])]
                 row = {
                     "run": f"{stream.name}/{run.name}",
                     "baseline": b,

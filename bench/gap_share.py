@@ -48,6 +48,13 @@ def gap_share(base, ossid, oracle, n_boot: int = 10000, seed: int = 0):
     return point, (float(lo), float(hi))
 
 
+def mean_ci(d: np.ndarray, n_boot: int) -> tuple[float, float]:
+    """95% bootstrap interval of the mean of the per-stream ``d`` (seed 0)."""
+    idx = np.random.default_rng(0).integers(0, len(d), (n_boot, len(d)))
+    lo, hi = np.percentile(d[idx].mean(-1), [2.5, 97.5])
+    return float(lo), float(hi)
+
+
 def paired(ap, args) -> int:
     """Per variant, cell J minus cell I over the same streams (mean and 95% interval)."""
     if len(args.results) != 1:
@@ -58,11 +65,10 @@ def paired(ap, args) -> int:
     out = {}
     for name in (v for v in a if v in b):
         d = np.subtract(b[name][args.metric]["values"], a[name][args.metric]["values"])
-        idx = np.random.default_rng(0).integers(0, len(d), (args.draws, len(d)))
-        lo, hi = np.percentile(d[idx].mean(-1), [2.5, 97.5])
+        lo, hi = mean_ci(d, args.draws)
         out[name] = {
             "difference": float(d.mean()),
-            "ci95": [float(lo), float(hi)],
+            "ci95": [lo, hi],
             "streams": len(d),
         }
         print(
@@ -104,8 +110,7 @@ def main() -> int:
         )
         v = {k: sum((c["variants"][k][args.metric]["values"] for c in cells), []) for k in names}
         d = np.subtract(v["ossid"], v["baseline"])
-        idx = np.random.default_rng(0).integers(0, len(d), (args.draws, len(d)))
-        dlo, dhi = np.percentile(d[idx].mean(-1), [2.5, 97.5])
+        dlo, dhi = mean_ci(d, args.draws)
         line = f"pooled {len(d)} streams: ossid - baseline {d.mean():+.1f} [{dlo:+.1f}, {dhi:+.1f}]"
         pooled = {"streams": len(d), "difference": float(d.mean()), "difference_ci95": [dlo, dhi]}
         if "oracle" in v:  # the gap share needs the oracle in every pooled cell
