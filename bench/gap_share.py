@@ -59,8 +59,12 @@ def paired(ap, args) -> int:
     """Per variant, cell J minus cell I over the same streams (mean and 95% interval)."""
     if len(args.results) != 1:
         ap.error("--paired compares two cells of one results file")
-    i, j = (int(k) for k in args.paired.split(","))
     cells = json.loads(open(args.results[0]).read())["cells"]
+    try:
+        i, j = (int(k) for k in args.paired.split(","))
+        cells[i], cells[j]
+    except (ValueError, IndexError):
+        ap.error(f"--paired {args.paired!r}: two cell indices I,J of the {len(cells)} cells")
     a, b = cells[i]["variants"], cells[j]["variants"]
     out = {}
     for name in (v for v in a if v in b):
