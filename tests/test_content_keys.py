@@ -118,6 +118,8 @@ def test_a_variant_is_keyed_by_the_settings_it_reads_only(tmp_path):
     assert changed(transductive_epochs=5) == {"transductive"}
     assert changed(seed=1) == {"ossid", "oracle", "transductive"}
     assert changed(crop_score=0.2) == {"baseline", "ossid", "oracle", "transductive"}
+    # the object guard: read by the variants that finetune online, left out at its default
+    assert changed(min_object_labels=3) == {"ossid", "oracle"}
     # an oracle that searches no pose never reads the pose region's settings
     no_pose = keys(oracle_pose=False)
     crop = keys(oracle_pose=False, crop_score=0.2, crop_enlarge=1.6)

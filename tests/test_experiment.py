@@ -229,6 +229,15 @@ def test_the_wide_crop_recipe_is_the_appearance_recipe_with_a_lower_crop_score()
     assert replace(wide, name=app.name, adapt=replace(wide.adapt, crop_score=0.5)) == app
 
 
+def test_the_object_guard_recipe_is_the_wide_crop_recipe_with_the_guard_on():
+    """scenes/adapt_object_guard.yaml differs from scenes/adapt_wide_crop.yaml only by its name
+    and adapt.min_object_labels (off in the wide-crop recipe)."""
+    wide = load_config(ExperimentConfig, str(REPO / "scenes/adapt_wide_crop.yaml"), [])
+    guard = load_config(ExperimentConfig, str(REPO / "scenes/adapt_object_guard.yaml"), [])
+    assert (wide.adapt.min_object_labels, guard.adapt.min_object_labels) == (0, 3)
+    assert replace(guard, name=wide.name, adapt=replace(guard.adapt, min_object_labels=0)) == wide
+
+
 @pytest.mark.parametrize("name", ["regimes", "depth_noise", "templates"])
 def test_every_shipped_experiments_tiny_version_runs_end_to_end(name, tmp_path):
     path = REPO / "scenes" / "experiments" / f"{name}.yaml"

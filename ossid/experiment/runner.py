@@ -35,6 +35,7 @@ from ossid.experiment.scoring import (
 from ossid.experiment.snapshots import snapshot_curve
 from ossid.online import (
     ACCEPTING,
+    LEARNING,
     FinetuneConfig,
     Finetuner,
     GroundTruthStore,
@@ -142,6 +143,7 @@ def run_variant(
                 out / "state.pt",
                 progress,
                 on_round,
+                pretrained_detector(exp, cfg, stream),
             )
     finally:
         labeler.close()
@@ -150,6 +152,18 @@ def run_variant(
         on_round(state)
     atomic_torch_save({"model": od.model.state_dict()}, out / "detector_final.pt")
     return {"state": state, "cfg": cfg, "wall_s": wall, "stream": stream}
+
+
+def pretrained_detector(exp: ExperimentConfig, cfg, stream: Stream):
+    """A second detector on the pretrained weights (never finetuned) for the objects the
+    finetuned weights have not trained on ``cfg.min_object_labels`` labels of; None when the
+    setting is off or the variant does not finetune."""
+    if cfg.min_object_labels == 0 or cfg.variant not in LEARNING:
+        return None
+    od = ObjectDetector(exp.detector, cfg.n_templates, TemplateConfig(n_inplane=cfg.n_inplane))
+    detector = LoopDetector(od, stream.names)
+    detector.warm_up(sorted({t.obj_id for t in stream.targets()}))
+    return detector
 
 
 def calibrated_thresholds(adapt, meta: dict) -> dict:
@@ -288,6 +302,10 @@ def variant_adapt_settings(adapt, variant: str) -> dict:
         keep = set(settings) - set(ORACLE_KEYS)
     else:
         keep = set(settings) - set(ORACLE_KEYS) - set(TRANSDUCTIVE_KEYS)
+    if adapt.min_object_labels == 0 or variant not in LEARNING:
+        # read only by the variants that finetune online; left out at its default (off), so
+        # the runs finished before the setting existed keep their keys
+        keep.discard("min_object_labels")
     return {k: v for k, v in settings.items() if k in keep and k != "variant"}
 
 

@@ -2,7 +2,15 @@
 the adapters of the detector and the pose estimator."""
 
 from ossid.online.adapters import LoopDetector, LoopPose
-from ossid.online.config import ACCEPT_ON, ACCEPTING, NOISE_KINDS, VARIANTS, AdaptConfig, accepts
+from ossid.online.config import (
+    ACCEPT_ON,
+    ACCEPTING,
+    LEARNING,
+    NOISE_KINDS,
+    VARIANTS,
+    AdaptConfig,
+    accepts,
+)
 from ossid.online.conflicts import CONFLICT_KEEP, conflicting_labels, mask_overlap
 from ossid.online.finetune import (
     FinetuneConfig,
@@ -37,6 +45,7 @@ from ossid.online.transductive import run_transductive
 __all__ = [
     "ACCEPT_ON",
     "ACCEPTING",
+    "LEARNING",
     "CONFLICT_KEEP",
     "AdaptConfig",
     "FinetuneConfig",

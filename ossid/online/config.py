@@ -10,6 +10,7 @@ from sim.configlib import ConfigError
 
 VARIANTS = ("baseline", "zephyr", "ossid", "ossid_conf_filter", "oracle", "transductive")
 ACCEPTING = ("ossid", "ossid_conf_filter", "transductive")  # variants that accept poses
+LEARNING = ("ossid", "ossid_conf_filter", "oracle")  # variants that finetune online
 ACCEPT_ON = ("confidence", "score", "joint")
 NOISE_KINDS = ("other_object", "random_box", "dilate")  # ossid.online.label_noise
 
@@ -97,6 +98,11 @@ class AdaptConfig:
     # back from it, and its weights are kept only if their top boxes hit those labels at least
     # as often as the weights before; 0: off (every round kept)
     gate_labels: int = 0
+    # objects the finetuned weights have trained on fewer labels of than this are detected by
+    # the pretrained weights instead (their crops and records too): a round that learned the
+    # stream's other objects often makes the detector fire on those for this one. Counted
+    # from the loop's own labels (pseudo-labels for OSSID); 0: the finetuned weights for all
+    min_object_labels: int = 0
     transductive_epochs: int = 50
     transductive_lr_drops: tuple[int, ...] = (20, 40)
     transductive_full_frame: bool = True  # the paper's: labels from full-frame poses
@@ -164,6 +170,8 @@ class AdaptConfig:
             )
         if self.warmup_targets < 0:
             raise ConfigError("warmup_targets", self.warmup_targets, "must be >= 0")
+        if self.min_object_labels < 0:
+            raise ConfigError("min_object_labels", self.min_object_labels, "must be >= 0")
 
 
 def accepts(

@@ -28,7 +28,7 @@ import numpy as np
 import torch
 
 from ossid.common import rle
-from ossid.online.config import ACCEPTING, AdaptConfig, accepts
+from ossid.online.config import ACCEPTING, LEARNING, AdaptConfig, accepts
 from ossid.online.conflicts import conflicting_labels
 from ossid.online.finetune import Finetuner, round_labels
 from ossid.online.gate import gated_round
@@ -61,6 +61,9 @@ class TargetRecord:
     pose_confidence: float | None = None
     pose_appearance: float | None = None
     pose_cached: bool = False
+    # detected by the pretrained weights (``min_object_labels``: too few of the object's
+    # labels trained yet)
+    pretrained_detector: bool = False
     labelled: bool = False
     conflict_dropped: bool = False  # its label was dropped at the frame end (a conflict)
     label_box: list[float] | None = None
@@ -81,6 +84,15 @@ class LoopState:
     rounds: int = 0
     round_log: list[dict] = field(default_factory=list)
     held: int = 0  # the newest labels the last round held back for its gate (not trained)
+    # the first this many of ``labels`` are the ones the current weights were trained on
+    trained_labels: int = 0
+
+    def trained_counts(self) -> dict[int, int]:
+        """Per object id: how many of its labels the current weights were trained on."""
+        counts: dict[int, int] = {}
+        for lb in self.labels[: self.trained_labels]:
+            counts[lb.obj_id] = counts.get(lb.obj_id, 0) + 1
+        return counts
 
 
 def run_online(
@@ -94,6 +106,7 @@ def run_online(
     checkpoint: Path | None = None,
     progress=None,
     on_round=None,
+    pretrained=None,
 ) -> LoopState:
     """Runs one variant over ``stream`` (see :class:`ossid.online.stream.Stream`).
 
@@ -102,7 +115,10 @@ def run_online(
     ``.label(observation, obj_id, T_cam_obj) -> Label | None`` (pseudo-labels) and, for the
     oracle only, ``.gt_labels(gt, frame, obj_id)``; ``finetuner``: one-epoch finetunes over
     the labels (None: no training). ``checkpoint``: a file the state is saved to after every
-    round and resumed from. ``on_round(state)`` after each finetune (snapshots)."""
+    round and resumed from. ``on_round(state)`` after each finetune (snapshots).
+    ``pretrained``: a detector like ``detector`` that keeps the pretrained weights; with
+    ``cfg.min_object_labels`` = N > 0 it detects the objects the current weights were trained
+    on fewer than N labels of (required then, for the variants that finetune)."""
     if cfg.variant == "oracle" and gt is None:
         raise ValueError("the oracle variant needs the ground-truth store")
     missing = cfg.threshold is None or (cfg.accept_on == "joint" and cfg.score_threshold is None)
@@ -124,19 +140,27 @@ def run_online(
     oracle_pick = oracle_draws(cfg, len(targets))
     noisy = noise_draws(cfg.seed, cfg.oracle_label_noise, len(targets))
     skip_pose = cfg.variant == "oracle" and not cfg.oracle_pose
+    guard = cfg.min_object_labels > 0 and finetuner is not None and cfg.variant in LEARNING
+    if guard and pretrained is None:
+        raise ValueError("adapt.min_object_labels needs the pretrained detector (pretrained=)")
+    trained = state.trained_counts()
     for k in range(state.next_target, len(targets)):
         t = targets[k]
         o = stream.observation(t.scene_id, t.im_id)
         rec = TargetRecord(k, t.scene_id, t.im_id, t.obj_id, round=state.rounds)
         if bg.get("done") and (k == 0 or _frame(targets[k - 1]) != _frame(t)):
             _swap_background(bg, detector, finetuner, state, checkpoint, on_round)
+            trained = state.trained_counts()
         region = None
         full_frame = (cfg.variant in ("ossid", "ossid_conf_filter") and k < cfg.warmup_targets) or (
             cfg.variant == "transductive" and cfg.transductive_full_frame
         )
         if cfg.variant != "zephyr" and not (cfg.variant == "transductive" and full_frame):
+            use = detector
+            if guard and trained.get(t.obj_id, 0) < cfg.min_object_labels:
+                use, rec.pretrained_detector = pretrained, True
             t0 = time.perf_counter()
-            d = detector.detect(o.rgb, t.obj_id)
+            d = use.detect(o.rgb, t.obj_id)
             rec.t_detector = time.perf_counter() - t0
             if len(d.boxes):
                 rec.box = [float(v) for v in d.boxes[0]]
@@ -194,7 +218,7 @@ def run_online(
             _drop_frame_conflicts(state, cfg)
         train_now = (
             finetuner is not None
-            and cfg.variant not in ("baseline", "zephyr", "transductive")
+            and cfg.variant in LEARNING
             and state.new_labels >= every
             and frame_ends
         )
@@ -219,6 +243,9 @@ def run_online(
                 else:
                     train()
                     detector.refresh()
+                if gate is None or gate["kept"]:
+                    state.trained_labels = len(pool)
+                    trained = state.trained_counts()
                 rec.t_finetune = time.perf_counter() - t0
                 _finish_round(state, rec, finetuner, checkpoint, on_round, k, gate)
         if progress:
@@ -334,6 +361,7 @@ def _swap_background(bg: dict, detector, finetuner, state: LoopState, checkpoint
         raise RuntimeError("the background finetune round failed") from err
     finetuner.adopt(bg["shadow"])
     detector.refresh()
+    state.trained_labels = bg["n_labels"]
     state.rounds += 1
     state.round_log.append(
         {
@@ -366,6 +394,7 @@ def save_state(
             "rounds": state.rounds,
             "round_log": state.round_log,
             "held": state.held,
+            "trained_labels": state.trained_labels,
         },
         "finetuner": finetuner.state_dict() if finetuner else None,
         "extra": extra or {},
@@ -388,5 +417,6 @@ def load_state(path: Path, finetuner: Finetuner | None) -> tuple[LoopState, dict
         rounds=s["rounds"],
         round_log=s["round_log"],
         held=s.get("held", 0),
+        trained_labels=s.get("trained_labels", 0),
     )
     return state, blob.get("extra", {})

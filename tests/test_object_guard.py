@@ -1,0 +1,136 @@
+"""The object guard (``adapt.min_object_labels``): objects the finetuned weights have trained
+on too few labels of are detected by the pretrained weights; counts follow the rounds that
+trained (not the labels made since), survive a resume, and the setting off changes nothing."""
+
+from __future__ import annotations
+
+import pytest
+
+from ossid.online import AdaptConfig, LoopState, load_state, run_online
+from sim.configlib import ConfigError
+from tests.test_online import (
+    FakeDetector,
+    FakeFinetuner,
+    FakeLabeler,
+    FakeStream,
+    PermissiveGT,
+    ScriptedPose,
+)
+
+
+def run(k=3, variant="ossid", n_frames=8, every=2, checkpoint=None, fail_at=None, pose=None):
+    """Two targets a frame (objects 1 then 2); poses of object 1 accepted, of 2 never: one
+    label a frame, a round after every 2 frames."""
+    fine, pre = [], []
+    cfg = AdaptConfig(variant=variant, finetune_every=every, threshold=10.0, min_object_labels=k)
+    state = run_online(
+        FakeStream(n_frames),
+        cfg,
+        FakeDetector(fine, fail_at=fail_at),
+        pose or ScriptedPose([30.0, 0.0]),
+        FakeLabeler(),
+        FakeFinetuner([]),
+        gt=PermissiveGT() if variant == "oracle" else None,
+        checkpoint=checkpoint,
+        pretrained=FakeDetector(pre),
+    )
+    return state, [e for e in fine if e[0] == "detect"], [e for e in pre if e[0] == "detect"]
+
+
+def flags(state):
+    return [(r.frame, r.obj_id, r.pretrained_detector) for r in state.records]
+
+
+def test_objects_with_too_few_trained_labels_use_the_pretrained_weights():
+    state, fine, pre = run(k=3)
+    # rounds after frames 1, 3, 5 (2 new labels each) train on 2, 4, 6 labels of object 1:
+    # its targets of frames 0-3 (0 or 2 trained) use the pretrained weights, 4-7 the finetuned
+    want = [(2 * f + i, o, o == 2 or f < 4) for f in range(8) for i, o in enumerate((1, 2))]
+    assert flags(state) == want
+    assert fine == [("detect", 1)] * 4
+    assert pre == [("detect", 1), ("detect", 2)] * 4 + [("detect", 2)] * 4
+    assert state.trained_labels == 8 and state.trained_counts() == {1: 8}  # + frame 7's round
+
+
+def test_counts_are_of_trained_labels_not_of_labels_made():
+    # k = 2: object 1 has 2 labels after frame 1; they train in the round after it, so its
+    # frame-1 target still used the pretrained weights and frame 2's the finetuned
+    state, _, _ = run(k=2)
+    assert [f for f, o, p in flags(state) if o == 1 and p] == [0, 2]
+
+
+def test_off_the_pretrained_detector_is_never_asked():
+    for variant in ("ossid", "oracle", "baseline"):
+        state, fine, pre = run(k=0, variant=variant)
+        assert pre == [] and len(fine) == 16
+        assert not any(p for _, _, p in flags(state))
+
+
+def test_the_baseline_never_uses_the_guard():
+    state, fine, pre = run(k=3, variant="baseline")
+    assert pre == [] and len(fine) == 16
+
+
+def test_the_oracle_is_guarded_by_its_own_labels():
+    # the oracle labels both objects every frame; a round per 4 labels (after frames 1, 3, 5,
+    # 7) trains on 2 more of each: 2 each after the first round, 4 after the second
+    state, fine, pre = run(k=3, variant="oracle", every=4)
+    pretrained_frames = sorted({f // 2 for f, _, p in flags(state) if p})
+    assert pretrained_frames == [0, 1, 2, 3]
+    assert state.trained_counts() == {1: 8, 2: 8}
+
+
+def test_a_resumed_run_keeps_its_trained_counts(tmp_path):
+    whole, _, _ = run(k=3)
+    ck = tmp_path / "state.pt"
+    with pytest.raises(KeyboardInterrupt):
+        run(k=3, checkpoint=ck, fail_at=3)  # the 4th finetuned detection: frame 5
+    saved = load_state(ck, None)[0]
+    assert saved.trained_labels == 6 and saved.next_target == 12
+    pose = ScriptedPose([30.0, 0.0])
+    pose.k = saved.next_target
+    resumed, _, _ = run(k=3, checkpoint=ck, pose=pose)
+    assert flags(resumed) == flags(whole)
+
+
+def test_the_guard_needs_the_pretrained_detector():
+    cfg = AdaptConfig(finetune_every=2, threshold=10.0, min_object_labels=1)
+    with pytest.raises(ValueError, match="pretrained"):
+        run_online(
+            FakeStream(2),
+            cfg,
+            FakeDetector([]),
+            ScriptedPose([30.0]),
+            FakeLabeler(),
+            FakeFinetuner([]),
+        )
+
+
+def test_a_negative_setting_is_rejected():
+    with pytest.raises(ConfigError, match="min_object_labels"):
+        AdaptConfig(min_object_labels=-1)
+
+
+def test_trained_counts_read_the_trained_prefix_only():
+    state, _, _ = run(k=3, n_frames=3)  # labels of frames 0-2, one round after frame 1
+    assert len(state.labels) == 3 and state.trained_labels == 2
+    assert state.trained_counts() == {1: 2}
+    assert LoopState().trained_counts() == {}
+
+
+def test_the_runner_builds_a_separate_pretrained_detector_only_when_asked():
+    from dataclasses import replace
+    from types import SimpleNamespace
+
+    from ossid.experiment import ExperimentConfig
+    from ossid.experiment.runner import pretrained_detector
+
+    exp = ExperimentConfig(detector="weights/detector_pretrain.pt")
+    stream = SimpleNamespace(names={}, targets=lambda: [])
+    on = replace(exp.adapt, min_object_labels=3)
+    assert pretrained_detector(exp, replace(exp.adapt, variant="ossid"), stream) is None
+    for variant in ("baseline", "zephyr", "transductive"):
+        assert pretrained_detector(exp, replace(on, variant=variant), stream) is None
+    a = pretrained_detector(exp, replace(on, variant="ossid"), stream)
+    b = pretrained_detector(exp, replace(on, variant="oracle"), stream)
+    assert a is not None and b is not None and a.od.model is not b.od.model
