@@ -72,27 +72,27 @@ def test_the_flags_override_the_demo_file():
 
 def test_the_demo_is_its_development_design_on_held_out_seeds():
     """scenes/experiments/demo.yaml is scenes/experiments/demo_dev.yaml (where its design was
-    chosen) but for its name, description, stream count and length, and seeds, which no
-    other experiment uses."""
+    chosen) but for its name, description and seeds, which no other experiment uses."""
     exp = load_experiment(DEMO_EXPERIMENT)
     dev = load_experiment(DEMO_EXPERIMENT.with_name("demo_dev.yaml"))
     assert set(exp.cfg.variants) == {"baseline", "zephyr", "ossid", "oracle"}
     assert "ossid-baseline" in exp.cfg.differences and len(exp.cells) == 1
-    same = {"name": "x", "description": "", "seed": 0, "scene_overrides": (), "streams": 1}
+    same = {"name": "x", "description": "", "seed": 0}
     assert replace(exp.cfg, **same) == replace(dev.cfg, **same)
     assert exp.cells[0].run == dev.cells[0].run
+    assert exp.cells[0].run.adapt.min_object_labels == 3  # the object-guard recipe
     scene, dev_scene = exp.cells[0].scene, dev.cells[0].scene
-    assert (scene.frames, dev_scene.frames) == (32, 45)
-    assert replace(scene, frames=0, seed=0) == replace(dev_scene, frames=0, seed=0)
+    assert replace(scene, seed=0) == replace(dev_scene, seed=0)
+    assert (scene.frames, exp.cfg.streams) == (32, 5)
     others = [
         load_experiment(p).seeds()
         for p in DEMO_EXPERIMENT.parent.glob("*.yaml")
         if p.name != "demo.yaml"
     ]
     assert not set(exp.seeds()) & {s for seeds in others for s in seeds}
-    assert (exp.cfg.streams, dev.cfg.streams) == (5, 4)
-    # the earlier held-out runs' seeds (4 x 45 frames, then 4 x 32)
-    assert not set(exp.seeds()) & (set(range(12000, 12004)) | set(range(12100, 12104)))
+    # the earlier held-out runs' seeds (4 x 45 frames, 4 x 32, 5 x 32)
+    earlier = set(range(12000, 12004)) | set(range(12100, 12104)) | set(range(12200, 12205))
+    assert not set(exp.seeds()) & earlier
 
 
 @pytest.mark.parametrize(
