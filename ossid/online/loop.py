@@ -9,6 +9,9 @@ pseudo-label (render the pose; visible mask = rendered depth within 15 mm of the
 depth, box = its tight box; template nearest the *pseudo-label's* viewpoint) and add it to
 F; after every ``finetune_every`` new labels, finetune one epoch over all of F. Every
 target's detection and pose are recorded before any finetune that includes its frame.
+With ``min_object_labels`` = N (the object guard, off by default), an object the current
+weights have trained on fewer than N labels of is detected by the pretrained weights
+instead (its record and its crop), so rounds on the stream's other objects do not cost it.
 
 The loop sees a :class:`Stream` (images, intrinsics, target object ids, object models and
 templates: what a robot would have) and never the ground truth; only the ``oracle`` variant
