@@ -12,10 +12,10 @@ same variant of I, per stream, with a bootstrap interval over the streams:
 
     python bench/gap_share.py runs/exp_schedule_heldout/results.json --paired 0,1
 
-``--oracle FILE``: the oracle's per-stream values from another experiment's results on the
-very same streams (its seeds must match; its first cell holding the oracle), for the files
-run without it (the oracle, detection only, reads no crop setting: one run per stream serves
-every crop cell):
+``--oracle FILE`` (repeatable): the oracle's per-stream values from another experiment's
+results on the very same streams (its first cell holding the oracle), for each file run
+without it, from the oracle file of the same seeds (the oracle, detection only, reads no
+crop setting: one run per stream serves every crop cell):
 
     python bench/gap_share.py docs/experiments/crop_heldout2/results.json \
         --oracle docs/experiments/crop_heldout2_oracle/results.json
@@ -87,7 +87,12 @@ def main() -> int:
     ap.add_argument("results", nargs="+")
     ap.add_argument("--metric", default="det_map50")
     ap.add_argument("--pool", help="a cell index per results file: pool their streams")
-    ap.add_argument("--oracle", help="results.json of the oracle on the same streams")
+    ap.add_argument(
+        "--oracle",
+        action="append",
+        default=[],
+        help="results.json of the oracle on the same streams",
+    )
     ap.add_argument("--paired", help="I,J: cell J minus cell I of one file, per variant")
     ap.add_argument("--draws", type=int, default=10000, help="bootstrap draws (10000)")
     args = ap.parse_args()
@@ -95,13 +100,15 @@ def main() -> int:
         return paired(ap, args)
     files = [json.loads(open(f).read()) for f in args.results]
     if args.oracle:
-        other = json.loads(open(args.oracle).read())
-        source = next(c for c in other["cells"] if "oracle" in c["variants"])
+        others = [json.loads(open(p).read()) for p in args.oracle]
         for f in files:
             if all("oracle" in c["variants"] for c in f["cells"]):
                 continue  # a file with its own oracle keeps it
-            if f["seeds"] != other["seeds"]:
-                ap.error(f"--oracle: seeds {other['seeds']} are not those of {f['seeds']}")
+            other = next((o for o in others if o["seeds"] == f["seeds"]), None)
+            if other is None:
+                seeds = "; ".join(str(o["seeds"]) for o in others)
+                ap.error(f"--oracle: seeds {seeds} are not those of {f['seeds']}")
+            source = next(c for c in other["cells"] if "oracle" in c["variants"])
             for c in f["cells"]:
                 c["variants"].setdefault("oracle", source["variants"]["oracle"])
     if args.pool:

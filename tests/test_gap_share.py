@@ -55,6 +55,21 @@ def test_the_oracle_comes_from_a_file_on_the_same_seeds_only(tmp_path):
     assert refused.returncode == 2 and "seeds" in refused.stderr
 
 
+def test_each_file_takes_the_oracle_of_its_own_seeds(tmp_path):
+    a, b = tmp_path / "a.json", tmp_path / "b.json"
+    a.write_text(json.dumps(_results([1, 2], {"baseline": [10, 10], "ossid": [16, 16]})))
+    b.write_text(json.dumps(_results([3, 4], {"baseline": [20, 20], "ossid": [30, 30]})))
+    oa, ob = tmp_path / "oa.json", tmp_path / "ob.json"
+    oa.write_text(json.dumps(_results([1, 2], {"oracle": [30, 30]})))
+    ob.write_text(json.dumps(_results([3, 4], {"oracle": [40, 40]})))
+    out = _run(tmp_path, a, b, "--pool", "0,0", "--oracle", ob, "--oracle", oa)
+    assert out.returncode == 0, out.stderr
+    pooled = json.loads(out.stdout.strip().splitlines()[-1])
+    # means over the 4 streams: baseline 15, OSSID 23, oracle 35 -> 40%
+    assert pooled["gap_share"] == pytest.approx(40.0) and pooled["streams"] == 4
+    assert _run(tmp_path, a, b, "--pool", "0,0", "--oracle", oa).returncode == 2
+
+
 def test_paired_cells_give_per_variant_differences_over_the_same_streams(tmp_path):
     f = tmp_path / "a.json"
     two = _results([1, 2], {"baseline": [10, 20], "ossid": [15, 25]})
