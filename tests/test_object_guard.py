@@ -122,8 +122,7 @@ def test_the_runner_builds_a_separate_pretrained_detector_only_when_asked():
     from dataclasses import replace
     from types import SimpleNamespace
 
-    from ossid.experiment import ExperimentConfig
-    from ossid.experiment.runner import pretrained_detector
+    from ossid.experiment import ExperimentConfig, pretrained_detector
 
     exp = ExperimentConfig(detector="weights/detector_pretrain.pt")
     stream = SimpleNamespace(names={}, targets=lambda: [])

@@ -23,6 +23,7 @@ from ossid.experiment.rescore import evaluate_run
 from ossid.experiment.runner import (
     calibrated_thresholds,
     check_inputs,
+    pretrained_detector,
     run_experiment,
     run_variant,
     variant_adapt_settings,
@@ -111,6 +112,7 @@ __all__ = [
     "mean_interval",
     "plot_metric",
     "pose_error_vs_score",
+    "pretrained_detector",
     "qualitative_grid",
     "qualitative_panels",
     "results_md",
