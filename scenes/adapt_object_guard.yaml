@@ -3,9 +3,9 @@
 # finetuned weights only once they have trained on 3 of its pseudo-labels; before that, and
 # for the objects OSSID never labels, the pretrained weights detect it (its crop for the pose
 # search, its recorded box). Rounds that learned the stream's other objects cost the objects
-# OSSID had few labels of: per object on the development streams (79 objects), those with 0,
-# 1-4 and 5-10 labels lost 9.0, 15.1 and 29.3 AP on average (21 objects), those with more
-# gained 20.5-21.3 (58). Chosen on the development streams only (seeds 5800-5803,
+# OSSID had few labels of: per object on the development streams (97 objects of 23 runs),
+# those with 0, 1-4 and 5-10 labels lost 15.5, 21.6 and 37.6 AP on average (27 objects),
+# those with more gained 20.5-23.4 (70). Chosen on the development streams only (seeds 5800-5803,
 # 5900-5903, 6100-6104; docs/benchmarks.md, "The object guard"): a replay of their recorded
 # runs put 3 ahead of 0, 1, 5, 8, 12, 16, 24 and 32 labels, then runs with the guard in the
 # loop checked it. Held-out check: scenes/experiments/guard_heldout.yaml.
