@@ -14,8 +14,8 @@ later labels.
 
 Reads each experiment's ``runs/<stream>/{baseline,ossid,oracle}-*/records.json`` and
 ``data/<stream>``; runs made with the guard or the round gate on are left out (the replay
-is of the plain loop), and a run folder found in two experiments counts once. Prints a line per run, the per-object table by OSSID's label count and a
-JSON line last.
+is of the plain loop), and a run folder found in two experiments counts once. Prints a line
+per run, the per-object table by OSSID's label count and a JSON line last.
 """
 
 from __future__ import annotations
@@ -37,15 +37,22 @@ def records(run: Path) -> list[SimpleNamespace]:
     return [SimpleNamespace(**r) for r in json.loads((run / "records.json").read_text())]
 
 
-def plain(run: Path) -> bool:
-    """A finished run of the plain loop: neither the round gate nor the guard was on."""
+def plain_records(run: Path) -> list[SimpleNamespace] | None:
+    """The records of a finished run of the plain loop (neither the round gate nor the guard
+    on); None for any other run."""
     if not (run / "records.json").is_file() or not (run / "rounds.json").is_file():
-        return False
+        return None
     if any("gate" in r for r in json.loads((run / "rounds.json").read_text())):
-        return False
-    return not any(
-        r.get("pretrained_detector") for r in json.loads((run / "records.json").read_text())
-    )
+        return None
+    recs = json.loads((run / "records.json").read_text())
+    if any(r.get("pretrained_detector") for r in recs):
+        return None
+    return [SimpleNamespace(**r) for r in recs]
+
+
+def plain(run: Path) -> bool:
+    """Whether ``run`` is a finished run of the plain loop."""
+    return plain_records(run) is not None
 
 
 def trained_before(recs) -> list[int]:
@@ -60,8 +67,9 @@ def trained_before(recs) -> list[int]:
     return out
 
 
-def replay(recs, base_by_target, gt, n: int) -> float:
-    counts = trained_before(recs)
+def replay(recs, counts, base_by_target, gt, n: int) -> float:
+    """mAP of ``recs`` with the baseline's record for each target whose object had fewer
+    than ``n`` trained labels (``counts``: :func:`trained_before` of ``recs``)."""
     mixed = [
         r if c >= n else base_by_target[(r.scene_id, r.im_id, r.obj_id)]
         for r, c in zip(recs, counts)
@@ -74,7 +82,13 @@ def main() -> None:
     ap.add_argument("experiments", nargs="+", help="experiment output folders")
     ap.add_argument("--n", default="0,1,3,5,8,12,16,24,32", help="guard settings to replay")
     args = ap.parse_args()
-    ns = [int(v) for v in args.n.split(",")]
+    try:
+        ns = [int(v) for v in args.n.split(",")]
+    except ValueError:
+        ap.error(f"--n {args.n!r}: comma-separated label counts, e.g. 0,1,3")
+    for exp in args.experiments:
+        if not Path(exp, "runs").is_dir():
+            ap.error(f"{exp}: not an experiment output folder (no runs/)")
     rows, objects, seen = [], [], set()
     for exp in args.experiments:
         for stream in sorted(Path(exp, "runs").iterdir()):
@@ -85,20 +99,21 @@ def main() -> None:
             gt = GroundTruthStore(data, "test")
             b = records(base[0])
             by_target = {(r.scene_id, r.im_id, r.obj_id): r for r in b}
-            b_obj = detection_metrics(b, gt)["per_object"]
+            b_metrics = detection_metrics(b, gt)
+            b_obj, b_map = b_metrics["per_object"], b_metrics["map50"]
             oracle_obj = {}
             for run in sorted(stream.glob("oracle-*")):
-                if plain(run) and run.name not in seen:
+                recs = None if run.name in seen else plain_records(run)
+                if recs is not None:
                     seen.add(run.name)
-                    recs = records(run)
                     oracle_obj = detection_metrics(recs, gt)["per_object"]
-                    rows.append(row(exp, stream, run, "oracle", recs, by_target, gt, ns, b))
+                    rows.append(row(exp, stream, run, "oracle", recs, by_target, gt, ns, b_map))
             for run in sorted(stream.glob("ossid-*")):
-                if not plain(run) or run.name in seen:
+                recs = None if run.name in seen else plain_records(run)
+                if recs is None:
                     continue
                 seen.add(run.name)
-                recs = records(run)
-                rows.append(row(exp, stream, run, "ossid", recs, by_target, gt, ns, b))
+                rows.append(row(exp, stream, run, "ossid", recs, by_target, gt, ns, b_map))
                 per = detection_metrics(recs, gt)["per_object"]
                 for o, ap_b in b_obj.items():
                     objects.append(
@@ -137,9 +152,10 @@ def main() -> None:
     print(json.dumps({"n": ns, "runs": rows, "per_object": table}))
 
 
-def row(exp, stream, run, variant, recs, by_target, gt, ns, base_recs) -> dict:
-    b = detection_metrics(base_recs, gt)["map50"]
-    gain = {str(n): replay(recs, by_target, gt, n) - b for n in ns}
+def row(exp, stream, run, variant, recs, by_target, gt, ns, b: float) -> dict:
+    """One run's replayed gain over the pretrained detector (mAP ``b``) per guard setting."""
+    counts = trained_before(recs)
+    gain = {str(n): replay(recs, counts, by_target, gt, n) - b for n in ns}
     print(
         f"{Path(exp).name} {stream.name[-6:]} {run.name} pretrained {b:5.1f} "
         + " ".join(f"N={n}:{gain[str(n)]:+5.1f}" for n in ns)

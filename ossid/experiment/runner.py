@@ -36,6 +36,7 @@ from ossid.experiment.snapshots import snapshot_curve
 from ossid.online import (
     ACCEPTING,
     LEARNING,
+    AdaptConfig,
     FinetuneConfig,
     Finetuner,
     GroundTruthStore,
@@ -280,6 +281,10 @@ ACCEPT_KEYS = (
     "warmup_targets",
 )
 TRANSDUCTIVE_KEYS = ("transductive_epochs", "transductive_lr_drops", "transductive_full_frame")
+LEARNING_KEYS = ("min_object_labels",)  # read only by the variants that finetune online
+# settings added after runs were finished: left out of a key at their default, so those runs
+# (made without the setting, which its default reproduces) keep their keys
+ADDED_KEYS = ("min_object_labels",)
 CROP_KEYS = ("crop_score", "crop_enlarge")  # the pose region: read only where a pose is searched
 DETECT_KEYS = ("n_templates", "n_inplane", *CROP_KEYS)
 
@@ -302,10 +307,11 @@ def variant_adapt_settings(adapt, variant: str) -> dict:
         keep = set(settings) - set(ORACLE_KEYS)
     else:
         keep = set(settings) - set(ORACLE_KEYS) - set(TRANSDUCTIVE_KEYS)
-    if adapt.min_object_labels == 0 or variant not in LEARNING:
-        # read only by the variants that finetune online; left out at its default (off), so
-        # the runs finished before the setting existed keep their keys
-        keep.discard("min_object_labels")
+    if variant not in LEARNING:
+        keep -= set(LEARNING_KEYS)
+    for key in ADDED_KEYS:  # keyed only when set: the runs finished before it keep their keys
+        if settings[key] == AdaptConfig.__dataclass_fields__[key].default:
+            keep.discard(key)
     return {k: v for k, v in settings.items() if k in keep and k != "variant"}
 
 
