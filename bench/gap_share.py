@@ -62,6 +62,8 @@ def paired(ap, args) -> int:
     cells = json.loads(open(args.results[0]).read())["cells"]
     try:
         i, j = (int(k) for k in args.paired.split(","))
+        if min(i, j) < 0:
+            raise IndexError(i, j)  # negative indices would count from the end
         cells[i], cells[j]
     except (ValueError, IndexError):
         ap.error(f"--paired {args.paired!r}: two cell indices I,J of the {len(cells)} cells")

@@ -90,6 +90,6 @@ def test_paired_cells_give_per_variant_differences_over_the_same_streams(tmp_pat
     assert rows["ossid"]["difference"] == pytest.approx(3.0)  # (4 + 2) / 2
     assert rows["ossid"]["ci95"][0] >= 2.0 and rows["ossid"]["ci95"][1] <= 4.0
     assert _run(tmp_path, f, f, "--paired", "0,1").returncode == 2
-    for bad in ("0", "0,5", "a,b"):
+    for bad in ("0", "0,5", "a,b", "0,-1"):
         refused = _run(tmp_path, f, "--paired", bad)
         assert refused.returncode == 2 and repr(bad) in refused.stderr, refused.stderr
