@@ -5,7 +5,9 @@
 # offline, 0.5 kept a fifth more labels at the same precision. Chosen on development streams
 # only (scenes/experiments/coverage_dev.yaml, seeds 5800-5802; and the demo's development
 # streams 6100-6104; docs/benchmarks.md, "The colour bar and coverage"). Held-out check:
-# scenes/experiments/coverage_heldout.yaml.
+# scenes/experiments/coverage_heldout.yaml (fresh set 8) and colour_bar_set4/5.yaml (sets 4,
+# 5, 7): pooled over 24 streams +18.6 [+15.3, +22.0] mAP, gap share 60.7% [51.0, 72.3], the
+# guard +16.5 and 53.8% on the same streams.
 name: colour_bar_05
 data: data/bench7000
 split: test
