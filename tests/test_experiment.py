@@ -238,6 +238,16 @@ def test_the_object_guard_recipe_is_the_wide_crop_recipe_with_the_guard_on():
     assert replace(guard, name=wide.name, adapt=replace(guard.adapt, min_object_labels=0)) == wide
 
 
+def test_the_colour_bar_recipe_is_the_object_guard_recipe_with_the_bar_at_half():
+    """scenes/adapt_colour_bar.yaml differs from scenes/adapt_object_guard.yaml only by its
+    name and adapt.appearance_threshold (0.6 there, 0.5 here)."""
+    guard = load_config(ExperimentConfig, str(REPO / "scenes/adapt_object_guard.yaml"), [])
+    bar = load_config(ExperimentConfig, str(REPO / "scenes/adapt_colour_bar.yaml"), [])
+    assert (guard.adapt.appearance_threshold, bar.adapt.appearance_threshold) == (0.6, 0.5)
+    back = replace(bar, name=guard.name, adapt=replace(bar.adapt, appearance_threshold=0.6))
+    assert back == guard
+
+
 @pytest.mark.parametrize("name", ["regimes", "depth_noise", "templates"])
 def test_every_shipped_experiments_tiny_version_runs_end_to_end(name, tmp_path):
     path = REPO / "scenes" / "experiments" / f"{name}.yaml"
