@@ -6,7 +6,7 @@ from __future__ import annotations
 import shutil
 
 from ossid.common import dataset_digest, file_digest
-from ossid.experiment import ExperimentConfig, variant_key
+from ossid.experiment import ExperimentConfig, variant_adapt_settings, variant_key
 
 
 def _foreign_dataset(root):
@@ -120,6 +120,10 @@ def test_a_variant_is_keyed_by_the_settings_it_reads_only(tmp_path):
     assert changed(crop_score=0.2) == {"baseline", "ossid", "oracle", "transductive"}
     # the object guard: read by the variants that finetune online, left out at its default
     assert changed(min_object_labels=3) == {"ossid", "oracle"}
+    # the support-plane test: read by the variants that accept poses, left out at its default
+    # (the runs finished before it keep their keys)
+    assert changed(support_threshold=0.2) == {"ossid", "transductive"}
+    assert "support_threshold" not in variant_adapt_settings(exp.adapt, "ossid")
     # an oracle that searches no pose never reads the pose region's settings
     no_pose = keys(oracle_pose=False)
     crop = keys(oracle_pose=False, crop_score=0.2, crop_enlarge=1.6)

@@ -248,6 +248,17 @@ def test_the_colour_bar_recipe_is_the_object_guard_recipe_with_the_bar_at_half()
     assert back == guard
 
 
+def test_the_support_recipe_is_the_colour_bar_recipe_with_the_support_test_on():
+    """scenes/adapt_support.yaml differs from scenes/adapt_colour_bar.yaml only by its name
+    and adapt.support_threshold (off there, 0.2 here; the margin at its 1 cm default)."""
+    bar = load_config(ExperimentConfig, str(REPO / "scenes/adapt_colour_bar.yaml"), [])
+    sup = load_config(ExperimentConfig, str(REPO / "scenes/adapt_support.yaml"), [])
+    assert (bar.adapt.support_threshold, sup.adapt.support_threshold) == (None, 0.2)
+    assert sup.adapt.support_margin_m == 0.01
+    back = replace(sup, name=bar.name, adapt=replace(sup.adapt, support_threshold=None))
+    assert back == bar
+
+
 @pytest.mark.parametrize("name", ["regimes", "depth_noise", "templates"])
 def test_every_shipped_experiments_tiny_version_runs_end_to_end(name, tmp_path):
     path = REPO / "scenes" / "experiments" / f"{name}.yaml"

@@ -273,6 +273,8 @@ ACCEPT_KEYS = (
     "threshold",
     "score_threshold",
     "appearance_threshold",
+    "support_threshold",
+    "support_margin_m",
     "conflict_overlap",
     "conflict_keep",
     "full_frame_threshold",
@@ -284,7 +286,7 @@ TRANSDUCTIVE_KEYS = ("transductive_epochs", "transductive_lr_drops", "transducti
 LEARNING_KEYS = ("min_object_labels",)  # read only by the variants that finetune online
 # settings added after runs were finished: left out of a key at their default, so those runs
 # (made without the setting, which its default reproduces) keep their keys
-ADDED_KEYS = ("min_object_labels",)
+ADDED_KEYS = ("min_object_labels", "support_threshold", "support_margin_m")
 CROP_KEYS = ("crop_score", "crop_enlarge")  # the pose region: read only where a pose is searched
 DETECT_KEYS = ("n_templates", "n_inplane", *CROP_KEYS)
 

@@ -4,7 +4,13 @@ from __future__ import annotations
 
 import time
 
-from ossid.pose import FrameContext
+from ossid.pose import (
+    FrameContext,
+    SupportConfig,
+    below_support,
+    depth_mm_to_m,
+    fit_support_plane,
+)
 
 
 class LoopDetector:
@@ -32,6 +38,7 @@ class LoopPose:
     def __init__(self, estimator, objects, cache=None):
         self.estimator, self.objects, self._ctx = estimator, objects, (None, None)
         self.cache = cache
+        self._plane = (None, None)  # (frame key, its support plane)
 
     def estimate(self, o, obj_id, region):
         """The estimate for ``obj_id`` in ``region`` of observation ``o``. A cache hit is
@@ -52,6 +59,16 @@ class LoopPose:
         if entry is not None:
             self.cache.put(entry, est)
         return est
+
+    def support_below(self, o, obj_id, T_cam_obj, margin_m: float = 0.01) -> float:
+        """The share of ``obj_id``'s surface sample that the pose ``T_cam_obj`` (4, 4,
+        metres) puts behind the support plane of observation ``o`` (fitted once per frame;
+        ``ossid.pose.support``) by more than ``margin_m``."""
+        key = (o.scene_id, o.im_id)
+        if self._plane[0] != key:
+            depth_m = self._ctx[1].depth_m if self._ctx[0] == key else depth_mm_to_m(o.depth_mm)
+            self._plane = (key, fit_support_plane(depth_m, o.K, SupportConfig()))
+        return below_support(self.objects.get(obj_id).points_m, T_cam_obj, self._plane[1], margin_m)
 
     def _frame_context(self, o) -> float:
         """Builds the frame's feature context unless it is the current one; seconds spent."""

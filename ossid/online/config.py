@@ -35,6 +35,12 @@ class AdaptConfig:
     # (ossid.pose.confidence: the share of depth inliers whose observed colour matches the
     # model's) exceeds this; None: no appearance check
     appearance_threshold: float | None = None
+    # physical plausibility (ossid.pose.support): a pose is accepted only when at most this
+    # share of the posed model's surface sample lies behind the frame's support plane (the
+    # largest plane of its depth, the table) by more than support_margin_m: a model fitted
+    # flat onto the table has its body inside it; None: not checked
+    support_threshold: float | None = None
+    support_margin_m: float = 0.01
     # labels of different objects of one frame whose masks overlap by this share of the
     # smaller mask or more claim the same pixels (ossid.online.conflicts); None: not checked. conflict_keep: best (the
     # pose with the highest colour agreement keeps its label) or none (all are dropped)
@@ -151,6 +157,10 @@ class AdaptConfig:
             raise ConfigError(
                 "appearance_threshold", self.appearance_threshold, "must be in [0, 1]"
             )
+        if self.support_threshold is not None and not 0.0 <= self.support_threshold <= 1.0:
+            raise ConfigError("support_threshold", self.support_threshold, "must be in [0, 1]")
+        if not self.support_margin_m >= 0.0:
+            raise ConfigError("support_margin_m", self.support_margin_m, "must be >= 0")
         if self.conflict_overlap is not None and not 0.0 < self.conflict_overlap <= 1.0:
             raise ConfigError("conflict_overlap", self.conflict_overlap, "must be in (0, 1]")
         if self.conflict_keep not in CONFLICT_KEEP:
@@ -180,11 +190,16 @@ def accepts(
     score: float,
     full_frame: bool = False,
     appearance: float = 1.0,
+    below: float = 0.0,
 ) -> bool:
     """Whether a pose of this confidence, score and colour agreement (``appearance``, read
     only with ``appearance_threshold`` set) becomes a pseudo-label; ``full_frame``: it was
-    searched on the whole frame (then ``full_frame_threshold`` is the bar, when set)."""
+    searched on the whole frame (then ``full_frame_threshold`` is the bar, when set);
+    ``below``: the share of the posed model behind the support plane (read only with
+    ``support_threshold`` set)."""
     if cfg.appearance_threshold is not None and not appearance > cfg.appearance_threshold:
+        return False
+    if cfg.support_threshold is not None and not below <= cfg.support_threshold:
         return False
     bar = cfg.threshold
     if full_frame and cfg.full_frame_threshold is not None:

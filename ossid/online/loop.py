@@ -63,6 +63,9 @@ class TargetRecord:
     pose_score: float | None = None
     pose_confidence: float | None = None
     pose_appearance: float | None = None
+    # the share of the posed model behind the frame's support plane (``support_threshold``
+    # set; None otherwise)
+    pose_below: float | None = None
     pose_cached: bool = False
     # detected by the pretrained weights (``min_object_labels``: too few of the object's
     # labels trained yet)
@@ -193,8 +196,18 @@ def run_online(
             rec.pose_score = float(est.score)
             rec.pose_confidence = float(est.confidence)
             rec.pose_appearance = float(est.appearance)
+            below = 0.0
+            if cfg.support_threshold is not None and cfg.variant in ACCEPTING:
+                t0 = time.perf_counter()
+                below = rec.pose_below = pose.support_below(o, t.obj_id, T, cfg.support_margin_m)
+                rec.t_pose += time.perf_counter() - t0  # the test is part of the pose's cost
             accepted = accepts(
-                cfg, est.confidence, est.score, full_frame=region is None, appearance=est.appearance
+                cfg,
+                est.confidence,
+                est.score,
+                full_frame=region is None,
+                appearance=est.appearance,
+                below=below,
             )
             if cfg.variant == "zephyr":  # no detector: its box is the projected pose
                 shown = labeler.label(o, t.obj_id, T, frame=k)

@@ -87,6 +87,14 @@ from ossid.pose.scorer import (
     point_features_loop,
     zephyr_loss,
 )
+from ossid.pose.support import (
+    SupportConfig,
+    SupportPlane,
+    below_support,
+    depth_points,
+    fit_support_plane,
+    plane_through,
+)
 
 __all__ = [
     "ConfidenceConfig",
@@ -108,6 +116,12 @@ __all__ = [
     "PoseObject",
     "REGION_MODES",
     "Region",
+    "SupportConfig",
+    "SupportPlane",
+    "below_support",
+    "depth_points",
+    "fit_support_plane",
+    "plane_through",
     "SIFT_MARGIN_PX",
     "ScorerTrainConfig",
     "VOTE_BACKENDS",
