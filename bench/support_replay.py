@@ -22,8 +22,8 @@ import sys
 import numpy as np
 
 from ossid.evaluation import box_iou, gt_boxes_masks
-from ossid.online import GroundTruthStore, Stream, TargetRecord
-from ossid.pose import ObjectCache, SupportConfig, below_support, depth_mm_to_m, fit_support_plane
+from ossid.online import GroundTruthStore, LoopPose, Stream, TargetRecord
+from ossid.pose import ObjectCache
 
 
 def label_rows(records_path: str, data: str, margins: list[float]) -> list[dict]:
@@ -31,30 +31,27 @@ def label_rows(records_path: str, data: str, margins: list[float]) -> list[dict]
     object, and the share behind the support plane per margin."""
     records = [TargetRecord(**d) for d in json.loads(open(records_path).read())]
     stream, gt = Stream(data), GroundTruthStore(data)
-    objects = ObjectCache.for_dataset(data)
-    cfg = SupportConfig()
-    rows, planes = [], {}
+    # the loop's own test: the frame's plane fitted once, as the loop fits it
+    support = LoopPose(None, ObjectCache.for_dataset(data))
+    rows = []
     for r in records:
         if r.R is None or not r.labelled or r.label_box is None:
             continue
-        key = (r.scene_id, r.im_id)
-        if key not in planes:
-            o = stream.observation(*key)
-            planes[key] = fit_support_plane(depth_mm_to_m(o.depth_mm), o.K, cfg)
+        o = stream.observation(r.scene_id, r.im_id)
         T = np.eye(4)
         T[:3, :3] = np.reshape(r.R, (3, 3))
         T[:3, 3] = np.asarray(r.t_mm) / 1000.0
         _, boxes, _ = gt_boxes_masks(gt, r.scene_id, r.im_id, r.obj_id)
         ok = bool(boxes) and max(box_iou(r.label_box, b) for b in boxes) >= 0.5
-        pts = objects.get(r.obj_id).points_m
+        below = [support.support_below(o, r.obj_id, T, m) for m in margins]
         rows.append(
             {
                 "ok": ok,
                 "stream": records_path,
                 "frame": r.frame,
                 "obj_id": r.obj_id,
-                "plane": planes[key] is not None,
-                "below": [below_support(pts, T, planes[key], m) for m in margins],
+                "plane": support.plane is not None,
+                "below": below,
             }
         )
     return rows

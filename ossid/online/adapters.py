@@ -68,7 +68,12 @@ class LoopPose:
         if self._plane[0] != key:
             depth_m = self._ctx[1].depth_m if self._ctx[0] == key else depth_mm_to_m(o.depth_mm)
             self._plane = (key, fit_support_plane(depth_m, o.K, SupportConfig()))
-        return below_support(self.objects.get(obj_id).points_m, T_cam_obj, self._plane[1], margin_m)
+        return below_support(self.objects.get(obj_id).points_m, T_cam_obj, self.plane, margin_m)
+
+    @property
+    def plane(self):
+        """The support plane of the last frame :meth:`support_below` read (None: none)."""
+        return self._plane[1]
 
     def _frame_context(self, o) -> float:
         """Builds the frame's feature context unless it is the current one; seconds spent."""
