@@ -20,6 +20,7 @@ import sys
 from dataclasses import replace
 
 import numpy as np
+from record_pairs import add_record_pairs, record_pairs
 
 from ossid.common import tight_box
 from ossid.evaluation import box_iou, gt_boxes_masks
@@ -85,7 +86,7 @@ def label_rows(
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("pairs", nargs="+", help="records.json DATA, repeated")
+    add_record_pairs(ap)
     ap.add_argument("--tols", default="0.05,0.08,0.12")
     ap.add_argument("--bars", default="0.3,0.4,0.5,0.6,0.7,0.8")
     ap.add_argument(
@@ -93,12 +94,10 @@ def main() -> int:
     )
     ap.add_argument("--dump", help="write the rows to this JSON file")
     args = ap.parse_args()
-    if len(args.pairs) % 2:
-        ap.error("give records.json and its DATA folder in pairs")
     tols = [float(v) for v in args.tols.split(",")]
     bars = [float(v) for v in args.bars.split(",")]
     rows = []
-    for rec, data in zip(args.pairs[::2], args.pairs[1::2]):
+    for rec, data in record_pairs(ap, args):
         rows += label_rows(rec, data, tols, args.every_pose)
     if args.dump:
         with open(args.dump, "w") as f:

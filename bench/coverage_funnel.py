@@ -8,6 +8,11 @@ for this analysis only. The bars are the run's (``--threshold``, ``--score``,
 
     python bench/coverage_funnel.py RUN/ossid-*/records.json DATA [RECORDS DATA ...]
         [--threshold 0.1] [--score -25] [--appearance 0.6]
+        [--support 0.2 --grid-scores -25 -30 --grid-appearances 0.4 0.5]
+
+With ``--grid-scores`` and ``--grid-appearances``, also the poses each pair of bars would
+accept on the run's own trajectory (and ``--support``: with the support test) and their
+precision.
 
 Prints the funnel and a JSON line last.
 """
@@ -19,6 +24,7 @@ import json
 import sys
 
 import numpy as np
+from record_pairs import add_record_pairs, record_pairs
 
 from ossid.common import tight_box
 from ossid.evaluation import box_iou, gt_boxes_masks
@@ -47,6 +53,7 @@ def target_rows(records_path: str, data: str) -> list[dict]:
             "confidence": r.pose_confidence,
             "score": r.pose_score,
             "appearance": r.pose_appearance,
+            "below": getattr(r, "pose_below", None),
             "pretrained": bool(getattr(r, "pretrained_detector", False)),
             "round": r.round,
         }
@@ -99,17 +106,44 @@ def funnel(rows: list[dict], threshold: float, score: float, appearance: float) 
     return out
 
 
+def bar_grid(
+    rows: list[dict], threshold: float, scores, appearances, support: float | None
+) -> list[dict]:
+    """Offline, on the run's own trajectory: the poses each pair of score and colour bars
+    accepts (confidence above ``threshold``; with ``support``, at most that share of the
+    model behind the support plane, ``pose_below``, recorded by runs made with the test),
+    and how many of them are right."""
+    out = []
+    for s in scores:
+        for a in appearances:
+            ok = [
+                r
+                for r in rows
+                if r["posed"]
+                and r["confidence"] > threshold
+                and r["score"] > s
+                and r["appearance"] > a
+                and (support is None or (r["below"] is not None and r["below"] <= support))
+            ]
+            right = sum(1 for r in ok if r["right"])
+            out.append({"score": s, "appearance": a, "accepted": len(ok), "right": right})
+    return out
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("pairs", nargs="+", help="records.json DATA, repeated")
+    add_record_pairs(ap)
     ap.add_argument("--threshold", type=float, default=0.1)
     ap.add_argument("--score", type=float, default=-25.0)
     ap.add_argument("--appearance", type=float, default=0.6)
+    ap.add_argument(
+        "--support", type=float, default=None, help="the support bar of --grid (runs with it)"
+    )
+    ap.add_argument("--grid-scores", type=float, nargs="*", default=[])
+    ap.add_argument("--grid-appearances", type=float, nargs="*", default=[])
     args = ap.parse_args()
-    if len(args.pairs) % 2:
-        ap.error("give records.json and its DATA folder in pairs")
     rows = []
-    for rec, data in zip(args.pairs[::2], args.pairs[1::2]):
+    for rec, data in record_pairs(ap, args):
         rows += target_rows(rec, data)
     out = funnel(rows, args.threshold, args.score, args.appearance)
     n = max(out["targets"], 1)
@@ -117,6 +151,16 @@ def main() -> int:
         if isinstance(v, int):
             print(f"{k:>15}: {v:5d} ({100.0 * v / n:5.1f}% of targets)")
     print(f"right poses rejected, by bar: {out['rejected_by']}")
+    if args.grid_scores and args.grid_appearances:
+        out["grid"] = bar_grid(
+            rows, args.threshold, args.grid_scores, args.grid_appearances, args.support
+        )
+        for g in out["grid"]:
+            share = 100.0 * g["right"] / max(g["accepted"], 1)
+            print(
+                f"score > {g['score']:g}, appearance > {g['appearance']:g}: "
+                f"{g['accepted']} accepted, {share:.1f}% right"
+            )
     print(json.dumps(out))
     return 0
 

@@ -20,6 +20,7 @@ import json
 import sys
 
 import numpy as np
+from record_pairs import add_record_pairs, record_pairs
 
 from ossid.evaluation import box_iou, gt_boxes_masks
 from ossid.online import GroundTruthStore, LoopPose, Stream, TargetRecord
@@ -79,16 +80,14 @@ def summary(rows: list[dict], margins: list[float], bars: list[float]) -> dict:
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("pairs", nargs="+", help="records.json DATA, repeated")
+    add_record_pairs(ap)
     ap.add_argument("--bars", default="0.05,0.1,0.2,0.3,0.5")
     ap.add_argument("--margins", default="0.005,0.01,0.02")
     args = ap.parse_args()
-    if len(args.pairs) % 2:
-        ap.error("give records.json and its DATA folder in pairs")
     margins = [float(v) for v in args.margins.split(",")]
     bars = [float(v) for v in args.bars.split(",")]
     rows = []
-    for rec, data in zip(args.pairs[::2], args.pairs[1::2]):
+    for rec, data in record_pairs(ap, args):
         rows += label_rows(rec, data, margins)
     out = summary(rows, margins, bars)
     n = max(out["labels"], 1)

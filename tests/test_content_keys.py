@@ -124,6 +124,11 @@ def test_a_variant_is_keyed_by_the_settings_it_reads_only(tmp_path):
     # (the runs finished before it keep their keys)
     assert changed(support_threshold=0.2) == {"ossid", "transductive"}
     assert "support_threshold" not in variant_adapt_settings(exp.adapt, "ossid")
+    # its margin is read only with the test on
+    assert changed(support_margin_m=0.02) == set()
+    assert changed(support_threshold=0.2, support_margin_m=0.02) == {"ossid", "transductive"}
+    on = keys(support_threshold=0.2)
+    assert keys(support_threshold=0.2, support_margin_m=0.02)["ossid"] != on["ossid"]
     # an oracle that searches no pose never reads the pose region's settings
     no_pose = keys(oracle_pose=False)
     crop = keys(oracle_pose=False, crop_score=0.2, crop_enlarge=1.6)

@@ -259,6 +259,19 @@ def test_the_support_recipe_is_the_colour_bar_recipe_with_the_support_test_on():
     assert back == bar
 
 
+def test_the_wide_bars_recipe_is_the_support_recipe_with_wider_score_and_colour_bars():
+    """scenes/adapt_wide_bars.yaml differs from scenes/adapt_support.yaml only by its name,
+    adapt.score_threshold (-25 there, -30 here) and adapt.appearance_threshold (0.5, 0.4)."""
+    sup = load_config(ExperimentConfig, str(REPO / "scenes/adapt_support.yaml"), [])
+    wide = load_config(ExperimentConfig, str(REPO / "scenes/adapt_wide_bars.yaml"), [])
+    assert (sup.adapt.score_threshold, wide.adapt.score_threshold) == (-25.0, -30.0)
+    assert (sup.adapt.appearance_threshold, wide.adapt.appearance_threshold) == (0.5, 0.4)
+    assert wide.adapt.support_threshold == 0.2
+    bars = {"score_threshold": -25.0, "appearance_threshold": 0.5}
+    back = replace(wide, name=sup.name, adapt=replace(wide.adapt, **bars))
+    assert back == sup
+
+
 @pytest.mark.parametrize("name", ["regimes", "depth_noise", "templates"])
 def test_every_shipped_experiments_tiny_version_runs_end_to_end(name, tmp_path):
     path = REPO / "scenes" / "experiments" / f"{name}.yaml"

@@ -314,6 +314,8 @@ def variant_adapt_settings(adapt, variant: str) -> dict:
     for key in ADDED_KEYS:  # keyed only when set: the runs finished before it keep their keys
         if settings[key] == AdaptConfig.__dataclass_fields__[key].default:
             keep.discard(key)
+    if adapt.support_threshold is None:  # the margin is read only with the support test on
+        keep.discard("support_margin_m")
     return {k: v for k, v in settings.items() if k in keep and k != "variant"}
 
 
