@@ -413,3 +413,28 @@ def test_full_frame_sampling_modes():
     with pytest.raises(ConfigError) as err:
         ExperimentConfig(full_frame_sampling="dense")
     assert err.value.key == "full_frame_sampling"
+
+
+def test_the_loop_pose_check_of_the_best_pose_reproduces_the_estimators_report(frame, obj):
+    """LoopPose.check scores a given pose (a carried one) the way estimate scores its best
+    hypothesis: the same score, confidence and colour agreement for that pose."""
+    import torch
+
+    from ossid.online import LoopPose
+
+    rgb, depth, _ = frame
+    torch.manual_seed(0)
+    est = PoseEstimator(PointScorer(), PoseConfig(appearance=False))
+    obs = type("O", (), {"rgb": rgb, "depth_mm": depth * 1000, "K": K, "scene_id": 0, "im_id": 0})()
+    objects = type("Objects", (), {"get": lambda self, i: obj})()
+    pose = LoopPose(est, objects)
+    r = pose.estimate(obs, 1, None)
+    assert r.T_cam_obj is not None
+    score, confidence, appearance = pose.check(obs, 1, r.T_cam_obj)
+    assert score == pytest.approx(r.score, abs=1e-4)
+    assert confidence == pytest.approx(r.confidence, abs=1e-9)
+    assert appearance == pytest.approx(r.appearance, abs=1e-9)
+    # a pose 5 cm off is a different pose: lower confidence
+    off = r.T_cam_obj.copy()
+    off[:3, 3] += [0.05, 0.0, 0.0]
+    assert pose.check(obs, 1, off)[1] < confidence

@@ -277,6 +277,9 @@ ACCEPT_KEYS = (
     "support_margin_m",
     "conflict_overlap",
     "conflict_keep",
+    "propagate_frames",
+    "propagate_tol_m",
+    "propagate_agree",
     "full_frame_threshold",
     "accept_on",
     "conf_filter",
@@ -286,7 +289,14 @@ TRANSDUCTIVE_KEYS = ("transductive_epochs", "transductive_lr_drops", "transducti
 LEARNING_KEYS = ("min_object_labels",)  # read only by the variants that finetune online
 # settings added after runs were finished: left out of a key at their default, so those runs
 # (made without the setting, which its default reproduces) keep their keys
-ADDED_KEYS = ("min_object_labels", "support_threshold", "support_margin_m")
+ADDED_KEYS = (
+    "min_object_labels",
+    "support_threshold",
+    "support_margin_m",
+    "propagate_frames",
+    "propagate_tol_m",
+    "propagate_agree",
+)
 CROP_KEYS = ("crop_score", "crop_enlarge")  # the pose region: read only where a pose is searched
 DETECT_KEYS = ("n_templates", "n_inplane", *CROP_KEYS)
 
@@ -316,6 +326,8 @@ def variant_adapt_settings(adapt, variant: str) -> dict:
             keep.discard(key)
     if adapt.support_threshold is None:  # the margin is read only with the support test on
         keep.discard("support_margin_m")
+    if not adapt.propagate_frames:  # read only with carried labels on
+        keep -= {"propagate_tol_m", "propagate_agree"}
     return {k: v for k, v in settings.items() if k in keep and k != "variant"}
 
 

@@ -38,11 +38,14 @@ from ossid.online.loop import (
     save_state,
     train_round,
 )
+from ossid.online.propagate import carried_pose, relative_motion
 from ossid.online.replay import ReplaySource
 from ossid.online.stream import GroundTruthStore, Stream
 from ossid.online.transductive import run_transductive
 
 __all__ = [
+    "carried_pose",
+    "relative_motion",
     "ACCEPT_ON",
     "ACCEPTING",
     "LEARNING",

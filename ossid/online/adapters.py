@@ -4,10 +4,13 @@ from __future__ import annotations
 
 import time
 
+import numpy as np
+
 from ossid.pose import (
     FrameContext,
     SupportConfig,
     below_support,
+    depth_agreement,
     depth_mm_to_m,
     fit_support_plane,
 )
@@ -69,6 +72,18 @@ class LoopPose:
             depth_m = self._ctx[1].depth_m if self._ctx[0] == key else depth_mm_to_m(o.depth_mm)
             self._plane = (key, fit_support_plane(depth_m, o.K, SupportConfig()))
         return below_support(self.objects.get(obj_id).points_m, T_cam_obj, self.plane, margin_m)
+
+    def check(self, o, obj_id, T_cam_obj) -> tuple[float, float, float]:
+        """The scorer's score, the confidence and the colour agreement of a given pose
+        ``T_cam_obj`` (4, 4, metres) of ``obj_id`` in observation ``o``: what
+        :meth:`estimate` reports for its best hypothesis, for a pose found elsewhere (a
+        carried pose, ``ossid.online.propagate``)."""
+        self._frame_context(o)
+        obj, ctx, est = self.objects.get(obj_id), self._ctx[1], self.estimator
+        score = float(est.score(np.asarray(T_cam_obj, float)[None], obj, ctx)[0])
+        agreement = depth_agreement(T_cam_obj, obj, ctx, est.cfg.confidence)
+        confidence = agreement.confidence(est.cfg.confidence.occluded_weight)
+        return score, float(confidence), float(agreement.appearance())
 
     @property
     def plane(self):

@@ -46,6 +46,14 @@ class AdaptConfig:
     # pose with the highest colour agreement keeps its label) or none (all are dropped)
     conflict_overlap: float | None = None
     conflict_keep: str = "best"
+    # labels carried between the frames of a static scene (ossid.online.propagate): at each
+    # frame end, an object accepted in one of the scene's last propagate_frames frames but
+    # not in this one gets that pose, carried by the camera motion that at least
+    # propagate_agree objects accepted in both frames agree on (within propagate_tol_m), and
+    # it becomes a label if it passes this frame's bars; 0: off
+    propagate_frames: int = 0
+    propagate_tol_m: float = 0.02
+    propagate_agree: int = 2
     # the confidence bar for poses searched on the full frame (warm-up, the conf filter's
     # fallback, transductive's labels: more wrong objects to fit than a crop offers; calibrate
     # with ``ossid calibrate-scorer --region full``); None: threshold
@@ -166,6 +174,18 @@ class AdaptConfig:
         if self.conflict_keep not in CONFLICT_KEEP:
             raise ConfigError(
                 "conflict_keep", self.conflict_keep, f"not one of {', '.join(CONFLICT_KEEP)}"
+            )
+        if self.propagate_frames < 0:
+            raise ConfigError("propagate_frames", self.propagate_frames, "must be >= 0")
+        if not self.propagate_tol_m > 0.0:
+            raise ConfigError("propagate_tol_m", self.propagate_tol_m, "must be positive")
+        if self.propagate_agree < 1:
+            raise ConfigError("propagate_agree", self.propagate_agree, "must be >= 1")
+        if self.propagate_frames and self.conflict_overlap is not None:
+            raise ConfigError(
+                "propagate_frames",
+                self.propagate_frames,
+                "carried labels and conflict_overlap do not combine (set one)",
             )
         if self.gate_labels < 0:
             raise ConfigError("gate_labels", self.gate_labels, "must be >= 0")

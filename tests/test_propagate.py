@@ -1,0 +1,155 @@
+"""Labels carried between the frames of a static scene (ossid.online.propagate): the camera
+motion recovered from poses with a known answer, outvoted wrong poses, and the loop's
+carried labels (checked with the frame's own bars, never from a frame without agreement)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from ossid.online import AdaptConfig, carried_pose, relative_motion, run_online
+from sim.bop import Target
+from sim.configlib import ConfigError
+from sim.transforms import make_T
+from tests.helpers import assert_close
+from tests.test_online import FakeDetector, FakeLabeler, FakeStream
+
+
+def rot(axis, deg):
+    a = np.radians(deg)
+    x, y, z = np.asarray(axis, float) / np.linalg.norm(axis)
+    K = np.array([[0, -z, y], [z, 0, -x], [-y, x, 0]])
+    return np.eye(3) + np.sin(a) * K + (1 - np.cos(a)) * K @ K
+
+
+MOTION = make_T(rot([0.3, 1.0, 0.2], 4.0), [0.03, -0.01, 0.02])  # frame f's camera to g's
+POSES_F = {
+    1: make_T(rot([1, 0, 0], 30), [0.10, 0.02, 0.80]),
+    2: make_T(rot([0, 1, 0], 70), [-0.08, 0.05, 0.75]),
+    3: make_T(rot([0, 0, 1], 120), [0.02, -0.09, 0.90]),
+}
+
+
+def test_the_motion_two_frames_agree_on_is_the_cameras():
+    poses_g = {o: MOTION @ T for o, T in POSES_F.items()}
+    assert_close(relative_motion(poses_g, POSES_F), MOTION, atol=1e-9)
+    # an object carried by the motion lands on its pose in the other frame
+    assert_close(carried_pose(MOTION, POSES_F[3]), poses_g[3], atol=1e-9)
+
+
+def test_a_wrong_pose_is_outvoted_and_too_few_agreeing_objects_give_none():
+    poses_g = {o: MOTION @ T for o, T in POSES_F.items()}
+    # object 1 posed wrong in g: 10 cm off and turned; 2 and 3 still agree with each other
+    poses_g[1] = make_T(rot([0, 0, 1], 25), [0.0, 0.0, 0.1]) @ poses_g[1]
+    assert_close(relative_motion(poses_g, POSES_F), MOTION, atol=1e-9)
+    # only objects 1 and 2 shared, and they disagree: no motion is trusted
+    two = {o: poses_g[o] for o in (1, 2)}
+    assert relative_motion(two, POSES_F) is None
+    assert relative_motion(two, POSES_F, min_agree=1) is not None
+    # one shared object can never reach two agreeing
+    assert relative_motion({2: poses_g[2]}, POSES_F) is None
+    # the tolerance is in metres: a 1.5 cm error passes 2 cm, not 1 cm
+    off = {o: T.copy() for o, T in poses_g.items() if o != 1}
+    off[3][:3, 3] += [0.015, 0.0, 0.0]
+    assert relative_motion(off, POSES_F, tol_m=0.02) is not None
+    assert relative_motion(off, POSES_F, tol_m=0.01) is None
+
+
+class StaticScene:
+    """Poses of a static scene seen by a camera moving by MOTION each frame; the target
+    (frame, object) pairs in ``rejected`` get a low confidence from the estimator, and
+    ``check`` (the carried pose's bars) answers from the pose it is given."""
+
+    def __init__(self, rejected=(), wrong=()):
+        self.rejected, self.wrong, self.checked = set(rejected), set(wrong), []
+
+    def true_pose(self, im_id, obj_id):
+        return np.linalg.matrix_power(MOTION, im_id) @ POSES_F[obj_id]
+
+    def estimate(self, o, obj_id, region):
+        from ossid.pose import EstimateResult
+
+        T = self.true_pose(o.im_id, obj_id)
+        if (o.im_id, obj_id) in self.wrong:
+            T = make_T(np.eye(3), [0.0, 0.0, 0.3]) @ T
+        conf = 0.1 if (o.im_id, obj_id) in self.rejected else 0.9
+        return EstimateResult(T, 0.0, 5, {}, confidence=conf)
+
+    def check(self, o, obj_id, T):
+        self.checked.append((o.im_id, obj_id))
+        right = np.linalg.norm(T[:3, 3] - self.true_pose(o.im_id, obj_id)[:3, 3]) < 1e-6
+        return 0.0, 0.9 if right else 0.1, 1.0
+
+
+def stream(n_frames):
+    s = FakeStream(n_frames, objs=(1, 2, 3))
+    s._t = [Target(0, i, o, 1) for i in range(n_frames) for o in (1, 2, 3)]
+    return s
+
+
+def run(pose, n_frames=3, **adapt):
+    cfg = AdaptConfig(variant="ossid", threshold=0.5, accept_on="confidence", **adapt)
+    return run_online(stream(n_frames), cfg, FakeDetector([]), pose, FakeLabeler(), None)
+
+
+def test_the_loop_carries_a_rejected_targets_label_from_an_earlier_frame():
+    # object 3 is rejected in frames 1 and 2; frames 0 and 1 agree on the motion (objects 1, 2)
+    pose = StaticScene(rejected=[(1, 3), (2, 3)])
+    off = run(pose)
+    assert [r.labelled for r in off.records] == [True, True, True, True, True, False] + [
+        True,
+        True,
+        False,
+    ]
+    assert pose.checked == []
+    pose = StaticScene(rejected=[(1, 3), (2, 3)])
+    state = run(pose, propagate_frames=1)
+    carried = [(r.im_id, r.obj_id) for r in state.records if r.carried]
+    assert carried == [(1, 3)]  # frame 2's source, frame 1, has no own pose of object 3
+    assert pose.checked == [(1, 3)]
+    assert len(state.labels) == 8
+    # frame 1's labels: its own two, then the carried one, made before frame 2's
+    lb = state.labels[5]
+    assert (lb.frame, lb.im_id, lb.obj_id) == (5, 1, 3)
+    # its record keeps the target's own (rejected) pose
+    r = state.records[5]
+    assert r.labelled and r.carried and r.pose_confidence == pytest.approx(0.1)
+    # two frames back, frame 2 reaches frame 0's pose of object 3
+    pose = StaticScene(rejected=[(1, 3), (2, 3)])
+    state = run(pose, propagate_frames=2)
+    assert [(r.im_id, r.obj_id) for r in state.records if r.carried] == [(1, 3), (2, 3)]
+
+
+def test_a_carried_pose_must_pass_the_frames_bars_and_the_motion_must_be_agreed():
+    # frame 1's object 2 posed wrong: objects 1 and 2 disagree, so nothing is carried
+    pose = StaticScene(rejected=[(1, 3)], wrong=[(1, 2)])
+    state = run(pose, n_frames=2, propagate_frames=1)
+    assert not any(r.carried for r in state.records)
+    assert pose.checked == []
+
+    class Fails(StaticScene):
+        def check(self, o, obj_id, T):
+            super().check(o, obj_id, T)
+            return 0.0, 0.1, 1.0  # the frame's bar rejects the carried pose
+
+    pose = Fails(rejected=[(1, 3)])
+    state = run(pose, n_frames=2, propagate_frames=1)
+    assert pose.checked == [(1, 3)] and not any(r.carried for r in state.records)
+
+
+def test_carried_labels_are_validated_and_keyed_only_when_on():
+    with pytest.raises(ConfigError, match="propagate_frames"):
+        AdaptConfig(propagate_frames=-1)
+    with pytest.raises(ConfigError, match="propagate_tol_m"):
+        AdaptConfig(propagate_tol_m=0.0)
+    with pytest.raises(ConfigError, match="conflict_overlap"):
+        AdaptConfig(propagate_frames=2, conflict_overlap=0.5)
+    from ossid.experiment.runner import variant_adapt_settings
+
+    off = variant_adapt_settings(AdaptConfig(propagate_tol_m=0.05), "ossid")
+    assert not {"propagate_frames", "propagate_tol_m"} & set(off)
+    on = variant_adapt_settings(AdaptConfig(propagate_frames=3, propagate_tol_m=0.05), "ossid")
+    assert on["propagate_frames"] == 3 and on["propagate_tol_m"] == 0.05
+    assert "propagate_frames" not in variant_adapt_settings(
+        AdaptConfig(propagate_frames=3), "oracle"
+    )
