@@ -50,6 +50,7 @@ def target_rows(records_path: str, data: str) -> list[dict]:
             "posed": r.R is not None,
             "right": False,
             "labelled": bool(r.labelled),
+            "carried": bool(getattr(r, "carried", False)),
             "confidence": r.pose_confidence,
             "score": r.pose_score,
             "appearance": r.pose_appearance,
@@ -57,16 +58,17 @@ def target_rows(records_path: str, data: str) -> list[dict]:
             "pretrained": bool(getattr(r, "pretrained_detector", False)),
             "round": r.round,
         }
-        if r.R is not None:
-            box = r.label_box
-            if box is None:
-                o = stream.observation(r.scene_id, r.im_id)
-                T = np.eye(4)
-                T[:3, :3] = np.reshape(r.R, (3, 3))
-                T[:3, 3] = np.asarray(r.t_mm) / 1000.0
-                mask = labeler.visible_mask(o, r.obj_id, T)
-                box = tight_box(mask) if mask.sum() >= labeler.min_px else None
-            row["right"] = box is not None and best_iou(box, boxes) >= 0.5
+        # a label's box when there is one (a carried label's record: the carried pose's),
+        # else the target's own pose's
+        box = r.label_box
+        if box is None and r.R is not None:
+            o = stream.observation(r.scene_id, r.im_id)
+            T = np.eye(4)
+            T[:3, :3] = np.reshape(r.R, (3, 3))
+            T[:3, 3] = np.asarray(r.t_mm) / 1000.0
+            mask = labeler.visible_mask(o, r.obj_id, T)
+            box = tight_box(mask) if mask.sum() >= labeler.min_px else None
+        row["right"] = box is not None and best_iou(box, boxes) >= 0.5
         rows.append(row)
     labeler.close()
     return rows
@@ -89,6 +91,8 @@ def funnel(rows: list[dict], threshold: float, score: float, appearance: float) 
         "wrong_hit": count(lambda r: r["posed"] and not r["right"] and r["hit"]),
         "labelled": count(lambda r: r["labelled"]),
         "labelled_right": count(lambda r: r["labelled"] and r["right"]),
+        "carried": count(lambda r: r.get("carried") and r["labelled"]),
+        "carried_right": count(lambda r: r.get("carried") and r["labelled"] and r["right"]),
         "right_rejected": len(right_rejected),
         "rejected_by": {
             "confidence": sum(1 for r in right_rejected if r["confidence"] <= threshold),

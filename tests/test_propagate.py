@@ -135,6 +135,16 @@ def test_a_carried_pose_must_pass_the_frames_bars_and_the_motion_must_be_agreed(
     pose = Fails(rejected=[(1, 3)])
     state = run(pose, n_frames=2, propagate_frames=1)
     assert pose.checked == [(1, 3)] and not any(r.carried for r in state.records)
+    # without the bars, the carried pose is trusted as its source was: never checked
+    pose = Fails(rejected=[(1, 3)])
+    state = run(pose, n_frames=2, propagate_frames=1, propagate_bars=False)
+    assert pose.checked == [] and [(r.im_id, r.obj_id) for r in state.records if r.carried] == [
+        (1, 3)
+    ]
+    # and still never where the motion is not agreed
+    pose = Fails(rejected=[(1, 3)], wrong=[(1, 2)])
+    state = run(pose, n_frames=2, propagate_frames=1, propagate_bars=False)
+    assert not any(r.carried for r in state.records)
 
 
 def test_carried_labels_are_validated_and_keyed_only_when_on():
@@ -150,6 +160,9 @@ def test_carried_labels_are_validated_and_keyed_only_when_on():
     assert not {"propagate_frames", "propagate_tol_m"} & set(off)
     on = variant_adapt_settings(AdaptConfig(propagate_frames=3, propagate_tol_m=0.05), "ossid")
     assert on["propagate_frames"] == 3 and on["propagate_tol_m"] == 0.05
+    assert "propagate_bars" not in on
+    no_bars = AdaptConfig(propagate_frames=3, propagate_bars=False)
+    assert variant_adapt_settings(no_bars, "ossid")["propagate_bars"] is False
     assert "propagate_frames" not in variant_adapt_settings(
         AdaptConfig(propagate_frames=3), "oracle"
     )

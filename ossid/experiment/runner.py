@@ -280,6 +280,7 @@ ACCEPT_KEYS = (
     "propagate_frames",
     "propagate_tol_m",
     "propagate_agree",
+    "propagate_bars",
     "full_frame_threshold",
     "accept_on",
     "conf_filter",
@@ -296,6 +297,7 @@ ADDED_KEYS = (
     "propagate_frames",
     "propagate_tol_m",
     "propagate_agree",
+    "propagate_bars",
 )
 CROP_KEYS = ("crop_score", "crop_enlarge")  # the pose region: read only where a pose is searched
 DETECT_KEYS = ("n_templates", "n_inplane", *CROP_KEYS)
@@ -327,7 +329,7 @@ def variant_adapt_settings(adapt, variant: str) -> dict:
     if adapt.support_threshold is None:  # the margin is read only with the support test on
         keep.discard("support_margin_m")
     if not adapt.propagate_frames:  # read only with carried labels on
-        keep -= {"propagate_tol_m", "propagate_agree"}
+        keep -= {"propagate_tol_m", "propagate_agree", "propagate_bars"}
     return {k: v for k, v in settings.items() if k in keep and k != "variant"}
 
 

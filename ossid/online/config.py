@@ -50,10 +50,12 @@ class AdaptConfig:
     # frame end, an object accepted in one of the scene's last propagate_frames frames but
     # not in this one gets that pose, carried by the camera motion that at least
     # propagate_agree objects accepted in both frames agree on (within propagate_tol_m), and
-    # it becomes a label if it passes this frame's bars; 0: off
+    # it becomes a label if it passes this frame's bars (propagate_bars false: without them,
+    # trusted as its source pose was); 0: off
     propagate_frames: int = 0
     propagate_tol_m: float = 0.02
     propagate_agree: int = 2
+    propagate_bars: bool = True
     # the confidence bar for poses searched on the full frame (warm-up, the conf filter's
     # fallback, transductive's labels: more wrong objects to fit than a crop offers; calibrate
     # with ``ossid calibrate-scorer --region full``); None: threshold

@@ -295,8 +295,9 @@ def _carry_labels(state: LoopState, cfg: AdaptConfig, pose, labeler, o) -> None:
     """At a frame end: labels for the frame's targets it did not accept, carried from the
     scene's last ``propagate_frames`` frames (:mod:`ossid.online.propagate`): each object
     takes the most recent of those frames that accepted it and whose camera motion to this
-    frame is agreed on; the carried pose becomes a label only if it passes this frame's bars
-    (its check's time is charged to its target)."""
+    frame is agreed on; the carried pose becomes a label if it passes this frame's bars
+    (``propagate_bars``; its check's time is charged to its target) and its visible mask
+    keeps ``min_label_px`` pixels."""
     frames: list[list[TargetRecord]] = []  # this frame, then earlier ones of its scene
     for r in reversed(state.records):
         key = (r.scene_id, r.im_id)
@@ -323,11 +324,13 @@ def _carry_labels(state: LoopState, cfg: AdaptConfig, pose, labeler, o) -> None:
             r = todo.pop(obj)
             t0 = time.perf_counter()
             T = carried_pose(motion, source[obj])
-            score, confidence, appearance = pose.check(o, obj, T)
-            below = 0.0
-            if cfg.support_threshold is not None:
-                below = pose.support_below(o, obj, T, cfg.support_margin_m)
-            ok = accepts(cfg, confidence, score, appearance=appearance, below=below)
+            ok = True  # without propagate_bars: trusted as its source pose was
+            if cfg.propagate_bars:
+                score, confidence, appearance = pose.check(o, obj, T)
+                below = 0.0
+                if cfg.support_threshold is not None:
+                    below = pose.support_below(o, obj, T, cfg.support_margin_m)
+                ok = accepts(cfg, confidence, score, appearance=appearance, below=below)
             label = labeler.label(o, obj, T, frame=r.frame) if ok else None
             r.t_pose += time.perf_counter() - t0
             if label is not None:
