@@ -272,6 +272,18 @@ def test_the_wide_bars_recipe_is_the_support_recipe_with_wider_score_and_colour_
     assert back == sup
 
 
+def test_the_carried_recipe_is_the_support_recipe_with_carried_labels_on():
+    """scenes/adapt_carried.yaml differs from scenes/adapt_support.yaml only by its name and
+    the carried-label settings (off there; the whole stream, 2 cm, 2 objects, no bars here)."""
+    sup = load_config(ExperimentConfig, str(REPO / "scenes/adapt_support.yaml"), [])
+    car = load_config(ExperimentConfig, str(REPO / "scenes/adapt_carried.yaml"), [])
+    assert (sup.adapt.propagate_frames, car.adapt.propagate_frames) == (0, 50)
+    assert (car.adapt.propagate_tol_m, car.adapt.propagate_agree) == (0.02, 2)
+    assert car.adapt.propagate_bars is False
+    off = {"propagate_frames": 0, "propagate_bars": True}
+    assert replace(car, name=sup.name, adapt=replace(car.adapt, **off)) == sup
+
+
 @pytest.mark.parametrize("name", ["regimes", "depth_noise", "templates"])
 def test_every_shipped_experiments_tiny_version_runs_end_to_end(name, tmp_path):
     path = REPO / "scenes" / "experiments" / f"{name}.yaml"
