@@ -6,7 +6,9 @@ streams for all three variants).
     python bench/gap_share.py A/results.json B/results.json --pool 0,0
 
 ``--pool``: one cell index per file, their streams pooled (independent streams of one
-recipe), with OSSID - baseline and its interval over the pooled streams too.
+recipe), with OSSID - baseline and its interval over the pooled streams too, each variant's
+pooled mean, and OSSID's labels a stream and their precision (over streams, and weighted by
+labels) where the results hold them.
 ``--paired I,J``: cells I and J of one file (the same streams), each variant of J minus the
 same variant of I, per stream, with a bootstrap interval over the streams:
 
@@ -53,6 +55,24 @@ def mean_ci(d: np.ndarray, n_boot: int) -> tuple[float, float]:
     idx = np.random.default_rng(0).integers(0, len(d), (n_boot, len(d)))
     lo, hi = np.percentile(d[idx].mean(-1), [2.5, 97.5])
     return float(lo), float(hi)
+
+
+def label_summary(variants: list[dict], n_boot: int) -> dict | None:
+    """Pooled labels of OSSID's runs: per stream, precision (mean over streams, its 95%
+    interval, and weighted by each stream's label count) and the targets behind them; None
+    when the results hold no label figures."""
+    if not all("label_precision" in v and "labels" in v for v in variants):
+        return None
+    prec = np.asarray(sum((v["label_precision"]["values"] for v in variants), []), float)
+    count = np.asarray(sum((v["labels"]["values"] for v in variants), []), float)
+    lo, hi = mean_ci(prec, n_boot)
+    return {
+        "per_stream": float(count.mean()),
+        "precision": float(prec.mean()),
+        "precision_ci95": [lo, hi],
+        "precision_weighted": float((prec * count).sum() / count.sum()),
+        "targets": int(sum(v.get("targets", 0) for v in variants)),
+    }
 
 
 def paired(ap, args) -> int:
@@ -131,6 +151,22 @@ def main() -> int:
             line += f", gap share {point:.1f}% [{lo:.1f}, {hi:.1f}]"
             pooled.update(gap_share=point, ci95=[lo, hi])
         print(line)
+        pooled["means"] = {}
+        for k in names:
+            m = np.asarray(v[k], float)
+            lo, hi = mean_ci(m, args.draws)
+            pooled["means"][k] = {"mean": float(m.mean()), "ci95": [lo, hi]}
+            print(f"  {k} {args.metric} {m.mean():.1f} [{lo:.1f}, {hi:.1f}]")
+        labels = label_summary([c["variants"]["ossid"] for c in cells], args.draws)
+        if labels:
+            pooled["labels"] = labels
+            lo, hi = labels["precision_ci95"]
+            print(
+                f"  ossid labels {labels['per_stream']:.0f} a stream, precision"
+                f" {labels['precision']:.1f}% [{lo:.1f}, {hi:.1f}] over streams,"
+                f" {labels['precision_weighted']:.1f}% weighted by labels;"
+                f" {labels['targets']} targets"
+            )
         print(json.dumps(pooled))
         return 0
     out = []

@@ -93,3 +93,20 @@ def test_paired_cells_give_per_variant_differences_over_the_same_streams(tmp_pat
     for bad in ("0", "0,5", "a,b", "0,-1"):
         refused = _run(tmp_path, f, "--paired", bad)
         assert refused.returncode == 2 and repr(bad) in refused.stderr, refused.stderr
+
+
+def test_the_pool_reports_variant_means_and_label_precision(tmp_path):
+    a, b = tmp_path / "a.json", tmp_path / "b.json"
+    for path, prec, count in ((a, [90, 100], [10, 30]), (b, [80, 90], [20, 40])):
+        r = _results([1, 2], {"baseline": [10, 10], "ossid": [16, 16], "oracle": [30, 30]})
+        ossid = r["cells"][0]["variants"]["ossid"]
+        ossid.update(label_precision={"values": prec}, labels={"values": count}, targets=50)
+        path.write_text(json.dumps(r))
+    out = _run(tmp_path, a, b, "--pool", "0,0")
+    assert out.returncode == 0, out.stderr
+    pooled = json.loads(out.stdout.strip().splitlines()[-1])
+    assert pooled["means"]["oracle"]["mean"] == pytest.approx(30.0)
+    labels = pooled["labels"]
+    assert labels["precision"] == pytest.approx(90.0) and labels["per_stream"] == 25
+    # weighted: (900 + 3000 + 1600 + 3600) / 100 labels
+    assert labels["precision_weighted"] == pytest.approx(91.0) and labels["targets"] == 100
