@@ -6,8 +6,9 @@ objects, those poses fix the camera's motion between them: ``T_g_f = T_g_obj @ i
 for every such object, and the motion is trusted only when at least ``min_agree`` objects
 agree on it (each object's centre carried from frame f lands within ``tol_m`` of its pose in
 frame g). An object accepted in frame f but not in frame g then has a *carried* pose in g,
-``T_g_f @ T_f_obj``, which the loop checks with the same bars as its own poses (score,
-confidence, colour agreement, support) on frame g's observation before it becomes a label.
+``T_g_f @ T_f_obj``. With ``adapt.propagate_bars`` (the default) the loop checks it with
+the same bars as its own poses (score, confidence, colour agreement, support) on frame g's
+observation before it becomes a label; without, it is trusted as its source pose was.
 
 Only the loop's own accepted poses are read: never the ground truth, nor the camera poses of
 the simulation. Poses ``T`` are (4, 4) camera-from-object, metres (OpenCV camera).
