@@ -38,13 +38,15 @@ from ossid.online.loop import (
     save_state,
     train_round,
 )
-from ossid.online.propagate import carried_pose, relative_motion
+from ossid.online.propagate import accepted_poses, carried_pose, carry_labels, relative_motion
 from ossid.online.replay import ReplaySource
 from ossid.online.stream import GroundTruthStore, Stream
 from ossid.online.transductive import run_transductive
 
 __all__ = [
+    "accepted_poses",
     "carried_pose",
+    "carry_labels",
     "relative_motion",
     "ACCEPT_ON",
     "ACCEPTING",

@@ -37,7 +37,7 @@ from ossid.online.finetune import Finetuner, round_labels
 from ossid.online.gate import gated_round
 from ossid.online.label_noise import corrupt_label, noise_draws
 from ossid.online.labels import Label
-from ossid.online.propagate import carried_pose, relative_motion
+from ossid.online.propagate import carry_labels
 from ossid.pose import Region, ossid_crop
 from sim.atomic import atomic_torch_save
 
@@ -235,7 +235,7 @@ def run_online(
         # before any training on a label from that frame
         frame_ends = k + 1 == len(targets) or _frame(targets[k + 1]) != _frame(t)
         if frame_ends and cfg.propagate_frames and cfg.variant in ACCEPTING:
-            _carry_labels(state, cfg, pose, labeler, o)
+            carry_labels(state, cfg, pose, labeler, o)
         if frame_ends and cfg.conflict_overlap is not None and cfg.variant in ACCEPTING:
             _drop_frame_conflicts(state, cfg)
         train_now = (
@@ -277,66 +277,6 @@ def run_online(
         _swap_background(bg, detector, finetuner, state, checkpoint, on_round)
     state.next_target = len(targets)
     return state
-
-
-def _own_poses(records) -> dict[int, np.ndarray]:
-    """Object id -> ``T_cam_obj`` (4, 4, metres) of the records' own accepted poses."""
-    poses = {}
-    for r in records:
-        if r.labelled and not r.carried and r.R is not None:
-            T = np.eye(4)
-            T[:3, :3] = np.reshape(r.R, (3, 3))
-            T[:3, 3] = np.asarray(r.t_mm, float) / 1000.0
-            poses[r.obj_id] = T
-    return poses
-
-
-def _carry_labels(state: LoopState, cfg: AdaptConfig, pose, labeler, o) -> None:
-    """At a frame end: labels for the frame's targets it did not accept, carried from the
-    scene's last ``propagate_frames`` frames (:mod:`ossid.online.propagate`): each object
-    takes the most recent of those frames that accepted it and whose camera motion to this
-    frame is agreed on; the carried pose becomes a label if it passes this frame's bars
-    (``propagate_bars``; its check's time is charged to its target) and its visible mask
-    keeps ``min_label_px`` pixels."""
-    frames: list[list[TargetRecord]] = []  # this frame, then earlier ones of its scene
-    for r in reversed(state.records):
-        key = (r.scene_id, r.im_id)
-        if frames and key == (frames[-1][0].scene_id, frames[-1][0].im_id):
-            frames[-1].append(r)
-        elif r.scene_id != o.scene_id or len(frames) > cfg.propagate_frames:
-            break
-        else:
-            frames.append([r])
-    frames = frames[: cfg.propagate_frames + 1]
-    todo = {r.obj_id: r for r in frames[0] if not r.labelled}
-    own = _own_poses(frames[0])
-    for earlier in frames[1:]:
-        if not todo or len(own) < cfg.propagate_agree:
-            return
-        source = _own_poses(earlier)
-        ready = [obj for obj in todo if obj in source]
-        if not ready:
-            continue
-        motion = relative_motion(own, source, cfg.propagate_tol_m, cfg.propagate_agree)
-        if motion is None:
-            continue
-        for obj in ready:
-            r = todo.pop(obj)
-            t0 = time.perf_counter()
-            T = carried_pose(motion, source[obj])
-            ok = True  # without propagate_bars: trusted as its source pose was
-            if cfg.propagate_bars:
-                score, confidence, appearance = pose.check(o, obj, T)
-                below = 0.0
-                if cfg.support_threshold is not None:
-                    below = pose.support_below(o, obj, T, cfg.support_margin_m)
-                ok = accepts(cfg, confidence, score, appearance=appearance, below=below)
-            label = labeler.label(o, obj, T, frame=r.frame) if ok else None
-            r.t_pose += time.perf_counter() - t0
-            if label is not None:
-                r.labelled, r.carried, r.label_box = True, True, list(label.box)
-                state.labels.append(label)
-                state.new_labels += 1
 
 
 def _drop_frame_conflicts(state: LoopState, cfg: AdaptConfig) -> None:

@@ -16,9 +16,13 @@ the simulation. Poses ``T`` are (4, 4) camera-from-object, metres (OpenCV camera
 
 from __future__ import annotations
 
+import time
+
 import numpy as np
 
-__all__ = ["carried_pose", "relative_motion"]
+from ossid.online.config import AdaptConfig, accepts
+
+__all__ = ["accepted_poses", "carried_pose", "carry_labels", "relative_motion"]
 
 
 def relative_motion(
@@ -51,3 +55,65 @@ def carried_pose(T_g_f: np.ndarray, T_f_obj: np.ndarray) -> np.ndarray:
     """The object's pose in frame g (``T_g_obj``, (4, 4) metres) from its pose in frame f
     and the camera motion ``T_g_f``, for a static object."""
     return T_g_f @ T_f_obj
+
+
+def accepted_poses(records) -> dict[int, np.ndarray]:
+    """Object id -> ``T_cam_obj`` (4, 4, metres) of the records' own accepted poses (the
+    loop's ``TargetRecord``; carried labels are left out)."""
+    poses = {}
+    for r in records:
+        if r.labelled and not r.carried and r.R is not None:
+            T = np.eye(4)
+            T[:3, :3] = np.reshape(r.R, (3, 3))
+            T[:3, 3] = np.asarray(r.t_mm, float) / 1000.0
+            poses[r.obj_id] = T
+    return poses
+
+
+def carry_labels(state, cfg: AdaptConfig, pose, labeler, o) -> None:
+    """At a frame end of :func:`ossid.online.run_online` (``state``: its ``LoopState``;
+    ``pose``: its ``LoopPose``; ``o``: the frame's observation): labels for the frame's targets it did not accept, carried from the
+    scene's last ``propagate_frames`` frames (:mod:`ossid.online.propagate`): each object
+    takes the most recent of those frames that accepted it and whose camera motion to this
+    frame is agreed on; the carried pose becomes a label if it passes this frame's bars
+    (``propagate_bars``; its check's time is charged to its target) and its visible mask
+    keeps ``min_label_px`` pixels."""
+    frames: list[list] = []  # this frame, then earlier ones of its scene
+    for r in reversed(state.records):
+        key = (r.scene_id, r.im_id)
+        if frames and key == (frames[-1][0].scene_id, frames[-1][0].im_id):
+            frames[-1].append(r)
+        elif r.scene_id != o.scene_id or len(frames) > cfg.propagate_frames:
+            break
+        else:
+            frames.append([r])
+    frames = frames[: cfg.propagate_frames + 1]
+    todo = {r.obj_id: r for r in frames[0] if not r.labelled}
+    own = accepted_poses(frames[0])
+    for earlier in frames[1:]:
+        if not todo or len(own) < cfg.propagate_agree:
+            return
+        source = accepted_poses(earlier)
+        ready = [obj for obj in todo if obj in source]
+        if not ready:
+            continue
+        motion = relative_motion(own, source, cfg.propagate_tol_m, cfg.propagate_agree)
+        if motion is None:
+            continue
+        for obj in ready:
+            r = todo.pop(obj)
+            t0 = time.perf_counter()
+            T = carried_pose(motion, source[obj])
+            ok = True  # without propagate_bars: trusted as its source pose was
+            if cfg.propagate_bars:
+                score, confidence, appearance = pose.check(o, obj, T)
+                below = 0.0
+                if cfg.support_threshold is not None:
+                    below = pose.support_below(o, obj, T, cfg.support_margin_m)
+                ok = accepts(cfg, confidence, score, appearance=appearance, below=below)
+            label = labeler.label(o, obj, T, frame=r.frame) if ok else None
+            r.t_pose += time.perf_counter() - t0
+            if label is not None:
+                r.labelled, r.carried, r.label_box = True, True, list(label.box)
+                state.labels.append(label)
+                state.new_labels += 1
