@@ -284,6 +284,16 @@ def test_the_carried_recipe_is_the_support_recipe_with_carried_labels_on():
     assert replace(car, name=sup.name, adapt=replace(car.adapt, **off)) == sup
 
 
+def test_the_carried_overlap_recipe_is_the_carried_recipe_with_the_overlap_test_on():
+    """scenes/adapt_carried_overlap.yaml differs from scenes/adapt_carried.yaml only by its
+    name and adapt.propagate_overlap (off there, a tenth of the smaller mask here)."""
+    car = load_config(ExperimentConfig, str(REPO / "scenes/adapt_carried.yaml"), [])
+    ovl = load_config(ExperimentConfig, str(REPO / "scenes/adapt_carried_overlap.yaml"), [])
+    assert (car.adapt.propagate_overlap, ovl.adapt.propagate_overlap) == (None, 0.1)
+    back = replace(ovl, name=car.name, adapt=replace(ovl.adapt, propagate_overlap=None))
+    assert back == car
+
+
 @pytest.mark.parametrize("name", ["regimes", "depth_noise", "templates"])
 def test_every_shipped_experiments_tiny_version_runs_end_to_end(name, tmp_path):
     path = REPO / "scenes" / "experiments" / f"{name}.yaml"

@@ -147,7 +147,51 @@ def test_a_carried_pose_must_pass_the_frames_bars_and_the_motion_must_be_agreed(
     assert not any(r.carried for r in state.records)
 
 
+class MaskLabeler:
+    """Labels whose visible mask is a square at a column set per object (``cols``)."""
+
+    def __init__(self, cols):
+        self.cols = cols
+
+    def label(self, o, obj_id, T, frame):
+        from ossid.common import rle
+        from ossid.online import Label
+
+        m = np.zeros((32, 32), bool)
+        c = self.cols[obj_id]
+        m[4:12, c : c + 8] = True
+        return Label(frame, o.scene_id, o.im_id, obj_id, [c, 4, c + 8, 12], rle(m), 0)
+
+
+def run_masks(cols, **adapt):
+    cfg = AdaptConfig(variant="ossid", threshold=0.5, accept_on="confidence", **adapt)
+    pose = StaticScene(rejected=[(1, 3)])
+    return run_online(stream(2), cfg, FakeDetector([]), pose, MaskLabeler(cols), None)
+
+
+def test_a_carried_label_on_an_own_labels_pixels_is_dropped():
+    # object 3's carried mask covers 6 of object 2's 8 columns in frame 1 (over the smaller
+    # mask: 0.75); apart, it is kept
+    apart = {1: 0, 2: 10, 3: 20}
+    onto = {1: 0, 2: 10, 3: 12}
+    on = dict(propagate_frames=1, propagate_bars=False, propagate_overlap=0.5)
+    state = run_masks(apart, **on)
+    assert [(r.im_id, r.obj_id) for r in state.records if r.carried] == [(1, 3)]
+    state = run_masks(onto, **on)
+    assert not any(r.carried for r in state.records) and len(state.labels) == 5
+    dropped = [(r.im_id, r.obj_id) for r in state.records if r.conflict_dropped]
+    assert dropped == [(1, 3)]
+    # a looser bar (more than 0.75 of the smaller mask) keeps it; without the test too
+    state = run_masks(onto, **{**on, "propagate_overlap": 0.8})
+    assert [(r.im_id, r.obj_id) for r in state.records if r.carried] == [(1, 3)]
+    state = run_masks(onto, propagate_frames=1, propagate_bars=False)
+    assert [(r.im_id, r.obj_id) for r in state.records if r.carried] == [(1, 3)]
+    assert not any(r.conflict_dropped for r in state.records)
+
+
 def test_carried_labels_are_validated_and_keyed_only_when_on():
+    with pytest.raises(ConfigError, match="propagate_overlap"):
+        AdaptConfig(propagate_frames=2, propagate_overlap=0.0)
     with pytest.raises(ConfigError, match="propagate_frames"):
         AdaptConfig(propagate_frames=-1)
     with pytest.raises(ConfigError, match="propagate_tol_m"):
@@ -160,7 +204,12 @@ def test_carried_labels_are_validated_and_keyed_only_when_on():
     assert not {"propagate_frames", "propagate_tol_m"} & set(off)
     on = variant_adapt_settings(AdaptConfig(propagate_frames=3, propagate_tol_m=0.05), "ossid")
     assert on["propagate_frames"] == 3 and on["propagate_tol_m"] == 0.05
-    assert "propagate_bars" not in on
+    assert "propagate_bars" not in on and "propagate_overlap" not in on
+    overlap = AdaptConfig(propagate_frames=3, propagate_overlap=0.1)
+    assert variant_adapt_settings(overlap, "ossid")["propagate_overlap"] == 0.1
+    assert "propagate_overlap" not in variant_adapt_settings(
+        AdaptConfig(propagate_overlap=0.1), "ossid"
+    )
     no_bars = AdaptConfig(propagate_frames=3, propagate_bars=False)
     assert variant_adapt_settings(no_bars, "ossid")["propagate_bars"] is False
     assert "propagate_frames" not in variant_adapt_settings(

@@ -281,6 +281,7 @@ ACCEPT_KEYS = (
     "propagate_tol_m",
     "propagate_agree",
     "propagate_bars",
+    "propagate_overlap",
     "full_frame_threshold",
     "accept_on",
     "conf_filter",
@@ -298,6 +299,7 @@ ADDED_KEYS = (
     "propagate_tol_m",
     "propagate_agree",
     "propagate_bars",
+    "propagate_overlap",
 )
 CROP_KEYS = ("crop_score", "crop_enlarge")  # the pose region: read only where a pose is searched
 DETECT_KEYS = ("n_templates", "n_inplane", *CROP_KEYS)
@@ -329,7 +331,7 @@ def variant_adapt_settings(adapt, variant: str) -> dict:
     if adapt.support_threshold is None:  # the margin is read only with the support test on
         keep.discard("support_margin_m")
     if not adapt.propagate_frames:  # read only with carried labels on
-        keep -= {"propagate_tol_m", "propagate_agree", "propagate_bars"}
+        keep -= {"propagate_tol_m", "propagate_agree", "propagate_bars", "propagate_overlap"}
     return {k: v for k, v in settings.items() if k in keep and k != "variant"}
 
 

@@ -56,6 +56,11 @@ class AdaptConfig:
     propagate_tol_m: float = 0.02
     propagate_agree: int = 2
     propagate_bars: bool = True
+    # a carried label whose visible mask overlaps a label already made in its frame (the
+    # frame's own labels first) by this share of the smaller mask or more is dropped: one
+    # pixel belongs to one object, and the frame's own poses outrank a carried one; None:
+    # not checked
+    propagate_overlap: float | None = None
     # the confidence bar for poses searched on the full frame (warm-up, the conf filter's
     # fallback, transductive's labels: more wrong objects to fit than a crop offers; calibrate
     # with ``ossid calibrate-scorer --region full``); None: threshold
@@ -183,6 +188,8 @@ class AdaptConfig:
             raise ConfigError("propagate_tol_m", self.propagate_tol_m, "must be positive")
         if self.propagate_agree < 1:
             raise ConfigError("propagate_agree", self.propagate_agree, "must be >= 1")
+        if self.propagate_overlap is not None and not 0.0 < self.propagate_overlap <= 1.0:
+            raise ConfigError("propagate_overlap", self.propagate_overlap, "must be in (0, 1]")
         if self.propagate_frames and self.conflict_overlap is not None:
             raise ConfigError(
                 "propagate_frames",

@@ -8,7 +8,12 @@ agree on it (each object's centre carried from frame f lands within ``tol_m`` of
 frame g). An object accepted in frame f but not in frame g then has a *carried* pose in g,
 ``T_g_f @ T_f_obj``. With ``adapt.propagate_bars`` (the default) the loop checks it with
 the same bars as its own poses (score, confidence, colour agreement, support) on frame g's
-observation before it becomes a label; without, it is trusted as its source pose was.
+observation before it becomes a label; without, it is trusted as its source pose was. With ``adapt.propagate_overlap``, a carried
+label whose visible mask overlaps a label already made in frame g (its own labels first, then
+the carried ones in turn) by that share of the smaller mask or more is dropped, as
+:mod:`ossid.online.conflicts` rules for a frame's own labels: one pixel belongs to one object,
+and a pose found in this frame outranks one carried into it (the record keeps
+``conflict_dropped``).
 
 Only the loop's own accepted poses are read: never the ground truth, nor the camera poses of
 the simulation. Poses ``T`` are (4, 4) camera-from-object, metres (OpenCV camera).
@@ -20,7 +25,9 @@ import time
 
 import numpy as np
 
+from ossid.common import unrle
 from ossid.online.config import AdaptConfig, accepts
+from ossid.online.conflicts import mask_overlap
 
 __all__ = ["accepted_poses", "carried_pose", "carry_labels", "relative_motion"]
 
@@ -77,7 +84,8 @@ def carry_labels(state, cfg: AdaptConfig, pose, labeler, o) -> None:
     takes the most recent of those frames that accepted it and whose camera motion to this
     frame is agreed on; the carried pose becomes a label if it passes this frame's bars
     (``propagate_bars``; its check's time is charged to its target) and its visible mask
-    keeps ``min_label_px`` pixels."""
+    keeps ``min_label_px`` pixels and (``propagate_overlap``) claims no label's pixels of
+    the frame."""
     frames: list[list] = []  # this frame, then earlier ones of its scene
     for r in reversed(state.records):
         key = (r.scene_id, r.im_id)
@@ -90,6 +98,8 @@ def carry_labels(state, cfg: AdaptConfig, pose, labeler, o) -> None:
     frames = frames[: cfg.propagate_frames + 1]
     todo = {r.obj_id: r for r in frames[0] if not r.labelled}
     own = accepted_poses(frames[0])
+    n_frame = sum(1 for r in frames[0] if r.labelled)  # the frame's labels end state.labels
+    taken = [unrle(lb.mask_rle).astype(bool) for lb in state.labels[len(state.labels) - n_frame :]]
     for earlier in frames[1:]:
         if not todo or len(own) < cfg.propagate_agree:
             return
@@ -112,6 +122,12 @@ def carry_labels(state, cfg: AdaptConfig, pose, labeler, o) -> None:
                     below = pose.support_below(o, obj, T, cfg.support_margin_m)
                 ok = accepts(cfg, confidence, score, appearance=appearance, below=below)
             label = labeler.label(o, obj, T, frame=r.frame) if ok else None
+            if label is not None and cfg.propagate_overlap is not None:
+                mask = unrle(label.mask_rle).astype(bool)
+                if any(mask_overlap(mask, m) >= cfg.propagate_overlap for m in taken):
+                    label, r.conflict_dropped = None, True
+                else:
+                    taken.append(mask)
             r.t_pose += time.perf_counter() - t0
             if label is not None:
                 r.labelled, r.carried, r.label_box = True, True, list(label.box)
