@@ -8,12 +8,12 @@ agree on it (each object's centre carried from frame f lands within ``tol_m`` of
 frame g). An object accepted in frame f but not in frame g then has a *carried* pose in g,
 ``T_g_f @ T_f_obj``. With ``adapt.propagate_bars`` (the default) the loop checks it with
 the same bars as its own poses (score, confidence, colour agreement, support) on frame g's
-observation before it becomes a label; without, it is trusted as its source pose was. With ``adapt.propagate_overlap``, a carried
-label whose visible mask overlaps a label already made in frame g (its own labels first, then
-the carried ones in turn) by that share of the smaller mask or more is dropped, as
-:mod:`ossid.online.conflicts` rules for a frame's own labels: one pixel belongs to one object,
-and a pose found in this frame outranks one carried into it (the record keeps
-``conflict_dropped``).
+observation before it becomes a label; without, it is trusted as its source pose was.
+With ``adapt.propagate_overlap``, a carried label whose visible mask overlaps a label already
+made in frame g (its own labels first, then the carried ones in turn) by that share of the
+smaller mask or more is dropped, as :mod:`ossid.online.conflicts` rules for a frame's own
+labels: one pixel belongs to one object, and a pose found in this frame outranks one carried
+into it (the record keeps ``conflict_dropped``).
 
 Only the loop's own accepted poses are read: never the ground truth, nor the camera poses of
 the simulation. Poses ``T`` are (4, 4) camera-from-object, metres (OpenCV camera).
@@ -98,8 +98,12 @@ def carry_labels(state, cfg: AdaptConfig, pose, labeler, o) -> None:
     frames = frames[: cfg.propagate_frames + 1]
     todo = {r.obj_id: r for r in frames[0] if not r.labelled}
     own = accepted_poses(frames[0])
-    n_frame = sum(1 for r in frames[0] if r.labelled)  # the frame's labels end state.labels
-    taken = [unrle(lb.mask_rle).astype(bool) for lb in state.labels[len(state.labels) - n_frame :]]
+    taken = []  # the masks of the frame's labels (its own end state.labels), for the overlap
+    if cfg.propagate_overlap is not None:
+        n_frame = sum(1 for r in frames[0] if r.labelled)
+        taken = [
+            unrle(lb.mask_rle).astype(bool) for lb in state.labels[len(state.labels) - n_frame :]
+        ]
     for earlier in frames[1:]:
         if not todo or len(own) < cfg.propagate_agree:
             return
