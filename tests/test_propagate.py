@@ -189,6 +189,27 @@ def test_a_carried_label_on_an_own_labels_pixels_is_dropped():
     assert not any(r.conflict_dropped for r in state.records)
 
 
+def test_the_bars_measure_the_support_test_only_where_it_is_on():
+    from ossid.online import passes_bars
+
+    class Support:
+        def __init__(self, below):
+            self.below, self.calls = below, 0
+
+        def support_below(self, o, obj_id, T, margin_m):
+            self.calls += 1
+            return self.below
+
+    cfg = AdaptConfig(variant="ossid", threshold=0.5, accept_on="confidence")
+    pose = Support(0.9)
+    assert passes_bars(cfg, pose, None, 1, np.eye(4), 0.9, 0.0, 1.0) == (True, None)
+    assert pose.calls == 0
+    cfg = AdaptConfig(variant="ossid", threshold=0.5, accept_on="confidence", support_threshold=0.2)
+    assert passes_bars(cfg, pose, None, 1, np.eye(4), 0.9, 0.0, 1.0) == (False, 0.9)
+    assert passes_bars(cfg, Support(0.1), None, 1, np.eye(4), 0.9, 0.0, 1.0) == (True, 0.1)
+    assert passes_bars(cfg, Support(0.1), None, 1, np.eye(4), 0.4, 0.0, 1.0) == (False, 0.1)
+
+
 def test_carried_labels_are_validated_and_keyed_only_when_on():
     with pytest.raises(ConfigError, match="propagate_overlap"):
         AdaptConfig(propagate_frames=2, propagate_overlap=0.0)

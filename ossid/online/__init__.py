@@ -10,6 +10,7 @@ from ossid.online.config import (
     VARIANTS,
     AdaptConfig,
     accepts,
+    passes_bars,
 )
 from ossid.online.conflicts import CONFLICT_KEEP, conflicting_labels, mask_overlap
 from ossid.online.finetune import (
@@ -69,6 +70,7 @@ __all__ = [
     "TemplateBank",
     "VARIANTS",
     "accepts",
+    "passes_bars",
     "conflicting_labels",
     "mask_overlap",
     "box_mask",

@@ -213,6 +213,35 @@ class AdaptConfig:
             raise ConfigError("min_object_labels", self.min_object_labels, "must be >= 0")
 
 
+def passes_bars(
+    cfg: AdaptConfig,
+    pose,
+    o,
+    obj_id: int,
+    T_cam_obj,
+    confidence: float,
+    score: float,
+    appearance: float,
+    full_frame: bool = False,
+) -> tuple[bool, float | None]:
+    """:func:`accepts` for a pose ``T_cam_obj`` ((4, 4), metres) of ``obj_id`` in the
+    observation ``o``, with the support test measured first where it is on (``pose``: the
+    loop's :class:`ossid.online.LoopPose`). Returns (accepted, the share of the model behind
+    the support plane, or None without the test)."""
+    below = None
+    if cfg.support_threshold is not None:
+        below = pose.support_below(o, obj_id, T_cam_obj, cfg.support_margin_m)
+    ok = accepts(
+        cfg,
+        confidence,
+        score,
+        full_frame=full_frame,
+        appearance=appearance,
+        below=0.0 if below is None else below,
+    )
+    return ok, below
+
+
 def accepts(
     cfg: AdaptConfig,
     confidence: float,

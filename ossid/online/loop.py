@@ -31,7 +31,7 @@ import numpy as np
 import torch
 
 from ossid.common import rle
-from ossid.online.config import ACCEPTING, LEARNING, AdaptConfig, accepts
+from ossid.online.config import ACCEPTING, LEARNING, AdaptConfig, passes_bars
 from ossid.online.conflicts import conflicting_labels
 from ossid.online.finetune import Finetuner, round_labels
 from ossid.online.gate import gated_round
@@ -200,19 +200,21 @@ def run_online(
             rec.pose_score = float(est.score)
             rec.pose_confidence = float(est.confidence)
             rec.pose_appearance = float(est.appearance)
-            below = 0.0
-            if cfg.support_threshold is not None and cfg.variant in ACCEPTING:
+            accepted = False
+            if cfg.variant in ACCEPTING:
                 t0 = time.perf_counter()
-                below = rec.pose_below = pose.support_below(o, t.obj_id, T, cfg.support_margin_m)
-                rec.t_pose += time.perf_counter() - t0  # the test is part of the pose's cost
-            accepted = accepts(
-                cfg,
-                est.confidence,
-                est.score,
-                full_frame=region is None,
-                appearance=est.appearance,
-                below=below,
-            )
+                accepted, rec.pose_below = passes_bars(
+                    cfg,
+                    pose,
+                    o,
+                    t.obj_id,
+                    T,
+                    est.confidence,
+                    est.score,
+                    est.appearance,
+                    full_frame=region is None,
+                )
+                rec.t_pose += time.perf_counter() - t0  # the support test is part of its cost
             if cfg.variant == "zephyr":  # no detector: its box is the projected pose
                 shown = labeler.label(o, t.obj_id, T, frame=k)
                 if shown is not None:

@@ -26,7 +26,7 @@ import time
 import numpy as np
 
 from ossid.common import unrle
-from ossid.online.config import AdaptConfig, accepts
+from ossid.online.config import AdaptConfig, passes_bars
 from ossid.online.conflicts import mask_overlap
 
 __all__ = ["accepted_poses", "carried_pose", "carry_labels", "relative_motion"]
@@ -121,10 +121,7 @@ def carry_labels(state, cfg: AdaptConfig, pose, labeler, o) -> None:
             ok = True  # without propagate_bars: trusted as its source pose was
             if cfg.propagate_bars:
                 score, confidence, appearance = pose.check(o, obj, T)
-                below = 0.0
-                if cfg.support_threshold is not None:
-                    below = pose.support_below(o, obj, T, cfg.support_margin_m)
-                ok = accepts(cfg, confidence, score, appearance=appearance, below=below)
+                ok, _ = passes_bars(cfg, pose, o, obj, T, confidence, score, appearance)
             label = labeler.label(o, obj, T, frame=r.frame) if ok else None
             if label is not None and cfg.propagate_overlap is not None:
                 mask = unrle(label.mask_rle).astype(bool)
