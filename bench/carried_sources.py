@@ -50,13 +50,6 @@ def best_iou(box, boxes) -> float:
     return max((box_iou(box, b) for b in boxes), default=0.0)
 
 
-def pose_of(r: TargetRecord) -> np.ndarray:
-    T = np.eye(4)
-    T[:3, :3] = np.reshape(r.R, (3, 3))
-    T[:3, 3] = np.asarray(r.t_mm, float) / 1000.0
-    return T
-
-
 def frames_of(records: list[TargetRecord]) -> list[list[TargetRecord]]:
     """The records grouped by frame, in stream order."""
     out: list[list[TargetRecord]] = []

@@ -79,8 +79,9 @@ def accepted_poses(records) -> dict[int, np.ndarray]:
 
 def carry_labels(state, cfg: AdaptConfig, pose, labeler, o) -> None:
     """At a frame end of :func:`ossid.online.run_online` (``state``: its ``LoopState``;
-    ``pose``: its ``LoopPose``; ``o``: the frame's observation): labels for the frame's targets it did not accept, carried from the
-    scene's last ``propagate_frames`` frames (:mod:`ossid.online.propagate`): each object
+    ``pose``: its ``LoopPose``; ``o``: the frame's observation): labels for the frame's
+    targets it did not accept, carried from the scene's last ``propagate_frames`` frames
+    (:mod:`ossid.online.propagate`): each object
     takes the most recent of those frames that accepted it and whose camera motion to this
     frame is agreed on; the carried pose becomes a label if it passes this frame's bars
     (``propagate_bars``; its check's time is charged to its target) and its visible mask
