@@ -402,6 +402,31 @@ def test_appearance_of_the_true_pose_and_of_the_shape_in_other_colours(frame, ob
     assert a_other.appearance() < 0.3, a_other
 
 
+def test_the_loop_pose_refines_a_pose_off_by_millimetres_onto_the_observed_depth(frame, obj):
+    """LoopPose.refine (ICP onto the depth inside the pose's projected box) brings a pose
+    6.7 mm and 3 degrees off, sideways, back onto the L: within 2 mm across the image and
+    closer in all. (The whole model sample meets a one-sided view, so ICP draws it a few
+    millimetres toward the camera, as the estimator's own ICP does.) Correspondences too
+    short to reach the surface leave it where it was, and so does a pose behind the camera."""
+    from ossid.online import LoopPose
+
+    rgb, depth, _ = frame
+    est = PoseEstimator(PointScorer(), PoseConfig(appearance=False))
+    obs = type("O", (), {"rgb": rgb, "depth_mm": depth * 1000, "K": K, "scene_id": 0, "im_id": 0})()
+    pose = LoopPose(est, type("Objects", (), {"get": lambda self, i: obj})())
+    nudge = make_T(Rotation.from_euler("z", 3, degrees=True).as_matrix(), [0.006, -0.003, 0.0])
+    off = nudge @ T_TRUE
+    refined = pose.refine(obs, 1, off, max_corr_m=0.01)
+    err, err0 = refined[:3, 3] - T_TRUE[:3, 3], off[:3, 3] - T_TRUE[:3, 3]
+    assert np.linalg.norm(err0[:2]) > 0.006
+    assert np.linalg.norm(err[:2]) < 0.002, err
+    assert np.linalg.norm(err) < np.linalg.norm(err0), (err, err0)
+    assert rot_err_deg(refined, T_TRUE) < rot_err_deg(off, T_TRUE), rot_err_deg(refined, T_TRUE)
+    assert_close(pose.refine(obs, 1, off, max_corr_m=1e-5), off, atol=1e-9)
+    behind = make_T(np.eye(3), [0.0, 0.0, -0.4])
+    assert_close(pose.refine(obs, 1, behind, max_corr_m=0.01), behind, atol=0)
+
+
 def test_full_frame_sampling_modes():
     from ossid.experiment import ExperimentConfig
     from ossid.pose import pose_config

@@ -60,8 +60,9 @@ class StaticScene:
     (frame, object) pairs in ``rejected`` get a low confidence from the estimator, and
     ``check`` (the carried pose's bars) answers from the pose it is given."""
 
-    def __init__(self, rejected=(), wrong=()):
+    def __init__(self, rejected=(), wrong=(), nudged=()):
         self.rejected, self.wrong, self.checked = set(rejected), set(wrong), []
+        self.nudged, self.refined = set(nudged), []
 
     def true_pose(self, im_id, obj_id):
         return np.linalg.matrix_power(MOTION, im_id) @ POSES_F[obj_id]
@@ -72,6 +73,8 @@ class StaticScene:
         T = self.true_pose(o.im_id, obj_id)
         if (o.im_id, obj_id) in self.wrong:
             T = make_T(np.eye(3), [0.0, 0.0, 0.3]) @ T
+        if (o.im_id, obj_id) in self.nudged:  # 6 mm off: within the motion's tolerance
+            T = make_T(np.eye(3), [0.006, 0.0, 0.0]) @ T
         conf = 0.1 if (o.im_id, obj_id) in self.rejected else 0.9
         return EstimateResult(T, 0.0, 5, {}, confidence=conf)
 
@@ -79,6 +82,12 @@ class StaticScene:
         self.checked.append((o.im_id, obj_id))
         right = np.linalg.norm(T[:3, 3] - self.true_pose(o.im_id, obj_id)[:3, 3]) < 1e-6
         return 0.0, 0.9 if right else 0.1, 1.0
+
+    def refine(self, o, obj_id, T, max_corr_m):
+        """ICP's answer here: the true pose where it lies within ``max_corr_m``."""
+        self.refined.append((o.im_id, obj_id, max_corr_m))
+        true = self.true_pose(o.im_id, obj_id)
+        return true if np.linalg.norm(T[:3, 3] - true[:3, 3]) < max_corr_m else T
 
 
 def stream(n_frames):
@@ -147,6 +156,23 @@ def test_a_carried_pose_must_pass_the_frames_bars_and_the_motion_must_be_agreed(
     assert not any(r.carried for r in state.records)
 
 
+def test_a_carried_pose_is_refined_before_the_frames_bars_where_asked():
+    # object 3's only accepted pose (frame 0) is 6 mm off: carried into frame 1 it fails the
+    # bars; refined onto frame 1 first (ICP's correspondences up to 1 cm), it passes
+    pose = StaticScene(rejected=[(1, 3)], nudged=[(0, 3)])
+    state = run(pose, n_frames=2, propagate_frames=1)
+    assert pose.checked == [(1, 3)] and pose.refined == []
+    assert not any(r.carried for r in state.records)
+    pose = StaticScene(rejected=[(1, 3)], nudged=[(0, 3)])
+    state = run(pose, n_frames=2, propagate_frames=1, propagate_icp_m=0.01)
+    assert pose.refined == [(1, 3, 0.01)] and pose.checked == [(1, 3)]
+    assert [(r.im_id, r.obj_id) for r in state.records if r.carried] == [(1, 3)]
+    # correspondences up to 5 mm do not reach the object: the pose stays off and is rejected
+    pose = StaticScene(rejected=[(1, 3)], nudged=[(0, 3)])
+    state = run(pose, n_frames=2, propagate_frames=1, propagate_icp_m=0.005)
+    assert pose.refined == [(1, 3, 0.005)] and not any(r.carried for r in state.records)
+
+
 class MaskLabeler:
     """Labels whose visible mask is a square at a column set per object (``cols``)."""
 
@@ -213,6 +239,10 @@ def test_the_bars_measure_the_support_test_only_where_it_is_on():
 def test_carried_labels_are_validated_and_keyed_only_when_on():
     with pytest.raises(ConfigError, match="propagate_overlap"):
         AdaptConfig(propagate_frames=2, propagate_overlap=0.0)
+    with pytest.raises(ConfigError, match="propagate_icp_m"):
+        AdaptConfig(propagate_frames=2, propagate_icp_m=0.0)
+    with pytest.raises(ConfigError, match="propagate_icp_m"):
+        AdaptConfig(propagate_frames=2, propagate_icp_m=0.5)
     with pytest.raises(ConfigError, match="propagate_frames"):
         AdaptConfig(propagate_frames=-1)
     with pytest.raises(ConfigError, match="propagate_tol_m"):
@@ -226,6 +256,12 @@ def test_carried_labels_are_validated_and_keyed_only_when_on():
     on = variant_adapt_settings(AdaptConfig(propagate_frames=3, propagate_tol_m=0.05), "ossid")
     assert on["propagate_frames"] == 3 and on["propagate_tol_m"] == 0.05
     assert "propagate_bars" not in on and "propagate_overlap" not in on
+    icp = AdaptConfig(propagate_frames=3, propagate_icp_m=0.01)
+    assert variant_adapt_settings(icp, "ossid")["propagate_icp_m"] == 0.01
+    assert "propagate_icp_m" not in on
+    assert "propagate_icp_m" not in variant_adapt_settings(
+        AdaptConfig(propagate_icp_m=0.01), "ossid"
+    )
     overlap = AdaptConfig(propagate_frames=3, propagate_overlap=0.1)
     assert variant_adapt_settings(overlap, "ossid")["propagate_overlap"] == 0.1
     assert "propagate_overlap" not in variant_adapt_settings(

@@ -282,6 +282,7 @@ ACCEPT_KEYS = (
     "propagate_agree",
     "propagate_bars",
     "propagate_overlap",
+    "propagate_icp_m",
     "full_frame_threshold",
     "accept_on",
     "conf_filter",
@@ -300,6 +301,7 @@ ADDED_KEYS = (
     "propagate_agree",
     "propagate_bars",
     "propagate_overlap",
+    "propagate_icp_m",
 )
 CROP_KEYS = ("crop_score", "crop_enlarge")  # the pose region: read only where a pose is searched
 DETECT_KEYS = ("n_templates", "n_inplane", *CROP_KEYS)
@@ -331,7 +333,13 @@ def variant_adapt_settings(adapt, variant: str) -> dict:
     if adapt.support_threshold is None:  # the margin is read only with the support test on
         keep.discard("support_margin_m")
     if not adapt.propagate_frames:  # read only with carried labels on
-        keep -= {"propagate_tol_m", "propagate_agree", "propagate_bars", "propagate_overlap"}
+        keep -= {
+            "propagate_tol_m",
+            "propagate_agree",
+            "propagate_bars",
+            "propagate_overlap",
+            "propagate_icp_m",
+        }
     return {k: v for k, v in settings.items() if k in keep and k != "variant"}
 
 

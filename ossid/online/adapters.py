@@ -12,8 +12,11 @@ from ossid.pose import (
     below_support,
     depth_agreement,
     depth_mm_to_m,
+    enlarge,
     fit_support_plane,
+    icp_refine,
 )
+from sim.transforms import backproject, project
 
 
 class LoopDetector:
@@ -84,6 +87,29 @@ class LoopPose:
         agreement = depth_agreement(T_cam_obj, obj, ctx, est.cfg.confidence)
         confidence = agreement.confidence(est.cfg.confidence.occluded_weight)
         return score, float(confidence), float(agreement.appearance())
+
+    def refine(self, o, obj_id, T_cam_obj, max_corr_m: float, box_enlarge: float = 1.5):
+        """``T_cam_obj`` (4, 4, metres) of ``obj_id`` refined by point-to-point ICP
+        (:func:`ossid.pose.icp_refine`, the estimator's model sample and iterations) onto the
+        observed depth of ``o`` inside the box of the model's projection enlarged
+        ``box_enlarge`` times, correspondences up to ``max_corr_m``; unchanged where the
+        model lies behind the camera or fewer than 10 depth points fall in the box."""
+        obj = self.objects.get(obj_id)
+        T = np.asarray(T_cam_obj, float)
+        if np.any((obj.points_m @ T[:3, :3].T + T[:3, 3])[:, 2] <= 0):
+            return T
+        h, w = np.shape(o.depth_mm)
+        uv = project(np.asarray(o.K, np.float64), T, obj.points_m)
+        x0, y0, x1, y1 = enlarge([*uv.min(0), *(uv.max(0) + 1)], box_enlarge, (h, w))
+        if x1 <= x0 or y1 <= y0:
+            return T
+        key = (o.scene_id, o.im_id)
+        depth_m = self._ctx[1].depth_m if self._ctx[0] == key else depth_mm_to_m(o.depth_mm)
+        m = np.zeros((h, w), bool)
+        m[int(y0) : int(np.ceil(y1)), int(x0) : int(np.ceil(x1))] = True
+        cfg = self.estimator.cfg
+        pts = backproject(depth_m, np.asarray(o.K, np.float64), m)
+        return icp_refine(T, obj, pts, max_corr_m, cfg.icp_model_points, cfg.icp_iterations)
 
     @property
     def plane(self):

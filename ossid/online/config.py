@@ -61,6 +61,11 @@ class AdaptConfig:
     # pixel belongs to one object, and the frame's own poses outrank a carried one; None:
     # not checked
     propagate_overlap: float | None = None
+    # a carried pose is refined by point-to-point ICP (Open3D) onto this frame's depth
+    # inside its projected box (enlarged 1.5x), correspondences up to this distance, before
+    # its label is made: the camera motion carries a pose within propagate_tol_m, and the
+    # label's box is the refined pose's visible mask; None: not refined
+    propagate_icp_m: float | None = None
     # the confidence bar for poses searched on the full frame (warm-up, the conf filter's
     # fallback, transductive's labels: more wrong objects to fit than a crop offers; calibrate
     # with ``ossid calibrate-scorer --region full``); None: threshold
@@ -190,6 +195,8 @@ class AdaptConfig:
             raise ConfigError("propagate_agree", self.propagate_agree, "must be >= 1")
         if self.propagate_overlap is not None and not 0.0 < self.propagate_overlap <= 1.0:
             raise ConfigError("propagate_overlap", self.propagate_overlap, "must be in (0, 1]")
+        if self.propagate_icp_m is not None and not 0.0 < self.propagate_icp_m <= 0.1:
+            raise ConfigError("propagate_icp_m", self.propagate_icp_m, "must be in (0, 0.1] m")
         if self.propagate_frames and self.conflict_overlap is not None:
             raise ConfigError(
                 "propagate_frames",

@@ -13,7 +13,10 @@ With ``adapt.propagate_overlap``, a carried label whose visible mask overlaps a 
 made in frame g (its own labels first, then the carried ones in turn) by that share of the
 smaller mask or more is dropped, as :mod:`ossid.online.conflicts` rules for a frame's own
 labels: one pixel belongs to one object, and a pose found in this frame outranks one carried
-into it (the record keeps ``conflict_dropped``).
+into it (the record keeps ``conflict_dropped``). With ``adapt.propagate_icp_m``, the carried
+pose is first refined by ICP onto frame g's depth (``LoopPose.refine``): the motion is
+trusted within ``tol_m``, and a pose a centimetre or two off draws a label box beside the
+object.
 
 Only the loop's own accepted poses are read: never the ground truth, nor the camera poses of
 the simulation. Poses ``T`` are (4, 4) camera-from-object, metres (OpenCV camera).
@@ -83,7 +86,8 @@ def carry_labels(state, cfg: AdaptConfig, pose, labeler, o) -> None:
     targets it did not accept, carried from the scene's last ``propagate_frames`` frames
     (:mod:`ossid.online.propagate`): each object
     takes the most recent of those frames that accepted it and whose camera motion to this
-    frame is agreed on; the carried pose becomes a label if it passes this frame's bars
+    frame is agreed on; the carried pose (refined by ICP onto this frame's depth with
+    ``propagate_icp_m``) becomes a label if it passes this frame's bars
     (``propagate_bars``; its check's time is charged to its target) and its visible mask
     keeps ``min_label_px`` pixels and (``propagate_overlap``) claims no label's pixels of
     the frame."""
@@ -119,6 +123,8 @@ def carry_labels(state, cfg: AdaptConfig, pose, labeler, o) -> None:
             r = todo.pop(obj)
             t0 = time.perf_counter()
             T = carried_pose(motion, source[obj])
+            if cfg.propagate_icp_m is not None:
+                T = pose.refine(o, obj, T, cfg.propagate_icp_m)
             ok = True  # without propagate_bars: trusted as its source pose was
             if cfg.propagate_bars:
                 score, confidence, appearance = pose.check(o, obj, T)
