@@ -294,6 +294,16 @@ def test_the_carried_overlap_recipe_is_the_carried_recipe_with_the_overlap_test_
     assert back == car
 
 
+def test_the_carried_icp_recipe_is_the_overlap_recipe_with_carried_poses_refined():
+    """scenes/adapt_carried_icp.yaml differs from scenes/adapt_carried_overlap.yaml only by
+    its name and adapt.propagate_icp_m (off there, 1 cm here)."""
+    ovl = load_config(ExperimentConfig, str(REPO / "scenes/adapt_carried_overlap.yaml"), [])
+    icp = load_config(ExperimentConfig, str(REPO / "scenes/adapt_carried_icp.yaml"), [])
+    assert (ovl.adapt.propagate_icp_m, icp.adapt.propagate_icp_m) == (None, 0.01)
+    back = replace(icp, name=ovl.name, adapt=replace(icp.adapt, propagate_icp_m=None))
+    assert back == ovl
+
+
 @pytest.mark.parametrize("name", ["regimes", "depth_noise", "templates"])
 def test_every_shipped_experiments_tiny_version_runs_end_to_end(name, tmp_path):
     path = REPO / "scenes" / "experiments" / f"{name}.yaml"
