@@ -427,6 +427,16 @@ def test_the_loop_pose_refines_a_pose_off_by_millimetres_onto_the_observed_depth
     assert_close(pose.refine(obs, 1, behind, max_corr_m=0.01), behind, atol=0)
 
 
+def test_icp_without_open3d_names_the_extra(obj, monkeypatch):
+    import sys
+
+    from ossid.pose import icp_refine
+
+    monkeypatch.setitem(sys.modules, "open3d", None)  # import open3d raises ImportError
+    with pytest.raises(ImportError, match=r"ossid-sim\[open3d\]"):
+        icp_refine(np.eye(4), obj, np.zeros((20, 3)), 0.01)
+
+
 def test_full_frame_sampling_modes():
     from ossid.experiment import ExperimentConfig
     from ossid.pose import pose_config

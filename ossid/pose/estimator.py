@@ -118,7 +118,12 @@ def icp_refine(
 ) -> np.ndarray:
     """Open3D point-to-point ICP of the model surface sample (every k-th point, at most
     ``model_points``) onto scene points (metres)."""
-    import open3d as o3d
+    try:
+        import open3d as o3d
+    except ImportError as err:
+        raise ImportError(
+            f"ICP needs open3d: pip install 'ossid-sim[open3d]' (or open3d-cpu) ({err})"
+        ) from None
 
     if len(scene_pts) < 10:
         return T_init
