@@ -21,7 +21,7 @@ import json
 import sys
 
 import numpy as np
-from carried_sources import best_iou, frames_of
+from carried_sources import best_iou, carried_frames, source_of
 from record_pairs import add_record_pairs, record_pairs
 
 from ossid.evaluation import gt_boxes_masks
@@ -31,9 +31,7 @@ from ossid.online import (
     LoopPose,
     Stream,
     TargetRecord,
-    accepted_poses,
     carried_pose,
-    relative_motion,
 )
 from ossid.pose import ObjectCache, PoseConfig, make_pose_object
 from sim.assets import load_object
@@ -65,26 +63,15 @@ def replay(records_path, data, corrs, front, tol, agree, window) -> list[dict]:
     objects = Objects(data)
     est = type("Estimator", (), {"cfg": PoseConfig()})()
     pose = LoopPose(est, objects)
-    frames = frames_of(records)
     rows = []
-    for i, frame in enumerate(frames):
-        carried = [r for r in frame if r.labelled and r.carried]
-        if not carried:
-            continue
-        own = accepted_poses(frame)
-        earlier = [f for f in frames[max(0, i - window) : i] if f[0].scene_id == frame[0].scene_id]
-        history = [accepted_poses(f) for f in reversed(earlier)]
+    for frame, carried, own, history in carried_frames(records, window):
         o = stream.observation(frame[0].scene_id, frame[0].im_id)
         for r in carried:
-            T = None
-            for poses in history:
-                if r.obj_id in poses:
-                    motion = relative_motion(own, poses, tol, agree)
-                    if motion is not None:
-                        T = carried_pose(motion, poses[r.obj_id])
-                        break
-            if T is None:
+            src = source_of(r, own, history, tol, agree)
+            if src is None:
                 continue
+            _, poses, _, motion = src
+            T = carried_pose(motion, poses[r.obj_id])
             _, boxes, _ = gt_boxes_masks(gt, r.scene_id, r.im_id, r.obj_id)
             row = {"right": best_iou(r.label_box, boxes) >= 0.5}
             objects.front = T if front else None

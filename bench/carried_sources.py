@@ -79,30 +79,41 @@ def confirmed(history: list[tuple[dict, np.ndarray]], obj: int, tol: float, agre
     return False
 
 
-def carried_rows(records_path: str, data: str, tol: float, agree: int, window: int) -> list:
-    records = [TargetRecord(**d) for d in json.loads(open(records_path).read())]
-    stream, gt = Stream(data), GroundTruthStore(data)
-    labeler = Labeler(stream, bank=None)
+def carried_frames(records: list[TargetRecord], window: int):
+    """For each frame with carried labels, in stream order: (its records, its carried
+    records, its own accepted poses, and its scene's up to ``window`` earlier frames as
+    (accepted poses, records), the most recent first)."""
     frames = frames_of(records)
-    rows = []
     for i, frame in enumerate(frames):
         carried = [r for r in frame if r.labelled and r.carried]
         if not carried:
             continue
-        own = accepted_poses(frame)
         earlier = [f for f in frames[max(0, i - window) : i] if f[0].scene_id == frame[0].scene_id]
         history = [(accepted_poses(f), f) for f in reversed(earlier)]
+        yield frame, carried, accepted_poses(frame), history
+
+
+def source_of(r: TargetRecord, own: dict, history: list, tol: float, agree: int):
+    """The carried label's source, found again with ``carry_labels``'s rule: (frames back,
+    that frame's accepted poses, its records, the camera motion to this frame) of the most
+    recent earlier frame that accepted the object and whose motion is agreed; None: none."""
+    for gap, (poses, f) in enumerate(history, start=1):
+        if r.obj_id in poses:
+            motion = relative_motion(own, poses, tol, agree)
+            if motion is not None:
+                return gap, poses, f, motion
+    return None
+
+
+def carried_rows(records_path: str, data: str, tol: float, agree: int, window: int) -> list:
+    records = [TargetRecord(**d) for d in json.loads(open(records_path).read())]
+    stream, gt = Stream(data), GroundTruthStore(data)
+    labeler = Labeler(stream, bank=None)
+    rows = []
+    for frame, carried, own, history in carried_frames(records, window):
         o = stream.observation(frame[0].scene_id, frame[0].im_id)
         for r in carried:
-            src = None
-            for gap, (poses, f) in enumerate(history, start=1):
-                if r.obj_id not in poses:
-                    continue
-                motion = relative_motion(own, poses, tol, agree)
-                if motion is None:
-                    continue
-                src = (gap, poses, f, motion)
-                break
+            src = source_of(r, own, history, tol, agree)
             _, boxes, _ = gt_boxes_masks(gt, r.scene_id, r.im_id, r.obj_id)
             inst = [g for g in gt.instances(r.scene_id, r.im_id) if g.obj_id == r.obj_id]
             row = {

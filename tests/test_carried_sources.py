@@ -60,3 +60,24 @@ def test_the_bins_count_rows_and_right_ones_and_skip_rows_without_the_key():
         (1, 3, 2, 1),
         (3, np.inf, 1, 1),
     ]
+
+
+def test_the_source_is_the_latest_earlier_frame_with_the_object_and_an_agreed_motion():
+    shift = T(0.05, 0.0, 0.0)
+    f0 = {1: T(0.0, 0.0, 1.0), 2: T(0.2, 0.0, 1.0), 3: T(-0.2, 0.1, 1.0)}
+    own = {k: shift @ v for k, v in f0.items() if k != 3}  # this frame: object 3 not accepted
+    only_one = {1: own[1]}  # a later frame with too few shared objects to fix the motion
+    without = {1: own[1], 2: own[2]}  # a later frame that did not accept object 3
+    r = TargetRecord(9, 0, 3, 3)
+    history = [(without, "w"), (only_one, "o"), (f0, "f0")]  # the most recent first
+    gap, poses, f, motion = mod.source_of(r, own, history, tol=0.02, agree=2)
+    assert (gap, f) == (3, "f0") and poses is f0
+    assert np.allclose(motion, shift)
+    assert mod.source_of(r, own, history[:2], tol=0.02, agree=2) is None
+    # the frames with carried labels come with their scene's earlier frames, latest first
+    recs = [TargetRecord(k, 0, im, obj) for k, (im, obj) in enumerate([(0, 1), (1, 1), (2, 1)])]
+    recs[0].labelled, recs[0].R, recs[0].t_mm = True, list(np.eye(3).ravel()), [0.0, 0.0, 900.0]
+    recs[2].labelled, recs[2].carried = True, True
+    ((frame, carried, own2, hist),) = list(mod.carried_frames(recs, window=5))
+    assert carried == [recs[2]] and own2 == {}
+    assert [f[0].im_id for _, f in hist] == [1, 0] and list(hist[1][0]) == [1]
