@@ -72,8 +72,7 @@ class LoopPose:
         ``ossid.pose.support``) by more than ``margin_m``."""
         key = (o.scene_id, o.im_id)
         if self._plane[0] != key:
-            depth_m = self._ctx[1].depth_m if self._ctx[0] == key else depth_mm_to_m(o.depth_mm)
-            self._plane = (key, fit_support_plane(depth_m, o.K, SupportConfig()))
+            self._plane = (key, fit_support_plane(self._depth_m(o), o.K, SupportConfig()))
         return below_support(self.objects.get(obj_id).points_m, T_cam_obj, self.plane, margin_m)
 
     def check(self, o, obj_id, T_cam_obj) -> tuple[float, float, float]:
@@ -103,8 +102,7 @@ class LoopPose:
         x0, y0, x1, y1 = enlarge([*uv.min(0), *(uv.max(0) + 1)], box_enlarge, (h, w))
         if x1 <= x0 or y1 <= y0:
             return T
-        key = (o.scene_id, o.im_id)
-        depth_m = self._ctx[1].depth_m if self._ctx[0] == key else depth_mm_to_m(o.depth_mm)
+        depth_m = self._depth_m(o)
         m = np.zeros((h, w), bool)
         m[int(y0) : int(np.ceil(y1)), int(x0) : int(np.ceil(x1))] = True
         cfg = self.estimator.cfg
@@ -115,6 +113,11 @@ class LoopPose:
     def plane(self):
         """The support plane of the last frame :meth:`support_below` read (None: none)."""
         return self._plane[1]
+
+    def _depth_m(self, o):
+        """Observation ``o``'s depth in metres: the current frame context's, else converted."""
+        key = (o.scene_id, o.im_id)
+        return self._ctx[1].depth_m if self._ctx[0] == key else depth_mm_to_m(o.depth_mm)
 
     def _frame_context(self, o) -> float:
         """Builds the frame's feature context unless it is the current one; seconds spent."""
