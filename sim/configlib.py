@@ -172,8 +172,38 @@ def parse_overrides(items: list[str]) -> list[tuple[str, Any]]:
     return out
 
 
-def load_yaml(path: str | Path) -> dict:
-    """Reads a YAML mapping; a missing, unreadable or malformed file raises ConfigError."""
+BASE_KEY = "base"
+
+
+def merge_configs(base: dict, child: dict) -> dict:
+    """``child`` over ``base``, recursively: a section (mapping) in both is merged key by key;
+    any other value of ``child`` (a scalar, a list, ``None``) replaces the base's."""
+    out = dict(base)
+    for k, v in child.items():
+        if isinstance(v, dict) and isinstance(out.get(k), dict):
+            out[k] = merge_configs(out[k], v)
+        else:
+            out[k] = v
+    return out
+
+
+def base_path(name: str, path: Path, search: tuple[Path, ...] = ()) -> Path:
+    """Where ``base: NAME`` of the file ``path`` points: ``NAME`` (or ``NAME.yaml``) relative to
+    that file's folder, else in each folder of ``search`` in order; ConfigError when none."""
+    tried = []
+    for folder in (path.parent, *search):
+        for cand in (folder / name, folder / f"{name}.yaml"):
+            tried.append(cand)
+            if cand.is_file():
+                return cand
+    raise ConfigError(
+        BASE_KEY, name, f"no such config (looked for {', '.join(map(str, tried))})", str(path)
+    )
+
+
+def read_yaml(path: str | Path) -> dict:
+    """Reads one YAML mapping as written (``base:`` not followed); a missing, unreadable or
+    malformed file raises ConfigError."""
     path = Path(path)
     try:
         text = path.read_text()
@@ -188,18 +218,48 @@ def load_yaml(path: str | Path) -> dict:
     return data
 
 
+def load_yaml(path: str | Path, search: tuple[Path, ...] = ()) -> dict:
+    """Reads a YAML mapping with its ``base:`` chain resolved: a file with ``base: NAME``
+    extends that config (:func:`base_path`; deep merge, :func:`merge_configs`), which may
+    extend another; a cycle raises ConfigError naming the files. The result has no ``base``."""
+    chain: list[Path] = []
+    path = Path(path)
+    layers = []
+    while True:
+        here = path.resolve()
+        if here in chain:
+            names = " -> ".join(str(p) for p in [*chain, here])
+            raise ConfigError(BASE_KEY, str(path), f"configs extend each other in a cycle: {names}")
+        chain.append(here)
+        data = read_yaml(path)
+        layers.append(data)
+        name = data.pop(BASE_KEY, None)
+        if name is None:
+            break
+        if not isinstance(name, str) or not name:
+            raise ConfigError(BASE_KEY, name, "expected the name or path of a config", str(path))
+        path = base_path(name, path, search)
+    merged: dict = {}
+    for data in reversed(layers):
+        merged = merge_configs(merged, data)
+    return merged
+
+
 def load_config(
     cls,
     path: str | Path | None = None,
     overrides: list[str] | None = None,
     base: dict | None = None,
+    search: tuple[Path, ...] = (),
 ):
-    """Loads ``cls`` from a YAML file (or ``base`` dict), applying ``key=value`` overrides.
+    """Loads ``cls`` from a YAML file (its ``base:`` chain resolved, ``search``: folders
+    where a base named without a path is looked for after the file's own) or ``base`` dict,
+    applying ``key=value`` overrides.
 
     Errors name the file, the dotted key and the value.
     """
     source = str(path) if path is not None else None
-    data = load_yaml(path) if path is not None else dict(base or {})
+    data = load_yaml(path, search) if path is not None else dict(base or {})
     try:
         for key, value in parse_overrides(overrides or []):
             set_dotted(data, key, value)

@@ -436,3 +436,60 @@ def test_config_error_survives_pickling():
     back = pickle.loads(pickle.dumps(err))
     assert (back.key, back.value, back.reason, back.source) == ("a.b", 3, "bad", "f.yaml")
     assert str(back) == str(err)
+
+
+# ---- base: a config extends another -------------------------------------------------------
+
+
+def test_base_deep_merges_sections_and_replaces_values(tmp_path):
+    (tmp_path / "parent.yaml").write_text(
+        "name: parent\nsection: {a: 1, b: {c: 2, d: 3}}\nitems: [1, 2, 3]\nkeep: x\n"
+    )
+    (tmp_path / "child.yaml").write_text(
+        "base: parent\nname: child\nsection: {b: {d: 4}, e: 5}\nitems: [9]\nkeep: null\n"
+    )
+    assert load_yaml(tmp_path / "child.yaml") == {
+        "name": "child",
+        "section": {"a": 1, "b": {"c": 2, "d": 4}, "e": 5},
+        "items": [9],  # a list replaces, it is not merged
+        "keep": None,  # an explicit null overrides
+    }
+
+
+def test_base_chains_and_searches_folders_after_the_files_own(tmp_path):
+    shipped = tmp_path / "shipped"
+    shipped.mkdir()
+    (shipped / "root.yaml").write_text("x: 1\ny: 1\nz: 1\n")
+    (shipped / "mid.yaml").write_text("base: root\ny: 2\n")
+    mine = tmp_path / "mine"
+    mine.mkdir()
+    (mine / "leaf.yaml").write_text("base: mid\nz: 3\n")
+    with pytest.raises(ConfigError, match="base.*mid.*no such config"):
+        load_yaml(mine / "leaf.yaml")
+    assert load_yaml(mine / "leaf.yaml", search=(shipped,)) == {"x": 1, "y": 2, "z": 3}
+    # a file of the same name beside the including file wins over the search folders
+    (mine / "mid.yaml").write_text("y: 7\n")
+    assert load_yaml(mine / "leaf.yaml", search=(shipped,)) == {"y": 7, "z": 3}
+
+
+def test_base_cycle_is_refused_naming_the_files(tmp_path):
+    (tmp_path / "a.yaml").write_text("base: b.yaml\nv: 1\n")
+    (tmp_path / "b.yaml").write_text("base: a\nv: 2\n")
+    with pytest.raises(ConfigError, match=r"cycle: .*a\.yaml -> .*b\.yaml -> .*a\.yaml"):
+        load_yaml(tmp_path / "a.yaml")
+    (tmp_path / "self.yaml").write_text("base: self\n")
+    with pytest.raises(ConfigError, match="cycle"):
+        load_yaml(tmp_path / "self.yaml")
+
+
+def test_base_bad_value_names_the_file(tmp_path):
+    (tmp_path / "bad.yaml").write_text("base: [a, b]\n")
+    with pytest.raises(ConfigError, match=r"bad\.yaml.*key 'base'"):
+        load_config(GenerateConfig, tmp_path / "bad.yaml")
+
+
+def test_load_config_follows_base_then_applies_overrides(tmp_path):
+    (tmp_path / "parent.yaml").write_text("frames: 4\nscenes: 2\n")
+    (tmp_path / "child.yaml").write_text("base: parent\nframes: 6\n")
+    cfg = load_config(GenerateConfig, tmp_path / "child.yaml", ["scenes=3"])
+    assert (cfg.frames, cfg.scenes) == (6, 3)
