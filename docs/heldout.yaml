@@ -1,0 +1,403 @@
+# The seed registry: every set of streams this project has run recipes on or tuned on, by
+# name, with its seeds, the recipes that ran on it (in order), and whether it is still fresh
+# for the shipped recipe. The seed-disjointness test reads it. Built from the records at
+# commit 862743f (the experiment files scenes/experiments/*.yaml, the recipe files
+# scenes/adapt_*.yaml, docs/benchmarks.md, README.md, the result folders docs/experiments/*/
+# and their results.json `seeds`, and the closing notes of the stops); those records now live
+# in docs/notebook/ (`git show 862743f:PATH` gives the originals).
+#
+# Rules:
+# - Tune on dev seeds only (role: dev). Nothing reported as a result comes from them.
+# - A fresh set is declared here (name, seeds, scene, the recipe it will judge) BEFORE it
+#   runs, with seeds no set below holds.
+# - A set that has judged one recipe is no longer fresh for the next: fresh_for_shipped is
+#   true only for a set that no recipe has been run or judged on and that played no part in
+#   choosing the shipped recipe. A set the shipped recipe never ran on, but that judged an
+#   earlier recipe, is at most "held out for" the shipped recipe, not fresh (its note says so).
+#   Dev sets are never fresh.
+# - Two sets should not share seeds; where the records do, both are kept, each names the other
+#   in `overlaps`, and the notes say why.
+#
+# Fields:
+# - seeds: integers. An experiment's stream k has seed `seed + k` (k < streams), one scene
+#   each (scenes=1). A multi-scene dataset made by `ossid generate --seed S --scenes N` holds
+#   the one seed S (its scenes are seeded by (S, scene id)); `scene` says which kind.
+# - recipes: the `name:` of the recipe files at 862743f (scenes/adapt_*.yaml): bench,
+#   dev, demo, coverage, appearance, wide_crop, wide_crop_early, object_guard, colour_bar_05,
+#   support_plane, support_wide_bars, support_carried, support_carried_overlap,
+#   support_carried_icp. A run of a recipe with one setting changed (a factor level) is listed
+#   under that recipe, and the note names the setting. Runs of the baseline/oracle alone count.
+# - role: heldout (a held-out check or a controlled experiment's fresh streams), dev (tuning),
+#   demo (the demo's streams), bench (the seed-7000 bench).
+# - source: the main record of the set; results: its result folders (docs/notebook/experiments/).
+shipped_recipe: ossid                 # ossid/configs/recipes/ossid.yaml
+shipped_recipe_aliases: [support_carried_icp]   # what scenes/adapt_carried_icp.yaml was at 862743f
+
+sets:
+  # ---------------------------------------------------------------- held-out sets of issue 14
+  - name: recipe_heldout
+    role: heldout
+    seeds: [9600, 9601, 9602, 9603, 9604, 9605]
+    scene: "ycbv_novel, scenes=1, frames=50 (6 x 50 frames, 5-8 novel objects)"
+    recipes: [bench, coverage]
+    fresh_for_shipped: false
+    source: docs/notebook/experiments/recipe_heldout
+    results: [docs/notebook/experiments/recipe_heldout]
+    note: "unnumbered first held-out set of issue 14 (session 23, experiment recipe_heldout); with the oracle; the shipped recipe never ran here"
+
+  - name: set1
+    role: heldout
+    seeds: [9700, 9701, 9702, 9703, 9704, 9705]
+    scene: "ycbv_novel, scenes=1, frames=50"
+    recipes: [appearance, bench]
+    fresh_for_shipped: false
+    source: docs/notebook/experiments/appearance_heldout
+    results: [docs/notebook/experiments/appearance_heldout]
+    note: "held-out set 1 (session 24, experiment appearance_heldout), with zephyr and the oracle; stream 9701 was read to find the failure behind the frame-conflict rule; the shipped recipe never ran here"
+
+  - name: set2
+    role: heldout
+    seeds: [9800, 9801, 9802, 9803, 9804, 9805]
+    scene: "ycbv_novel, scenes=1, frames=50"
+    recipes: [appearance]
+    fresh_for_shipped: false
+    source: docs/notebook/experiments/conflict_heldout
+    results: [docs/notebook/experiments/conflict_heldout, docs/notebook/experiments/label_count]
+    note: "held-out set 2 (session 24): the appearance recipe with and without the frame-conflict rule (conflict_overlap 0.5), the oracle; then label_count (baseline and the oracle on 10%/30% of the targets, the appearance schedule); the shipped recipe never ran here"
+
+  - name: set3
+    role: heldout
+    seeds: [9900, 9901, 9902, 9903, 9904, 9905]
+    scene: "ycbv_novel, scenes=1, frames=50"
+    recipes: [appearance]
+    fresh_for_shipped: false
+    source: docs/notebook/experiments/round_epochs_heldout
+    results: [docs/notebook/experiments/round_epochs_heldout]
+    note: "held-out set 3 (session 24, experiment round_epochs_heldout): the appearance recipe with round_epochs 1 and 4, no oracle; the shipped recipe never ran here"
+
+  - name: set4
+    role: heldout
+    seeds: [10000, 10001, 10002, 10003, 10004, 10005]
+    scene: "ycbv_novel, scenes=1, frames=50"
+    recipes: [appearance, wide_crop, object_guard, colour_bar_05, support_plane, support_carried, support_carried_overlap, support_carried_icp]
+    fresh_for_shipped: false
+    source: docs/notebook/experiments/carried_icp_set4
+    results: [docs/notebook/experiments/crop_heldout, docs/notebook/experiments/guard_set4, docs/notebook/experiments/colour_bar_set4, docs/notebook/experiments/support_set4, docs/notebook/experiments/carried_set4, docs/notebook/experiments/carried_overlap_set4, docs/notebook/experiments/carried_icp_set4]
+    note: "fresh for crop_heldout (session 25: the appearance recipe at crop_score 0.5 and 0.2 = wide_crop, with the oracle and zephyr; the full-frame AR reference of every later recipe); then guard_set4, colour_bar_set4, support_sets, carried_sets, carried_overlap_sets, carried_icp_sets (seed=10000)"
+
+  - name: set5
+    role: heldout
+    seeds: [10100, 10101, 10102, 10103, 10104, 10105]
+    scene: "ycbv_novel, scenes=1, frames=50"
+    recipes: [appearance, wide_crop, object_guard, colour_bar_05, support_plane, support_carried, support_carried_overlap, support_carried_icp]
+    fresh_for_shipped: false
+    source: docs/notebook/experiments/carried_icp_set5
+    results: [docs/notebook/experiments/crop_heldout2, docs/notebook/experiments/crop_heldout2_oracle, docs/notebook/experiments/guard_set5, docs/notebook/experiments/colour_bar_set5, docs/notebook/experiments/support_set5, docs/notebook/experiments/carried_set5, docs/notebook/experiments/carried_overlap_set5, docs/notebook/experiments/carried_icp_set5]
+    note: "fresh for crop_heldout2 (session 25: appearance at crop_score 0.5 and 0.2 = wide_crop, no oracle; the oracle ran later, crop_heldout2_oracle); then guard_set5, colour_bar_set5, support_sets, carried_sets, carried_overlap_sets, carried_icp_sets (seed=10100)"
+
+  - name: set6
+    role: heldout
+    seeds: [12300, 12301, 12302, 12303, 12304, 12305]
+    scene: "ycbv_novel, scenes=1, frames=50"
+    recipes: [wide_crop, wide_crop_early, object_guard]
+    fresh_for_shipped: false
+    source: docs/notebook/experiments/schedule_heldout
+    results: [docs/notebook/experiments/schedule_heldout, docs/notebook/experiments/guard_set6]
+    note: "fresh for schedule_heldout (session 29, each schedule with its oracle); its per-object listing was seen while forming the object guard (session 30), so it is not clean for the guard or any recipe holding it (the shipped one does); guard_set4.yaml seed=12300 ran the guard here, reported apart; the shipped recipe never ran here"
+
+  - name: set7
+    role: heldout
+    seeds: [12400, 12401, 12402, 12403, 12404, 12405]
+    scene: "ycbv_novel, scenes=1, frames=50"
+    recipes: [wide_crop, object_guard, colour_bar_05, support_plane, support_carried, support_carried_overlap, support_carried_icp]
+    fresh_for_shipped: false
+    source: docs/notebook/experiments/carried_icp_set7
+    results: [docs/notebook/experiments/guard_heldout, docs/notebook/experiments/colour_bar_set7, docs/notebook/experiments/support_set7, docs/notebook/experiments/carried_set7, docs/notebook/experiments/carried_overlap_set7, docs/notebook/experiments/carried_icp_set7]
+    note: "fresh for guard_heldout (session 30: wide_crop and object_guard, each with its oracle); then colour_bar_set4.yaml, support_sets, carried_sets, carried_overlap_sets, carried_icp_sets with seed=12400"
+
+  - name: set8
+    role: heldout
+    seeds: [12600, 12601, 12602, 12603, 12604, 12605]
+    scene: "ycbv_novel, scenes=1, frames=50"
+    recipes: [object_guard, colour_bar_05, support_plane]
+    fresh_for_shipped: false
+    source: docs/notebook/experiments/coverage_heldout
+    results: [docs/notebook/experiments/coverage_heldout, docs/notebook/experiments/support_set8]
+    note: "fresh for coverage_heldout (session 31: object_guard and colour_bar_05, each with its oracle); its wrong labels were read to find the support-plane failure (session 32), so it is not held out for the support test or any recipe holding it (the shipped one does); support_sets seed=12600 reported apart; no carried recipe and not the shipped recipe ran here"
+
+  - name: set9
+    role: heldout
+    seeds: [12700, 12701, 12702, 12703, 12704, 12705]
+    scene: "ycbv_novel, scenes=1, frames=50"
+    recipes: [colour_bar_05, support_plane, support_carried, support_carried_overlap, support_carried_icp]
+    fresh_for_shipped: false
+    source: docs/notebook/experiments/carried_icp_set9
+    results: [docs/notebook/experiments/colour_bar_set9, docs/notebook/experiments/support_set9, docs/notebook/experiments/carried_set9, docs/notebook/experiments/carried_overlap_set9, docs/notebook/experiments/carried_icp_set9]
+    note: "fresh for colour_bar_set9 (with the oracle; started in session 31, stopped unfinished, finished and reported in session 32); then support_sets, carried_sets (with the oracle), carried_overlap_sets, carried_icp_sets with seed=12700"
+
+  - name: set10
+    role: heldout
+    seeds: [12800, 12801, 12802, 12803, 12804, 12805]
+    scene: "ycbv_novel, scenes=1, frames=50"
+    recipes: [colour_bar_05, support_plane, support_carried, support_carried_overlap, support_carried_icp]
+    fresh_for_shipped: false
+    source: docs/notebook/experiments/carried_icp_set10
+    results: [docs/notebook/experiments/support_heldout, docs/notebook/experiments/carried_set10, docs/notebook/experiments/carried_overlap_set10, docs/notebook/experiments/carried_icp_set10]
+    note: "fresh for support_heldout (session 32: colour_bar_05 and support_plane side by side, each with the oracle); then carried_sets (with the oracle), carried_overlap_sets, carried_icp_sets with seed=12800 into runs/exp_support_heldout"
+
+  - name: set11
+    role: heldout
+    seeds: [12900, 12901, 12902, 12903, 12904, 12905]
+    scene: "ycbv_novel, scenes=1, frames=50"
+    recipes: [colour_bar_05, support_plane, support_carried, support_carried_overlap, support_carried_icp]
+    fresh_for_shipped: false
+    source: docs/notebook/experiments/carried_icp_set11
+    results: [docs/notebook/experiments/set11_heldout, docs/notebook/experiments/carried_set11, docs/notebook/experiments/carried_overlap_set11, docs/notebook/experiments/carried_icp_set11]
+    note: "fresh for set11_heldout (session 33: colour_bar_05 and support_plane, each with the oracle); label_share (baseline and the oracle on 50-100% of the targets, the support schedule) was started and stopped partway, no result; then carried_sets (with the oracle), carried_overlap_sets, carried_icp_sets with seed=12900"
+
+  - name: set12
+    role: heldout
+    seeds: [13000, 13001, 13002, 13003, 13004, 13005]
+    scene: "ycbv_novel, scenes=1, frames=50"
+    recipes: [support_carried_overlap, support_carried_icp]
+    fresh_for_shipped: false
+    source: docs/notebook/experiments/carried_icp_set12
+    results: [docs/notebook/experiments/carried_overlap_set12, docs/notebook/experiments/carried_icp_set12]
+    note: "declared fresh before it ran (session 35, carried_overlap_sets seed=13000 with the oracle); then carried_icp_sets seed=13000 (baseline and OSSID)"
+
+  - name: set13
+    role: heldout
+    seeds: [13100, 13101, 13102, 13103, 13104, 13105]
+    scene: "ycbv_novel, scenes=1, frames=50"
+    recipes: [support_carried_icp]
+    fresh_for_shipped: false
+    source: docs/notebook/experiments/carried_icp_set13
+    results: [docs/notebook/experiments/carried_icp_set13]
+    note: "declared fresh before it ran (session 36, carried_icp_sets seed=13100 with the oracle); the one set fresh for the shipped recipe, now spent on it"
+
+  - name: set14
+    role: heldout
+    seeds: [13200, 13201, 13202, 13203, 13204, 13205]
+    scene: "ycbv_novel, scenes=1, frames=50 (experiment heldout: 6 streams, baseline, OSSID and the oracle)"
+    recipes: []
+    fresh_for_shipped: true
+    source: ossid/configs/experiments/heldout.yaml
+    results: []
+    note: "declared, not yet run: the default seed of the issue-36 experiment `heldout` (seed 13200, streams 6); no record before it names 13200-13205; for the shipped recipe (ossid)"
+
+  # ---------------------------------------- controlled experiments of issue 16 (fresh then)
+  - name: label_noise
+    role: heldout
+    seeds: [9100, 9101, 9102, 9103]
+    scene: "ycbv_novel, scenes=1, frames=50"
+    recipes: [bench]
+    fresh_for_shipped: false
+    source: docs/notebook/experiments/label_noise
+    results: [docs/notebook/experiments/label_noise]
+    note: "issue 16: baseline and the oracle with 0-40% of its labels moved to another object (the bench's schedule); no OSSID run; the experiment is kept as ossid/configs/experiments/label_noise.yaml with the same seeds"
+
+  - name: regimes
+    role: heldout
+    seeds: [9200, 9201, 9202]
+    scene: "ycbv_novel and lmo_like, scenes=1, frames=50 (each seed gives one stream of each scene config)"
+    recipes: [bench]
+    fresh_for_shipped: false
+    source: docs/notebook/experiments/regimes
+    results: [docs/notebook/experiments/regimes]
+    note: "issue 16: baseline, zephyr and OSSID (bench recipe) on two scene configs; kept as ossid/configs/experiments/regimes.yaml with the same seeds"
+
+  - name: depth_noise
+    role: heldout
+    seeds: [9400, 9401, 9402]
+    scene: "ycbv_novel, scenes=1, frames=50, sensor.depth.axial_sigma_base_m 0 / 1.2 / 3 / 6 mm"
+    recipes: [bench]
+    fresh_for_shipped: false
+    source: docs/notebook/experiments/depth_noise
+    results: [docs/notebook/experiments/depth_noise]
+    note: "issue 16: baseline and OSSID (bench recipe) at four depth-noise floors; kept as ossid/configs/experiments/depth_noise.yaml with the same seeds"
+
+  - name: templates
+    role: heldout
+    seeds: [9500, 9501, 9502]
+    scene: "ycbv_novel, scenes=1, frames=50"
+    recipes: [bench]
+    fresh_for_shipped: false
+    source: docs/notebook/experiments/templates
+    results: [docs/notebook/experiments/templates]
+    note: "issue 16: baseline, OSSID and the oracle (bench recipe) with 10 and 160 detector templates; kept as ossid/configs/experiments/templates.yaml with the same seeds; the records say 'seeds 9100-9503' for issue 16, but no run used 9300-9399 or 9503"
+
+  # ------------------------------------------------------------------------------ the bench
+  - name: bench7000
+    role: bench
+    seeds: [7000]
+    scene: "ycbv_novel, one dataset data/bench7000: 6 scenes x 50 frames (ossid generate scenes/ycbv_novel.yaml --out data/bench7000 --seed 7000)"
+    recipes: [bench]
+    fresh_for_shipped: false
+    source: docs/ossid_bench.json
+    results: []
+    note: "the six-variant bench (Table I analog of issue 14, up to session 21): the bench recipe, also at bar 0.5 (session 20) and heads-only (session 21, which looked at it, so it is no longer untouched); never re-run with a later recipe; the shipped recipe never ran here"
+
+  # ------------------------------------------------------------------------ the demo's streams
+  - name: demo8000
+    role: demo
+    seeds: [8000]
+    scene: "ycbv_novel, one dataset: 3 scenes x 30 frames as one stream (ossid generate ... --scenes 3 --frames 30 --seed 8000); also run once at 3 x 50 frames (ossid demo --frames 50, session 21)"
+    recipes: [demo, coverage, appearance]
+    fresh_for_shipped: false
+    source: "docs/notebook/benchmarks.md, 'Held-out bench, session 20', 'The coverage recipe on the demo stream', 'The appearance recipe on the demo stream'"
+    results: []
+    note: "the old demo stream (scenes/adapt_demo.yaml = the bench recipe, named demo) until session 27"
+
+  - name: demo_first
+    role: demo
+    seeds: [12000, 12001, 12002, 12003]
+    scene: "ycbv_novel, scenes=1, frames=45, objects.count=[2, 4] (4 streams)"
+    recipes: [wide_crop]
+    fresh_for_shipped: false
+    source: docs/notebook/experiments/demo_first_heldout
+    results: [docs/notebook/experiments/demo_first_heldout]
+    note: "the demo's first held-out run (session 27): wide_crop on the demo's schedule (a round per 16 labels of 64), with zephyr and the oracle"
+
+  - name: demo_4x32
+    role: demo
+    seeds: [12100, 12101, 12102, 12103]
+    scene: "ycbv_novel, scenes=1, frames=32, objects.count=[2, 4] (4 streams)"
+    recipes: [wide_crop]
+    fresh_for_shipped: false
+    source: docs/notebook/experiments/demo_heldout
+    results: [docs/notebook/experiments/demo_heldout]
+    note: "the shipped demo of session 27 (cut to 32 frames for time, on fresh seeds): wide_crop on the demo's schedule, with zephyr and the oracle"
+
+  - name: demo_5x32
+    role: demo
+    seeds: [12200, 12201, 12202, 12203, 12204]
+    scene: "ycbv_novel, scenes=1, frames=32, objects.count=[2, 4] (5 streams)"
+    recipes: [wide_crop]
+    fresh_for_shipped: false
+    source: docs/notebook/experiments/demo_heldout_5x32
+    results: [docs/notebook/experiments/demo_heldout_5x32]
+    note: "the demo of session 29 (5 streams): wide_crop on the demo's schedule, with zephyr and the oracle"
+
+  - name: demo_guard
+    role: demo
+    seeds: [12500, 12501, 12502, 12503, 12504]
+    scene: "ycbv_novel, scenes=1, frames=32, objects.count=[3, 5] (5 streams)"
+    recipes: [object_guard]
+    fresh_for_shipped: false
+    source: docs/notebook/experiments/demo_heldout_guard
+    results: [docs/notebook/experiments/demo_heldout_guard]
+    note: "the current demo (ossid/configs/experiments/demo.yaml, seed 12500) since session 30: object_guard on the demo's schedule, with zephyr and the oracle; re-run in session 36 with the same figures; the shipped recipe never ran here"
+
+  # ------------------------------------------------------------------------ development seeds
+  - name: dev5252
+    role: dev
+    seeds: [5252]
+    scene: "ycbv_novel, one dataset data/dev5252: 4 scenes x 50 frames (--scenes 4 --frames 50 --seed 5252)"
+    recipes: [dev, bench]
+    fresh_for_shipped: false
+    source: "docs/notebook/benchmarks.md, 'Adaptation recipe (issue 14)'"
+    results: []
+    note: "the bench recipe's development streams (sessions 19-21, bench/dev_sweep.sh on scenes/adapt_dev.yaml; the bench recipe's bars and heads-only were chosen here)"
+
+  - name: dev5600
+    role: dev
+    seeds: [5600, 5601, 5602]
+    scene: "ycbv_novel, scenes=1, frames=50"
+    recipes: [bench, coverage, appearance, wide_crop]
+    fresh_for_shipped: false
+    source: docs/notebook/experiments/acceptance
+    results: [docs/notebook/experiments/acceptance, docs/notebook/experiments/acceptance_score, docs/notebook/experiments/appearance_dev, docs/notebook/experiments/crop_dev, docs/notebook/experiments/round_epochs]
+    note: "sessions 23-25: acceptance and acceptance_score (bench bars), appearance_dev (on coverage), conflict_dev, round_epochs and crop_dev (on appearance; crop_dev chose wide_crop); conflict_dev has no result folder"
+
+  - name: dev5700
+    role: dev
+    seeds: [5700]
+    scene: "ycbv_novel, one dataset: 3 scenes x 30 frames, objects.split=ycbv[0:7] (and ycbv[0::3]), objects.count=[5, 7]"
+    recipes: [appearance]
+    fresh_for_shipped: false
+    source: "docs/notebook/benchmarks.md, 'Demo design probes (development seed 5700; nothing reported)'"
+    results: []
+    note: "two demo-design probes (session 25) with the appearance recipe at crop score 0.5, baseline, OSSID and the oracle"
+
+  - name: dev5800
+    role: dev
+    seeds: [5800, 5801, 5802]
+    scene: "ycbv_novel, scenes=1, frames=40 (3 x 40 frames, 5-8 novel objects)"
+    recipes: [wide_crop, object_guard, colour_bar_05, support_plane, support_wide_bars, support_carried, support_carried_overlap, support_carried_icp]
+    fresh_for_shipped: false
+    source: docs/notebook/experiments/propagate_dev_icp
+    results: [docs/notebook/experiments/coverage_dev, docs/notebook/experiments/support_dev, docs/notebook/experiments/wide_bars_dev, docs/notebook/experiments/propagate_dev5, docs/notebook/experiments/propagate_dev50, docs/notebook/experiments/propagate_dev50_rerun, docs/notebook/experiments/propagate_dev_agree3, docs/notebook/experiments/propagate_dev_bars50, docs/notebook/experiments/propagate_dev_overlap, docs/notebook/experiments/propagate_dev_icp]
+    overlaps: [dev5800_demo]
+    note: "where every part of the shipped recipe after the wide crop was chosen (sessions 27-36: the second demo-design probe, gate_dev, the guard in the loop, coverage_dev, support_dev, wide_bars_dev, the carried, overlap and ICP runs); same seed integers as dev5800_demo but other scene overrides, so other streams; ossid/configs/experiments/dev.yaml (issue 36) runs 5800.. at frames=50, a third design on the same seeds"
+
+  - name: dev5800_demo
+    role: dev
+    seeds: [5800, 5801, 5802, 5803]
+    scene: "ycbv_novel, scenes=1: 4 x 45 frames of objects.count=[2, 4] (session 27's demo design); also 4 x 30 of [4, 6], 4 x 60 of [1, 2], 4 x 70 of [1, 2] with distractors.count=[4, 6]"
+    recipes: [wide_crop, object_guard]
+    fresh_for_shipped: false
+    source: "docs/notebook/benchmarks.md, 'Demo design, session 27 (development seeds 5800-5803)'"
+    results: []
+    overlaps: [dev5800]
+    note: "demo-design probes, the round gate, seed_noise_dev, a round per 8 labels, fewer objects, and the guard in the loop (session 30); the 4 x 30 probe's seeds are assumed to be demo_dev.yaml's 5800.. (the records give no seed for it); shares 5800-5802 with dev5800 (other scene overrides, other streams)"
+
+  - name: dev5900
+    role: dev
+    seeds: [5900, 5901, 5902, 5903]
+    scene: "ycbv_novel, scenes=1, frames=32, objects.count=[2, 4] and [3, 5] (4 streams)"
+    recipes: [wide_crop, object_guard]
+    fresh_for_shipped: false
+    source: "docs/notebook/benchmarks.md, 'Session 29: a cheaper cold start, the demo on 5 streams, corrective labels'"
+    results: []
+    note: "session 29: the demo's timing run (demo.yaml with seed 5900, 2-4 objects) and the 3-5-object probe (demo_dev.yaml seed=5900), both wide_crop on the demo's schedule; session 30: the object guard on the 3-5-object streams"
+
+  - name: dev6100
+    role: dev
+    seeds: [6100, 6101, 6102, 6103, 6104]
+    scene: "ycbv_novel, scenes=1, frames=32, objects.count=[3, 5] (5 streams; the demo's design)"
+    recipes: [wide_crop, object_guard, colour_bar_05, support_plane, support_wide_bars]
+    fresh_for_shipped: false
+    source: docs/notebook/experiments/demo_dev_support
+    results: [docs/notebook/experiments/demo_dev_colour_bar, docs/notebook/experiments/demo_dev_support, docs/notebook/experiments/demo_dev_wide_bars]
+    note: "the demo's development streams (demo_dev.yaml, sessions 30-33, the demo's schedule); the carried recipes were not run here"
+
+  # ------------------------------------------------- component development data (no recipe loop)
+  - name: dev2000
+    role: dev
+    seeds: [2000]
+    scene: "ycbv_novel's own default, one dataset data/ycbv_novel: 6 scenes x 50 frames (ossid generate scenes/ycbv_novel.yaml --out data/ycbv_novel)"
+    recipes: [bench]
+    fresh_for_shipped: false
+    source: "docs/notebook/benchmarks.md, 'OSSID online adaptation (issue 5)'"
+    results: []
+    note: "issue 5's first OSSID run (an early scenes/adapt_bench.yaml: confidence 0.477, lr 1e-4) and the pose and timing benches; nothing tuned on it but the ICP trial; lmo_like's default seed is 2000 too"
+
+  - name: dev2100
+    role: dev
+    seeds: [2100]
+    scene: "ycbv_novel, one dataset data/novel_det: 4 scenes x 25 frames (--scenes 4 --frames 25 --seed 2100)"
+    recipes: []
+    fresh_for_shipped: false
+    source: "docs/notebook/benchmarks.md, 'Detector (issue 3)' and 'Pose estimation (issue 4)'"
+    results: []
+    note: "the detector's novel-object evaluation stream and the pose-crop speedup bench (docs/pose_crop_speedup.json); nothing tuned on it but the ICP trial (reported as a trial)"
+
+  - name: calib2600
+    role: dev
+    seeds: [2600]
+    scene: "pretrain objects with 0-2 distractors, YCB-V camera, 10 scenes x 6 frames (data/calib_distract_2600)"
+    recipes: []
+    fresh_for_shipped: false
+    source: "docs/notebook/benchmarks.md, 'Calibration with distractors and a margin'"
+    results: []
+    note: "the scorer's calibration data: its bars (weights/scorer_pretrain.json) were chosen here"
+
+  - name: calib2700
+    role: dev
+    seeds: [2700]
+    scene: "pretrain objects with 0-2 distractors, YCB-V camera, 10 scenes x 6 frames (data/calib_distract_2700)"
+    recipes: []
+    fresh_for_shipped: false
+    source: "docs/notebook/benchmarks.md, 'Calibration with distractors and a margin'"
+    results: []
+    note: "the scorer calibration's check data (calibrate-scorer --check-data); pretrain objects, not novel streams"
