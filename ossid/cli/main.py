@@ -7,6 +7,7 @@ import logging
 import sys
 
 from ossid.cli.adapt import add_adapt_commands
+from ossid.cli.analyze import add_analyze_commands
 from ossid.cli.common import PROJECT_ERRORS, USER_ERRORS
 from ossid.cli.demo import add_demo_command
 from ossid.cli.detector import add_detector_commands
@@ -26,6 +27,7 @@ def build_parser() -> argparse.ArgumentParser:
     add_adapt_commands(sub)
     add_experiment_command(sub)
     add_demo_command(sub)
+    add_analyze_commands(sub)
 
     return p
 

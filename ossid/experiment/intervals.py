@@ -6,6 +6,7 @@ A draw picks as many scenes as the run has, with replacement; a scene drawn k ti
 its targets k times. mAP is recomputed from per-target units (score, correct at IoU >= 0.5)
 and AR from per-scene matched counts (:func:`ossid.evaluation.scene_counts`), so no draw
 re-runs the evaluation. Percentile intervals; the seed is fixed (same run, same intervals).
+The draws and percentiles are :mod:`ossid.analysis.intervals`' (the project's one bootstrap).
 """
 
 from __future__ import annotations
@@ -14,9 +15,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ossid.analysis.intervals import N_BOOT, draw_indices, percentile_ci
 from ossid.evaluation import ar_from_counts, box_iou, gt_boxes_masks
-
-N_BOOT = 2000
 
 
 @dataclass(frozen=True)
@@ -93,20 +93,18 @@ def weighted_map(u: DetectionUnits, scene_weight: dict[int, float]) -> float:
 def scene_draws(scenes, n_boot: int = N_BOOT, seed: int = 0) -> list[dict[int, float]]:
     """``n_boot`` draws of the scenes with replacement, each {scene: times drawn}."""
     scenes = sorted(scenes)
-    rng = np.random.default_rng(seed)
     out = []
-    for _ in range(n_boot):
-        idx = rng.integers(0, len(scenes), len(scenes))
+    for idx in draw_indices(len(scenes), n_boot, np.random.default_rng(seed)):
         counts = np.bincount(idx, minlength=len(scenes))
         out.append({s: float(c) for s, c in zip(scenes, counts) if c})
     return out
 
 
 def _summary(point: float, values: np.ndarray, n_targets: int, n_scenes: int) -> dict:
-    lo, hi = np.percentile(values, [2.5, 97.5])
+    lo, hi = percentile_ci(values)
     return {
         "value": point,
-        "ci95": [float(lo), float(hi)],
+        "ci95": [lo, hi],
         "targets": n_targets,
         "scenes": n_scenes,
     }

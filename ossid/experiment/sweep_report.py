@@ -12,11 +12,11 @@ the streams disagree, no more.
 from __future__ import annotations
 
 import json
-import math
 from pathlib import Path
 
 import numpy as np
 
+from ossid.analysis import N_BOOT, cell_headline, finite, mean_ci
 from ossid.experiment.sweeps import Experiment
 from sim.atomic import atomic_path, atomic_write_text
 
@@ -31,21 +31,18 @@ METRICS = (
 )
 RATIO_METRICS = ("ms_per_frame", "pose_ms_per_frame")
 DIFF_METRICS = ("det_map50", "seg_miou", "pose_ar")
-N_BOOT = 2000
 
 
 def mean_interval(values, seed: int = 0) -> dict:
     """Mean of the finite ``values``, its 95% bootstrap interval and the median; ``None``
     entries when no value is finite."""
-    v = np.asarray([x for x in values if x is not None and math.isfinite(x)], float)
+    v = np.asarray(finite(values), float)
     if not len(v):
         return {"mean": None, "ci95": [None, None], "median": None, "n": 0}
-    rng = np.random.default_rng(seed)
-    draws = v[rng.integers(0, len(v), size=(N_BOOT, len(v)))].mean(axis=1)
-    lo, hi = np.percentile(draws, [2.5, 97.5])
+    lo, hi = mean_ci(v, N_BOOT, np.random.default_rng(seed))
     return {
         "mean": float(v.mean()),
-        "ci95": [float(lo), float(hi)],
+        "ci95": [lo, hi],
         "median": float(np.median(v)),
         "n": len(v),
     }
@@ -94,6 +91,9 @@ def aggregate(exp: Experiment, executed: dict) -> dict:
                 "variants": variants,
                 "differences": diffs,
                 "ratios": ratios,
+                # the headline: the gap share OSSID closes (baseline, ossid and oracle run)
+                # and OSSID's label precision (ossid run); absent otherwise
+                **cell_headline(variants),
             }
         )
     task_s = sum(s["wall_s"] for s in summaries.values())
@@ -121,6 +121,13 @@ def format_interval(s: dict | None, digits: int = 1, signed: bool = False) -> st
     f = f"{{:{'+' if signed else ''}.{digits}f}}"
     lo, hi = s["ci95"]
     return f"{f.format(s['mean'])} [{f.format(lo)}, {f.format(hi)}]"
+
+
+def _interval_or_dash(point_ci: tuple | None) -> str:
+    """``mean [lo, hi]`` of a (point, [lo, hi]) pair, ``-`` where any of them is None."""
+    if point_ci is None or point_ci[0] is None or None in point_ci[1]:
+        return "-"
+    return format_interval({"mean": point_ci[0], "ci95": point_ci[1]})
 
 
 def results_md(results: dict) -> str:
@@ -153,6 +160,30 @@ def results_md(results: dict) -> str:
             lvl = [repr(c["levels"][k]) for k in keys]
             vals = [format_interval(c["differences"][d], signed=True) for d in diffs]
             lines.append("| " + " | ".join(lvl + vals) + " |")
+    if any("gap_share" in c or "label_precision" in c for c in results["cells"]):
+        lines += [
+            "",
+            "## Gap share and OSSID's labels",
+            "",
+            "Gap share: 100 (OSSID - baseline) / (oracle - baseline) of the streams' mean "
+            "detection mAP@0.5, 95% bootstrap interval over the streams (paired); label "
+            "precision: OSSID's labels with box IoU >= 0.5, mean over the streams.",
+            "",
+            head + "gap share (%) | labels a stream | label precision (%) | weighted (%) |",
+            "|---" * (len(keys) + 4) + "|",
+        ]
+        for c in results["cells"]:
+            lvl = [repr(c["levels"][k]) for k in keys]
+            g, lp = c.get("gap_share"), c.get("label_precision")
+            share = _interval_or_dash(g and (g["value"], g["ci95"]))
+            prec = _interval_or_dash(lp and (lp["precision"], lp["precision_ci95"]))
+            per = "-" if lp is None else f"{lp['per_stream']:.0f}"
+            w = (
+                "-"
+                if lp is None or lp["precision_weighted"] is None
+                else f"{lp['precision_weighted']:.1f}"
+            )
+            lines.append("| " + " | ".join(lvl + [share, per, prec, w]) + " |")
     ratios = sorted({r for c in results["cells"] for r in c.get("ratios", {})})
     if ratios:
         lines += [

@@ -1,0 +1,75 @@
+"""Analyses of finished experiments and runs (``ossid analyze``): the gap share and label
+precision of an experiment's results, paired differences over streams, the label funnel of
+a run's records; on the project's one bootstrap (:mod:`ossid.analysis.intervals`)."""
+
+from ossid.analysis.funnel import (
+    TargetRow,
+    bar_grid,
+    best_iou,
+    check_record_pairs,
+    funnel,
+    target_rows,
+)
+from ossid.analysis.gap_share import (
+    GapShare,
+    LabelSummary,
+    cell_gap_shares,
+    cell_headline,
+    gap_share,
+    label_summary,
+    merge_oracle,
+    pooled,
+)
+from ossid.analysis.intervals import (
+    N_BOOT,
+    N_BOOT_ANALYSIS,
+    Interval,
+    bootstrap,
+    draw_indices,
+    finite,
+    mean_ci,
+    mean_interval,
+    percentile_ci,
+    ratio_of_differences,
+)
+from ossid.analysis.paired import (
+    PairDifference,
+    PooledDifference,
+    pair_differences,
+    paired_cells,
+    per_seed,
+    pooled_difference,
+)
+
+__all__ = [
+    "GapShare",
+    "Interval",
+    "LabelSummary",
+    "N_BOOT",
+    "N_BOOT_ANALYSIS",
+    "PairDifference",
+    "PooledDifference",
+    "TargetRow",
+    "bar_grid",
+    "best_iou",
+    "bootstrap",
+    "cell_gap_shares",
+    "cell_headline",
+    "check_record_pairs",
+    "draw_indices",
+    "finite",
+    "funnel",
+    "gap_share",
+    "label_summary",
+    "mean_ci",
+    "mean_interval",
+    "merge_oracle",
+    "pair_differences",
+    "paired_cells",
+    "per_seed",
+    "percentile_ci",
+    "pooled",
+    "pooled_difference",
+    "ratio_of_differences",
+    "target_rows",
+]

@@ -1,0 +1,171 @@
+"""Where OSSID's pseudo-labels are lost: per target of finished runs (``records.json`` of an
+ossid variant), whether the detector's top box found the target, whether the pose in its
+region was right, and whether the loop accepted it; for the right poses it rejected, the
+bars that rejected them.
+
+Right means box IoU >= 0.5 with a visible ground-truth box of the object (the pose's box:
+its rendered visible mask's tight box, as a label's): ground truth, for this analysis only.
+The bars are the run's (confidence ``threshold``, ``score``, ``appearance``).
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class TargetRow:
+    """One target of a run against the ground truth: ``hit`` (the detector's top box has
+    IoU >= 0.5 with a visible box of the object), ``posed`` (a pose was estimated),
+    ``right`` (the label's box, else the pose's, has IoU >= 0.5), ``labelled``, ``carried``
+    (a carried label), the pose's ``confidence``, ``score`` and ``appearance`` (None when
+    not posed), ``below`` (the share of the model behind the support plane, None when the
+    run did not record it), ``pretrained`` (the object guard sent it to the pretrained
+    weights) and the ``round`` it was seen in."""
+
+    hit: bool
+    posed: bool
+    right: bool
+    labelled: bool
+    confidence: float | None = None
+    score: float | None = None
+    appearance: float | None = None
+    below: float | None = None
+    carried: bool = False
+    pretrained: bool = False
+    round: int | None = None
+
+
+def check_record_pairs(pairs: list[str]) -> list[tuple[str, str]]:
+    """``records.json DATA`` arguments, repeated, as (records, data) pairs; a ValueError
+    naming what is wrong: an odd count, a records file that is not there, or a dataset folder
+    without ``ossid_dataset.json``. Checked before any work starts."""
+    if len(pairs) % 2:
+        raise ValueError("give records.json and its DATA folder in pairs")
+    out = list(zip(pairs[::2], pairs[1::2]))
+    for records, data in out:
+        if not Path(records).is_file():
+            raise ValueError(f"{records}: no such records file (a finished run's records.json)")
+        if not (Path(data) / "ossid_dataset.json").is_file():
+            raise ValueError(f"{data}: not a dataset folder (no ossid_dataset.json)")
+    return out
+
+
+def best_iou(box, boxes) -> float:
+    """The largest IoU of ``box`` (x1, y1, x2, y2, px) with any of ``boxes`` (0 if none)."""
+    from ossid.evaluation import box_iou
+
+    return max((box_iou(box, b) for b in boxes), default=0.0)
+
+
+def target_rows(records_path: str | Path, data: str | Path) -> list[TargetRow]:
+    """One row per target of a run's ``records.json`` against its dataset ``data``'s ground
+    truth; a pose without a label is rendered (its visible mask's tight box) to judge it."""
+    from ossid.common import tight_box
+    from ossid.evaluation import gt_boxes_masks
+    from ossid.online import GroundTruthStore, Labeler, Stream, TargetRecord
+
+    records = [TargetRecord(**d) for d in json.loads(Path(records_path).read_text())]
+    stream, gt = Stream(str(data)), GroundTruthStore(str(data))
+    labeler = Labeler(stream, bank=None)
+    rows = []
+    try:
+        for r in records:
+            _, boxes, _ = gt_boxes_masks(gt, r.scene_id, r.im_id, r.obj_id)
+            # a label's box when there is one (a carried label's record: the carried
+            # pose's), else the target's own pose's
+            box = r.label_box
+            if box is None and r.R is not None:
+                o = stream.observation(r.scene_id, r.im_id)
+                T = np.eye(4)
+                T[:3, :3] = np.reshape(r.R, (3, 3))
+                T[:3, 3] = np.asarray(r.t_mm) / 1000.0
+                mask = labeler.visible_mask(o, r.obj_id, T)
+                box = tight_box(mask) if mask.sum() >= labeler.min_px else None
+            rows.append(
+                TargetRow(
+                    hit=r.box is not None and best_iou(r.box, boxes) >= 0.5,
+                    posed=r.R is not None,
+                    right=box is not None and best_iou(box, boxes) >= 0.5,
+                    labelled=bool(r.labelled),
+                    confidence=r.pose_confidence,
+                    score=r.pose_score,
+                    appearance=r.pose_appearance,
+                    below=getattr(r, "pose_below", None),
+                    carried=bool(getattr(r, "carried", False)),
+                    pretrained=bool(getattr(r, "pretrained_detector", False)),
+                    round=r.round,
+                )
+            )
+    finally:
+        labeler.close()
+    return rows
+
+
+def funnel(rows: list[TargetRow], threshold: float, score: float, appearance: float) -> dict:
+    """The funnel's counts over ``rows``: ``targets``, ``hit``, ``right`` (``right_hit``,
+    ``right_miss``: inside the top box or not), ``wrong_hit`` (posed wrong in a found box),
+    ``labelled`` and ``labelled_right``, ``carried`` and ``carried_right`` (carried labels),
+    ``right_rejected`` (right poses not labelled) and ``rejected_by``: how many of those each
+    bar rejects (a value at or below it), and the colour bar alone (``appearance_only``)."""
+
+    def count(pred) -> int:
+        return sum(1 for r in rows if pred(r))
+
+    rejected = [r for r in rows if r.right and not r.labelled]
+    return {
+        "targets": len(rows),
+        "hit": count(lambda r: r.hit),
+        "right": count(lambda r: r.right),
+        "right_hit": count(lambda r: r.right and r.hit),
+        "right_miss": count(lambda r: r.right and not r.hit),
+        "wrong_hit": count(lambda r: r.posed and not r.right and r.hit),
+        "labelled": count(lambda r: r.labelled),
+        "labelled_right": count(lambda r: r.labelled and r.right),
+        "carried": count(lambda r: r.carried and r.labelled),
+        "carried_right": count(lambda r: r.carried and r.labelled and r.right),
+        "right_rejected": len(rejected),
+        "rejected_by": {
+            "confidence": sum(1 for r in rejected if r.confidence <= threshold),
+            "score": sum(1 for r in rejected if r.score <= score),
+            "appearance": sum(1 for r in rejected if r.appearance <= appearance),
+            "appearance_only": sum(
+                1
+                for r in rejected
+                if r.appearance <= appearance and r.confidence > threshold and r.score > score
+            ),
+        },
+    }
+
+
+def bar_grid(
+    rows: list[TargetRow],
+    threshold: float,
+    scores: list[float],
+    appearances: list[float],
+    support: float | None = None,
+) -> list[dict]:
+    """Offline, on the run's own trajectory: the poses each pair of score and colour bars
+    accepts (confidence above ``threshold``, score above the score bar, appearance above
+    the colour bar; with ``support``, at most that share of the model behind the support
+    plane, ``below``, which only runs made with the test recorded), and how many of them are
+    right: one {score, appearance, accepted, right} per pair, scores outermost."""
+    out = []
+    for s in scores:
+        for a in appearances:
+            ok = [
+                r
+                for r in rows
+                if r.posed
+                and r.confidence > threshold
+                and r.score > s
+                and r.appearance > a
+                and (support is None or (r.below is not None and r.below <= support))
+            ]
+            right = sum(1 for r in ok if r.right)
+            out.append({"score": s, "appearance": a, "accepted": len(ok), "right": right})
+    return out
