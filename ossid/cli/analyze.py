@@ -89,11 +89,12 @@ def cmd_gap_share(args) -> int:
         labels = out.get("labels")
         if labels and labels["precision"] is not None:
             lo, hi = labels["precision_ci95"]
-            weighted = labels["precision_weighted"]
+            w = labels["precision_weighted"]
+            weighted = "-" if w is None else f"{w:.1f}%"
             print(
                 f"  ossid labels {labels['per_stream']:.0f} a stream, precision"
                 f" {labels['precision']:.1f}% [{lo:.1f}, {hi:.1f}] over streams,"
-                f" {weighted:.1f}% weighted by labels;"
+                f" {weighted} weighted by labels;"
                 f" {labels['targets']} targets"
             )
         print(json.dumps(out))
