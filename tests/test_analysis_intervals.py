@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from ossid.analysis import bootstrap, draw_indices, mean_ci, mean_interval, ratio_of_differences
+from ossid.analysis import bootstrap, draw_indices, interval_of_mean, mean_ci, ratio_of_differences
 from ossid.experiment import mean_interval as results_mean_interval
 from ossid.experiment import scene_draws
 
@@ -27,9 +27,9 @@ def test_the_interval_of_two_streams_is_the_analytic_one():
     # 97.5th percentiles of enough draws are the extremes
     lo, hi = mean_ci([0.0, 10.0], 4000, np.random.default_rng(0))
     assert (lo, hi) == (0.0, 10.0)
-    s = mean_interval([0.0, None, float("nan"), 10.0], 4000, np.random.default_rng(0))
+    s = interval_of_mean([0.0, None, float("nan"), 10.0], 4000, np.random.default_rng(0))
     assert s.value == 5.0 and s.ci95 == (0.0, 10.0) and s.n == 2
-    assert mean_interval([None], 10, np.random.default_rng(0)).to_dict() == {
+    assert interval_of_mean([None], 10, np.random.default_rng(0)).to_dict() == {
         "value": None,
         "ci95": [None, None],
         "n": 0,

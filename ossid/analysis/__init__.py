@@ -27,8 +27,8 @@ from ossid.analysis.intervals import (
     bootstrap,
     draw_indices,
     finite,
+    interval_of_mean,
     mean_ci,
-    mean_interval,
     percentile_ci,
     ratio_of_differences,
 )
@@ -62,7 +62,7 @@ __all__ = [
     "gap_share",
     "label_summary",
     "mean_ci",
-    "mean_interval",
+    "interval_of_mean",
     "merge_oracle",
     "pair_differences",
     "paired_cells",

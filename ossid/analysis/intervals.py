@@ -86,7 +86,7 @@ def finite(values: Sequence[float | None]) -> list[float]:
     return [float(x) for x in values if x is not None and math.isfinite(x)]
 
 
-def mean_interval(
+def interval_of_mean(
     values: Sequence[float | None], n_boot: int, rng: np.random.Generator
 ) -> Interval:
     """The mean of the finite ``values`` and its 95% interval; value None when none is."""
