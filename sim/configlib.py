@@ -189,12 +189,14 @@ def merge_configs(base: dict, child: dict) -> dict:
 
 def base_path(name: str, path: Path, search: tuple[Path, ...] = ()) -> Path:
     """Where ``base: NAME`` of the file ``path`` points: ``NAME`` (or ``NAME.yaml``) relative to
-    that file's folder, else in each folder of ``search`` in order; ConfigError when none."""
+    that file's folder, else in each folder of ``search`` in order (a file is never its own
+    base: ``mine/ossid.yaml`` with ``base: ossid`` extends the ``ossid`` of ``search``);
+    ConfigError when none."""
     tried = []
     for folder in (path.parent, *search):
         for cand in (folder / name, folder / f"{name}.yaml"):
             tried.append(cand)
-            if cand.is_file():
+            if cand.is_file() and cand.resolve() != path.resolve():
                 return cand
     raise ConfigError(
         BASE_KEY, name, f"no such config (looked for {', '.join(map(str, tried))})", str(path)

@@ -85,3 +85,16 @@ def write_two_colour_mesh(folder, mesh, name: str = "obj_000001"):
     lines += [f"3 {a} {b} {c}" for a, b, c in mesh.faces]
     (folder / f"{name}.ply").write_text("\n".join(lines) + "\n")
     return folder / f"{name}.ply"
+
+
+def paper_adapt(**settings):
+    """The ``paper`` recipe's ``adapt:`` settings (the plain loop: no colour, support or
+    carried labels, no object guard; AdaptConfig's defaults before they became the ``ossid``
+    recipe's) with ``settings`` replaced: what the loop's unit tests start from, so that each
+    tests the one mechanism it turns on."""
+    from dataclasses import replace
+
+    from ossid.configs import load_named
+    from ossid.experiment import ExperimentConfig
+
+    return replace(load_named(ExperimentConfig, "paper", "recipes").adapt, **settings)

@@ -15,7 +15,7 @@ from ossid.cli import main
 from tests.test_generate import MINI
 
 REPO = Path(__file__).resolve().parents[1]
-CONFIG = str(REPO / "scenes" / "ycbv_novel.yaml")
+CONFIG = str(REPO / "ossid" / "configs" / "scenes" / "ycbv_novel.yaml")
 
 
 def tree_hashes(root: Path) -> dict[str, str]:
@@ -77,7 +77,7 @@ def test_missing_config_file_exits_2_naming_it(capsys, tmp_path):
     missing = tmp_path / "no_such_config.yaml"
     out = tmp_path / "out"
     err = _run_bad(capsys, ["generate", str(missing), "--out", str(out)])
-    assert str(missing) in err and "cannot read" in err
+    assert str(missing) in err and "no such file" in err and "ycbv_novel" in err
     assert not out.exists()
 
 
@@ -265,7 +265,7 @@ def test_preview_of_a_missing_folder_exits_2(capsys, tmp_path):
         ),
         (["preview", "{tmp}", "--frames", "0", "--out", "{tmp}/s.png"], ["--frames", "0"]),
         *[
-            (["adapt", "scenes/adapt_dev.yaml", "--out", "{tmp}/run", kv], [kv.split("=")[0]])
+            (["adapt", "ossid", "--out", "{tmp}/run", kv], [kv.split("=")[0]])
             for kv in (
                 "snapshot_eval_stride=0",
                 "adapt.min_label_px=0",

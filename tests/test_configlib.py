@@ -21,7 +21,10 @@ from sim.configlib import (
 )
 
 REPO = Path(__file__).resolve().parents[1]
-SCENE_FILES = [REPO / "scenes" / "pretrain.yaml", REPO / "scenes" / "ycbv_novel.yaml"]
+SCENE_FILES = [
+    REPO / "ossid" / "configs" / "scenes" / "pretrain.yaml",
+    REPO / "ossid" / "configs" / "scenes" / "ycbv_novel.yaml",
+]
 
 
 @dataclass(frozen=True)
@@ -477,8 +480,9 @@ def test_base_cycle_is_refused_naming_the_files(tmp_path):
     (tmp_path / "b.yaml").write_text("base: a\nv: 2\n")
     with pytest.raises(ConfigError, match=r"cycle: .*a\.yaml -> .*b\.yaml -> .*a\.yaml"):
         load_yaml(tmp_path / "a.yaml")
+    # a file is never its own base: with no other config of that name there is none
     (tmp_path / "self.yaml").write_text("base: self\n")
-    with pytest.raises(ConfigError, match="cycle"):
+    with pytest.raises(ConfigError, match="key 'base' = 'self': no such config"):
         load_yaml(tmp_path / "self.yaml")
 
 

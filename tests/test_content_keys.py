@@ -7,6 +7,7 @@ import shutil
 
 from ossid.common import dataset_digest, file_digest
 from ossid.experiment import ExperimentConfig, variant_adapt_settings, variant_key
+from tests.helpers import paper_adapt
 
 
 def _foreign_dataset(root):
@@ -97,7 +98,13 @@ def test_a_variant_is_keyed_by_the_settings_it_reads_only(tmp_path):
     root = tmp_path / "d"
     (root / "test").mkdir(parents=True)
     (root / "ossid_dataset.json").write_text("{}")
-    exp = ExperimentConfig(data=str(root), scorer="weights/scorer_pretrain.pt")
+    # the paper recipe's settings (the plain loop), so each check turns one setting on
+    exp = ExperimentConfig(
+        data=str(root),
+        scorer="weights/scorer_pretrain.pt",
+        full_frame_sampling="equal",
+        adapt=paper_adapt(),
+    )
     variants = ("baseline", "zephyr", "ossid", "oracle", "transductive")
 
     def keys(**adapt):

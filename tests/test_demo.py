@@ -4,12 +4,12 @@ from __future__ import annotations
 
 import argparse
 import json
-from dataclasses import replace
 
 import pytest
 
 from ossid.cli import main
 from ossid.cli.demo import DEMO_EXPERIMENT, demo_overrides, demo_table
+from ossid.configs import shipped
 from ossid.experiment import load_experiment
 
 
@@ -70,25 +70,13 @@ def test_the_flags_override_the_demo_file():
     assert demo_overrides(none, base.cfg.scene_overrides) == []
 
 
-def test_the_demo_is_its_development_design_on_held_out_seeds():
-    """scenes/experiments/demo.yaml is scenes/experiments/demo_dev.yaml (where its design was
-    chosen) but for its name, description and seeds, which no other experiment uses."""
+def test_the_demo_design_and_its_seeds_which_no_other_shipped_experiment_uses():
     exp = load_experiment(DEMO_EXPERIMENT)
-    dev = load_experiment(DEMO_EXPERIMENT.with_name("demo_dev.yaml"))
     assert set(exp.cfg.variants) == {"baseline", "zephyr", "ossid", "oracle"}
     assert "ossid-baseline" in exp.cfg.differences and len(exp.cells) == 1
-    same = {"name": "x", "description": "", "seed": 0}
-    assert replace(exp.cfg, **same) == replace(dev.cfg, **same)
-    assert exp.cells[0].run == dev.cells[0].run
     assert exp.cells[0].run.adapt.min_object_labels == 3  # the object-guard recipe
-    scene, dev_scene = exp.cells[0].scene, dev.cells[0].scene
-    assert replace(scene, seed=0) == replace(dev_scene, seed=0)
-    assert (scene.frames, exp.cfg.streams) == (32, 5)
-    others = [
-        load_experiment(p).seeds()
-        for p in DEMO_EXPERIMENT.parent.glob("*.yaml")
-        if p.name != "demo.yaml"
-    ]
+    assert (exp.cells[0].scene.frames, exp.cfg.streams) == (32, 5)
+    others = [load_experiment(n).seeds() for n in shipped("experiments") if n != "demo"]
     assert not set(exp.seeds()) & {s for seeds in others for s in seeds}
     # the earlier held-out runs' seeds (4 x 45 frames, 4 x 32, 5 x 32)
     earlier = set(range(12000, 12004)) | set(range(12100, 12104)) | set(range(12200, 12205))

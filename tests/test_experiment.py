@@ -4,20 +4,23 @@ to end (killed and resumed), the Ray backend giving the local results, the inter
 from __future__ import annotations
 
 import json
-from dataclasses import replace
+from dataclasses import asdict, replace
 from pathlib import Path
 
 import numpy as np
 import pytest
 
 from ossid.cli import main
+from ossid.configs import load_named
 from ossid.evaluation import box_iou, gt_boxes_masks
 from ossid.experiment import ExperimentConfig, load_experiment, mean_interval
-from ossid.online import GroundTruthStore
-from sim.configlib import ConfigError, load_config
+from ossid.experiment.runner import variant_adapt_settings
+from ossid.online import VARIANTS, AdaptConfig, GroundTruthStore
+from sim.configlib import ConfigError, from_dict, load_yaml
 
 REPO = Path(__file__).resolve().parents[1]
-LABEL_NOISE = REPO / "scenes" / "experiments" / "label_noise.yaml"
+CONFIGS = REPO / "ossid" / "configs"
+LABEL_NOISE = CONFIGS / "experiments" / "label_noise.yaml"
 FIGURES = (
     "det_map50",
     "seg_miou",
@@ -36,7 +39,7 @@ def write(tmp_path, text: str) -> Path:
 
 
 BASE = (
-    f"scene: {REPO / 'scenes/ycbv_novel.yaml'}\nadapt: {REPO / 'scenes/adapt_bench.yaml'}\n"
+    "scene: ycbv_novel\nadapt: ossid\n"
     "variants: [baseline, oracle]\ndifferences: [oracle-baseline]\n"
 )
 
@@ -202,9 +205,9 @@ def test_the_ray_backend_gives_the_local_results(tiny_run, tmp_path):
         assert a["differences"] == b["differences"]
 
 
-@pytest.mark.parametrize("path", sorted((REPO / "scenes" / "experiments").glob("*.yaml")))
+@pytest.mark.parametrize("path", sorted((CONFIGS / "experiments").glob("*.yaml")))
 def test_every_shipped_experiment_file_and_its_tiny_version_validate(path):
-    """Each committed experiment resolves every cell's scene and adapt config (full and tiny):
+    """Each shipped experiment resolves every cell's scene and adapt config (full and tiny):
     a typo in a level or key fails here, not an hour into a run."""
     for tiny in (False, True):
         exp = load_experiment(path, tiny=tiny)
@@ -212,101 +215,76 @@ def test_every_shipped_experiment_file_and_its_tiny_version_validate(path):
         for f in exp.cfg.factors:
             n_levels *= len(f.levels)
         assert len(exp.cells) == n_levels >= 1, (path.name, tiny)
+    assert load_experiment(path.stem).cells == load_experiment(path).cells  # by name too
 
 
-@pytest.mark.parametrize("path", sorted((REPO / "scenes").glob("adapt_*.yaml")))
-def test_every_shipped_adapt_recipe_validates(path):
-    exp = load_config(ExperimentConfig, str(path), [])
-    assert exp.variants and exp.adapt.n_templates >= 1, path.name
+@pytest.mark.parametrize("path", sorted((CONFIGS / "recipes").glob("*.yaml")))
+def test_every_shipped_recipe_validates(path):
+    exp = load_named(ExperimentConfig, path.stem, "recipes")
+    assert exp.variants and exp.adapt.n_templates >= 1 and exp.name == path.stem
 
 
-def test_the_wide_crop_recipe_is_the_appearance_recipe_with_a_lower_crop_score():
-    """scenes/adapt_wide_crop.yaml differs from scenes/adapt_appearance.yaml only by its name
-    and the score a box needs to join the pose region (the setting its experiments chose)."""
-    app = load_config(ExperimentConfig, str(REPO / "scenes/adapt_appearance.yaml"), [])
-    wide = load_config(ExperimentConfig, str(REPO / "scenes/adapt_wide_crop.yaml"), [])
-    assert (app.adapt.crop_score, wide.adapt.crop_score) == (0.5, 0.2)
-    assert replace(wide, name=app.name, adapt=replace(wide.adapt, crop_score=0.5)) == app
+# AdaptConfig's defaults before they became the ossid recipe's (commit 862743f): the old
+# recipe files left these unset
+OLD_DEFAULTS = {
+    "crop_score": 0.5,
+    "accept_on": "confidence",
+    "threshold": None,
+    "score_threshold": None,
+    "appearance_threshold": None,
+    "support_threshold": None,
+    "propagate_frames": 0,
+    "propagate_bars": True,
+    "propagate_overlap": None,
+    "propagate_icp_m": None,
+    "round_samples": None,
+    "lr": 1e-4,
+    "min_object_labels": 0,
+}
+NOTEBOOK_RECIPES = REPO / "docs" / "notebook" / "configs" / "recipes"
 
 
-def test_the_object_guard_recipe_is_the_wide_crop_recipe_with_the_guard_on():
-    """scenes/adapt_object_guard.yaml differs from scenes/adapt_wide_crop.yaml only by its name
-    and adapt.min_object_labels (off in the wide-crop recipe)."""
-    wide = load_config(ExperimentConfig, str(REPO / "scenes/adapt_wide_crop.yaml"), [])
-    guard = load_config(ExperimentConfig, str(REPO / "scenes/adapt_object_guard.yaml"), [])
-    assert (wide.adapt.min_object_labels, guard.adapt.min_object_labels) == (0, 3)
-    assert replace(guard, name=wide.name, adapt=replace(guard.adapt, min_object_labels=0)) == wide
+def legacy_recipe(name: str) -> ExperimentConfig:
+    """A recipe file of the notebook as it ran: its own settings over the old defaults."""
+    data = load_yaml(NOTEBOOK_RECIPES / f"{name}.yaml")
+    data["adapt"] = {**OLD_DEFAULTS, **data.get("adapt", {})}
+    data.setdefault("full_frame_sampling", "equal")
+    data.setdefault("snapshot_eval_stride", 3)
+    return from_dict(ExperimentConfig, data)
 
 
-def test_the_colour_bar_recipe_is_the_object_guard_recipe_with_the_bar_at_half():
-    """scenes/adapt_colour_bar.yaml differs from scenes/adapt_object_guard.yaml only by its
-    name and adapt.appearance_threshold (0.6 there, 0.5 here)."""
-    guard = load_config(ExperimentConfig, str(REPO / "scenes/adapt_object_guard.yaml"), [])
-    bar = load_config(ExperimentConfig, str(REPO / "scenes/adapt_colour_bar.yaml"), [])
-    assert (guard.adapt.appearance_threshold, bar.adapt.appearance_threshold) == (0.6, 0.5)
-    back = replace(bar, name=guard.name, adapt=replace(bar.adapt, appearance_threshold=0.6))
-    assert back == guard
+def same_runs(a: ExperimentConfig, b: ExperimentConfig) -> None:
+    """``a`` and ``b`` give every variant the same settings (and so the same run keys)."""
+    skip = {"name", "data", "variants", "adapt"}
+    assert {k: v for k, v in asdict(a).items() if k not in skip} == {
+        k: v for k, v in asdict(b).items() if k not in skip
+    }
+    for v in VARIANTS:
+        assert variant_adapt_settings(a.adapt, v) == variant_adapt_settings(b.adapt, v), v
 
 
-def test_the_support_recipe_is_the_colour_bar_recipe_with_the_support_test_on():
-    """scenes/adapt_support.yaml differs from scenes/adapt_colour_bar.yaml only by its name
-    and adapt.support_threshold (off there, 0.2 here; the margin at its 1 cm default)."""
-    bar = load_config(ExperimentConfig, str(REPO / "scenes/adapt_colour_bar.yaml"), [])
-    sup = load_config(ExperimentConfig, str(REPO / "scenes/adapt_support.yaml"), [])
-    assert (bar.adapt.support_threshold, sup.adapt.support_threshold) == (None, 0.2)
-    assert sup.adapt.support_margin_m == 0.01
-    back = replace(sup, name=bar.name, adapt=replace(sup.adapt, support_threshold=None))
-    assert back == bar
+def test_the_dataclass_defaults_are_the_ossid_recipe_and_the_recipe_that_won():
+    """ExperimentConfig() is ossid/configs/recipes/ossid.yaml (so the dataclass documents
+    what ships), which runs as scenes/adapt_carried_icp.yaml did (the held-out winner)."""
+    ossid = load_named(ExperimentConfig, "ossid", "recipes")
+    assert ossid == ExperimentConfig()
+    same_runs(ossid, legacy_recipe("adapt_carried_icp"))
+    differ = [k for k in OLD_DEFAULTS if getattr(AdaptConfig(), k) != OLD_DEFAULTS[k]]
+    assert len(differ) == 13  # the issue's count of fields the defaults and the winner differ in
 
 
-def test_the_wide_bars_recipe_is_the_support_recipe_with_wider_score_and_colour_bars():
-    """scenes/adapt_wide_bars.yaml differs from scenes/adapt_support.yaml only by its name,
-    adapt.score_threshold (-25 there, -30 here) and adapt.appearance_threshold (0.5, 0.4)."""
-    sup = load_config(ExperimentConfig, str(REPO / "scenes/adapt_support.yaml"), [])
-    wide = load_config(ExperimentConfig, str(REPO / "scenes/adapt_wide_bars.yaml"), [])
-    assert (sup.adapt.score_threshold, wide.adapt.score_threshold) == (-25.0, -30.0)
-    assert (sup.adapt.appearance_threshold, wide.adapt.appearance_threshold) == (0.5, 0.4)
-    assert wide.adapt.support_threshold == 0.2
-    bars = {"score_threshold": -25.0, "appearance_threshold": 0.5}
-    back = replace(wide, name=sup.name, adapt=replace(wide.adapt, **bars))
-    assert back == sup
-
-
-def test_the_carried_recipe_is_the_support_recipe_with_carried_labels_on():
-    """scenes/adapt_carried.yaml differs from scenes/adapt_support.yaml only by its name and
-    the carried-label settings (off there; the whole stream, 2 cm, 2 objects, no bars here)."""
-    sup = load_config(ExperimentConfig, str(REPO / "scenes/adapt_support.yaml"), [])
-    car = load_config(ExperimentConfig, str(REPO / "scenes/adapt_carried.yaml"), [])
-    assert (sup.adapt.propagate_frames, car.adapt.propagate_frames) == (0, 50)
-    assert (car.adapt.propagate_tol_m, car.adapt.propagate_agree) == (0.02, 2)
-    assert car.adapt.propagate_bars is False
-    off = {"propagate_frames": 0, "propagate_bars": True}
-    assert replace(car, name=sup.name, adapt=replace(car.adapt, **off)) == sup
-
-
-def test_the_carried_overlap_recipe_is_the_carried_recipe_with_the_overlap_test_on():
-    """scenes/adapt_carried_overlap.yaml differs from scenes/adapt_carried.yaml only by its
-    name and adapt.propagate_overlap (off there, a tenth of the smaller mask here)."""
-    car = load_config(ExperimentConfig, str(REPO / "scenes/adapt_carried.yaml"), [])
-    ovl = load_config(ExperimentConfig, str(REPO / "scenes/adapt_carried_overlap.yaml"), [])
-    assert (car.adapt.propagate_overlap, ovl.adapt.propagate_overlap) == (None, 0.1)
-    back = replace(ovl, name=car.name, adapt=replace(ovl.adapt, propagate_overlap=None))
-    assert back == car
-
-
-def test_the_carried_icp_recipe_is_the_overlap_recipe_with_carried_poses_refined():
-    """scenes/adapt_carried_icp.yaml differs from scenes/adapt_carried_overlap.yaml only by
-    its name and adapt.propagate_icp_m (off there, 1 cm here)."""
-    ovl = load_config(ExperimentConfig, str(REPO / "scenes/adapt_carried_overlap.yaml"), [])
-    icp = load_config(ExperimentConfig, str(REPO / "scenes/adapt_carried_icp.yaml"), [])
-    assert (ovl.adapt.propagate_icp_m, icp.adapt.propagate_icp_m) == (None, 0.01)
-    back = replace(icp, name=ovl.name, adapt=replace(icp.adapt, propagate_icp_m=None))
-    assert back == ovl
+def test_the_paper_recipe_is_the_old_defaults_and_the_object_guard_the_old_demo_recipe():
+    paper = load_named(ExperimentConfig, "paper", "recipes")
+    assert paper.adapt == replace(AdaptConfig(), **OLD_DEFAULTS)
+    assert paper.full_frame_sampling == "equal"
+    guard = load_named(ExperimentConfig, "object_guard", "recipes")
+    same_runs(guard, legacy_recipe("adapt_object_guard"))
+    assert guard.adapt.propagate_frames == 0 and guard.adapt.appearance_threshold == 0.6
 
 
 @pytest.mark.parametrize("name", ["regimes", "depth_noise", "templates"])
 def test_every_shipped_experiments_tiny_version_runs_end_to_end(name, tmp_path):
-    path = REPO / "scenes" / "experiments" / f"{name}.yaml"
+    path = CONFIGS / "experiments" / f"{name}.yaml"
     out = tmp_path / name
     assert main(["experiment", str(path), "--tiny", "--out", str(out)]) == 0
     res = json.loads((out / "results.json").read_text())

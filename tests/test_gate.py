@@ -7,8 +7,9 @@ import pytest
 import torch
 
 from ossid.detection import Detections
-from ossid.online import AdaptConfig, load_state, run_online, top_hit
+from ossid.online import load_state, run_online, top_hit
 from sim.configlib import ConfigError
+from tests.helpers import paper_adapt
 from tests.test_online import FakeLabeler, FakeStream, H, ScriptedPose, W
 
 GOOD = [2.0, 2.0, 10.0, 10.0]  # FakeLabeler's label box
@@ -61,7 +62,7 @@ class ScriptedFinetuner:
 def run(script, start_good=True, gate=2, every=4, n_frames=8, **kw):
     w = Weights(start_good)
     ft = ScriptedFinetuner(w, script)
-    cfg = AdaptConfig(finetune_every=every, threshold=10.0, gate_labels=gate, **kw)
+    cfg = paper_adapt(finetune_every=every, threshold=10.0, gate_labels=gate, **kw)
     state = run_online(
         FakeStream(n_frames), cfg, WeightDetector(w), ScriptedPose([30.0]), FakeLabeler(), ft
     )
@@ -147,7 +148,7 @@ def test_a_killed_gated_run_resumes_to_the_same_result(tmp_path):
     script = [False, True, False, True]
     ref, ref_ft, _ = run(script=script, start_good=False)
     ck = tmp_path / "state.pt"
-    cfg = AdaptConfig(finetune_every=4, threshold=10.0, gate_labels=2)
+    cfg = paper_adapt(finetune_every=4, threshold=10.0, gate_labels=2)
     w = Weights(False)
     with pytest.raises(KeyboardInterrupt):
         run_online(
@@ -189,4 +190,4 @@ def test_a_killed_gated_run_resumes_to_the_same_result(tmp_path):
 )
 def test_bad_gate_settings_are_rejected_by_name(kw):
     with pytest.raises(ConfigError, match="gate_labels"):
-        AdaptConfig(finetune_every=4, **kw)
+        paper_adapt(finetune_every=4, **kw)

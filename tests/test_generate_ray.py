@@ -272,7 +272,7 @@ def test_tasks_no_node_can_run_are_refused(local_dataset, tmp_path):
 def test_bad_ray_flags_are_refused_by_name(tmp_path, capsys, flags, key):
     from ossid.cli import main
 
-    rc = main(["generate", "scenes/ycbv_novel.yaml", "--out", str(tmp_path / "d"), *flags])
+    rc = main(["generate", "ycbv_novel", "--out", str(tmp_path / "d"), *flags])
     assert rc == 2
     assert f"'{key}'" in capsys.readouterr().err
     assert not (tmp_path / "d").exists()

@@ -10,7 +10,6 @@ import pytest
 from ossid.common import rle, tight_box, unrle
 from ossid.evaluation import box_iou
 from ossid.online import (
-    AdaptConfig,
     Label,
     corrupt_label,
     dilated,
@@ -20,6 +19,7 @@ from ossid.online import (
     run_online,
 )
 from sim.configlib import ConfigError
+from tests.helpers import paper_adapt
 from tests.test_online import FakeDetector, FakeFinetuner, FakeLabeler, FakeStream, H, W
 
 
@@ -128,7 +128,7 @@ class CountingPose:
 
 
 def test_the_noisy_oracle_corrupts_exactly_its_drawn_labels_without_posing():
-    cfg = AdaptConfig(
+    cfg = paper_adapt(
         variant="oracle", oracle_label_noise=0.4, oracle_noise="random_box", oracle_pose=False,
         finetune_every=1000, seed=5, min_label_px=10,
     )  # fmt: skip
@@ -151,4 +151,4 @@ def test_the_noisy_oracle_corrupts_exactly_its_drawn_labels_without_posing():
 )
 def test_bad_label_noise_settings_are_rejected_by_name(key, value):
     with pytest.raises(ConfigError, match=key):
-        AdaptConfig(**{key: value})
+        paper_adapt(**{key: value})

@@ -6,8 +6,9 @@ from __future__ import annotations
 
 import pytest
 
-from ossid.online import AdaptConfig, LoopState, load_state, run_online
+from ossid.online import LoopState, load_state, run_online
 from sim.configlib import ConfigError
+from tests.helpers import paper_adapt
 from tests.test_online import (
     FakeDetector,
     FakeFinetuner,
@@ -22,7 +23,7 @@ def run(k=3, variant="ossid", n_frames=8, every=2, checkpoint=None, fail_at=None
     """Two targets a frame (objects 1 then 2); poses of object 1 accepted, of 2 never: one
     label a frame, a round after every 2 frames."""
     fine, pre = [], []
-    cfg = AdaptConfig(variant=variant, finetune_every=every, threshold=10.0, min_object_labels=k)
+    cfg = paper_adapt(variant=variant, finetune_every=every, threshold=10.0, min_object_labels=k)
     state = run_online(
         FakeStream(n_frames),
         cfg,
@@ -94,7 +95,7 @@ def test_a_resumed_run_keeps_its_trained_counts(tmp_path):
 
 
 def test_the_guard_needs_the_pretrained_detector():
-    cfg = AdaptConfig(finetune_every=2, threshold=10.0, min_object_labels=1)
+    cfg = paper_adapt(finetune_every=2, threshold=10.0, min_object_labels=1)
     with pytest.raises(ValueError, match="pretrained"):
         run_online(
             FakeStream(2),
@@ -108,7 +109,7 @@ def test_the_guard_needs_the_pretrained_detector():
 
 def test_a_negative_setting_is_rejected():
     with pytest.raises(ConfigError, match="min_object_labels"):
-        AdaptConfig(min_object_labels=-1)
+        paper_adapt(min_object_labels=-1)
 
 
 def test_trained_counts_read_the_trained_prefix_only():
@@ -127,7 +128,8 @@ def test_the_runner_builds_a_separate_pretrained_detector_only_when_asked():
     exp = ExperimentConfig(detector="weights/detector_pretrain.pt")
     stream = SimpleNamespace(names={}, targets=lambda: [])
     on = replace(exp.adapt, min_object_labels=3)
-    assert pretrained_detector(exp, replace(exp.adapt, variant="ossid"), stream) is None
+    off = replace(exp.adapt, min_object_labels=0)
+    assert pretrained_detector(exp, replace(off, variant="ossid"), stream) is None
     for variant in ("baseline", "zephyr", "transductive"):
         assert pretrained_detector(exp, replace(on, variant=variant), stream) is None
     a = pretrained_detector(exp, replace(on, variant="ossid"), stream)

@@ -11,10 +11,11 @@ import torch
 
 from ossid.common import rle
 from ossid.detection import Detections
-from ossid.online import AdaptConfig, Label, run_online, run_transductive
+from ossid.online import Label, run_online, run_transductive
 from ossid.pose import DepthAgreement, EstimateResult
 from sim.bop import Target
 from sim.transforms import make_T
+from tests.helpers import paper_adapt
 
 H, W = 24, 32
 
@@ -130,7 +131,7 @@ def run(
 ):
     log = []
     ft = FakeFinetuner(log)
-    cfg = AdaptConfig(
+    cfg = paper_adapt(
         variant=variant, finetune_every=every, threshold=threshold, accept_on=accept_on
     )
     state = run_online(
@@ -174,7 +175,7 @@ def test_full_frame_poses_meet_their_own_bar(accept_on):
             return super().estimate(o, obj_id, region)
 
     def labelled(full_bar):
-        cfg = AdaptConfig(
+        cfg = paper_adapt(
             variant="ossid",
             threshold=0.5,
             score_threshold=0.0,
@@ -199,9 +200,9 @@ def test_appearance_bar_rejects_poses_of_disagreeing_colour():
     exceeds it as well; unset, the colour is not read."""
     from ossid.online import accepts
 
-    cfg = AdaptConfig(variant="ossid", threshold=0.5, accept_on="confidence")
+    cfg = paper_adapt(variant="ossid", threshold=0.5, accept_on="confidence")
     assert accepts(cfg, 0.9, 0.0, appearance=0.0)
-    cfg = AdaptConfig(
+    cfg = paper_adapt(
         variant="ossid", threshold=0.5, accept_on="confidence", appearance_threshold=0.6
     )
     assert accepts(cfg, 0.9, 0.0, appearance=0.7)
@@ -246,7 +247,7 @@ def test_frame_conflicts_drop_labels_before_any_round(keep):
     lower colour agreement's label is dropped (best) or both are (none), the labels list
     matches the records, and rounds count only the kept labels."""
 
-    cfg = AdaptConfig(
+    cfg = paper_adapt(
         variant="ossid",
         threshold=0.5,
         accept_on="confidence",
@@ -279,7 +280,7 @@ def test_round_epochs_pass_over_each_rounds_samples_that_many_times():
             super().epoch(labels, round_index)
 
     def rounds(epochs):
-        cfg = AdaptConfig(variant="ossid", threshold=0.5, finetune_every=4, round_epochs=epochs)
+        cfg = paper_adapt(variant="ossid", threshold=0.5, finetune_every=4, round_epochs=epochs)
         ft = Seeds([])
         run_online(FakeStream(6), cfg, FakeDetector([]), ScriptedPose([1.0]), FakeLabeler(), ft)
         return ft
@@ -288,16 +289,16 @@ def test_round_epochs_pass_over_each_rounds_samples_that_many_times():
     assert len(one.epochs) == 3 and three.epochs == [e for e in one.epochs for _ in range(3)]
     assert three.seeds[::3] == one.seeds and len(set(three.seeds)) == 9
     with pytest.raises(Exception, match="round_epochs"):
-        AdaptConfig(round_epochs=0)
+        paper_adapt(round_epochs=0)
 
 
 def test_bad_conflict_settings_are_rejected_by_name():
     from sim.configlib import ConfigError
 
     with pytest.raises(ConfigError, match="conflict_overlap"):
-        AdaptConfig(conflict_overlap=0.0)
+        paper_adapt(conflict_overlap=0.0)
     with pytest.raises(ConfigError, match="conflict_keep"):
-        AdaptConfig(conflict_keep="all")
+        paper_adapt(conflict_keep="all")
 
 
 @pytest.mark.parametrize("value", [-0.1, 1.5])
@@ -305,14 +306,14 @@ def test_appearance_bar_outside_the_unit_interval_is_rejected(value):
     from sim.configlib import ConfigError
 
     with pytest.raises(ConfigError, match="appearance_threshold"):
-        AdaptConfig(appearance_threshold=value)
+        paper_adapt(appearance_threshold=value)
 
 
 def test_unknown_acceptance_quantity_is_rejected_by_name():
     from sim.configlib import ConfigError
 
     with pytest.raises(ConfigError, match="accept_on"):
-        AdaptConfig(accept_on="vibes")
+        paper_adapt(accept_on="vibes")
 
 
 @pytest.mark.parametrize(
@@ -323,8 +324,8 @@ def test_bad_finetune_options_are_rejected_by_name(key, value):
     from sim.configlib import ConfigError
 
     with pytest.raises(ConfigError, match=key):
-        AdaptConfig(**{key: value})
-    AdaptConfig(finetune_layers="heads", negatives=2, lr_warmup_steps=10)  # good values pass
+        paper_adapt(**{key: value})
+    paper_adapt(finetune_layers="heads", negatives=2, lr_warmup_steps=10)  # good values pass
 
 
 @pytest.mark.parametrize("every", [1, 3, 7, 32])
@@ -364,7 +365,7 @@ def test_warmup_targets_are_posed_on_the_full_frame():
     log = []
     state = run_online(
         FakeStream(5),
-        AdaptConfig(variant="ossid", threshold=1.0, warmup_targets=3),
+        paper_adapt(variant="ossid", threshold=1.0, warmup_targets=3),
         FakeDetector(log),
         Spy([5.0]),
         FakeLabeler(),
@@ -447,7 +448,7 @@ def test_conf_filter_crops_only_confident_detections():
         regions.clear()
         run_online(
             FakeStream(2),
-            AdaptConfig(variant=variant, threshold=1.0),
+            paper_adapt(variant=variant, threshold=1.0),
             Low([]),
             Spy([5.0]),
             FakeLabeler(),
@@ -459,7 +460,7 @@ def test_conf_filter_crops_only_confident_detections():
 def test_a_killed_run_resumes_to_the_same_result(tmp_path):
     ref, ref_ft, _ = run(every=3, scores=[20.0, 5.0, 30.0])
     ck = tmp_path / "state.pt"
-    cfg = AdaptConfig(finetune_every=3, threshold=10.0)
+    cfg = paper_adapt(finetune_every=3, threshold=10.0)
     pose = ScriptedPose([20.0, 5.0, 30.0])
     ft = FakeFinetuner([])
     with pytest.raises(KeyboardInterrupt):
@@ -498,7 +499,7 @@ def test_transductive_labels_everything_first_then_trains_then_evaluates(full_fr
             return super().estimate(o, obj_id, region)
 
     ft = FakeFinetuner(log)
-    cfg = AdaptConfig(
+    cfg = paper_adapt(
         variant="transductive",
         threshold=10.0,
         transductive_epochs=5,
@@ -528,7 +529,7 @@ def test_transductive_resumes_after_a_kill_in_training_without_posing_again(tmp_
             self.epochs.append((round_index, [lb.frame for lb in labels]))
             return {}
 
-    cfg = AdaptConfig(variant="transductive", threshold=10.0, transductive_epochs=5)
+    cfg = paper_adapt(variant="transductive", threshold=10.0, transductive_epochs=5)
     ref_ft = DyingFT([])
     ref = run_transductive(
         FakeStream(4), cfg, FakeDetector([]), ScriptedPose([20.0]), FakeLabeler(), ref_ft
@@ -559,7 +560,7 @@ def test_background_finetune_trains_the_same_number_of_rounds():
 
     log = []
     ft = CloneableFT(log)
-    cfg = AdaptConfig(finetune_every=4, threshold=1.0, background_finetune=True)
+    cfg = paper_adapt(finetune_every=4, threshold=1.0, background_finetune=True)
     state = run_online(
         FakeStream(20), cfg, FakeDetector(log), ScriptedPose([5.0]), FakeLabeler(), ft
     )
@@ -577,7 +578,7 @@ def test_a_background_round_that_fails_raises_its_error_in_the_loop():
         def epoch(self, labels, round_index):
             raise ValueError("bad label in the training thread")
 
-    cfg = AdaptConfig(finetune_every=4, threshold=1.0, background_finetune=True)
+    cfg = paper_adapt(finetune_every=4, threshold=1.0, background_finetune=True)
     with pytest.raises(RuntimeError, match="background finetune round failed") as info:
         run_online(
             FakeStream(20), cfg, FakeDetector([]), ScriptedPose([5.0]), FakeLabeler(), FailingFT([])
@@ -678,7 +679,7 @@ def test_pose_cache_computes_identical_searches_once_and_keeps_their_time(tmp_pa
 
     # the loop charges a hit what a miss pays: the search's measured time, and the frame's
     # features once per frame
-    cfg = AdaptConfig(variant="baseline", threshold=0.0)
+    cfg = paper_adapt(variant="baseline", threshold=0.0)
     built.clear()
     fresh = LoopPose(est, FakeObjects(), PoseCache(tmp_path))
     state = run_online(FakeStream(2), cfg, FakeDetector([]), fresh, FakeLabeler(), None)
@@ -702,7 +703,7 @@ class PermissiveGT:
 @pytest.mark.parametrize("oracle_every,expected", [(None, 4), (10, 10)])
 def test_oracle_rounds_follow_its_own_schedule(oracle_every, expected):
     ft = FakeFinetuner([])
-    cfg = AdaptConfig(
+    cfg = paper_adapt(
         variant="oracle", finetune_every=4, oracle_finetune_every=oracle_every, threshold=1.0
     )
     run_online(
@@ -721,7 +722,7 @@ def test_oracle_rounds_follow_its_own_schedule(oracle_every, expected):
 @pytest.mark.parametrize("variant, expect", [("oracle", 5e-3), ("ossid", None)])
 def test_the_oracle_learning_rate_applies_to_the_oracle_only(variant, expect):
     ft = FakeFinetuner([])
-    cfg = AdaptConfig(variant=variant, threshold=1.0, oracle_lr=5e-3)
+    cfg = paper_adapt(variant=variant, threshold=1.0, oracle_lr=5e-3)
 
     class GT:
         def touch(self):
@@ -734,15 +735,15 @@ def test_the_oracle_learning_rate_applies_to_the_oracle_only(variant, expect):
 def test_the_oracle_labels_its_seeded_fraction_of_targets():
     from ossid.online.loop import oracle_draws
 
-    cfg = AdaptConfig(variant="oracle", oracle_fraction=0.25, seed=3)
+    cfg = paper_adapt(variant="oracle", oracle_fraction=0.25, seed=3)
     pick = oracle_draws(cfg, 4000)
     assert np.array_equal(pick, oracle_draws(cfg, 4000))  # the same draw every run
     assert abs(pick.mean() - 0.25) < 0.03
-    assert oracle_draws(AdaptConfig(variant="oracle"), 10).all()
+    assert oracle_draws(paper_adapt(variant="oracle"), 10).all()
     state, _, _ = run("oracle", gt=PermissiveGT(), n_frames=40)
     assert all(r.labelled for r in state.records)
     log = []
-    cfg = AdaptConfig(
+    cfg = paper_adapt(
         variant="oracle", oracle_fraction=0.25, seed=3, finetune_every=5, threshold=1.0
     )
     part = run_online(

@@ -21,6 +21,7 @@ from ossid.online import (
 )
 from ossid.templates import TemplateConfig
 from sim.generate import generate
+from tests.helpers import paper_adapt
 from tests.test_generate import mini_config
 
 SMALL_TEMPLATES = TemplateConfig(n_views=8, n_inplane=1, size=32)
@@ -95,7 +96,6 @@ def test_the_self_supervised_loop_gives_the_same_outputs_without_ground_truth(
     from dataclasses import asdict
 
     from ossid.experiment import ExperimentConfig, run_variant
-    from ossid.online import AdaptConfig
 
     blind = strip_ground_truth(data, tmp_path / "blind")
     assert not list(blind.rglob("scene_gt*.json")) and not list(blind.rglob("mask_visib"))
@@ -108,7 +108,7 @@ def test_the_self_supervised_loop_gives_the_same_outputs_without_ground_truth(
             scorer=str(scorer),
             variants=(variant,),
             pose_cache=False,  # a shared cache would hide a difference
-            adapt=AdaptConfig(
+            adapt=paper_adapt(
                 finetune_every=2,
                 n_templates=4,
                 warmup_targets=2,
@@ -143,7 +143,7 @@ def test_adapt_on_an_unlabelled_stream_then_evaluate_equals_adapt_with_ground_tr
     det, scorer = untrained_weights(tmp_path, {"threshold": -1e9, "confidence_threshold": -1.0})
     cfg = tmp_path / "exp.yaml"
     cfg.write_text(
-        f"detector: {det}\nscorer: {scorer}\nvariants: [baseline, ossid]\n"
+        f"base: paper\ndetector: {det}\nscorer: {scorer}\nvariants: [baseline, ossid]\n"
         "adapt:\n  n_templates: 4\n  finetune_every: 2\n  accept_on: confidence\n"
     )
     refused = tmp_path / "refused"
@@ -497,7 +497,6 @@ def test_end_to_end_adapt_on_a_mini_stream(data, tmp_path):
         run_variant,
         write_variant_outputs,
     )
-    from ossid.online import AdaptConfig
 
     # thresholds below every value: accept every pose
     det, scorer = untrained_weights(tmp_path, {"threshold": -1e9, "confidence_threshold": -1.0})
@@ -506,7 +505,7 @@ def test_end_to_end_adapt_on_a_mini_stream(data, tmp_path):
         detector=str(det),
         scorer=str(scorer),
         variants=("ossid",),
-        adapt=AdaptConfig(finetune_every=2, n_templates=4),
+        adapt=paper_adapt(finetune_every=2, n_templates=4),
     )
     res = run_variant(exp, "ossid", tmp_path / "run" / "ossid")
     write_variant_outputs(tmp_path / "run" / "ossid", res)
@@ -576,12 +575,11 @@ def test_adapt_cli_skips_a_finished_variant_and_shares_pose_searches(data, tmp_p
 
 def test_a_checkpoint_from_other_settings_is_not_resumed(data, tmp_path):
     from ossid.experiment import ExperimentConfig, run_variant
-    from ossid.online import AdaptConfig
 
     det, scorer = untrained_weights(tmp_path, {"threshold": 0.0, "confidence_threshold": 0.5})
 
     def exp(every):
-        adapt = AdaptConfig(finetune_every=every, n_templates=4)
+        adapt = paper_adapt(finetune_every=every, n_templates=4)
         return ExperimentConfig(data=str(data), detector=str(det), scorer=str(scorer), adapt=adapt)
 
     def rounds(records, every):  # rounds start at the first frame end with `every` new labels

@@ -8,6 +8,7 @@ import pytest
 from ossid.cli import main
 from ossid.pose import choose_threshold, distinct_top, enlarge, load_scorer, ossid_crop
 from sim.transforms import make_T
+from tests.helpers import paper_adapt
 
 
 def test_enlarge_about_the_centre_and_clip():
@@ -103,10 +104,7 @@ def test_cli_reports_bad_region_and_missing_data(tmp_path, capsys):
 
 def test_adapt_rejects_bad_settings_and_inputs_before_writing(tmp_path, capsys):
     out = tmp_path / "run"
-    cfg = "scenes/adapt_demo.yaml"
-    from pathlib import Path
-
-    cfg = str(Path(__file__).resolve().parents[1] / cfg)
+    cfg = "ossid"  # the shipped recipe, by name
     for args, needle in (
         (["variants=[bogus]"], "key 'variants'"),
         (["adapt.lr=0"], "key 'adapt.lr'"),
@@ -162,7 +160,6 @@ def test_a_full_frame_calibration_is_stored_apart_and_used_for_full_frame_poses(
     """``calibrate-scorer --region full`` stores its confidence bar as full_frame_threshold
     and leaves the crop thresholds; the loop takes it when its config leaves it unset."""
     from ossid.experiment import calibrated_thresholds
-    from ossid.online import AdaptConfig
     from ossid.pose import PointScorer, save_scorer, write_threshold
 
     path = tmp_path / "s.pt"
@@ -184,10 +181,10 @@ def test_a_full_frame_calibration_is_stored_apart_and_used_for_full_frame_poses(
     assert meta["joint_threshold"] == {"confidence": 0.6, "score": -16.7}
     assert meta["full_frame_threshold"] == {"score": -3.0, "confidence": None, "joint": 0.8}
     assert meta["full_frame_calibration"]["sampling"] == "coarse"
-    got = calibrated_thresholds(AdaptConfig(accept_on="joint"), meta)
+    got = calibrated_thresholds(paper_adapt(accept_on="joint"), meta)
     assert got == {"threshold": 0.6, "score_threshold": -16.7, "full_frame_threshold": 0.8}
-    mine = calibrated_thresholds(AdaptConfig(accept_on="joint", full_frame_threshold=0.7), meta)
+    mine = calibrated_thresholds(paper_adapt(accept_on="joint", full_frame_threshold=0.7), meta)
     assert mine["full_frame_threshold"] == 0.7
-    assert calibrated_thresholds(AdaptConfig(accept_on="score"), meta)["full_frame_threshold"] == -3
-    assert calibrated_thresholds(AdaptConfig(), meta)["full_frame_threshold"] is None  # none met
-    assert calibrated_thresholds(AdaptConfig(), {})["full_frame_threshold"] is None
+    assert calibrated_thresholds(paper_adapt(accept_on="score"), meta)["full_frame_threshold"] == -3
+    assert calibrated_thresholds(paper_adapt(), meta)["full_frame_threshold"] is None  # none met
+    assert calibrated_thresholds(paper_adapt(), {})["full_frame_threshold"] is None

@@ -7,11 +7,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from ossid.online import AdaptConfig, carried_pose, relative_motion, run_online
+from ossid.online import carried_pose, relative_motion, run_online
 from sim.bop import Target
 from sim.configlib import ConfigError
 from sim.transforms import make_T
-from tests.helpers import assert_close
+from tests.helpers import assert_close, paper_adapt
 from tests.test_online import FakeDetector, FakeLabeler, FakeStream
 
 
@@ -97,7 +97,7 @@ def stream(n_frames):
 
 
 def run(pose, n_frames=3, **adapt):
-    cfg = AdaptConfig(variant="ossid", threshold=0.5, accept_on="confidence", **adapt)
+    cfg = paper_adapt(variant="ossid", threshold=0.5, accept_on="confidence", **adapt)
     return run_online(stream(n_frames), cfg, FakeDetector([]), pose, FakeLabeler(), None)
 
 
@@ -190,7 +190,7 @@ class MaskLabeler:
 
 
 def run_masks(cols, **adapt):
-    cfg = AdaptConfig(variant="ossid", threshold=0.5, accept_on="confidence", **adapt)
+    cfg = paper_adapt(variant="ossid", threshold=0.5, accept_on="confidence", **adapt)
     pose = StaticScene(rejected=[(1, 3)])
     return run_online(stream(2), cfg, FakeDetector([]), pose, MaskLabeler(cols), None)
 
@@ -226,11 +226,11 @@ def test_the_bars_measure_the_support_test_only_where_it_is_on():
             self.calls += 1
             return self.below
 
-    cfg = AdaptConfig(variant="ossid", threshold=0.5, accept_on="confidence")
+    cfg = paper_adapt(variant="ossid", threshold=0.5, accept_on="confidence")
     pose = Support(0.9)
     assert passes_bars(cfg, pose, None, 1, np.eye(4), 0.9, 0.0, 1.0) == (True, None)
     assert pose.calls == 0
-    cfg = AdaptConfig(variant="ossid", threshold=0.5, accept_on="confidence", support_threshold=0.2)
+    cfg = paper_adapt(variant="ossid", threshold=0.5, accept_on="confidence", support_threshold=0.2)
     assert passes_bars(cfg, pose, None, 1, np.eye(4), 0.9, 0.0, 1.0) == (False, 0.9)
     assert passes_bars(cfg, Support(0.1), None, 1, np.eye(4), 0.9, 0.0, 1.0) == (True, 0.1)
     assert passes_bars(cfg, Support(0.1), None, 1, np.eye(4), 0.4, 0.0, 1.0) == (False, 0.1)
@@ -238,37 +238,37 @@ def test_the_bars_measure_the_support_test_only_where_it_is_on():
 
 def test_carried_labels_are_validated_and_keyed_only_when_on():
     with pytest.raises(ConfigError, match="propagate_overlap"):
-        AdaptConfig(propagate_frames=2, propagate_overlap=0.0)
+        paper_adapt(propagate_frames=2, propagate_overlap=0.0)
     with pytest.raises(ConfigError, match="propagate_icp_m"):
-        AdaptConfig(propagate_frames=2, propagate_icp_m=0.0)
+        paper_adapt(propagate_frames=2, propagate_icp_m=0.0)
     with pytest.raises(ConfigError, match="propagate_icp_m"):
-        AdaptConfig(propagate_frames=2, propagate_icp_m=0.5)
+        paper_adapt(propagate_frames=2, propagate_icp_m=0.5)
     with pytest.raises(ConfigError, match="propagate_frames"):
-        AdaptConfig(propagate_frames=-1)
+        paper_adapt(propagate_frames=-1)
     with pytest.raises(ConfigError, match="propagate_tol_m"):
-        AdaptConfig(propagate_tol_m=0.0)
+        paper_adapt(propagate_tol_m=0.0)
     with pytest.raises(ConfigError, match="conflict_overlap"):
-        AdaptConfig(propagate_frames=2, conflict_overlap=0.5)
+        paper_adapt(propagate_frames=2, conflict_overlap=0.5)
     from ossid.experiment.runner import variant_adapt_settings
 
-    off = variant_adapt_settings(AdaptConfig(propagate_tol_m=0.05), "ossid")
+    off = variant_adapt_settings(paper_adapt(propagate_tol_m=0.05), "ossid")
     assert not {"propagate_frames", "propagate_tol_m"} & set(off)
-    on = variant_adapt_settings(AdaptConfig(propagate_frames=3, propagate_tol_m=0.05), "ossid")
+    on = variant_adapt_settings(paper_adapt(propagate_frames=3, propagate_tol_m=0.05), "ossid")
     assert on["propagate_frames"] == 3 and on["propagate_tol_m"] == 0.05
     assert "propagate_bars" not in on and "propagate_overlap" not in on
-    icp = AdaptConfig(propagate_frames=3, propagate_icp_m=0.01)
+    icp = paper_adapt(propagate_frames=3, propagate_icp_m=0.01)
     assert variant_adapt_settings(icp, "ossid")["propagate_icp_m"] == 0.01
     assert "propagate_icp_m" not in on
     assert "propagate_icp_m" not in variant_adapt_settings(
-        AdaptConfig(propagate_icp_m=0.01), "ossid"
+        paper_adapt(propagate_icp_m=0.01), "ossid"
     )
-    overlap = AdaptConfig(propagate_frames=3, propagate_overlap=0.1)
+    overlap = paper_adapt(propagate_frames=3, propagate_overlap=0.1)
     assert variant_adapt_settings(overlap, "ossid")["propagate_overlap"] == 0.1
     assert "propagate_overlap" not in variant_adapt_settings(
-        AdaptConfig(propagate_overlap=0.1), "ossid"
+        paper_adapt(propagate_overlap=0.1), "ossid"
     )
-    no_bars = AdaptConfig(propagate_frames=3, propagate_bars=False)
+    no_bars = paper_adapt(propagate_frames=3, propagate_bars=False)
     assert variant_adapt_settings(no_bars, "ossid")["propagate_bars"] is False
     assert "propagate_frames" not in variant_adapt_settings(
-        AdaptConfig(propagate_frames=3), "oracle"
+        paper_adapt(propagate_frames=3), "oracle"
     )

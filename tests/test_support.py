@@ -15,7 +15,7 @@ from ossid.pose import (
     fit_support_plane,
     plane_through,
 )
-from tests.helpers import assert_close
+from tests.helpers import assert_close, paper_adapt
 
 K = np.array([[300.0, 0, 79.5], [0, 300.0, 59.5], [0, 0, 1]])
 H, W = 120, 160
@@ -122,12 +122,12 @@ def test_a_box_posed_flat_onto_the_table_lies_inside_it():
 
 
 def test_the_support_bar_in_the_acceptance():
-    from ossid.online import AdaptConfig, accepts
+    from ossid.online import accepts
     from sim.configlib import ConfigError
 
-    cfg = AdaptConfig(variant="ossid", threshold=0.5, accept_on="confidence")
+    cfg = paper_adapt(variant="ossid", threshold=0.5, accept_on="confidence")
     assert accepts(cfg, 0.9, 0.0, below=1.0)  # unset: not read
-    cfg = AdaptConfig(variant="ossid", threshold=0.5, accept_on="confidence", support_threshold=0.2)
+    cfg = paper_adapt(variant="ossid", threshold=0.5, accept_on="confidence", support_threshold=0.2)
     assert accepts(cfg, 0.9, 0.0, below=0.2)
     assert not accepts(cfg, 0.9, 0.0, below=0.21)
     assert not accepts(cfg, 0.4, 0.0, below=0.0)
@@ -137,14 +137,14 @@ def test_the_support_bar_in_the_acceptance():
         ("support_margin_m", -0.01),
     ):
         with pytest.raises(ConfigError, match=key):
-            AdaptConfig(**{key: value})
+            paper_adapt(**{key: value})
 
 
 def test_the_loop_labels_only_poses_outside_the_table(monkeypatch):
     """With support_threshold set, the loop reads each pose's share behind the support plane
     (the pose adapter's ``support_below``), records it and labels only poses at or under the
     bar; the baseline never asks."""
-    from ossid.online import AdaptConfig, run_online
+    from ossid.online import run_online
     from tests.test_online import FakeDetector, FakeLabeler, FakeStream, ScriptedPose
 
     class Sunk(ScriptedPose):
@@ -158,7 +158,7 @@ def test_the_loop_labels_only_poses_outside_the_table(monkeypatch):
             self.asked.append((o.im_id, obj_id, margin_m))
             return 0.0 if self.k % 2 else 0.5
 
-    cfg = AdaptConfig(variant="ossid", threshold=0.5, accept_on="confidence", support_threshold=0.2)
+    cfg = paper_adapt(variant="ossid", threshold=0.5, accept_on="confidence", support_threshold=0.2)
     pose = Sunk()
     state = run_online(FakeStream(3), cfg, FakeDetector([]), pose, FakeLabeler(), None)
     assert [r.labelled for r in state.records] == [True, False] * 3
@@ -167,7 +167,7 @@ def test_the_loop_labels_only_poses_outside_the_table(monkeypatch):
     base = Sunk()
     run_online(
         FakeStream(3),
-        AdaptConfig(variant="baseline", threshold=0.0, support_threshold=0.2),
+        paper_adapt(variant="baseline", threshold=0.0, support_threshold=0.2),
         FakeDetector([]),
         base,
         FakeLabeler(),

@@ -10,10 +10,10 @@ from pathlib import Path
 
 def cmd_adapt(args) -> int:
     from ossid.cli.common import progress_bar
+    from ossid.configs import load_named
     from ossid.experiment import ExperimentConfig, run_experiment
-    from sim.configlib import load_config
 
-    exp = load_config(ExperimentConfig, args.config, args.overrides)
+    exp = load_named(ExperimentConfig, args.config, "recipes", args.overrides)
     if args.data:
         exp = replace(exp, data=args.data)
     out = Path(args.out)
@@ -58,7 +58,11 @@ def cmd_compare(args) -> int:
 
 def add_adapt_commands(sub) -> None:
     a = sub.add_parser("adapt", help="run OSSID and its variants on a stream (experiment)")
-    a.add_argument("config", help="experiment YAML (e.g. scenes/adapt_bench.yaml)")
+    a.add_argument(
+        "config",
+        help="recipe: a shipped name (ossid, the default recipe; paper) or a YAML file "
+        "(which may start from one: `base: ossid`)",
+    )
     a.add_argument("--out", required=True, help="run folder (resumed when re-run)")
     a.add_argument("--data", help="dataset folder (overrides the config's)")
     a.add_argument("overrides", nargs="*", metavar="key=value", help="config overrides")

@@ -1,5 +1,6 @@
 """``ossid demo``: the main job. OSSID and its baselines on a few short held-out streams of
-the novel objects with the shipped weights (the experiment ``scenes/experiments/demo.yaml``),
+the novel objects with the shipped weights (the shipped experiment ``demo``,
+``ossid/configs/experiments/demo.yaml``),
 then one table: detection mAP, pose AR, pseudo-labels and time per frame, with 95% bootstrap
 intervals over the streams, and the paired differences."""
 
@@ -11,9 +12,8 @@ from pathlib import Path
 
 from ossid.cli.common import config_error
 
-REPO = Path(__file__).resolve().parents[2]
-DEMO_EXPERIMENT = REPO / "scenes" / "experiments" / "demo.yaml"
-WEIGHTS = (REPO / "weights/detector_pretrain.pt", REPO / "weights/scorer_pretrain.pt")
+DEMO_EXPERIMENT = "demo"
+WEIGHTS = ("weights/detector_pretrain.pt", "weights/scorer_pretrain.pt")
 # the rows of the demo's table: variant, what it is
 ROWS = (
     ("baseline", "pretrained detector, pose in its crop"),
@@ -90,7 +90,9 @@ def cmd_demo(args) -> int:
 
     if args.workers < 1:
         raise config_error("--workers", args.workers, "must be >= 1")
-    missing = [str(w.relative_to(REPO)) for w in WEIGHTS if not w.exists()]
+    from ossid.configs import config_path, shipped_file
+
+    missing = [w for w in WEIGHTS if not shipped_file(w).exists()]
     if missing:
         print(f"demo: no adaptation run: missing shipped weights {', '.join(missing)}")
         return 0
@@ -102,7 +104,8 @@ def cmd_demo(args) -> int:
     print(
         f"demo: {exp.cfg.streams} held-out stream(s) x {frames} frames of the 21 novel "
         f"YCB-Video objects, {', '.join(exp.cfg.variants)} with the shipped weights "
-        f"({DEMO_EXPERIMENT.relative_to(REPO)}, {args.workers} worker(s)) -> {out}"
+        f"(experiment {DEMO_EXPERIMENT}: {config_path(DEMO_EXPERIMENT, 'experiments')}, "
+        f"{args.workers} worker(s)) -> {out}"
     )
     results, figures = run_with_bars(exp, out, "local", args.workers)
     from sim.preview import write_contact_sheet

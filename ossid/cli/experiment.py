@@ -84,7 +84,10 @@ def add_experiment_command(sub) -> None:
         "experiment",
         help="a controlled adaptation experiment: factors x streams x variants, with intervals",
     )
-    x.add_argument("experiment", help="experiment YAML (e.g. scenes/experiments/label_noise.yaml)")
+    x.add_argument(
+        "experiment",
+        help="experiment: a shipped name (demo, heldout, dev, label_noise, ...) or a YAML file",
+    )
     x.add_argument("--out", required=True, help="experiment folder (resumed when re-run)")
     x.add_argument(
         "--backend",

@@ -10,15 +10,15 @@ from ossid.cli.common import config_error
 
 
 def _load_generate_config(config: str, overrides: list[str], args) -> object:
+    from ossid.configs import load_named
     from sim.config import GenerateConfig
-    from sim.configlib import load_config
 
     extra = list(overrides)
     for flag in ("scenes", "frames", "seed"):
         value = getattr(args, flag, None)
         if value is not None:
             extra.append(f"{flag}={value}")
-    return load_config(GenerateConfig, config, extra)
+    return load_named(GenerateConfig, config, "scenes", extra)
 
 
 def _run_generate(cfg, out: Path, workers: int, ray_options=None) -> None:
@@ -148,7 +148,10 @@ def cmd_index(args) -> int:
 
 def add_generate_commands(sub) -> None:
     g = sub.add_parser("generate", help="generate a BOP dataset of simulated RGB-D streams")
-    g.add_argument("config", help="scene config YAML (e.g. scenes/ycbv_novel.yaml)")
+    g.add_argument(
+        "config",
+        help="scene config: a shipped name (ycbv_novel, lmo_like, pretrain) or a YAML file",
+    )
     g.add_argument("--out", required=True, help="dataset folder (resumed if it holds this dataset)")
     g.add_argument("--scenes", type=int, help="number of scenes (streams)")
     g.add_argument("--frames", type=int, help="frames per scene")

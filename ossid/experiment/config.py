@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+from ossid.configs import shipped_file
 from ossid.online import VARIANTS, AdaptConfig
 from ossid.pose import pose_config
 from sim.configlib import ConfigError
@@ -11,7 +12,12 @@ from sim.configlib import ConfigError
 
 @dataclass(frozen=True)
 class ExperimentConfig:
-    name: str = "adapt"
+    """A run of the online loop on one dataset: its data, weights, variants and ``adapt:``
+    settings. The defaults are the ``ossid`` recipe (``ossid/configs/recipes/ossid.yaml``).
+    ``detector`` and ``scorer`` are paths; a relative ``weights/...`` path that the working
+    directory lacks is the package's shipped file."""
+
+    name: str = "ossid"
     data: str = "runs/demo/data"
     split: str = "test"
     max_frames: int | None = None
@@ -19,15 +25,19 @@ class ExperimentConfig:
     detector: str = "weights/detector_pretrain.pt"
     scorer: str = "weights/scorer_pretrain.pt"
     icp: bool = False
-    full_frame_sampling: str = "equal"  # or "coarse" (ossid.pose.FULL_FRAME_SAMPLING)
+    # the full frame's sampling (ZePHyR-like variant, warm-up, conf-filter fallback,
+    # transductive labels): coarse, or equal (the crop's; ossid.pose.FULL_FRAME_SAMPLING)
+    full_frame_sampling: str = "coarse"
     pose_cache: bool = True  # variants share identical pose searches (RUN_DIR/pose_cache)
-    snapshot_eval_stride: int = 3  # snapshot mAP on every 3rd frame of the stream
+    snapshot_eval_stride: int = 10  # snapshot mAP on every 10th frame of the stream
     # the progress curve (each round's detector scored on the stream: map_vs_images.png);
     # false skips it (experiments that need only the online figures)
     snapshot_curve: bool = True
     adapt: AdaptConfig = field(default_factory=AdaptConfig)
 
     def __post_init__(self) -> None:
+        for key in ("detector", "scorer"):  # a frozen dataclass: resolved once, here
+            object.__setattr__(self, key, str(shipped_file(getattr(self, key))))
         pose_config(self.icp, self.full_frame_sampling)  # validates
         if not self.snapshot_eval_stride >= 1:
             raise ConfigError("snapshot_eval_stride", self.snapshot_eval_stride, "must be >= 1")

@@ -36,7 +36,6 @@ from ossid.experiment.snapshots import snapshot_curve
 from ossid.online import (
     ACCEPTING,
     LEARNING,
-    AdaptConfig,
     FinetuneConfig,
     Finetuner,
     GroundTruthStore,
@@ -290,19 +289,20 @@ ACCEPT_KEYS = (
 )
 TRANSDUCTIVE_KEYS = ("transductive_epochs", "transductive_lr_drops", "transductive_full_frame")
 LEARNING_KEYS = ("min_object_labels",)  # read only by the variants that finetune online
-# settings added after runs were finished: left out of a key at their default, so those runs
-# (made without the setting, which its default reproduces) keep their keys
-ADDED_KEYS = (
-    "min_object_labels",
-    "support_threshold",
-    "support_margin_m",
-    "propagate_frames",
-    "propagate_tol_m",
-    "propagate_agree",
-    "propagate_bars",
-    "propagate_overlap",
-    "propagate_icp_m",
-)
+# settings added after runs were finished, with the value that reproduces the runs made
+# before them: at that value a setting is left out of the key, so those runs keep their keys
+# (AdaptConfig's defaults are now the ossid recipe's, not these)
+ADDED_DEFAULTS = {
+    "min_object_labels": 0,
+    "support_threshold": None,
+    "support_margin_m": 0.01,
+    "propagate_frames": 0,
+    "propagate_tol_m": 0.02,
+    "propagate_agree": 2,
+    "propagate_bars": True,
+    "propagate_overlap": None,
+    "propagate_icp_m": None,
+}
 CROP_KEYS = ("crop_score", "crop_enlarge")  # the pose region: read only where a pose is searched
 DETECT_KEYS = ("n_templates", "n_inplane", *CROP_KEYS)
 
@@ -327,8 +327,8 @@ def variant_adapt_settings(adapt, variant: str) -> dict:
         keep = set(settings) - set(ORACLE_KEYS) - set(TRANSDUCTIVE_KEYS)
     if variant not in LEARNING:
         keep -= set(LEARNING_KEYS)
-    for key in ADDED_KEYS:  # keyed only when set: the runs finished before it keep their keys
-        if settings[key] == AdaptConfig.__dataclass_fields__[key].default:
+    for key in ADDED_DEFAULTS:  # keyed only when set: the runs finished before it keep their keys
+        if settings[key] == ADDED_DEFAULTS[key]:
             keep.discard(key)
     if adapt.support_threshold is None:  # the margin is read only with the support test on
         keep.discard("support_margin_m")

@@ -1,13 +1,14 @@
 """Controlled adaptation experiments: the experiment file and its cells.
 
-An experiment file (``ossid experiment EXPERIMENT.yaml``, e.g. ``scenes/experiments/*.yaml``)
-names a base scene config (``ossid generate``'s), a base adapt config (``ossid adapt``'s),
-the variants, one or two factors and the number of independent streams per cell::
+An experiment file (``ossid experiment EXPERIMENT``: a shipped name, ``ossid/configs/
+experiments/``, or a path) names a base scene config (``ossid generate``'s), a base adapt
+config (a recipe, ``ossid adapt``'s), the variants, one or two factors and the number of
+independent streams per cell::
 
     name: label_noise
-    scene: scenes/ycbv_novel.yaml
+    scene: ycbv_novel                            # a shipped scene, or a path
     scene_overrides: [scenes=1, frames=30]       # key=value, as on the command line
-    adapt: scenes/adapt_bench.yaml
+    adapt: ossid                                 # a shipped recipe (the default), or a path
     adapt_overrides: [adapt.oracle_pose=false]
     variants: [baseline, oracle]
     factors:
@@ -18,13 +19,15 @@ the variants, one or two factors and the number of independent streams per cell:
 
 A factor's ``key`` is ``scene.<dotted key>`` (of the scene config) or ``adapt.<dotted key>``
 (of the adapt config, whose own ``adapt:`` block makes ``adapt.adapt.lr``); or ``scene`` or
-``adapt`` alone, whose levels are config files (two regimes as named scene configs: the
-experiment's overrides apply to each). The cells are the
+``adapt`` alone, whose levels are configs (names or paths: two regimes as named scene
+configs, two recipes; the experiment's overrides apply to each). The cells are the
 product of the factors' levels. Stream k of every cell has the same seed, so cells that
 differ in an adapt setting run on the very same frames (their datasets are shared) and cells
 that differ in a scene setting see the same scene layouts drawn under another setting.
 Paths in the file (``scene``, ``adapt``, the adapt config's weights) are relative to the
-working directory, as everywhere in the project.
+working directory, as everywhere in the project; a name is looked up among the shipped
+configs (:func:`ossid.configs.config_path`). Without a ``tiny:`` block an experiment's tiny
+version is the shared one (:mod:`ossid.configs`).
 
 :func:`load_experiment` validates everything before anything runs: the file's own keys, and
 every cell's scene and adapt config (an unknown key or a level the config rejects raises one
@@ -39,6 +42,7 @@ from pathlib import Path
 from typing import Any
 
 from ossid.common import settings_key
+from ossid.configs import TINY_ADAPT, TINY_SCENE, TINY_STREAMS, config_path, search_path
 from ossid.experiment.config import ExperimentConfig
 from ossid.online import VARIANTS
 from sim.config import GenerateConfig
@@ -98,9 +102,9 @@ class TinyConfig:
     """What makes an experiment's tiny version: fewer streams, overrides applied after the
     experiment's own (smaller frames, fewer of them), and other levels per factor."""
 
-    streams: int = 2
-    scene_overrides: tuple[str, ...] = ()
-    adapt_overrides: tuple[str, ...] = ()
+    streams: int = TINY_STREAMS
+    scene_overrides: tuple[str, ...] = TINY_SCENE
+    adapt_overrides: tuple[str, ...] = TINY_ADAPT
     levels: tuple[tuple[Any, ...], ...] = ()  # per factor, in order; empty: the same
 
 
@@ -109,9 +113,9 @@ class SweepConfig:
     """What an experiment file holds (see the module docstring)."""
 
     name: str = "experiment"
-    scene: str = "scenes/ycbv_novel.yaml"
+    scene: str = "ycbv_novel"
     scene_overrides: tuple[str, ...] = ()
-    adapt: str = "scenes/adapt_bench.yaml"
+    adapt: str = "ossid"
     adapt_overrides: tuple[str, ...] = ()
     variants: tuple[str, ...] = ("baseline", "ossid", "oracle")
     factors: tuple[Factor, ...] = ()
@@ -127,8 +131,8 @@ class SweepConfig:
     ratios: tuple[str, ...] = ()
     description: str = ""
     # the tiny version (``ossid experiment --tiny``: seconds to a minute, what the test
-    # suite runs end to end)
-    tiny: TinyConfig | None = None
+    # suite runs end to end); a file's ``tiny:`` block changes the shared one's keys it names
+    tiny: TinyConfig = field(default_factory=TinyConfig)
 
     def __post_init__(self) -> None:
         for r in self.ratios:
@@ -190,11 +194,14 @@ def data_id(scene: GenerateConfig) -> str:
     return f"{scene.name}-{settings_key(to_dict(scene))}"
 
 
+KIND = {"scene": "scenes", "adapt": "recipes"}
+
+
 def _resolve(cls, path: str, overrides: tuple[str, ...], sets: list[tuple[str, Any]], what: str):
-    """``cls`` from ``path`` with the experiment's overrides, then the cell's factor levels."""
-    if not Path(path).is_file():
-        raise ConfigError(what, path, "no such config file")
-    data = load_yaml(path)
+    """``cls`` from ``path`` (a file or a shipped name) with the experiment's overrides, then
+    the cell's factor levels."""
+    found = config_path(path, KIND[what], what)
+    data = load_yaml(found, search_path(KIND[what]))
     try:
         for key, value in parse_overrides(list(overrides)):
             set_dotted(data, key, value)
@@ -211,8 +218,6 @@ def _resolve(cls, path: str, overrides: tuple[str, ...], sets: list[tuple[str, A
 def tiny_version(cfg: SweepConfig) -> SweepConfig:
     """The experiment with its ``tiny`` settings applied."""
     t = cfg.tiny
-    if t is None:
-        raise ConfigError("tiny", None, "the file has no tiny version")
     if t.levels and len(t.levels) != len(cfg.factors):
         raise ConfigError("tiny.levels", list(t.levels), "needs one list of levels per factor")
     factors = tuple(
@@ -235,7 +240,9 @@ def load_experiment(
     name the file, the key and the value."""
     source = str(path)
     try:
-        cfg = load_config(SweepConfig, path, overrides)
+        path = config_path(path, "experiments")
+        source = str(path)
+        cfg = load_config(SweepConfig, path, overrides, search=search_path("experiments"))
         if tiny:
             cfg = tiny_version(cfg)
     except ConfigError as err:

@@ -17,29 +17,33 @@ NOISE_KINDS = ("other_object", "random_box", "dilate")  # ossid.online.label_noi
 
 @dataclass(frozen=True)
 class AdaptConfig:
+    """The online loop's settings. The defaults are the ``ossid`` recipe
+    (``ossid/configs/recipes/ossid.yaml``, a test keeps them equal); ``paper`` holds the
+    paper's Algorithm 1. Every field, its unit and valid values: docs/config.md."""
+
     variant: str = "ossid"
     n_templates: int = 10
     # in-plane rotations of the detector's inference template set (42 views x n_inplane, of
     # which n_templates are matched; finetune labels use the nearest of those same ones).
     # 6 measured better than the pretraining's upright set (1) on the development stream
     n_inplane: int = 6
-    crop_score: float = 0.5  # boxes at or above join the crop (with the top box)
+    crop_score: float = 0.2  # boxes at or above join the crop (with the top box)
     crop_enlarge: float = 1.2
     conf_filter: float = 0.5  # ossid_conf_filter: crop only when the top score exceeds this
     # the pose quantity thresholded: confidence | score | joint (confidence above threshold
     # and score above score_threshold: geometry and the scorer's colour-aware score)
-    accept_on: str = "confidence"
-    threshold: float | None = None  # pose acceptance; None: the scorer's calibrated value
-    score_threshold: float | None = None  # joint only; None: the scorer's calibrated value
+    accept_on: str = "joint"
+    threshold: float | None = 0.1  # pose acceptance; None: the scorer's calibrated value
+    score_threshold: float | None = -25.0  # joint only; None: the scorer's calibrated value
     # appearance in the acceptance: a pose is accepted only when its colour agreement
     # (ossid.pose.confidence: the share of depth inliers whose observed colour matches the
     # model's) exceeds this; None: no appearance check
-    appearance_threshold: float | None = None
+    appearance_threshold: float | None = 0.5
     # physical plausibility (ossid.pose.support): a pose is accepted only when at most this
     # share of the posed model's surface sample lies behind the frame's support plane (the
     # largest plane of its depth, the table) by more than support_margin_m: a model fitted
     # flat onto the table has its body inside it; None: not checked
-    support_threshold: float | None = None
+    support_threshold: float | None = 0.2
     support_margin_m: float = 0.01
     # labels of different objects of one frame whose masks overlap by this share of the
     # smaller mask or more claim the same pixels (ossid.online.conflicts); None: not checked. conflict_keep: best (the
@@ -52,20 +56,20 @@ class AdaptConfig:
     # propagate_agree objects accepted in both frames agree on (within propagate_tol_m), and
     # it becomes a label if it passes this frame's bars (propagate_bars false: without them,
     # trusted as its source pose was); 0: off
-    propagate_frames: int = 0
+    propagate_frames: int = 50
     propagate_tol_m: float = 0.02
     propagate_agree: int = 2
-    propagate_bars: bool = True
+    propagate_bars: bool = False
     # a carried label whose visible mask overlaps a label already made in its frame (the
     # frame's own labels first) by this share of the smaller mask or more is dropped: one
     # pixel belongs to one object, and the frame's own poses outrank a carried one; None:
     # not checked
-    propagate_overlap: float | None = None
+    propagate_overlap: float | None = 0.1
     # a carried pose is refined by point-to-point ICP (Open3D) onto this frame's depth
     # inside its projected box (enlarged 1.5x), correspondences up to this distance, before
     # its label is made: the camera motion carries a pose within propagate_tol_m, and the
     # label's box is the refined pose's visible mask; None: not refined
-    propagate_icp_m: float | None = None
+    propagate_icp_m: float | None = 0.01
     # the confidence bar for poses searched on the full frame (warm-up, the conf filter's
     # fallback, transductive's labels: more wrong objects to fit than a crop offers; calibrate
     # with ``ossid calibrate-scorer --region full``); None: threshold
@@ -90,7 +94,7 @@ class AdaptConfig:
     # for experiments on the detector's learning (no pose AR for the oracle then)
     oracle_pose: bool = True
     batch: int = 8
-    lr: float = 1e-4
+    lr: float = 1e-3
     weight_decay: float = 1e-6
     visib_delta_mm: float = 15.0
     min_label_px: int = 100  # smaller pseudo-label masks are dropped
@@ -100,7 +104,7 @@ class AdaptConfig:
     warmup_targets: int = 0
     # samples per finetune round: the labels new since the last round plus a seeded draw of
     # older ones up to this count; None: one epoch over all labels so far (the paper's)
-    round_samples: int | None = None
+    round_samples: int | None = 128
     # passes over each round's samples (1: one, the paper's epoch; more: more steps per label
     # when labels are few)
     round_epochs: int = 1
@@ -128,7 +132,7 @@ class AdaptConfig:
     # the pretrained weights instead (their crops and records too): a round that learned the
     # stream's other objects often makes the detector fire on those for this one. Counted
     # from the loop's own labels (pseudo-labels for OSSID); 0: the finetuned weights for all
-    min_object_labels: int = 0
+    min_object_labels: int = 3
     transductive_epochs: int = 50
     transductive_lr_drops: tuple[int, ...] = (20, 40)
     transductive_full_frame: bool = True  # the paper's: labels from full-frame poses

@@ -8,6 +8,8 @@ import tempfile
 from dataclasses import dataclass, replace
 from pathlib import Path
 
+from ossid.configs import DEFAULT_RECIPE, load_named
+from ossid.configs import TINY_ADAPT as TINY_ADAPT_OVERRIDES
 from ossid.experiment import (
     ExperimentConfig,
     evaluate_variant,
@@ -16,20 +18,13 @@ from ossid.experiment import (
 from ossid.experiment import run_variant as harness_run_variant
 from ossid.online import VARIANTS
 from ossid.testbed.stream import SimStream
-from sim.configlib import ConfigError, load_config
+from sim.configlib import ConfigError
 
-REPO = Path(__file__).resolve().parents[2]
-#: the adapt config :func:`run_variant` starts from: the bench's recipe and shipped weights
-DEFAULT_ADAPT = REPO / "scenes" / "adapt_bench.yaml"
-#: what :func:`run_variant` applies by default, for tiny streams (seconds): 4 templates,
-#: rounds every 2 labels, no warm-up, no progress curve
-TINY_ADAPT = (
-    "adapt.n_templates=4",
-    "adapt.finetune_every=2",
-    "adapt.round_samples=4",
-    "adapt.warmup_targets=0",
-    "snapshot_curve=false",
-)
+#: the recipe :func:`run_variant` runs by default (ossid/configs/recipes/ossid.yaml)
+DEFAULT_ADAPT = DEFAULT_RECIPE
+#: what :func:`run_variant` applies by default, for tiny streams (seconds): the tiny
+#: version's adapt overrides (ossid.configs.TINY_ADAPT), no progress curve
+TINY_ADAPT = (*TINY_ADAPT_OVERRIDES, "snapshot_curve=false")
 
 
 @dataclass(frozen=True)
@@ -54,18 +49,11 @@ def variant_config(
     adapt: str | Path | None = None,
     overrides: list[str] | tuple[str, ...] | None = None,
 ) -> ExperimentConfig:
-    """The run's config: ``adapt`` (None: scenes/adapt_bench.yaml) on the stream's folder,
-    with its weights paths resolved against the repository, and ``overrides`` (None:
-    :data:`TINY_ADAPT`)."""
+    """The run's config: ``adapt`` (a recipe's name or file; None: ``ossid``) on the stream's
+    folder, with ``overrides`` (None: :data:`TINY_ADAPT`)."""
     root = stream.root if isinstance(stream, SimStream) else Path(stream)
     extra = list(TINY_ADAPT if overrides is None else overrides)
-    exp = load_config(ExperimentConfig, adapt or DEFAULT_ADAPT, [f"data={root}", *extra])
-    fixed = {}
-    for key in ("detector", "scorer"):
-        p = Path(getattr(exp, key))
-        if not p.is_absolute() and not p.exists() and (REPO / p).exists():
-            fixed[key] = str(REPO / p)
-    return replace(exp, **fixed)
+    return load_named(ExperimentConfig, adapt or DEFAULT_ADAPT, "recipes", [f"data={root}", *extra])
 
 
 def run_variant(

@@ -15,26 +15,16 @@ from pathlib import Path
 
 import numpy as np
 
+from ossid.configs import TINY_SCENE, load_named
 from sim.bop import BopGroundTruth, BopObservations, model_names
 from sim.config import GenerateConfig
 from sim.configlib import load_config, to_dict
 from sim.generate import generate
 
-#: what :func:`make_stream` applies by default: 128 x 96 frames, 3 objects, no sensor noise
-TINY = (
-    "camera.width=128",
-    "camera.height=96",
-    "camera.fx=150",
-    "camera.fy=150",
-    "camera.cx=63.5",
-    "camera.cy=47.5",
-    "camera.radius_m=[0.6, 0.8]",
-    "objects.count=[3, 3]",
-    "distractors.count=[1, 1]",
-    "sensor.depth.enabled=false",
-    "sensor.rgb.enabled=false",
-)
-DEFAULT_CONFIG = Path(__file__).resolve().parents[2] / "scenes" / "ycbv_novel.yaml"
+#: what :func:`make_stream` applies by default: the tiny version's scene (128 x 96 frames,
+#: 3 objects and a distractor, no sensor noise; ossid.configs.TINY_SCENE) but its frame count
+TINY = tuple(o for o in TINY_SCENE if not o.startswith("frames="))
+DEFAULT_CONFIG = "ycbv_novel"
 
 
 @dataclass(frozen=True)
@@ -99,8 +89,8 @@ def stream_config(
     frames: int = 3,
     overrides: list[str] | tuple[str, ...] | None = None,
 ) -> GenerateConfig:
-    """The scene config :func:`make_stream` generates: ``config`` (a YAML path, a config, or
-    None: the novel-object streams, scenes/ycbv_novel.yaml), with ``overrides`` (None:
+    """The scene config :func:`make_stream` generates: ``config`` (a YAML path, a shipped
+    scene's name, a config, or None: the novel-object streams, ``ycbv_novel``), with ``overrides`` (None:
     :data:`TINY`; pass ``[]`` for the config as it is) and the seed, scene and frame counts."""
     extra = list(TINY if overrides is None else overrides)
     if isinstance(config, GenerateConfig):
@@ -108,7 +98,7 @@ def stream_config(
         if extra:
             cfg = load_config(GenerateConfig, None, extra, base=to_dict(config))
     else:
-        cfg = load_config(GenerateConfig, config or DEFAULT_CONFIG, extra)
+        cfg = load_named(GenerateConfig, config or DEFAULT_CONFIG, "scenes", extra)
     return replace(cfg, seed=seed, scenes=scenes, frames=frames)
 
 

@@ -1,0 +1,9 @@
+# The demo's recipe until the `ossid` recipe replaces it (issue 36, item 3): the OSSID
+# recipe without the support plane and carried labels, and the colour bar at 0.6 (what
+# scenes/adapt_object_guard.yaml held at commit 862743f; its history: docs/notebook/).
+base: ossid
+name: object_guard
+adapt:
+  appearance_threshold: 0.6
+  support_threshold: null
+  propagate_frames: 0

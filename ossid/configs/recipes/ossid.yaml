@@ -1,0 +1,41 @@
+# The OSSID recipe: what `ossid adapt`, `ossid demo`, `ossid experiment` and
+# `ossid.testbed.run_variant` run by default, and what `AdaptConfig()` / `ExperimentConfig()`
+# hold (a test keeps the three equal). Each setting below is the dataclass default; they are
+# written out so that this file reads as the recipe. Stage by stage (docs/method.md):
+# - pose in the detector's crop: boxes scoring >= 0.2 join the top box's region;
+# - a pose becomes a pseudo-label when its confidence > 0.1 and its score > -25 (joint),
+#   its colour agreement > 0.5 and at most 20% of the posed model lies behind the table;
+# - labels carried across the frames of a static scene by the camera motion that two accepted
+#   objects agree on (2 cm), refined by ICP onto the frame's depth (1 cm), dropped where they
+#   claim 10% of a frame label's pixels;
+# - a round every 32 labels on the new ones plus older ones up to 128 samples, lr 1e-3;
+# - objects the finetuned weights trained on fewer than 3 labels of are detected by the
+#   pretrained weights (the object guard).
+# Held-out figures: docs/results.md. Its history (how each setting was chosen): docs/notebook/.
+name: ossid
+variants: [baseline, zephyr, ossid, oracle]
+detector: weights/detector_pretrain.pt
+scorer: weights/scorer_pretrain.pt
+full_frame_sampling: coarse
+snapshot_eval_stride: 10
+adapt:
+  n_templates: 10
+  crop_score: 0.2
+  accept_on: joint
+  threshold: 0.1
+  score_threshold: -25.0
+  appearance_threshold: 0.5
+  support_threshold: 0.2
+  support_margin_m: 0.01
+  propagate_frames: 50
+  propagate_tol_m: 0.02
+  propagate_agree: 2
+  propagate_bars: false
+  propagate_overlap: 0.1
+  propagate_icp_m: 0.01
+  finetune_every: 32
+  round_samples: 128
+  lr: 1.0e-3
+  warmup_targets: 0
+  min_object_labels: 3
+  seed: 0
