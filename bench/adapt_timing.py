@@ -8,7 +8,7 @@ inference, which the detector and pose times then show), the wall time and label
 JSON line last: ``ms_zephyr``, ``ms_baseline``, ``ms_ossid_sync``, ``ms_ossid_background``,
 ``zephyr_over_ossid`` (ratio, sync), ``wall_sync_s``, ``wall_background_s``.
 
-    python bench/adapt_timing.py --config scenes/adapt_bench.yaml --max-frames 20 \
+    python bench/adapt_timing.py --data DATA [--config ossid] --max-frames 20 \
         [--finetune-every 16] [--threads 2] [--rows zephyr,baseline,ossid_sync,ossid_background]
 
 Keys of rows not run are absent.
@@ -26,8 +26,8 @@ from pathlib import Path
 
 import torch
 
+from ossid.configs import load_named
 from ossid.experiment import ExperimentConfig, run_variant, timing
-from sim.configlib import load_config
 
 
 def one(exp: ExperimentConfig, variant: str, out: Path, background: bool = False) -> dict:
@@ -49,15 +49,15 @@ def one(exp: ExperimentConfig, variant: str, out: Path, background: bool = False
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--config", default="scenes/adapt_bench.yaml")
-    ap.add_argument("--data", help="overrides the config's data")
+    ap.add_argument("--config", default="ossid", help="a shipped recipe's name or YAML")
+    ap.add_argument("--data", help="the stream dataset (overrides the config's data)")
     ap.add_argument("--max-frames", type=int, default=20)
     ap.add_argument("--finetune-every", type=int, default=16)
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--rows", default="zephyr,baseline,ossid_sync,ossid_background")
     args = ap.parse_args()
     torch.set_num_threads(args.threads)
-    exp = load_config(ExperimentConfig, args.config, [])
+    exp = load_named(ExperimentConfig, args.config, "recipes", [])
     exp = replace(
         exp,
         data=args.data or exp.data,

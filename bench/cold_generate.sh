@@ -17,9 +17,11 @@ declare -A secs
 for side in before after; do
   if [ "$side" = before ]; then dir=$tmp/before_tree; else dir=$here; fi
   mkdir -p "$tmp/cache_$side"
+  # the scene config: a revision before the shipped configs (issue 36) names the file
+  if [ -f "$dir/scenes/ycbv_novel.yaml" ]; then scene=scenes/ycbv_novel.yaml; else scene=ycbv_novel; fi
   s=$(date +%s.%N)
   (cd "$dir" && OSSID_SIM_CACHE=$tmp/cache_$side PYTHONPATH=$dir "$py" -c "import sys; from ossid.cli import main; sys.exit(main(sys.argv[1:]))" \
-    generate scenes/ycbv_novel.yaml --out "$tmp/data_$side" --scenes "$scenes" --frames "$frames" --seed "$seed" > /dev/null 2>&1)
+    generate "$scene" --out "$tmp/data_$side" --scenes "$scenes" --frames "$frames" --seed "$seed" > /dev/null 2>&1)
   e=$(date +%s.%N)
   secs[$side]=$(echo "$e - $s" | bc)
   echo "$side ($([ "$side" = before ] && echo "$rev" || echo checkout)): ${secs[$side]} s, $(ls "$tmp/cache_$side/assets" | wc -l) cache entries"

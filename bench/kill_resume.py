@@ -3,7 +3,7 @@ moments (writes included), re-run the same command each time, and compare the fi
 with an uninterrupted run's.
 
     python bench/kill_resume.py --target generate --kills 20
-    python bench/kill_resume.py --target adapt --kills 20
+    python bench/kill_resume.py --target adapt --kills 20 [--scene ycbv_novel] [--recipe ossid]
 
 generate: every file of the dataset must be byte-identical. adapt: results.csv, records.json,
 labels.json, detections.json and each variant's metrics.json must be identical in every field
@@ -51,15 +51,15 @@ TIME_KEYS = {
 }
 
 
-def generate_cmd(out: Path, scenes: int, frames: int) -> list[str]:
-    cfg = REPO / "scenes" / "ycbv_novel.yaml"
+def generate_cmd(out: Path, scenes: int, frames: int, scene: str = "ycbv_novel") -> list[str]:
+    """``ossid generate`` of ``scene`` (a shipped scene config's name, or a YAML path)."""
     sizes = [f"scenes={scenes}", f"frames={frames}", "seed=4242"]
     return [
         sys.executable,
         "-m",
         "ossid.cli",
         "generate",
-        str(cfg),
+        scene,
         "--out",
         str(out),
         *MINI,
@@ -67,13 +67,16 @@ def generate_cmd(out: Path, scenes: int, frames: int) -> list[str]:
     ]
 
 
-def adapt_cmd(data: Path, out: Path, variants: str = "ossid, transductive") -> list[str]:
+def adapt_cmd(
+    data: Path, out: Path, variants: str = "ossid, transductive", recipe: str = "ossid"
+) -> list[str]:
+    """``ossid adapt`` of ``recipe`` (a shipped recipe's name, or a YAML path) on ``data``."""
     return [
         sys.executable,
         "-m",
         "ossid.cli",
         "adapt",
-        str(REPO / "scenes" / "adapt_demo.yaml"),
+        recipe,
         "--data",
         str(data),
         "--out",
@@ -148,6 +151,8 @@ def main() -> int:
     ap.add_argument("--frames", type=int, default=4)
     ap.add_argument("--work", help="work folder (default: a temporary one)")
     ap.add_argument("--variants", default="ossid, transductive", help="adapt: the variants run")
+    ap.add_argument("--scene", default="ycbv_novel", help="scene config: a shipped name or YAML")
+    ap.add_argument("--recipe", default="ossid", help="adapt: a shipped recipe's name or YAML")
     args = ap.parse_args()
     work = Path(args.work or tempfile.mkdtemp(prefix="kill_resume_"))
     work.mkdir(parents=True, exist_ok=True)
@@ -161,26 +166,26 @@ def main() -> int:
     if args.target == "generate":
         ref = work / "ref"
         shutil.rmtree(ref, ignore_errors=True)
-        t_ref = run(generate_cmd(ref, args.scenes, args.frames))
+        t_ref = run(generate_cmd(ref, args.scenes, args.frames, args.scene))
         expected = tree_hashes(ref)
 
         def make(k):
-            return generate_cmd(work / f"killed_{k:02d}", args.scenes, args.frames)
+            return generate_cmd(work / f"killed_{k:02d}", args.scenes, args.frames, args.scene)
 
         def outputs(k):
             return tree_hashes(work / f"killed_{k:02d}")
     else:
         data = work / "data"
         if not (data / "ossid_dataset.json").is_file():
-            run(generate_cmd(data, args.scenes, args.frames))
+            run(generate_cmd(data, args.scenes, args.frames, args.scene))
         # separate parents: each run's pose cache (RUN_DIR/../pose_cache) is its own
         ref = work / "ref" / "run"
         shutil.rmtree(ref.parent, ignore_errors=True)
-        t_ref = run(adapt_cmd(data, ref, args.variants))
+        t_ref = run(adapt_cmd(data, ref, args.variants, args.recipe))
         expected = adapt_outputs(ref)
 
         def make(k):
-            return adapt_cmd(data, work / f"killed_{k:02d}" / "run", args.variants)
+            return adapt_cmd(data, work / f"killed_{k:02d}" / "run", args.variants, args.recipe)
 
         def outputs(k):
             return adapt_outputs(work / f"killed_{k:02d}" / "run")

@@ -2,7 +2,7 @@
 ``--every`` scenes. Growth after the first sample should stay small (renderers, pybullet
 clients, GL contexts and caches released or reused).
 
-    python bench/memory_generate.py --scenes 500 --every 50
+    python bench/memory_generate.py --scenes 500 --every 50 [--scene ycbv_novel]
 
 Prints one line per sample and a JSON line last (RSS in MiB per sample, growth after the
 first sample in percent).
@@ -18,7 +18,6 @@ import tempfile
 import time
 from pathlib import Path
 
-REPO = Path(__file__).resolve().parents[1]
 SMALL = [
     "camera.width=160",
     "camera.height=120",
@@ -45,14 +44,16 @@ def main() -> int:
     ap.add_argument("--frames", type=int, default=2)
     ap.add_argument("--every", type=int, default=50)
     ap.add_argument("--out", help="dataset folder (default: a temporary one)")
+    ap.add_argument("--scene", default="ycbv_novel", help="scene config: a shipped name or YAML")
     args = ap.parse_args()
+    from ossid.configs import load_named
     from sim.config import GenerateConfig
-    from sim.configlib import load_config
     from sim.generate import generate
 
-    cfg = load_config(
+    cfg = load_named(
         GenerateConfig,
-        REPO / "scenes" / "ycbv_novel.yaml",
+        args.scene,
+        "scenes",
         SMALL + [f"scenes={args.scenes}", f"frames={args.frames}", "seed=9090"],
     )
     out = Path(args.out or tempfile.mkdtemp(prefix="memory_generate_")) / "data"

@@ -2,9 +2,9 @@
 ground-truth checks of the test suite run on each backend's dataset.
 
     python bench/photoreal.py [--scenes 2] [--frames 2] [--samples 16] [--out runs/photoreal]
-        [--sheet docs/photoreal_contact_sheet.png]
+        [--sheet SHEET.png] [--scene ycbv_novel]
 
-Generates ``scenes x frames`` of scenes/ycbv_novel.yaml at 640x480 (sensor noise off, so the
+Generates ``scenes x frames`` of the scene config (``--scene``, ycbv_novel) at 640x480 (sensor noise off, so the
 images are the renderers') with render.backend=pyrender and =blenderproc, then per dataset:
 depth inside each visible mask on the posed model surface (median distance < 1 mm and 90th
 percentile < 3 mm: the tests' bar), each instance's mask re-rendered from scene_gt.json
@@ -25,18 +25,16 @@ import numpy as np
 import trimesh
 from PIL import Image
 
+from ossid.configs import load_named
 from sim.assets import load_object
 from sim.bop import open_bop
 from sim.config import GenerateConfig
-from sim.configlib import load_config
 from sim.generate import generate
 from sim.generate.sampling import build_scene, object_table
 from sim.photoreal import BlenderRenderer, BlenderSettings
 from sim.render import Renderer
 from sim.transforms import backproject, invert_T, transform_points
 from sim.types import Intrinsics, SceneObject
-
-REPO = Path(__file__).resolve().parents[1]
 
 
 def surface_distance(mesh: trimesh.Trimesh, pts: np.ndarray) -> np.ndarray:
@@ -188,6 +186,7 @@ def main() -> int:
     ap.add_argument("--samples", type=int, default=16)
     ap.add_argument("--threads", type=int, default=1)
     ap.add_argument("--seed", type=int, default=4242)
+    ap.add_argument("--scene", default="ycbv_novel", help="scene config: a shipped name or YAML")
     ap.add_argument("--out", default="runs/photoreal")
     ap.add_argument("--sheet", default=None, help="write the contact sheet PNG here")
     ap.add_argument(
@@ -213,7 +212,7 @@ def main() -> int:
         extra = [f"render.backend={backend}"]
         if backend == "blenderproc":
             extra += [f"render.samples={args.samples}", f"render.threads={args.threads}"]
-        cfg = load_config(GenerateConfig, REPO / "scenes" / "ycbv_novel.yaml", base + extra)
+        cfg = load_named(GenerateConfig, args.scene, "scenes", base + extra)
         root = out / backend
         t0 = time.perf_counter()
         stats = generate(cfg, root)
@@ -232,7 +231,7 @@ def main() -> int:
             result[backend]["index_pass"] = index_agreement(cfg, s)
             print("index pass", result[backend]["index_pass"], flush=True)
     if args.samples_sweep:
-        cfg = load_config(GenerateConfig, REPO / "scenes" / "ycbv_novel.yaml", base)
+        cfg = load_named(GenerateConfig, args.scene, "scenes", base)
         scene, assets = build_scene(cfg, 0, *object_table(cfg))
         sweep = {}
         for n in [int(x) for x in args.samples_sweep.split(",")]:
@@ -264,7 +263,7 @@ def main() -> int:
                 "objects.count=[1, 1]",
                 "camera.radius_m=[0.45, 0.55]",
             ]
-            cfg = load_config(GenerateConfig, REPO / "scenes" / "ycbv_novel.yaml", over)
+            cfg = load_named(GenerateConfig, args.scene, "scenes", over)
             user[backend] = out / "user_bop" / backend
             generate(cfg, user[backend])
         contact_sheet(user, labels, Path(args.user_sheet))

@@ -33,8 +33,8 @@ import tempfile
 import time
 from pathlib import Path
 
+from ossid.configs import load_named
 from sim.config import GenerateConfig
-from sim.configlib import load_config
 from sim.generate import generate, prepare_root
 
 
@@ -99,7 +99,9 @@ class MemorySampler:
 
 def child(args) -> None:
     """Times one `generate` run in this fresh process (after a warm-up of the asset cache)."""
-    cfg = load_config(GenerateConfig, args.config, _overrides(args, args.scenes, args.scene_frames))
+    cfg = load_named(
+        GenerateConfig, args.config, "scenes", _overrides(args, args.scenes, args.scene_frames)
+    )
     prepare_root(cfg, Path(args.child))
     result = {}
     if args.backend == "ray":
@@ -164,7 +166,7 @@ def main() -> None:
     ap.add_argument("--frames", type=int, default=100, help="frames of the single-stream run")
     ap.add_argument("--scenes", type=int, default=4, help="scenes of the 1- and 2-worker runs")
     ap.add_argument("--scene-frames", type=int, default=25, help="frames per scene there")
-    ap.add_argument("--config", default="scenes/ycbv_novel.yaml")
+    ap.add_argument("--config", default="ycbv_novel", help="scene config: a shipped name or YAML")
     ap.add_argument("--shading", default="pbr", choices=["pbr", "fast"])
     ap.add_argument("--backend", default="local", choices=["local", "ray"])
     ap.add_argument("--shared-fs", action="store_true", help="Ray tasks write the scenes")
@@ -175,7 +177,7 @@ def main() -> None:
         return child(args)
     tmp = Path(tempfile.mkdtemp(prefix="ossid-bench-"))
     try:
-        cfg = load_config(GenerateConfig, args.config, _overrides(args, 1, args.frames))
+        cfg = load_named(GenerateConfig, args.config, "scenes", _overrides(args, 1, args.frames))
         prepare_root(cfg, tmp / "stream")  # warms the asset cache and writes models first
         stats = generate(cfg, tmp / "stream")[0]
         render = statistics.median(stats.render_ms[1:])  # frame 0 pays texture uploads
