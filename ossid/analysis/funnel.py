@@ -64,41 +64,43 @@ def best_iou(box, boxes) -> float:
 
 def target_rows(records_path: str | Path, data: str | Path) -> list[TargetRow]:
     """One row per target of a run's ``records.json`` against its dataset ``data``'s ground
-    truth; a pose without a label is rendered (its visible mask's tight box) to judge it."""
+    truth; a pose without a label is rendered (its visible mask's tight box) to judge it.
+    The records are read as written (fields a run of another version lacks read as unset)."""
     from ossid.common import tight_box
     from ossid.evaluation import gt_boxes_masks
-    from ossid.online import GroundTruthStore, Labeler, Stream, TargetRecord
+    from ossid.online import GroundTruthStore, Labeler, Stream
 
-    records = [TargetRecord(**d) for d in json.loads(Path(records_path).read_text())]
+    records = json.loads(Path(records_path).read_text())
     stream, gt = Stream(str(data)), GroundTruthStore(str(data))
     labeler = Labeler(stream, bank=None)
     rows = []
     try:
         for r in records:
-            _, boxes, _ = gt_boxes_masks(gt, r.scene_id, r.im_id, r.obj_id)
+            scene_id, im_id, obj_id = r["scene_id"], r["im_id"], r["obj_id"]
+            _, boxes, _ = gt_boxes_masks(gt, scene_id, im_id, obj_id)
             # a label's box when there is one (a carried label's record: the carried
             # pose's), else the target's own pose's
-            box = r.label_box
-            if box is None and r.R is not None:
-                o = stream.observation(r.scene_id, r.im_id)
+            box = r.get("label_box")
+            if box is None and r.get("R") is not None:
+                o = stream.observation(scene_id, im_id)
                 T = np.eye(4)
-                T[:3, :3] = np.reshape(r.R, (3, 3))
-                T[:3, 3] = np.asarray(r.t_mm) / 1000.0
-                mask = labeler.visible_mask(o, r.obj_id, T)
+                T[:3, :3] = np.reshape(r["R"], (3, 3))
+                T[:3, 3] = np.asarray(r["t_mm"]) / 1000.0
+                mask = labeler.visible_mask(o, obj_id, T)
                 box = tight_box(mask) if mask.sum() >= labeler.min_px else None
             rows.append(
                 TargetRow(
-                    hit=r.box is not None and best_iou(r.box, boxes) >= 0.5,
-                    posed=r.R is not None,
+                    hit=r.get("box") is not None and best_iou(r["box"], boxes) >= 0.5,
+                    posed=r.get("R") is not None,
                     right=box is not None and best_iou(box, boxes) >= 0.5,
-                    labelled=bool(r.labelled),
-                    confidence=r.pose_confidence,
-                    score=r.pose_score,
-                    appearance=r.pose_appearance,
-                    below=getattr(r, "pose_below", None),
-                    carried=bool(getattr(r, "carried", False)),
-                    pretrained=bool(getattr(r, "pretrained_detector", False)),
-                    round=r.round,
+                    labelled=bool(r.get("labelled")),
+                    confidence=r.get("pose_confidence"),
+                    score=r.get("pose_score"),
+                    appearance=r.get("pose_appearance"),
+                    below=r.get("pose_below"),
+                    carried=bool(r.get("carried", False)),
+                    pretrained=bool(r.get("pretrained_detector", False)),
+                    round=r.get("round"),
                 )
             )
     finally:
