@@ -74,7 +74,9 @@ def test_the_demo_design_and_its_seeds_which_no_other_shipped_experiment_uses():
     exp = load_experiment(DEMO_EXPERIMENT)
     assert set(exp.cfg.variants) == {"baseline", "zephyr", "ossid", "oracle"}
     assert "ossid-baseline" in exp.cfg.differences and len(exp.cells) == 1
-    assert exp.cells[0].run.adapt.min_object_labels == 3  # the object-guard recipe
+    adapt = exp.cells[0].run.adapt
+    # the object-guard recipe (the guard under ``policy`` since the configs were grouped)
+    assert getattr(adapt, "policy", adapt).min_object_labels == 3
     assert (exp.cells[0].scene.frames, exp.cfg.streams) == (32, 5)
     others = [load_experiment(n).seeds() for n in shipped("experiments") if n != "demo"]
     assert not set(exp.seeds()) & {s for seeds in others for s in seeds}
@@ -108,5 +110,9 @@ def test_the_tiny_demo_runs_end_to_end_and_prints_its_table(tmp_path, capsys):
     res = json.loads((out / "results.json").read_text())
     assert demo_table(res) in printed
     assert (out / "contact_sheet.png").stat().st_size > 0
+    for name in ("learning_curve.png", "before_after.png"):
+        figure = out / name
+        assert figure.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", name
+        assert str(figure) in printed
     cell = res["cells"][0]
     assert len(cell["variants"]["ossid"]["det_map50"]["values"]) == res["streams"]

@@ -2,7 +2,9 @@
 the novel objects with the shipped weights (the shipped experiment ``demo``,
 ``ossid/configs/experiments/demo.yaml``),
 then one table: detection mAP, pose AR, pseudo-labels and time per frame, with 95% bootstrap
-intervals over the streams, and the paired differences."""
+intervals over the streams, and the paired differences; then two figures: the online learning
+curve (mAP@0.5 against frames seen, a line per method with its band over the streams) and
+one frame's detections before and after adaptation."""
 
 from __future__ import annotations
 
@@ -114,11 +116,38 @@ def cmd_demo(args) -> int:
     sheet = write_contact_sheet(first, out / "contact_sheet.png", split=exp.cells[0].run.split)
     table = demo_table(results)
     print(table, end="")
+    curve, frame = demo_figures(out, results, exp.cells[0].run.split)
     print(
         f"demo: {results['wall_s']:.0f} s; wrote {out / 'results.md'} (every metric), "
         f"{len(figures)} figures and the first stream's contact sheet {sheet}"
     )
+    print(f"demo: the online learning curve (mAP@0.5 against frames seen): {curve}")
+    if frame is not None:
+        print(f"demo: one frame before and after adaptation: {frame}")
     return 0
+
+
+def demo_figures(out: Path, results: dict, split: str) -> tuple[Path, Path | None]:
+    """The demo's two figures in ``out``: ``learning_curve.png`` (online mAP@0.5 against
+    frames seen, a line per variant named as the table names it, its 95% band over the
+    streams) and ``before_after.png`` (the first stream's last frame: the pretrained
+    detector's boxes and OSSID's; None when the run lacks either variant)."""
+    from ossid.experiment.before_after import experiment_before_after, plot_before_after
+    from ossid.experiment.learning_curve import experiment_learning_curve, plot_learning_curve
+
+    names = dict(ROWS)
+    curve = plot_learning_curve(
+        experiment_learning_curve(out, results, split), out / "learning_curve.png", names
+    )
+    variants = results["cells"][0]["variants"]
+    if not {"baseline", "ossid"} <= set(variants):
+        return curve, None
+    frame = plot_before_after(
+        experiment_before_after(out, results, split),
+        out / "before_after.png",
+        ("pretrained detector", "OSSID"),
+    )
+    return curve, frame
 
 
 def add_demo_command(sub) -> None:
