@@ -18,9 +18,9 @@ from ossid.experiment.before_after import (
 from ossid.experiment.learning_curve import (
     frame_grid,
     frame_order,
-    learning_curve,
     online_map,
     plot_learning_curve,
+    runs_learning_curve,
     stream_band,
 )
 from ossid.experiment.metrics import detection_metrics
@@ -158,7 +158,7 @@ def test_the_learning_curve_of_variants_over_streams():
         "oracle": [right_on_every_frame(4)] * 3,
         "ossid": [right_on_first_half()] * 3,
     }
-    lc = learning_curve(runs, truths, n_boot=300)
+    lc = runs_learning_curve(runs, truths, n_boot=300)
     assert lc.frames.tolist() == [1, 2, 3, 4] and lc.streams == 3
     assert [c.variant for c in lc.curves] == ["oracle", "ossid"]
     assert lc.curve("oracle").mean.tolist() == [100.0] * 4
@@ -171,7 +171,7 @@ def test_the_learning_curve_of_variants_over_streams():
     with pytest.raises(KeyError):
         lc.curve("baseline")
     with pytest.raises(ValueError, match="2 streams of records, 3 ground truths"):
-        learning_curve({"ossid": runs["ossid"][:2]}, truths)
+        runs_learning_curve({"ossid": runs["ossid"][:2]}, truths)
 
 
 def test_the_learning_curve_figure_is_written(tmp_path):
@@ -180,7 +180,7 @@ def test_the_learning_curve_figure_is_written(tmp_path):
         "baseline": [right_on_first_half(), right_on_every_frame(4)],
         "ossid": [right_on_every_frame(4)] * 2,
     }
-    lc = learning_curve(runs, truths, n_boot=200)
+    lc = runs_learning_curve(runs, truths, n_boot=200)
     path = plot_learning_curve(lc, tmp_path / "learning_curve.png", {"ossid": "OSSID"})
     data = path.read_bytes()
     assert path == tmp_path / "learning_curve.png" and data[:8] == b"\x89PNG\r\n\x1a\n"

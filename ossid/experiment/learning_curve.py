@@ -185,7 +185,7 @@ def stream_band(
     return mean, lo, hi
 
 
-def learning_curve(
+def runs_learning_curve(
     runs: Mapping[str, Sequence[Sequence[Mapping]]],
     truths: Sequence,
     every: int = 1,
@@ -244,7 +244,7 @@ def experiment_learning_curve(
     first = next(iter(runs.values()))
     truths = [GroundTruthStore(stream_data(out, r), split) for r in first]
     records = {v: [read_records(r) for r in dirs] for v, dirs in runs.items()}
-    return learning_curve(records, truths, every, n_boot, seed)
+    return runs_learning_curve(records, truths, every, n_boot, seed)
 
 
 def plot_learning_curve(
