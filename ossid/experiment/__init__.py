@@ -1,6 +1,12 @@
 """The experiment harness (``ossid adapt``): config, variant runner, metrics, intervals,
 snapshots, report."""
 
+from ossid.experiment.before_after import (
+    BeforeAfter,
+    FrameBox,
+    experiment_before_after,
+    plot_before_after,
+)
 from ossid.experiment.config import ExperimentConfig
 from ossid.experiment.intervals import (
     DetectionUnits,
@@ -8,6 +14,16 @@ from ossid.experiment.intervals import (
     detection_units,
     scene_draws,
     weighted_map,
+)
+from ossid.experiment.learning_curve import (
+    LearningCurve,
+    VariantCurve,
+    experiment_learning_curve,
+    frame_grid,
+    online_map,
+    plot_learning_curve,
+    runs_learning_curve,
+    stream_band,
 )
 from ossid.experiment.metrics import detection_metrics, label_precision, pose_error_vs_score, timing
 from ossid.experiment.report import (
@@ -81,6 +97,18 @@ from ossid.experiment.sweeps import (
 )
 
 __all__ = [
+    "BeforeAfter",
+    "FrameBox",
+    "LearningCurve",
+    "VariantCurve",
+    "experiment_before_after",
+    "experiment_learning_curve",
+    "frame_grid",
+    "online_map",
+    "plot_before_after",
+    "plot_learning_curve",
+    "runs_learning_curve",
+    "stream_band",
     "Cell",
     "SCHEDULE",
     "TinyConfig",
