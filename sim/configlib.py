@@ -1,7 +1,8 @@
 """Frozen-dataclass configuration: YAML in, ``key=value`` overrides, unknown keys rejected.
 
 A config class is a frozen dataclass whose fields are scalars, tuples, ``None``-able scalars
-or nested config dataclasses. A class may define ``validate(self) -> None`` that raises
+or nested config dataclasses. A class may name keys it no longer has: ``moved_keys`` (old key
+-> its new dotted place) and ``removed_keys`` (old key -> why), refused with that message. A class may define ``validate(self) -> None`` that raises
 :class:`ConfigError` with the key (relative to that class) and value it rejects; the loader
 prefixes the key with its path and the file name, so every error names file, key and value.
 """
@@ -107,9 +108,15 @@ def from_dict(cls, data: dict, prefix: str = ""):
     """Builds config dataclass ``cls`` from a nested dict, rejecting unknown keys by name."""
     hints = typing.get_type_hints(cls)
     names = {f.name for f in dataclasses.fields(cls)}
+    moved, removed = getattr(cls, "moved_keys", {}), getattr(cls, "removed_keys", ())
     for k in data:
         if k not in names:
             key = f"{prefix}.{k}" if prefix else str(k)
+            if k in moved:
+                new = f"{prefix}.{moved[k]}" if prefix else moved[k]
+                raise ConfigError(key, data[k], f"this key moved: it is now '{new}'")
+            if k in removed:
+                raise ConfigError(key, data[k], f"this setting was removed ({removed[k]})")
             raise ConfigError(key, data[k], f"unknown key (known: {', '.join(sorted(names))})")
     kwargs = {}
     for f in dataclasses.fields(cls):

@@ -90,11 +90,19 @@ def write_two_colour_mesh(folder, mesh, name: str = "obj_000001"):
 def paper_adapt(**settings):
     """The ``paper`` recipe's ``adapt:`` settings (the plain loop: no colour, support or
     carried labels, no object guard; AdaptConfig's defaults before they became the ``ossid``
-    recipe's) with ``settings`` replaced: what the loop's unit tests start from, so that each
+    recipe's) with ``settings`` replaced: top-level fields by name, a section's fields as a
+    dict (``rounds={"every": 4}``). What the loop's unit tests start from, so that each
     tests the one mechanism it turns on."""
     from dataclasses import replace
 
     from ossid.configs import load_named
     from ossid.experiment import ExperimentConfig
 
-    return replace(load_named(ExperimentConfig, "paper", "recipes").adapt, **settings)
+    cfg = load_named(ExperimentConfig, "paper", "recipes").adapt
+    top = {}
+    for key, value in settings.items():
+        if isinstance(value, dict):
+            top[key] = replace(getattr(cfg, key), **value)
+        else:
+            top[key] = value
+    return replace(cfg, **top)

@@ -371,3 +371,11 @@ def test_index_derives_the_targets_of_a_blenderproc_style_dataset(dataset, capsy
     assert s.observation(t.scene_id, t.im_id).rgb.ndim == 3
     assert main(["index", str(bp)]) == 2  # exists: not replaced
     assert "not replacing" in capsys.readouterr().err
+
+
+def test_the_analyze_commands_default_draws_are_the_librarys():
+    """ossid.cli.analyze keeps its own copy so that `ossid` starts without torch."""
+    from ossid.analysis import N_BOOT_ANALYSIS as library
+    from ossid.cli.analyze import N_BOOT_ANALYSIS as cli
+
+    assert cli == library

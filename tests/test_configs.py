@@ -22,7 +22,7 @@ from ossid.configs import (
 )
 from ossid.configs.reference import config_reference, field_comments, unit_of
 from ossid.experiment import ExperimentConfig, load_experiment
-from ossid.online import AdaptConfig
+from ossid.online import CarryConfig, CropConfig
 from sim.configlib import ConfigError
 
 REPO = Path(__file__).resolve().parents[1]
@@ -57,11 +57,36 @@ def test_every_kind_ships_configs_and_the_recipes_extend_ossid():
 
 def test_a_users_recipe_extends_a_shipped_one_by_name(tmp_path):
     mine = tmp_path / "mine.yaml"
-    mine.write_text("base: paper\nadapt: {lr: 0.002}\n")
+    mine.write_text("base: paper\nadapt: {rounds: {lr: 0.002}}\n")
     cfg = load_named(ExperimentConfig, mine, "recipes")
     paper = load_named(ExperimentConfig, "paper", "recipes")
-    assert cfg.adapt.lr == 0.002 and cfg.adapt.crop_score == paper.adapt.crop_score == 0.5
-    assert cfg.name == "paper" and cfg.adapt.propagate_frames == 0
+    assert cfg.adapt.rounds.lr == 0.002 and cfg.adapt.crop.score == paper.adapt.crop.score == 0.5
+    assert cfg.adapt.rounds.every == paper.adapt.rounds.every  # the rest of the section kept
+    assert cfg.name == "paper" and cfg.adapt.carry.frames == 0
+
+
+@pytest.mark.parametrize(
+    "override, message",
+    [
+        (
+            "adapt.crop_score=0.3",
+            "key 'adapt.crop_score' = 0.3: this key moved: it is now 'adapt.crop.score'",
+        ),
+        ("adapt.propagate_bars=true", "it is now 'adapt.carry.filters'"),
+        (
+            "adapt.gate_labels=4",
+            "key 'adapt.gate_labels' = 4: this setting was removed (an ablation",
+        ),
+        (
+            "adapt.rounds.evry=4",
+            "key 'adapt.rounds.evry' = 4: unknown key (known: background, batch",
+        ),
+    ],
+)
+def test_an_old_flat_key_is_refused_naming_its_new_place(override, message):
+    with pytest.raises(ConfigError) as err:
+        load_named(ExperimentConfig, "ossid", "recipes", [override])
+    assert message in str(err.value) and "ossid.yaml" in str(err.value)
 
 
 def test_shipped_weights_resolve_outside_the_checkout(tmp_path, monkeypatch):
@@ -79,19 +104,19 @@ def test_docs_config_md_is_generated_from_the_dataclasses():
 
 
 def test_the_reference_reads_comments_units_and_defaults():
-    comments = field_comments(AdaptConfig)
-    assert comments["crop_score"].startswith("boxes at or above join the crop")
-    assert "ICP" in comments["propagate_icp_m"]
+    assert field_comments(CropConfig)["score"].startswith("boxes at or above join the region")
+    assert "ICP" in field_comments(CarryConfig)["icp_m"]
     assert (unit_of("support_margin_m"), unit_of("visib_delta_mm"), unit_of("lr")) == (
         "m",
         "mm",
         "",
     )
     text = config_reference()
-    row = next(line for line in text.splitlines() if line.startswith("| `propagate_icp_m`"))
+    row = next(line for line in text.splitlines() if line.startswith("| `icp_m`"))
     assert "`0.01`" in row and "| m |" in row and "must be in (0, 0.1] m" in row
-    row = next(line for line in text.splitlines() if line.startswith("| `accept_on`"))
+    row = next(line for line in text.splitlines() if line.startswith("| `quantity`"))
     assert "one of confidence, score, joint" in row and "`joint`" in row
+    assert "### `adapt.carry` (CarryConfig)" in text and "### `adapt.rounds` (RoundsConfig)" in text
 
 
 def test_the_package_list_holds_every_package():

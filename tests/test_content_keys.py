@@ -6,7 +6,7 @@ from __future__ import annotations
 import shutil
 
 from ossid.common import dataset_digest, file_digest
-from ossid.experiment import ExperimentConfig, variant_adapt_settings, variant_key
+from ossid.experiment import ExperimentConfig, variant_key
 from tests.helpers import paper_adapt
 
 
@@ -108,7 +108,7 @@ def test_a_variant_is_keyed_by_the_settings_it_reads_only(tmp_path):
     variants = ("baseline", "zephyr", "ossid", "oracle", "transductive")
 
     def keys(**adapt):
-        e = replace(exp, adapt=replace(exp.adapt, **adapt))
+        e = replace(exp, adapt=paper_adapt(**adapt))
         return {v: variant_key(e, v, {}) for v in variants}
 
     base = keys()
@@ -117,28 +117,30 @@ def test_a_variant_is_keyed_by_the_settings_it_reads_only(tmp_path):
         k = keys(**adapt)
         return {v for v in variants if k[v] != base[v]}
 
-    assert changed(threshold=0.9) == {"ossid", "transductive"}  # the oracle accepts no pose
-    assert changed(oracle_label_noise=0.2) == {"oracle"}
-    assert changed(lr=3e-3) == {"ossid", "oracle", "transductive"}
+    assert changed(accept={"threshold": 0.9}) == {"ossid", "transductive"}  # the oracle: none
+    assert changed(oracle={"label_noise": 0.2}) == {"oracle"}
+    assert changed(rounds={"lr": 3e-3}) == {"ossid", "oracle", "transductive"}
+    assert changed(rounds={"every": 4}) == {"ossid", "oracle"}  # transductive has no rounds
     assert changed(n_templates=20) == {"baseline", "ossid", "oracle", "transductive"}
-    assert changed(min_label_px=50) == set(variants) - {"baseline"}
-    assert changed(transductive_epochs=5) == {"transductive"}
+    assert changed(accept={"min_px": 50}) == set(variants) - {"baseline"}
+    assert changed(transductive={"epochs": 5}) == {"transductive"}
     assert changed(seed=1) == {"ossid", "oracle", "transductive"}
-    assert changed(crop_score=0.2) == {"baseline", "ossid", "oracle", "transductive"}
-    # the object guard: read by the variants that finetune online, left out at its default
-    assert changed(min_object_labels=3) == {"ossid", "oracle"}
-    # the support-plane test: read by the variants that accept poses, left out at its default
-    # (the runs finished before it keep their keys)
-    assert changed(support_threshold=0.2) == {"ossid", "transductive"}
-    assert "support_threshold" not in variant_adapt_settings(exp.adapt, "ossid")
-    # its margin is read only with the test on
-    assert changed(support_margin_m=0.02) == set()
-    assert changed(support_threshold=0.2, support_margin_m=0.02) == {"ossid", "transductive"}
-    on = keys(support_threshold=0.2)
-    assert keys(support_threshold=0.2, support_margin_m=0.02)["ossid"] != on["ossid"]
+    assert changed(crop={"score": 0.2}) == {"baseline", "ossid", "oracle", "transductive"}
+    # the object guard: read by the variants that finetune online
+    assert changed(policy={"min_object_labels": 3}) == {"ossid", "oracle"}
+    # the support-plane filter: read by the variants that accept poses
+    assert changed(accept={"support": 0.2}) == {"ossid", "transductive"}
+    # its margin is read only with the filter on
+    assert changed(accept={"support_margin_m": 0.02}) == set()
+    both = {"support": 0.2, "support_margin_m": 0.02}
+    assert changed(accept=both) == {"ossid", "transductive"}
+    assert keys(accept=both)["ossid"] != keys(accept={"support": 0.2})["ossid"]
+    # carried labels: off, their settings are not read; on, by the variants that accept
+    assert changed(carry={"tol_m": 0.05}) == set()
+    assert changed(carry={"frames": 3}) == {"ossid", "transductive"}
     # an oracle that searches no pose never reads the pose region's settings
-    no_pose = keys(oracle_pose=False)
-    crop = keys(oracle_pose=False, crop_score=0.2, crop_enlarge=1.6)
+    no_pose = keys(oracle={"pose": False})
+    crop = keys(oracle={"pose": False}, crop={"score": 0.2, "enlarge": 1.6})
     assert crop["oracle"] == no_pose["oracle"]
     assert {v for v in variants if crop[v] != no_pose[v]} == {"baseline", "ossid", "transductive"}
     # run-level settings reach every variant

@@ -76,7 +76,7 @@ def test_the_demo_design_and_its_seeds_which_no_other_shipped_experiment_uses():
     assert "ossid-baseline" in exp.cfg.differences and len(exp.cells) == 1
     adapt = exp.cells[0].run.adapt
     # the object-guard recipe (the guard under ``policy`` since the configs were grouped)
-    assert getattr(adapt, "policy", adapt).min_object_labels == 3
+    assert adapt.policy.min_object_labels == 3
     assert (exp.cells[0].scene.frames, exp.cfg.streams) == (32, 5)
     others = [load_experiment(n).seeds() for n in shipped("experiments") if n != "demo"]
     assert not set(exp.seeds()) & {s for seeds in others for s in seeds}

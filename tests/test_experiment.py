@@ -4,7 +4,7 @@ to end (killed and resumed), the Ray backend giving the local results, the inter
 from __future__ import annotations
 
 import json
-from dataclasses import asdict, replace
+from dataclasses import asdict
 from pathlib import Path
 
 import numpy as np
@@ -15,8 +15,8 @@ from ossid.configs import load_named
 from ossid.evaluation import box_iou, gt_boxes_masks
 from ossid.experiment import ExperimentConfig, load_experiment, mean_interval
 from ossid.experiment.runner import variant_adapt_settings
-from ossid.online import VARIANTS, AdaptConfig, GroundTruthStore
-from sim.configlib import ConfigError, from_dict, load_yaml
+from ossid.online import MOVED, VARIANTS, AdaptConfig, GroundTruthStore, flatten_settings
+from sim.configlib import ConfigError, from_dict, load_yaml, set_dotted
 
 REPO = Path(__file__).resolve().parents[1]
 CONFIGS = REPO / "ossid" / "configs"
@@ -47,7 +47,7 @@ BASE = (
 @pytest.mark.parametrize(
     "body, named",
     [
-        ("factors:\n  - {key: adapt.adapt.oracle_label_noise, levels: [0.1, 1.5]}\n", "1.5"),
+        ("factors:\n  - {key: adapt.adapt.oracle.label_noise, levels: [0.1, 1.5]}\n", "1.5"),
         ("factors:\n  - {key: scene.camera.no_such_key, levels: [1]}\n", "no_such_key"),
         ("factors:\n  - {key: adapt.adapt.lr, levels: [0.001, 0.001]}\n", "repeats"),
         ("factors:\n  - {key: lr, levels: [1]}\n", "must be scene or adapt"),
@@ -77,28 +77,28 @@ def test_a_difference_of_a_variant_not_run_is_refused(tmp_path):
 
 
 def test_the_cli_refuses_a_bad_file_before_writing_anything(tmp_path, capsys):
-    path = write(tmp_path, BASE + "factors:\n  - {key: adapt.adapt.oracle_noise, levels: [x]}\n")
+    path = write(tmp_path, BASE + "factors:\n  - {key: adapt.adapt.oracle.noise, levels: [x]}\n")
     out = tmp_path / "out"
     assert main(["experiment", str(path), "--out", str(out)]) == 2
-    assert "oracle_noise" in capsys.readouterr().err and not out.exists()
+    assert "oracle.noise" in capsys.readouterr().err and not out.exists()
 
 
 def test_cells_are_the_product_of_two_factors_with_shared_seeds():
     exp = load_experiment(
         LABEL_NOISE,
         [
-            "factors=[{key: adapt.adapt.oracle_label_noise, levels: [0.0, 0.2]},"
+            "factors=[{key: adapt.adapt.oracle.label_noise, levels: [0.0, 0.2]},"
             " {key: scene.lighting.ambient, levels: [0.1, 0.3]}]",
             "streams=3",
         ],
     )
     assert [c.levels for c in exp.cells] == [
-        {"adapt.adapt.oracle_label_noise": a, "scene.lighting.ambient": b}
+        {"adapt.adapt.oracle.label_noise": a, "scene.lighting.ambient": b}
         for a in (0.0, 0.2)
         for b in (0.1, 0.3)
     ]
     assert exp.cells[3].scene.lighting.ambient == (0.3, 0.3)
-    assert exp.cells[3].run.adapt.oracle_label_noise == 0.2
+    assert exp.cells[3].run.adapt.oracle.label_noise == 0.2
     assert exp.seeds() == [9100, 9101, 9102]
     assert all(c.run.variants == ("baseline", "oracle") for c in exp.cells)
 
@@ -146,8 +146,8 @@ def test_the_tiny_experiment_runs_end_to_end_and_resumes(tiny_run):
     assert all((p / "metrics.json").stat().st_mtime_ns == t for p, t in finished.items())
     res = json.loads((out / "results.json").read_text())
     assert [c["levels"] for c in res["cells"]] == [
-        {"adapt.adapt.oracle_label_noise": 0.0},
-        {"adapt.adapt.oracle_label_noise": 0.5},
+        {"adapt.adapt.oracle.label_noise": 0.0},
+        {"adapt.adapt.oracle.label_noise": 0.5},
     ]
     # the baseline does not read the oracle's noise: one run per stream serves both cells
     assert res["tasks"] == 2 * (1 + 2)
@@ -164,7 +164,7 @@ def test_label_precision_follows_the_noise_checked_against_the_ground_truth(tiny
     out, _ = tiny_run
     res = json.loads((out / "results.json").read_text())
     for cell in res["cells"]:
-        noise = cell["levels"]["adapt.adapt.oracle_label_noise"]
+        noise = cell["levels"]["adapt.adapt.oracle.label_noise"]
         got = cell["variants"]["oracle"]["label_precision"]["values"]
         # recomputed here from the labels each run wrote, against its stream's ground truth
         want = []
@@ -244,10 +244,19 @@ OLD_DEFAULTS = {
 NOTEBOOK_RECIPES = REPO / "docs" / "notebook" / "configs" / "recipes"
 
 
+def nested(flat: dict) -> dict:
+    """Settings by their names before the sections -> the sections (MOVED: the migration
+    table the loader's messages come from)."""
+    out: dict = {}
+    for key, value in flat.items():
+        set_dotted(out, MOVED.get(key, key), value)
+    return out
+
+
 def legacy_recipe(name: str) -> ExperimentConfig:
     """A recipe file of the notebook as it ran: its own settings over the old defaults."""
     data = load_yaml(NOTEBOOK_RECIPES / f"{name}.yaml")
-    data["adapt"] = {**OLD_DEFAULTS, **data.get("adapt", {})}
+    data["adapt"] = nested({**OLD_DEFAULTS, **data.get("adapt", {})})
     data.setdefault("full_frame_sampling", "equal")
     data.setdefault("snapshot_eval_stride", 3)
     return from_dict(ExperimentConfig, data)
@@ -269,17 +278,18 @@ def test_the_dataclass_defaults_are_the_ossid_recipe_and_the_recipe_that_won():
     ossid = load_named(ExperimentConfig, "ossid", "recipes")
     assert ossid == ExperimentConfig()
     same_runs(ossid, legacy_recipe("adapt_carried_icp"))
-    differ = [k for k in OLD_DEFAULTS if getattr(AdaptConfig(), k) != OLD_DEFAULTS[k]]
+    now = flatten_settings(asdict(AdaptConfig()))
+    differ = [k for k in OLD_DEFAULTS if now[MOVED[k]] != OLD_DEFAULTS[k]]
     assert len(differ) == 13  # the issue's count of fields the defaults and the winner differ in
 
 
 def test_the_paper_recipe_is_the_old_defaults_and_the_object_guard_the_old_demo_recipe():
     paper = load_named(ExperimentConfig, "paper", "recipes")
-    assert paper.adapt == replace(AdaptConfig(), **OLD_DEFAULTS)
+    assert paper.adapt == from_dict(AdaptConfig, nested(OLD_DEFAULTS))
     assert paper.full_frame_sampling == "equal"
     guard = load_named(ExperimentConfig, "object_guard", "recipes")
     same_runs(guard, legacy_recipe("adapt_object_guard"))
-    assert guard.adapt.propagate_frames == 0 and guard.adapt.appearance_threshold == 0.6
+    assert guard.adapt.carry.frames == 0 and guard.adapt.accept.colour == 0.6
 
 
 @pytest.mark.parametrize("name", ["regimes", "depth_noise", "templates"])

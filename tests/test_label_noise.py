@@ -128,10 +128,7 @@ class CountingPose:
 
 
 def test_the_noisy_oracle_corrupts_exactly_its_drawn_labels_without_posing():
-    cfg = paper_adapt(
-        variant="oracle", oracle_label_noise=0.4, oracle_noise="random_box", oracle_pose=False,
-        finetune_every=1000, seed=5, min_label_px=10,
-    )  # fmt: skip
+    cfg = paper_adapt(variant="oracle", seed=5, oracle={"label_noise": 0.4, "noise": "random_box", "pose": False}, rounds={"every": 1000}, accept={"min_px": 10})  # fmt: skip
     pose = CountingPose()
     state = run_online(
         FakeStream(30), cfg, FakeDetector([]), pose, OracleLabeler(), FakeFinetuner([]),
@@ -147,8 +144,8 @@ def test_the_noisy_oracle_corrupts_exactly_its_drawn_labels_without_posing():
 
 
 @pytest.mark.parametrize(
-    "key, value", [("oracle_label_noise", 1.5), ("oracle_label_noise", -0.1), ("oracle_noise", "x")]
+    "key, value", [("label_noise", 1.5), ("label_noise", -0.1), ("noise", "x")]
 )
 def test_bad_label_noise_settings_are_rejected_by_name(key, value):
-    with pytest.raises(ConfigError, match=key):
-        paper_adapt(**{key: value})
+    with pytest.raises(ConfigError, match=f"oracle.{key}"):
+        paper_adapt(oracle={key: value})

@@ -244,7 +244,7 @@ def test_a_failed_atomic_write_keeps_the_old_file_and_no_temp(tmp_path):
 
 def test_settings_are_validated_by_config_error_naming_the_key():
     from ossid.detection import PretrainConfig
-    from ossid.online import AdaptConfig
+    from ossid.online import AdaptConfig, RoundsConfig
     from ossid.templates import TemplateConfig
 
     for cls, kwargs, key in (
@@ -252,7 +252,7 @@ def test_settings_are_validated_by_config_error_naming_the_key():
         (PretrainConfig, {"lr": 0.0}, "lr"),
         (TemplateConfig, {"n_views": 0}, "n_views"),
         (TemplateConfig, {"margin": 0.7}, "margin"),
-        (AdaptConfig, {"finetune_every": 0}, "finetune_every"),
+        (AdaptConfig, {"rounds": RoundsConfig(every=0)}, "rounds.every"),
     ):
         with pytest.raises(ConfigError) as err:
             cls(**kwargs)

@@ -1,4 +1,4 @@
-"""The object guard (``adapt.min_object_labels``): objects the finetuned weights have trained
+"""The object guard (``adapt.policy.min_object_labels``): objects the finetuned weights have trained
 on too few labels of are detected by the pretrained weights; counts follow the rounds that
 trained (not the labels made since), survive a resume, and the setting off changes nothing."""
 
@@ -23,7 +23,12 @@ def run(k=3, variant="ossid", n_frames=8, every=2, checkpoint=None, fail_at=None
     """Two targets a frame (objects 1 then 2); poses of object 1 accepted, of 2 never: one
     label a frame, a round after every 2 frames."""
     fine, pre = [], []
-    cfg = paper_adapt(variant=variant, finetune_every=every, threshold=10.0, min_object_labels=k)
+    cfg = paper_adapt(
+        variant=variant,
+        rounds={"every": every},
+        accept={"threshold": 10.0},
+        policy={"min_object_labels": k},
+    )
     state = run_online(
         FakeStream(n_frames),
         cfg,
@@ -95,7 +100,9 @@ def test_a_resumed_run_keeps_its_trained_counts(tmp_path):
 
 
 def test_the_guard_needs_the_pretrained_detector():
-    cfg = paper_adapt(finetune_every=2, threshold=10.0, min_object_labels=1)
+    cfg = paper_adapt(
+        rounds={"every": 2}, accept={"threshold": 10.0}, policy={"min_object_labels": 1}
+    )
     with pytest.raises(ValueError, match="pretrained"):
         run_online(
             FakeStream(2),
@@ -108,8 +115,8 @@ def test_the_guard_needs_the_pretrained_detector():
 
 
 def test_a_negative_setting_is_rejected():
-    with pytest.raises(ConfigError, match="min_object_labels"):
-        paper_adapt(min_object_labels=-1)
+    with pytest.raises(ConfigError, match="policy.min_object_labels"):
+        paper_adapt(policy={"min_object_labels": -1})
 
 
 def test_trained_counts_read_the_trained_prefix_only():
@@ -127,8 +134,8 @@ def test_the_runner_builds_a_separate_pretrained_detector_only_when_asked():
 
     exp = ExperimentConfig(detector="weights/detector_pretrain.pt")
     stream = SimpleNamespace(names={}, targets=lambda: [])
-    on = replace(exp.adapt, min_object_labels=3)
-    off = replace(exp.adapt, min_object_labels=0)
+    on = replace(exp.adapt, policy=replace(exp.adapt.policy, min_object_labels=3))
+    off = replace(exp.adapt, policy=replace(exp.adapt.policy, min_object_labels=0))
     assert pretrained_detector(exp, replace(off, variant="ossid"), stream) is None
     for variant in ("baseline", "zephyr", "transductive"):
         assert pretrained_detector(exp, replace(on, variant=variant), stream) is None

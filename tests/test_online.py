@@ -132,7 +132,9 @@ def run(
     log = []
     ft = FakeFinetuner(log)
     cfg = paper_adapt(
-        variant=variant, finetune_every=every, threshold=threshold, accept_on=accept_on
+        variant=variant,
+        rounds={"every": every},
+        accept={"threshold": threshold, "quantity": accept_on},
     )
     state = run_online(
         FakeStream(n_frames),
@@ -177,11 +179,13 @@ def test_full_frame_poses_meet_their_own_bar(accept_on):
     def labelled(full_bar):
         cfg = paper_adapt(
             variant="ossid",
-            threshold=0.5,
-            score_threshold=0.0,
-            accept_on=accept_on,
-            warmup_targets=6,
-            full_frame_threshold=full_bar,
+            accept={
+                "threshold": 0.5,
+                "score_threshold": 0.0,
+                "quantity": accept_on,
+                "full_frame_threshold": full_bar,
+            },
+            policy={"warmup_targets": 6},
         )
         regions.clear()
         state = run_online(
@@ -196,18 +200,18 @@ def test_full_frame_poses_meet_their_own_bar(accept_on):
 
 
 def test_appearance_bar_rejects_poses_of_disagreeing_colour():
-    """With appearance_threshold set, a pose is accepted only when its colour agreement
+    """With accept.colour set, a pose is accepted only when its colour agreement
     exceeds it as well; unset, the colour is not read."""
     from ossid.online import accepts
 
-    cfg = paper_adapt(variant="ossid", threshold=0.5, accept_on="confidence")
-    assert accepts(cfg, 0.9, 0.0, appearance=0.0)
+    cfg = paper_adapt(variant="ossid", accept={"threshold": 0.5, "quantity": "confidence"})
+    assert accepts(cfg.accept, 0.9, 0.0, appearance=0.0)
     cfg = paper_adapt(
-        variant="ossid", threshold=0.5, accept_on="confidence", appearance_threshold=0.6
+        variant="ossid", accept={"threshold": 0.5, "quantity": "confidence", "colour": 0.6}
     )
-    assert accepts(cfg, 0.9, 0.0, appearance=0.7)
-    assert not accepts(cfg, 0.9, 0.0, appearance=0.6)
-    assert not accepts(cfg, 0.4, 0.0, appearance=0.9)
+    assert accepts(cfg.accept, 0.9, 0.0, appearance=0.7)
+    assert not accepts(cfg.accept, 0.9, 0.0, appearance=0.6)
+    assert not accepts(cfg.accept, 0.4, 0.0, appearance=0.9)
 
     state = run_online(
         FakeStream(3), cfg, FakeDetector([]), Coloured([1.0], [0.9]), FakeLabeler(), None
@@ -216,116 +220,19 @@ def test_appearance_bar_rejects_poses_of_disagreeing_colour():
     assert [r.pose_appearance for r in state.records[:2]] == [0.9, 0.2]
 
 
-def test_conflicting_labels_of_a_frame_by_hand():
-    """Masks (16 rows each): A (object 1) columns 0-10, B (object 2) 2-12, C (object 3)
-    8-14, D (object 1 again) on A, E apart. Overlap over the smaller mask: A-B 8/10, B-C
-    4/6, D-B 8/10. Same-object overlaps are no conflict; conflict groups are connected."""
-    from ossid.online import conflicting_labels, mask_overlap
-
-    def cols(a, b):
-        m = np.zeros((H, W), bool)
-        m[4:20, a:b] = True
-        return m
-
-    A, B, C, D, E = cols(0, 10), cols(2, 12), cols(8, 14), cols(0, 10), cols(40, 50)
-    assert mask_overlap(A, B) == pytest.approx(0.8)
-    assert mask_overlap(B, C) == pytest.approx(4 / 6)
-    masks = [rle(m) for m in (A, B, C, D, E)]
-    objs = [1, 2, 3, 1, 5]
-    ranks = [(0.5, 0.9), (0.8, 0.1), (0.8, 0.2), (0.9, 0.9), (0.1, 0.1)]
-    # at 0.5 A, B, C, D form one group; D agrees best in colour
-    assert conflicting_labels(masks, objs, ranks, 0.5, "best") == [0, 1, 2]
-    assert conflicting_labels(masks, objs, ranks, 0.5, "none") == [0, 1, 2, 3]
-    # at 0.7 B-C is no conflict: group A, B, D; C and E stand alone
-    assert conflicting_labels(masks, objs, ranks, 0.7, "best") == [0, 1]
-    assert conflicting_labels(masks[:1], objs[:1], ranks[:1], 0.5, "best") == []
-
-
-@pytest.mark.parametrize("keep", ["best", "none"])
-def test_frame_conflicts_drop_labels_before_any_round(keep):
-    """Both objects of every frame get the same mask (FakeLabeler): at each frame end the
-    lower colour agreement's label is dropped (best) or both are (none), the labels list
-    matches the records, and rounds count only the kept labels."""
-
-    cfg = paper_adapt(
-        variant="ossid",
-        threshold=0.5,
-        accept_on="confidence",
-        conflict_overlap=0.5,
-        conflict_keep=keep,
-        finetune_every=4,
-    )
-    ft = FakeFinetuner([])
-    state = run_online(
-        FakeStream(10), cfg, FakeDetector([]), Coloured([1.0], [0.9]), FakeLabeler(), ft
-    )
-    labelled = [r.labelled for r in state.records]
-    dropped = [r.conflict_dropped for r in state.records]
-    if keep == "best":
-        assert labelled == [True, False] * 10 and dropped == [False, True] * 10
-    else:
-        assert labelled == [False] * 20 and dropped == [True] * 20
-    assert [lb.frame for lb in state.labels] == [r.frame for r in state.records if r.labelled]
-    # best: 10 labels kept, rounds after the 4th and the 8th; none: no label, no round
-    assert [len(e) for e in ft.epochs] == ([4, 8] if keep == "best" else [])
-
-
-def test_round_epochs_pass_over_each_rounds_samples_that_many_times():
-    """round_epochs 3: each round's samples three times, each pass seeded apart (the first as
-    the one-pass round's), the rounds themselves unchanged."""
-
-    class Seeds(FakeFinetuner):
-        def epoch(self, labels, round_index):
-            self.seeds = getattr(self, "seeds", []) + [round_index]
-            super().epoch(labels, round_index)
-
-    def rounds(epochs):
-        cfg = paper_adapt(variant="ossid", threshold=0.5, finetune_every=4, round_epochs=epochs)
-        ft = Seeds([])
-        run_online(FakeStream(6), cfg, FakeDetector([]), ScriptedPose([1.0]), FakeLabeler(), ft)
-        return ft
-
-    one, three = rounds(1), rounds(3)
-    assert len(one.epochs) == 3 and three.epochs == [e for e in one.epochs for _ in range(3)]
-    assert three.seeds[::3] == one.seeds and len(set(three.seeds)) == 9
-    with pytest.raises(Exception, match="round_epochs"):
-        paper_adapt(round_epochs=0)
-
-
-def test_bad_conflict_settings_are_rejected_by_name():
-    from sim.configlib import ConfigError
-
-    with pytest.raises(ConfigError, match="conflict_overlap"):
-        paper_adapt(conflict_overlap=0.0)
-    with pytest.raises(ConfigError, match="conflict_keep"):
-        paper_adapt(conflict_keep="all")
-
-
 @pytest.mark.parametrize("value", [-0.1, 1.5])
 def test_appearance_bar_outside_the_unit_interval_is_rejected(value):
     from sim.configlib import ConfigError
 
-    with pytest.raises(ConfigError, match="appearance_threshold"):
-        paper_adapt(appearance_threshold=value)
+    with pytest.raises(ConfigError, match="accept.colour"):
+        paper_adapt(accept={"colour": value})
 
 
 def test_unknown_acceptance_quantity_is_rejected_by_name():
     from sim.configlib import ConfigError
 
-    with pytest.raises(ConfigError, match="accept_on"):
-        paper_adapt(accept_on="vibes")
-
-
-@pytest.mark.parametrize(
-    "key,value",
-    [("finetune_layers", "backbone"), ("negatives", -1), ("lr_warmup_steps", -5)],
-)
-def test_bad_finetune_options_are_rejected_by_name(key, value):
-    from sim.configlib import ConfigError
-
-    with pytest.raises(ConfigError, match=key):
-        paper_adapt(**{key: value})
-    paper_adapt(finetune_layers="heads", negatives=2, lr_warmup_steps=10)  # good values pass
+    with pytest.raises(ConfigError, match="accept.quantity"):
+        paper_adapt(accept={"quantity": "vibes"})
 
 
 @pytest.mark.parametrize("every", [1, 3, 7, 32])
@@ -365,7 +272,7 @@ def test_warmup_targets_are_posed_on_the_full_frame():
     log = []
     state = run_online(
         FakeStream(5),
-        paper_adapt(variant="ossid", threshold=1.0, warmup_targets=3),
+        paper_adapt(variant="ossid", accept={"threshold": 1.0}, policy={"warmup_targets": 3}),
         FakeDetector(log),
         Spy([5.0]),
         FakeLabeler(),
@@ -448,7 +355,7 @@ def test_conf_filter_crops_only_confident_detections():
         regions.clear()
         run_online(
             FakeStream(2),
-            paper_adapt(variant=variant, threshold=1.0),
+            paper_adapt(variant=variant, accept={"threshold": 1.0}),
             Low([]),
             Spy([5.0]),
             FakeLabeler(),
@@ -460,7 +367,7 @@ def test_conf_filter_crops_only_confident_detections():
 def test_a_killed_run_resumes_to_the_same_result(tmp_path):
     ref, ref_ft, _ = run(every=3, scores=[20.0, 5.0, 30.0])
     ck = tmp_path / "state.pt"
-    cfg = paper_adapt(finetune_every=3, threshold=10.0)
+    cfg = paper_adapt(rounds={"every": 3}, accept={"threshold": 10.0})
     pose = ScriptedPose([20.0, 5.0, 30.0])
     ft = FakeFinetuner([])
     with pytest.raises(KeyboardInterrupt):
@@ -501,9 +408,8 @@ def test_transductive_labels_everything_first_then_trains_then_evaluates(full_fr
     ft = FakeFinetuner(log)
     cfg = paper_adapt(
         variant="transductive",
-        threshold=10.0,
-        transductive_epochs=5,
-        transductive_full_frame=full_frame,
+        accept={"threshold": 10.0},
+        transductive={"epochs": 5, "full_frame": full_frame},
     )
     state = run_transductive(FakeStream(4), cfg, FakeDetector(log), Spy([20.0]), FakeLabeler(), ft)
     kinds = [e[0] for e in log]
@@ -529,7 +435,9 @@ def test_transductive_resumes_after_a_kill_in_training_without_posing_again(tmp_
             self.epochs.append((round_index, [lb.frame for lb in labels]))
             return {}
 
-    cfg = paper_adapt(variant="transductive", threshold=10.0, transductive_epochs=5)
+    cfg = paper_adapt(
+        variant="transductive", accept={"threshold": 10.0}, transductive={"epochs": 5}
+    )
     ref_ft = DyingFT([])
     ref = run_transductive(
         FakeStream(4), cfg, FakeDetector([]), ScriptedPose([20.0]), FakeLabeler(), ref_ft
@@ -560,7 +468,7 @@ def test_background_finetune_trains_the_same_number_of_rounds():
 
     log = []
     ft = CloneableFT(log)
-    cfg = paper_adapt(finetune_every=4, threshold=1.0, background_finetune=True)
+    cfg = paper_adapt(rounds={"every": 4, "background": True}, accept={"threshold": 1.0})
     state = run_online(
         FakeStream(20), cfg, FakeDetector(log), ScriptedPose([5.0]), FakeLabeler(), ft
     )
@@ -578,7 +486,7 @@ def test_a_background_round_that_fails_raises_its_error_in_the_loop():
         def epoch(self, labels, round_index):
             raise ValueError("bad label in the training thread")
 
-    cfg = paper_adapt(finetune_every=4, threshold=1.0, background_finetune=True)
+    cfg = paper_adapt(rounds={"every": 4, "background": True}, accept={"threshold": 1.0})
     with pytest.raises(RuntimeError, match="background finetune round failed") as info:
         run_online(
             FakeStream(20), cfg, FakeDetector([]), ScriptedPose([5.0]), FakeLabeler(), FailingFT([])
@@ -679,7 +587,7 @@ def test_pose_cache_computes_identical_searches_once_and_keeps_their_time(tmp_pa
 
     # the loop charges a hit what a miss pays: the search's measured time, and the frame's
     # features once per frame
-    cfg = paper_adapt(variant="baseline", threshold=0.0)
+    cfg = paper_adapt(variant="baseline", accept={"threshold": 0.0})
     built.clear()
     fresh = LoopPose(est, FakeObjects(), PoseCache(tmp_path))
     state = run_online(FakeStream(2), cfg, FakeDetector([]), fresh, FakeLabeler(), None)
@@ -700,12 +608,10 @@ class PermissiveGT:
         pass
 
 
-@pytest.mark.parametrize("oracle_every,expected", [(None, 4), (10, 10)])
-def test_oracle_rounds_follow_its_own_schedule(oracle_every, expected):
+def test_oracle_rounds_follow_the_rounds_schedule():
+    expected = 4
     ft = FakeFinetuner([])
-    cfg = paper_adapt(
-        variant="oracle", finetune_every=4, oracle_finetune_every=oracle_every, threshold=1.0
-    )
+    cfg = paper_adapt(variant="oracle", rounds={"every": 4}, accept={"threshold": 1.0})
     run_online(
         FakeStream(20),
         cfg,
@@ -719,23 +625,10 @@ def test_oracle_rounds_follow_its_own_schedule(oracle_every, expected):
     assert [len(e) for e in ft.epochs] == [expected * (k + 1) for k in range(40 // expected)]
 
 
-@pytest.mark.parametrize("variant, expect", [("oracle", 5e-3), ("ossid", None)])
-def test_the_oracle_learning_rate_applies_to_the_oracle_only(variant, expect):
-    ft = FakeFinetuner([])
-    cfg = paper_adapt(variant=variant, threshold=1.0, oracle_lr=5e-3)
-
-    class GT:
-        def touch(self):
-            pass
-
-    run_online(FakeStream(2), cfg, FakeDetector([]), ScriptedPose([5.0]), FakeLabeler(), ft, GT())
-    assert getattr(ft, "lr", None) == expect
-
-
 def test_the_oracle_labels_its_seeded_fraction_of_targets():
     from ossid.online.loop import oracle_draws
 
-    cfg = paper_adapt(variant="oracle", oracle_fraction=0.25, seed=3)
+    cfg = paper_adapt(variant="oracle", seed=3, oracle={"fraction": 0.25})
     pick = oracle_draws(cfg, 4000)
     assert np.array_equal(pick, oracle_draws(cfg, 4000))  # the same draw every run
     assert abs(pick.mean() - 0.25) < 0.03
@@ -744,7 +637,11 @@ def test_the_oracle_labels_its_seeded_fraction_of_targets():
     assert all(r.labelled for r in state.records)
     log = []
     cfg = paper_adapt(
-        variant="oracle", oracle_fraction=0.25, seed=3, finetune_every=5, threshold=1.0
+        variant="oracle",
+        seed=3,
+        oracle={"fraction": 0.25},
+        rounds={"every": 5},
+        accept={"threshold": 1.0},
     )
     part = run_online(
         FakeStream(40), cfg, FakeDetector(log), ScriptedPose([1.0]), FakeLabeler(),

@@ -109,12 +109,11 @@ def test_the_self_supervised_loop_gives_the_same_outputs_without_ground_truth(
             variants=(variant,),
             pose_cache=False,  # a shared cache would hide a difference
             adapt=paper_adapt(
-                finetune_every=2,
                 n_templates=4,
-                warmup_targets=2,
-                conf_filter=0.0,
-                transductive_epochs=2,
-                accept_on="confidence",
+                rounds={"every": 2},
+                policy={"warmup_targets": 2, "conf_filter": 0.0},
+                transductive={"epochs": 2},
+                accept={"quantity": "confidence"},
             ),
         )
         state = run_variant(exp, variant, out)["state"]
@@ -144,7 +143,7 @@ def test_adapt_on_an_unlabelled_stream_then_evaluate_equals_adapt_with_ground_tr
     cfg = tmp_path / "exp.yaml"
     cfg.write_text(
         f"base: paper\ndetector: {det}\nscorer: {scorer}\nvariants: [baseline, ossid]\n"
-        "adapt:\n  n_templates: 4\n  finetune_every: 2\n  accept_on: confidence\n"
+        "adapt:\n  n_templates: 4\n  rounds: {every: 2}\n  accept: {quantity: confidence}\n"
     )
     refused = tmp_path / "refused"
     args = ["adapt", str(cfg), "--data", str(blind), "--out", str(refused)]
@@ -318,176 +317,6 @@ def test_frame_cache_keeps_the_most_recently_used():
     assert c.get("b") is None and c.get("a") == 1 and c.get("c") == 3
 
 
-def test_replay_adds_its_draw_of_pretraining_samples_to_each_round(data):
-    from ossid.detection import PretrainConfig, TemplateDetector
-    from ossid.online import ReplaySource
-
-    stream = Stream(data)
-    bank = TemplateBank(stream.names, SMALL_TEMPLATES)
-    labels = three_labels(stream)
-    # the stream itself stands in for pretraining data here; other input size than the stream
-    replay = ReplaySource(
-        data, "test", 4, PretrainConfig(width=48, height=32, templates=SMALL_TEMPLATES)
-    )
-    assert replay.draw(0, 1) == replay.draw(0, 1) and len(replay.draw(0, 1)) == min(
-        4, len(replay.data)
-    )
-    torch.manual_seed(0)
-    ft = Finetuner(TemplateDetector(), stream.rgb, bank, FinetuneConfig(batch=2, scale=1.0), replay)
-    ft.epoch(labels, 0)
-    n = len(labels) + len(replay.draw(0, 0))
-    assert ft.steps == -(-n // 2)  # ceil: labels and replay samples in one shuffled pass
-    plain = Finetuner(TemplateDetector(), stream.rgb, bank, FinetuneConfig(batch=2, scale=1.0))
-    plain.epoch(labels, 0)
-    assert plain.steps == 2
-
-
-def test_distillation_keeps_an_unlabelled_objects_outputs_near_the_pretrained_ones(data):
-    """Training on one object's labels moves the detector's outputs for the frame's other
-    object; with distillation they stay nearer the starting (teacher) detector's."""
-    from ossid.detection import TemplateDetector
-
-    stream = Stream(data)
-    bank = TemplateBank(stream.names, SMALL_TEMPLATES)
-    labels = three_labels(stream)
-    frame_objects = {}
-    for t in stream.targets():
-        frame_objects.setdefault((t.scene_id, t.im_id), []).append(t.obj_id)
-    lb = labels[0]
-    other = next(o for o in frame_objects[(lb.scene_id, lb.im_id)] if o != lb.obj_id)
-
-    def drift(distill: int) -> float:
-        torch.manual_seed(0)
-        model = TemplateDetector()
-        start = TemplateDetector()
-        start.load_state_dict(model.state_dict())
-        cfg = FinetuneConfig(batch=2, lr=3e-3, scale=1.0, photometric=False, distill=distill)
-        ft = Finetuner(
-            model, stream.rgb, bank, cfg, frame_objects=lambda s, i: frame_objects[(s, i)]
-        )
-        for r in range(4):
-            losses = ft.epoch(labels, r)
-        assert ("distill" in losses) == (distill > 0)
-        rgb = torch.from_numpy(stream.rgb(lb.scene_id, lb.im_id)).permute(2, 0, 1)[None] / 255.0
-        t = bank.tensor(other, 0)[None]
-        with torch.no_grad():
-            a, b = model.eval()(rgb.float(), t), start.eval()(rgb.float(), t)
-        return float((torch.sigmoid(a["objectness"]) - torch.sigmoid(b["objectness"])).abs().mean())
-
-    plain, kept = drift(0), drift(2)
-    assert kept < 0.5 * plain, (kept, plain)
-
-
-def test_distillation_skips_labelled_objects_and_needs_the_frames_objects(data):
-    from ossid.detection import TemplateDetector
-
-    stream = Stream(data)
-    bank = TemplateBank(stream.names, SMALL_TEMPLATES)
-    with pytest.raises(ValueError, match="frame_objects"):
-        Finetuner(TemplateDetector(), stream.rgb, bank, FinetuneConfig(distill=1))
-    lb = three_labels(stream)[0]
-    ft = Finetuner(
-        TemplateDetector(),
-        stream.rgb,
-        bank,
-        FinetuneConfig(batch=2, scale=1.0, distill=3),
-        frame_objects=lambda s, i: [lb.obj_id],  # only the labelled object: nothing to keep
-    )
-    assert "distill" not in ft.epoch([lb], 0)
-
-
-def test_heads_only_finetune_keeps_the_encoders_and_trains_the_heads(data):
-    from ossid.detection import TemplateDetector
-
-    stream = Stream(data)
-    bank = TemplateBank(stream.names, SMALL_TEMPLATES)
-    torch.manual_seed(0)
-    model = TemplateDetector()
-    before = {n: p.detach().clone() for n, p in model.named_parameters()}
-    cfg = FinetuneConfig(batch=2, lr=1e-3, scale=1.0, train="heads")
-    Finetuner(model, stream.rgb, bank, cfg).epoch(three_labels(stream), 0)
-    heads = ("fuse", "objectness", "heatmap", "box", "mask_up")
-    moved = {n for n, p in model.named_parameters() if not torch.equal(p, before[n])}
-    assert moved and all(n.split(".")[0] in heads for n in moved), sorted(moved)
-    assert any(n.startswith("fuse") for n in moved) and any(n.startswith("box") for n in moved)
-    assert not any(n.startswith(("stem", "s4", "s8", "s16", "local_encoder")) for n in moved)
-    with pytest.raises(ValueError, match="heads"):
-        Finetuner(model, stream.rgb, bank, FinetuneConfig(train="backbone"))
-
-
-def test_lr_warm_up_ramps_linearly_then_holds(data):
-    from ossid.detection import TemplateDetector
-
-    stream = Stream(data)
-    bank = TemplateBank(stream.names, SMALL_TEMPLATES)
-    ft = Finetuner(
-        TemplateDetector(), stream.rgb, bank, FinetuneConfig(batch=1, lr=1e-3, warmup_steps=4)
-    )
-    seen = []
-    step = ft.opt.step
-
-    def spy(*a, **k):
-        seen.append(ft.opt.param_groups[0]["lr"])
-        return step(*a, **k)
-
-    ft.opt.step = spy
-    lb = three_labels(stream)
-    ft.epoch(lb, 0)
-    ft.epoch(lb, 1)
-    np.testing.assert_allclose(seen, [2.5e-4, 5e-4, 7.5e-4, 1e-3, 1e-3, 1e-3])
-    ft.set_lr(1e-4)  # a later lr (the oracle's) is ramped the same way, here already past it
-    assert ft.opt.param_groups[0]["lr"] == pytest.approx(1e-4)
-
-
-def test_template_negatives_train_another_objects_template_off_the_labelled_box(data):
-    """A label of object A proves that A's box is not object B: the finetuner adds B's
-    template on A's box as a negative, and the negative loss's gradient lowers B's
-    objectness and heatmap there, and only there."""
-    from ossid.detection import TemplateDetector, make_targets, negative_loss
-
-    stream = Stream(data)
-    bank = TemplateBank(stream.names, SMALL_TEMPLATES)
-    lb = three_labels(stream)[0]
-    other = next(o for o in bank.objects() if o != lb.obj_id)
-    rgb = torch.from_numpy(stream.rgb(lb.scene_id, lb.im_id)).permute(2, 0, 1)[None].float() / 255
-    box = torch.tensor([lb.box], dtype=torch.float32)
-    torch.manual_seed(0)
-    model = TemplateDetector()
-    t = bank.tensor(other, 0)[None]
-    with torch.no_grad():
-        before = model(rgb, t)
-    opt = torch.optim.SGD(model.parameters(), lr=0.05)
-    for _ in range(3):
-        opt.zero_grad()
-        negative_loss(model(rgb, t), box).backward()
-        opt.step()
-    with torch.no_grad():
-        after = model(rgb, t)
-    pos = make_targets(box, *before["objectness"].shape[-2:])["positive"][0]
-    drop = (before["objectness"] - after["objectness"])[0]
-    assert drop[pos].min() > 0, drop[pos]
-    assert (before["heatmap"] - after["heatmap"])[0][pos].mean() > 0
-    # the loss reaches the box's positive cells only: the rest of the frame may hold B
-    out = model(rgb, t)
-    out["objectness"].retain_grad()
-    out["heatmap"].retain_grad()
-    negative_loss(out, box).backward()
-    for k in ("objectness", "heatmap"):
-        g = out[k].grad[0]
-        assert (g[pos] > 0).all() and (g[~pos] == 0).all(), k
-
-    # the finetuner's wiring: a "negative" term when the frame (or stream) has another object
-    cfg = FinetuneConfig(batch=2, scale=1.0, negatives=2)
-    ft = Finetuner(
-        TemplateDetector(), stream.rgb, bank, cfg, frame_objects=lambda s, i: [lb.obj_id]
-    )
-    assert "negative" in ft.epoch([lb], 0)
-    plain = Finetuner(TemplateDetector(), stream.rgb, bank, FinetuneConfig(batch=2, scale=1.0))
-    assert "negative" not in plain.epoch([lb], 0)
-    with pytest.raises(ValueError, match="frame_objects"):
-        Finetuner(TemplateDetector(), stream.rgb, bank, FinetuneConfig(negatives=1))
-
-
 @pytest.mark.slow
 def test_end_to_end_adapt_on_a_mini_stream(data, tmp_path):
     """Real detector, estimator, labeler and finetuner through the harness."""
@@ -505,7 +334,7 @@ def test_end_to_end_adapt_on_a_mini_stream(data, tmp_path):
         detector=str(det),
         scorer=str(scorer),
         variants=("ossid",),
-        adapt=paper_adapt(finetune_every=2, n_templates=4),
+        adapt=paper_adapt(n_templates=4, rounds={"every": 2}),
     )
     res = run_variant(exp, "ossid", tmp_path / "run" / "ossid")
     write_variant_outputs(tmp_path / "run" / "ossid", res)
@@ -560,7 +389,7 @@ def test_adapt_cli_skips_a_finished_variant_and_shares_pose_searches(data, tmp_p
     first = (run / "baseline" / "metrics.json").read_text()
     # ossid_conf_filter with an impossible crop score searches the full frame, like zephyr;
     # zephyr then finds every one of its searches in the cache
-    args = ["variants=[baseline, ossid_conf_filter, zephyr]", "adapt.conf_filter=2.0"]
+    args = ["variants=[baseline, ossid_conf_filter, zephyr]", "adapt.policy.conf_filter=2.0"]
     assert main(["adapt", str(cfg), "--out", str(run), "adapt.n_templates=4", *args]) == 0
     out = capsys.readouterr().out
 
@@ -579,7 +408,7 @@ def test_a_checkpoint_from_other_settings_is_not_resumed(data, tmp_path):
     det, scorer = untrained_weights(tmp_path, {"threshold": 0.0, "confidence_threshold": 0.5})
 
     def exp(every):
-        adapt = paper_adapt(finetune_every=every, n_templates=4)
+        adapt = paper_adapt(n_templates=4, rounds={"every": every})
         return ExperimentConfig(data=str(data), detector=str(det), scorer=str(scorer), adapt=adapt)
 
     def rounds(records, every):  # rounds start at the first frame end with `every` new labels

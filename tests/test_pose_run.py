@@ -181,10 +181,13 @@ def test_a_full_frame_calibration_is_stored_apart_and_used_for_full_frame_poses(
     assert meta["joint_threshold"] == {"confidence": 0.6, "score": -16.7}
     assert meta["full_frame_threshold"] == {"score": -3.0, "confidence": None, "joint": 0.8}
     assert meta["full_frame_calibration"]["sampling"] == "coarse"
-    got = calibrated_thresholds(paper_adapt(accept_on="joint"), meta)
-    assert got == {"threshold": 0.6, "score_threshold": -16.7, "full_frame_threshold": 0.8}
-    mine = calibrated_thresholds(paper_adapt(accept_on="joint", full_frame_threshold=0.7), meta)
-    assert mine["full_frame_threshold"] == 0.7
-    assert calibrated_thresholds(paper_adapt(accept_on="score"), meta)["full_frame_threshold"] == -3
-    assert calibrated_thresholds(paper_adapt(), meta)["full_frame_threshold"] is None  # none met
-    assert calibrated_thresholds(paper_adapt(), {})["full_frame_threshold"] is None
+    got = calibrated_thresholds(paper_adapt(accept={"quantity": "joint"}), meta)
+    assert (got.threshold, got.score_threshold, got.full_frame_threshold) == (0.6, -16.7, 0.8)
+    mine = calibrated_thresholds(
+        paper_adapt(accept={"quantity": "joint", "full_frame_threshold": 0.7}), meta
+    )
+    assert mine.full_frame_threshold == 0.7
+    score = calibrated_thresholds(paper_adapt(accept={"quantity": "score"}), meta)
+    assert score.full_frame_threshold == -3
+    assert calibrated_thresholds(paper_adapt(), meta).full_frame_threshold is None  # none met
+    assert calibrated_thresholds(paper_adapt(), {}).full_frame_threshold is None

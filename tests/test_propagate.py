@@ -97,7 +97,7 @@ def stream(n_frames):
 
 
 def run(pose, n_frames=3, **adapt):
-    cfg = paper_adapt(variant="ossid", threshold=0.5, accept_on="confidence", **adapt)
+    cfg = paper_adapt(variant="ossid", **adapt, accept={"threshold": 0.5, "quantity": "confidence"})
     return run_online(stream(n_frames), cfg, FakeDetector([]), pose, FakeLabeler(), None)
 
 
@@ -112,7 +112,7 @@ def test_the_loop_carries_a_rejected_targets_label_from_an_earlier_frame():
     ]
     assert pose.checked == []
     pose = StaticScene(rejected=[(1, 3), (2, 3)])
-    state = run(pose, propagate_frames=1)
+    state = run(pose, carry={"frames": 1})
     carried = [(r.im_id, r.obj_id) for r in state.records if r.carried]
     assert carried == [(1, 3)]  # frame 2's source, frame 1, has no own pose of object 3
     assert pose.checked == [(1, 3)]
@@ -125,14 +125,14 @@ def test_the_loop_carries_a_rejected_targets_label_from_an_earlier_frame():
     assert r.labelled and r.carried and r.pose_confidence == pytest.approx(0.1)
     # two frames back, frame 2 reaches frame 0's pose of object 3
     pose = StaticScene(rejected=[(1, 3), (2, 3)])
-    state = run(pose, propagate_frames=2)
+    state = run(pose, carry={"frames": 2})
     assert [(r.im_id, r.obj_id) for r in state.records if r.carried] == [(1, 3), (2, 3)]
 
 
 def test_a_carried_pose_must_pass_the_frames_bars_and_the_motion_must_be_agreed():
     # frame 1's object 2 posed wrong: objects 1 and 2 disagree, so nothing is carried
     pose = StaticScene(rejected=[(1, 3)], wrong=[(1, 2)])
-    state = run(pose, n_frames=2, propagate_frames=1)
+    state = run(pose, n_frames=2, carry={"frames": 1})
     assert not any(r.carried for r in state.records)
     assert pose.checked == []
 
@@ -142,17 +142,17 @@ def test_a_carried_pose_must_pass_the_frames_bars_and_the_motion_must_be_agreed(
             return 0.0, 0.1, 1.0  # the frame's bar rejects the carried pose
 
     pose = Fails(rejected=[(1, 3)])
-    state = run(pose, n_frames=2, propagate_frames=1)
+    state = run(pose, n_frames=2, carry={"frames": 1})
     assert pose.checked == [(1, 3)] and not any(r.carried for r in state.records)
     # without the bars, the carried pose is trusted as its source was: never checked
     pose = Fails(rejected=[(1, 3)])
-    state = run(pose, n_frames=2, propagate_frames=1, propagate_bars=False)
+    state = run(pose, n_frames=2, carry={"frames": 1, "filters": False})
     assert pose.checked == [] and [(r.im_id, r.obj_id) for r in state.records if r.carried] == [
         (1, 3)
     ]
     # and still never where the motion is not agreed
     pose = Fails(rejected=[(1, 3)], wrong=[(1, 2)])
-    state = run(pose, n_frames=2, propagate_frames=1, propagate_bars=False)
+    state = run(pose, n_frames=2, carry={"frames": 1, "filters": False})
     assert not any(r.carried for r in state.records)
 
 
@@ -160,16 +160,16 @@ def test_a_carried_pose_is_refined_before_the_frames_bars_where_asked():
     # object 3's only accepted pose (frame 0) is 6 mm off: carried into frame 1 it fails the
     # bars; refined onto frame 1 first (ICP's correspondences up to 1 cm), it passes
     pose = StaticScene(rejected=[(1, 3)], nudged=[(0, 3)])
-    state = run(pose, n_frames=2, propagate_frames=1)
+    state = run(pose, n_frames=2, carry={"frames": 1})
     assert pose.checked == [(1, 3)] and pose.refined == []
     assert not any(r.carried for r in state.records)
     pose = StaticScene(rejected=[(1, 3)], nudged=[(0, 3)])
-    state = run(pose, n_frames=2, propagate_frames=1, propagate_icp_m=0.01)
+    state = run(pose, n_frames=2, carry={"frames": 1, "icp_m": 0.01})
     assert pose.refined == [(1, 3, 0.01)] and pose.checked == [(1, 3)]
     assert [(r.im_id, r.obj_id) for r in state.records if r.carried] == [(1, 3)]
     # correspondences up to 5 mm do not reach the object: the pose stays off and is rejected
     pose = StaticScene(rejected=[(1, 3)], nudged=[(0, 3)])
-    state = run(pose, n_frames=2, propagate_frames=1, propagate_icp_m=0.005)
+    state = run(pose, n_frames=2, carry={"frames": 1, "icp_m": 0.005})
     assert pose.refined == [(1, 3, 0.005)] and not any(r.carried for r in state.records)
 
 
@@ -190,7 +190,7 @@ class MaskLabeler:
 
 
 def run_masks(cols, **adapt):
-    cfg = paper_adapt(variant="ossid", threshold=0.5, accept_on="confidence", **adapt)
+    cfg = paper_adapt(variant="ossid", **adapt, accept={"threshold": 0.5, "quantity": "confidence"})
     pose = StaticScene(rejected=[(1, 3)])
     return run_online(stream(2), cfg, FakeDetector([]), pose, MaskLabeler(cols), None)
 
@@ -200,7 +200,7 @@ def test_a_carried_label_on_an_own_labels_pixels_is_dropped():
     # mask: 0.75); apart, it is kept
     apart = {1: 0, 2: 10, 3: 20}
     onto = {1: 0, 2: 10, 3: 12}
-    on = dict(propagate_frames=1, propagate_bars=False, propagate_overlap=0.5)
+    on = dict(carry={"frames": 1, "filters": False}, resolve={"overlap": 0.5})
     state = run_masks(apart, **on)
     assert [(r.im_id, r.obj_id) for r in state.records if r.carried] == [(1, 3)]
     state = run_masks(onto, **on)
@@ -208,15 +208,15 @@ def test_a_carried_label_on_an_own_labels_pixels_is_dropped():
     dropped = [(r.im_id, r.obj_id) for r in state.records if r.conflict_dropped]
     assert dropped == [(1, 3)]
     # a looser bar (more than 0.75 of the smaller mask) keeps it; without the test too
-    state = run_masks(onto, **{**on, "propagate_overlap": 0.8})
+    state = run_masks(onto, **{**on, "resolve": {"overlap": 0.8}})
     assert [(r.im_id, r.obj_id) for r in state.records if r.carried] == [(1, 3)]
-    state = run_masks(onto, propagate_frames=1, propagate_bars=False)
+    state = run_masks(onto, carry={"frames": 1, "filters": False})
     assert [(r.im_id, r.obj_id) for r in state.records if r.carried] == [(1, 3)]
     assert not any(r.conflict_dropped for r in state.records)
 
 
-def test_the_bars_measure_the_support_test_only_where_it_is_on():
-    from ossid.online import passes_bars
+def test_the_filters_measure_the_support_plane_only_where_it_is_on():
+    from ossid.online import verdicts
 
     class Support:
         def __init__(self, below):
@@ -226,49 +226,53 @@ def test_the_bars_measure_the_support_test_only_where_it_is_on():
             self.calls += 1
             return self.below
 
-    cfg = paper_adapt(variant="ossid", threshold=0.5, accept_on="confidence")
+    acc = paper_adapt(accept={"threshold": 0.5, "quantity": "confidence"}).accept
     pose = Support(0.9)
-    assert passes_bars(cfg, pose, None, 1, np.eye(4), 0.9, 0.0, 1.0) == (True, None)
+    assert verdicts(acc, pose, None, 1, np.eye(4), 0.9, 0.0, 1.0) == ({"bar": True}, None)
     assert pose.calls == 0
-    cfg = paper_adapt(variant="ossid", threshold=0.5, accept_on="confidence", support_threshold=0.2)
-    assert passes_bars(cfg, pose, None, 1, np.eye(4), 0.9, 0.0, 1.0) == (False, 0.9)
-    assert passes_bars(cfg, Support(0.1), None, 1, np.eye(4), 0.9, 0.0, 1.0) == (True, 0.1)
-    assert passes_bars(cfg, Support(0.1), None, 1, np.eye(4), 0.4, 0.0, 1.0) == (False, 0.1)
+    acc = paper_adapt(accept={"threshold": 0.5, "quantity": "confidence", "support": 0.2}).accept
+    both = {"bar": True, "support": False}
+    assert verdicts(acc, pose, None, 1, np.eye(4), 0.9, 0.0, 1.0) == (both, 0.9)
+    ok = {"bar": True, "support": True}
+    assert verdicts(acc, Support(0.1), None, 1, np.eye(4), 0.9, 0.0, 1.0) == (ok, 0.1)
+    low = {"bar": False, "support": True}
+    assert verdicts(acc, Support(0.1), None, 1, np.eye(4), 0.4, 0.0, 1.0) == (low, 0.1)
+    acc = paper_adapt(accept={"threshold": 0.5, "quantity": "confidence", "colour": 0.6}).accept
+    assert verdicts(acc, pose, None, 1, np.eye(4), 0.9, 0.0, 0.5)[0] == {
+        "bar": True,
+        "colour": False,
+    }
 
 
 def test_carried_labels_are_validated_and_keyed_only_when_on():
-    with pytest.raises(ConfigError, match="propagate_overlap"):
-        paper_adapt(propagate_frames=2, propagate_overlap=0.0)
-    with pytest.raises(ConfigError, match="propagate_icp_m"):
-        paper_adapt(propagate_frames=2, propagate_icp_m=0.0)
-    with pytest.raises(ConfigError, match="propagate_icp_m"):
-        paper_adapt(propagate_frames=2, propagate_icp_m=0.5)
-    with pytest.raises(ConfigError, match="propagate_frames"):
-        paper_adapt(propagate_frames=-1)
-    with pytest.raises(ConfigError, match="propagate_tol_m"):
-        paper_adapt(propagate_tol_m=0.0)
-    with pytest.raises(ConfigError, match="conflict_overlap"):
-        paper_adapt(propagate_frames=2, conflict_overlap=0.5)
+    with pytest.raises(ConfigError, match="resolve.overlap"):
+        paper_adapt(carry={"frames": 2}, resolve={"overlap": 0.0})
+    with pytest.raises(ConfigError, match="carry.icp_m"):
+        paper_adapt(carry={"frames": 2, "icp_m": 0.0})
+    with pytest.raises(ConfigError, match="carry.icp_m"):
+        paper_adapt(carry={"frames": 2, "icp_m": 0.5})
+    with pytest.raises(ConfigError, match="carry.frames"):
+        paper_adapt(carry={"frames": -1})
+    with pytest.raises(ConfigError, match="carry.tol_m"):
+        paper_adapt(carry={"tol_m": 0.0})
     from ossid.experiment.runner import variant_adapt_settings
 
-    off = variant_adapt_settings(paper_adapt(propagate_tol_m=0.05), "ossid")
-    assert not {"propagate_frames", "propagate_tol_m"} & set(off)
-    on = variant_adapt_settings(paper_adapt(propagate_frames=3, propagate_tol_m=0.05), "ossid")
-    assert on["propagate_frames"] == 3 and on["propagate_tol_m"] == 0.05
-    assert "propagate_bars" not in on and "propagate_overlap" not in on
-    icp = paper_adapt(propagate_frames=3, propagate_icp_m=0.01)
-    assert variant_adapt_settings(icp, "ossid")["propagate_icp_m"] == 0.01
-    assert "propagate_icp_m" not in on
-    assert "propagate_icp_m" not in variant_adapt_settings(
-        paper_adapt(propagate_icp_m=0.01), "ossid"
+    off = variant_adapt_settings(paper_adapt(carry={"tol_m": 0.05}), "ossid")
+    assert off["carry.frames"] == 0 and "carry.tol_m" not in off  # off: only the switch
+    assert not any(k.startswith("resolve.") for k in off)
+    on = variant_adapt_settings(paper_adapt(carry={"frames": 3, "tol_m": 0.05}), "ossid")
+    assert on["carry.frames"] == 3 and on["carry.tol_m"] == 0.05
+    assert on["carry.filters"] is True and on["resolve.overlap"] is None
+    icp = paper_adapt(carry={"frames": 3, "icp_m": 0.01})
+    assert variant_adapt_settings(icp, "ossid")["carry.icp_m"] == 0.01
+    assert on["carry.icp_m"] is None
+    assert "carry.icp_m" not in variant_adapt_settings(paper_adapt(carry={"icp_m": 0.01}), "ossid")
+    overlap = paper_adapt(carry={"frames": 3}, resolve={"overlap": 0.1})
+    assert variant_adapt_settings(overlap, "ossid")["resolve.overlap"] == 0.1
+    assert "resolve.overlap" not in variant_adapt_settings(
+        paper_adapt(resolve={"overlap": 0.1}), "ossid"
     )
-    overlap = paper_adapt(propagate_frames=3, propagate_overlap=0.1)
-    assert variant_adapt_settings(overlap, "ossid")["propagate_overlap"] == 0.1
-    assert "propagate_overlap" not in variant_adapt_settings(
-        paper_adapt(propagate_overlap=0.1), "ossid"
-    )
-    no_bars = paper_adapt(propagate_frames=3, propagate_bars=False)
-    assert variant_adapt_settings(no_bars, "ossid")["propagate_bars"] is False
-    assert "propagate_frames" not in variant_adapt_settings(
-        paper_adapt(propagate_frames=3), "oracle"
-    )
+    # the oracle reads no carried-label setting, the baseline none either
+    for v in ("oracle", "baseline", "zephyr"):
+        keys = variant_adapt_settings(paper_adapt(carry={"frames": 3}), v)
+        assert not any(k.startswith(("carry.", "resolve.")) for k in keys), v

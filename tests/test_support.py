@@ -125,23 +125,21 @@ def test_the_support_bar_in_the_acceptance():
     from ossid.online import accepts
     from sim.configlib import ConfigError
 
-    cfg = paper_adapt(variant="ossid", threshold=0.5, accept_on="confidence")
-    assert accepts(cfg, 0.9, 0.0, below=1.0)  # unset: not read
-    cfg = paper_adapt(variant="ossid", threshold=0.5, accept_on="confidence", support_threshold=0.2)
-    assert accepts(cfg, 0.9, 0.0, below=0.2)
-    assert not accepts(cfg, 0.9, 0.0, below=0.21)
-    assert not accepts(cfg, 0.4, 0.0, below=0.0)
-    for key, value in (
-        ("support_threshold", 1.5),
-        ("support_threshold", -0.1),
-        ("support_margin_m", -0.01),
-    ):
-        with pytest.raises(ConfigError, match=key):
-            paper_adapt(**{key: value})
+    cfg = paper_adapt(variant="ossid", accept={"threshold": 0.5, "quantity": "confidence"})
+    assert accepts(cfg.accept, 0.9, 0.0, below=1.0)  # unset: not read
+    cfg = paper_adapt(
+        variant="ossid", accept={"threshold": 0.5, "quantity": "confidence", "support": 0.2}
+    )
+    assert accepts(cfg.accept, 0.9, 0.0, below=0.2)
+    assert not accepts(cfg.accept, 0.9, 0.0, below=0.21)
+    assert not accepts(cfg.accept, 0.4, 0.0, below=0.0)
+    for key, value in (("support", 1.5), ("support", -0.1), ("support_margin_m", -0.01)):
+        with pytest.raises(ConfigError, match=f"accept.{key}"):
+            paper_adapt(accept={key: value})
 
 
 def test_the_loop_labels_only_poses_outside_the_table(monkeypatch):
-    """With support_threshold set, the loop reads each pose's share behind the support plane
+    """With accept.support set, the loop reads each pose's share behind the support plane
     (the pose adapter's ``support_below``), records it and labels only poses at or under the
     bar; the baseline never asks."""
     from ossid.online import run_online
@@ -158,7 +156,9 @@ def test_the_loop_labels_only_poses_outside_the_table(monkeypatch):
             self.asked.append((o.im_id, obj_id, margin_m))
             return 0.0 if self.k % 2 else 0.5
 
-    cfg = paper_adapt(variant="ossid", threshold=0.5, accept_on="confidence", support_threshold=0.2)
+    cfg = paper_adapt(
+        variant="ossid", accept={"threshold": 0.5, "quantity": "confidence", "support": 0.2}
+    )
     pose = Sunk()
     state = run_online(FakeStream(3), cfg, FakeDetector([]), pose, FakeLabeler(), None)
     assert [r.labelled for r in state.records] == [True, False] * 3
@@ -167,7 +167,7 @@ def test_the_loop_labels_only_poses_outside_the_table(monkeypatch):
     base = Sunk()
     run_online(
         FakeStream(3),
-        paper_adapt(variant="baseline", threshold=0.0, support_threshold=0.2),
+        paper_adapt(variant="baseline", accept={"threshold": 0.0, "support": 0.2}),
         FakeDetector([]),
         base,
         FakeLabeler(),

@@ -16,6 +16,10 @@ from pathlib import Path
 
 import numpy as np
 
+from ossid.common import tight_box
+from ossid.evaluation import box_iou, gt_boxes_masks
+from ossid.online import GroundTruthStore, Labeler, Stream
+
 
 @dataclass(frozen=True)
 class TargetRow:
@@ -57,8 +61,6 @@ def check_record_pairs(pairs: list[str]) -> list[tuple[str, str]]:
 
 def best_iou(box, boxes) -> float:
     """The largest IoU of ``box`` (x1, y1, x2, y2, px) with any of ``boxes`` (0 if none)."""
-    from ossid.evaluation import box_iou
-
     return max((box_iou(box, b) for b in boxes), default=0.0)
 
 
@@ -66,10 +68,6 @@ def target_rows(records_path: str | Path, data: str | Path) -> list[TargetRow]:
     """One row per target of a run's ``records.json`` against its dataset ``data``'s ground
     truth; a pose without a label is rendered (its visible mask's tight box) to judge it.
     The records are read as written (fields a run of another version lacks read as unset)."""
-    from ossid.common import tight_box
-    from ossid.evaluation import gt_boxes_masks
-    from ossid.online import GroundTruthStore, Labeler, Stream
-
     records = json.loads(Path(records_path).read_text())
     stream, gt = Stream(str(data)), GroundTruthStore(str(data))
     labeler = Labeler(stream, bank=None)

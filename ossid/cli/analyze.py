@@ -14,7 +14,9 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from ossid.analysis import N_BOOT_ANALYSIS
+# the library (and torch, through its funnel) is imported by each command, so that `ossid`
+# starts light; this default is ossid.analysis.N_BOOT_ANALYSIS (a test keeps them equal)
+N_BOOT_ANALYSIS = 10_000
 
 
 def _load(path: str) -> dict:

@@ -42,7 +42,7 @@ TINY_SCENE = (
     "sensor.rgb.enabled=false",
 )
 #: adapt overrides of the tiny version: 4 templates, a round every 2 labels of 4 samples
-TINY_ADAPT = ("adapt.finetune_every=2", "adapt.round_samples=4", "adapt.n_templates=4")
+TINY_ADAPT = ("adapt.rounds.every=2", "adapt.rounds.samples=4", "adapt.n_templates=4")
 
 
 def shipped(kind: str) -> list[str]:

@@ -22,7 +22,6 @@ import typing
 from ossid.experiment.config import ExperimentConfig
 from ossid.experiment.sweeps import SweepConfig
 from ossid.online.config import ACCEPT_ON, NOISE_KINDS, VARIANTS
-from ossid.online.conflicts import CONFLICT_KEEP
 from sim.config import GenerateConfig
 
 UNITS = {
@@ -37,14 +36,13 @@ UNITS = {
 # choices of string fields, by class and field (the tuples their validation checks against)
 CHOICES = {
     ("AdaptConfig", "variant"): VARIANTS,
-    ("AdaptConfig", "accept_on"): ACCEPT_ON,
-    ("AdaptConfig", "oracle_noise"): NOISE_KINDS,
-    ("AdaptConfig", "conflict_keep"): CONFLICT_KEEP,
-    ("AdaptConfig", "finetune_layers"): ("all", "heads"),
+    ("AcceptConfig", "quantity"): ACCEPT_ON,
+    ("OracleConfig", "noise"): NOISE_KINDS,
     ("ExperimentConfig", "full_frame_sampling"): ("coarse", "equal"),
 }
-# a literal ConfigError("key", value, "message") in a class's source
-CHECK = re.compile(r'ConfigError\(\s*"(\w+)",[^"]*?"([^"{}]+)"', re.S)
+# a literal ConfigError("key", value, "message") or _check(condition, "key", value,
+# "message") in a class's source
+CHECK = re.compile(r'(?:ConfigError\(|_check\([^,]+,)\s*"(\w+)",[^"]*?"([^"{}]+)"', re.S)
 
 
 def unit_of(name: str) -> str:

@@ -4,7 +4,9 @@ snapshots, report."""
 from ossid.experiment.before_after import (
     BeforeAfter,
     FrameBox,
+    display_name,
     experiment_before_after,
+    frame_boxes,
     plot_before_after,
 )
 from ossid.experiment.config import ExperimentConfig
@@ -19,11 +21,18 @@ from ossid.experiment.learning_curve import (
     LearningCurve,
     VariantCurve,
     experiment_learning_curve,
+    experiment_runs,
     frame_grid,
+    frame_order,
     online_map,
     plot_learning_curve,
+    pyplot,
+    read_records,
     runs_learning_curve,
+    save_figure,
     stream_band,
+    stream_data,
+    target_results,
 )
 from ossid.experiment.metrics import detection_metrics, label_precision, pose_error_vs_score, timing
 from ossid.experiment.report import (
@@ -101,6 +110,15 @@ __all__ = [
     "FrameBox",
     "LearningCurve",
     "VariantCurve",
+    "display_name",
+    "experiment_runs",
+    "frame_boxes",
+    "frame_order",
+    "pyplot",
+    "read_records",
+    "save_figure",
+    "stream_data",
+    "target_results",
     "experiment_before_after",
     "experiment_learning_curve",
     "frame_grid",

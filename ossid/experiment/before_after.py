@@ -25,6 +25,8 @@ from ossid.experiment.learning_curve import (
     save_figure,
     stream_data,
 )
+from ossid.online import GroundTruthStore
+from sim.bop import BopObservations, model_names
 
 #: IoU with the ground-truth box at which a box counts as correct (mAP@0.5's)
 IOU_CORRECT = 0.5
@@ -110,8 +112,6 @@ def experiment_before_after(
     """The last frame of the first stream of one cell of a finished experiment in ``out``
     (``results``: its ``results.json`` content): the ``before`` and ``after`` variants'
     recorded boxes on it; the rgb from the stream's BOP folder (:mod:`sim.bop`)."""
-    from ossid.online import GroundTruthStore
-    from sim.bop import BopObservations, model_names
 
     runs = experiment_runs(out, results, cell)
     for v in (before, after):

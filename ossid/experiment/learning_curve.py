@@ -23,6 +23,7 @@ import numpy as np
 
 from ossid.analysis import N_BOOT, interval_of_mean
 from ossid.evaluation import TargetResult, box_iou, gt_boxes_masks, mean_ap
+from ossid.online import GroundTruthStore
 from sim.atomic import atomic_path
 
 # the learning curve's marker and dash of the k-th variant
@@ -238,7 +239,6 @@ def experiment_learning_curve(
 ) -> LearningCurve:
     """The learning curve of one cell of a finished experiment in ``out`` (``results``:
     its ``results.json`` content), scored against each stream's ground truth (``split``)."""
-    from ossid.online import GroundTruthStore
 
     runs = experiment_runs(out, results, cell)
     first = next(iter(runs.values()))

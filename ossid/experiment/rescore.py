@@ -62,13 +62,13 @@ def evaluate_run(run_dir: str | Path, data: str | Path, echo=log.info) -> dict:
             rounds=before["rounds"],
             round_log=json.loads((vd / "rounds.json").read_text()),
         )
-        cfg = replace(
-            exp.adapt,
-            variant=v,
+        accept = replace(
+            exp.adapt.accept,
             threshold=before["threshold"],
             score_threshold=before["score_threshold"],
             full_frame_threshold=before.get("full_frame_threshold"),
         )
+        cfg = replace(exp.adapt, variant=v, accept=accept)
         res = {"state": state, "cfg": cfg, "wall_s": before["wall_s"], "stream": stream}
         m = evaluate_variant(exp, vd, res)
         scatter[v] = m.pop("score_vs_error")

@@ -36,16 +36,17 @@ from ossid.experiment.snapshots import snapshot_curve
 from ossid.online import (
     ACCEPTING,
     LEARNING,
+    AcceptConfig,
     FinetuneConfig,
     Finetuner,
     GroundTruthStore,
     Labeler,
     LoopDetector,
     LoopPose,
-    ReplaySource,
     Stream,
     run_online,
     run_transductive,
+    settings_read,
 )
 from ossid.online.labels import TemplateBank
 from ossid.pose import ObjectCache, PoseCache, PoseEstimator, load_scorer, pose_config
@@ -68,7 +69,7 @@ def run_variant(
         _discard_stale_checkpoint(out, resume_key)
     stream = Stream(exp.data, exp.split, exp.max_frames)
     scorer = load_scorer(exp.scorer)
-    cfg = replace(exp.adapt, variant=variant, **calibrated_thresholds(exp.adapt, scorer.meta))
+    cfg = replace(exp.adapt, variant=variant, accept=calibrated_thresholds(exp.adapt, scorer.meta))
     od = ObjectDetector(exp.detector, cfg.n_templates, TemplateConfig(n_inplane=cfg.n_inplane))
     detector = LoopDetector(od, stream.names)
     pose_cfg = pose_config(exp.icp, exp.full_frame_sampling)
@@ -81,31 +82,13 @@ def run_variant(
     pose = LoopPose(PoseEstimator(scorer.model, pose_cfg), ObjectCache.for_dataset(exp.data), cache)
     # finetune templates: the nearest of the ones the detector matches at inference
     bank = TemplateBank(stream.names, od.template_cfg, cfg.n_templates)
-    labeler = Labeler(stream, bank, cfg.visib_delta_mm, cfg.min_label_px)
-    replay = None
-    if cfg.replay_data and cfg.replay_samples > 0:
-        replay = ReplaySource(cfg.replay_data, cfg.replay_split, cfg.replay_samples)
-    frame_objects: dict[tuple[int, int], list[int]] = {}
-    for t in stream.targets():  # the test targets: what BOP gives a method, no ground truth
-        frame_objects.setdefault((t.scene_id, t.im_id), []).append(t.obj_id)
+    labeler = Labeler(stream, bank, cfg.visib_delta_mm, cfg.accept.min_px)
+    rounds = cfg.rounds
     finetuner = Finetuner(
         od.model,
         stream.rgb,
         bank,
-        FinetuneConfig(
-            cfg.batch,
-            cfg.lr,
-            cfg.weight_decay,
-            od.scale,
-            cfg.seed,
-            distill=cfg.distill,
-            distill_weight=cfg.distill_weight,
-            warmup_steps=cfg.lr_warmup_steps,
-            train=cfg.finetune_layers,
-            negatives=cfg.negatives,
-        ),
-        replay,
-        frame_objects=lambda s, i: frame_objects.get((s, i), []),
+        FinetuneConfig(rounds.batch, rounds.lr, rounds.weight_decay, od.scale, cfg.seed),
     )
     snaps = out / "snapshots"
     snaps.mkdir(exist_ok=True)
@@ -156,9 +139,9 @@ def run_variant(
 
 def pretrained_detector(exp: ExperimentConfig, cfg, stream: Stream):
     """A second detector on the pretrained weights (never finetuned) for the objects the
-    finetuned weights have not trained on ``cfg.min_object_labels`` labels of; None when the
-    setting is off or the variant does not finetune."""
-    if cfg.min_object_labels == 0 or cfg.variant not in LEARNING:
+    finetuned weights have not trained on ``cfg.policy.min_object_labels`` labels of; None
+    when the setting is off or the variant does not finetune."""
+    if cfg.policy.min_object_labels == 0 or cfg.variant not in LEARNING:
         return None
     od = ObjectDetector(exp.detector, cfg.n_templates, TemplateConfig(n_inplane=cfg.n_inplane))
     detector = LoopDetector(od, stream.names)
@@ -166,26 +149,27 @@ def pretrained_detector(exp: ExperimentConfig, cfg, stream: Stream):
     return detector
 
 
-def calibrated_thresholds(adapt, meta: dict) -> dict:
-    """``threshold``, ``score_threshold`` and ``full_frame_threshold`` of the loop: the
-    config's, or else the scorer's calibrated ones for the ``accept_on`` quantity (``joint``:
-    its joint_threshold pair; full frame: its ``--region full`` calibration, when made)."""
-    if adapt.accept_on == "joint":
+def calibrated_thresholds(adapt, meta: dict) -> AcceptConfig:
+    """``adapt.accept`` with its ``threshold``, ``score_threshold`` and
+    ``full_frame_threshold`` completed: the config's, or else the scorer's calibrated ones for
+    the ``accept.quantity`` quantity (``joint``: its joint_threshold pair; full frame: its
+    ``--region full`` calibration, when made)."""
+    acc = adapt.accept
+    if acc.quantity == "joint":
         joint = meta.get("joint_threshold") or {}
         cal_c, cal_s = joint.get("confidence"), joint.get("score")
     else:
-        key = "confidence_threshold" if adapt.accept_on == "confidence" else "threshold"
+        key = "confidence_threshold" if acc.quantity == "confidence" else "threshold"
         cal_c, cal_s = meta.get(key), None
-    full = adapt.full_frame_threshold
-    return {
-        "threshold": adapt.threshold if adapt.threshold is not None else cal_c,
-        "score_threshold": adapt.score_threshold if adapt.score_threshold is not None else cal_s,
-        "full_frame_threshold": (
-            full
-            if full is not None
-            else (meta.get("full_frame_threshold") or {}).get(adapt.accept_on)
+    full = acc.full_frame_threshold
+    return replace(
+        acc,
+        threshold=acc.threshold if acc.threshold is not None else cal_c,
+        score_threshold=acc.score_threshold if acc.score_threshold is not None else cal_s,
+        full_frame_threshold=(
+            full if full is not None else (meta.get("full_frame_threshold") or {}).get(acc.quantity)
         ),
-    }
+    )
 
 
 def _discard_stale_checkpoint(out: Path, key: str) -> None:
@@ -245,102 +229,13 @@ def check_inputs(exp: ExperimentConfig) -> dict:
             f"no test targets in the scenes of {Path(exp.data) / exp.split}: nothing to run",
         )
     load_detector(exp.detector)
-    replay = exp.adapt.replay_data
-    if (
-        replay
-        and exp.adapt.replay_samples > 0
-        and not (Path(replay) / exp.adapt.replay_split).is_dir()
-    ):
-        raise FileNotFoundError(
-            f"{Path(replay) / exp.adapt.replay_split}: no replay dataset (adapt.replay_data: "
-            "pretraining data, e.g. ossid generate scenes/pretrain.yaml --out ...)"
-        )
     return load_scorer(exp.scorer).meta
 
 
-# the adapt settings each variant's outputs depend on (the rest are left out of its key, so
-# a change to, say, the acceptance bar does not re-run the baseline or the oracle)
-ORACLE_KEYS = (
-    "oracle_finetune_every",
-    "oracle_lr",
-    "oracle_fraction",
-    "oracle_label_noise",
-    "oracle_noise",
-    "oracle_pose",
-)
-ACCEPT_KEYS = (
-    "threshold",
-    "score_threshold",
-    "appearance_threshold",
-    "support_threshold",
-    "support_margin_m",
-    "conflict_overlap",
-    "conflict_keep",
-    "propagate_frames",
-    "propagate_tol_m",
-    "propagate_agree",
-    "propagate_bars",
-    "propagate_overlap",
-    "propagate_icp_m",
-    "full_frame_threshold",
-    "accept_on",
-    "conf_filter",
-    "warmup_targets",
-)
-TRANSDUCTIVE_KEYS = ("transductive_epochs", "transductive_lr_drops", "transductive_full_frame")
-LEARNING_KEYS = ("min_object_labels",)  # read only by the variants that finetune online
-# settings added after runs were finished, with the value that reproduces the runs made
-# before them: at that value a setting is left out of the key, so those runs keep their keys
-# (AdaptConfig's defaults are now the ossid recipe's, not these)
-ADDED_DEFAULTS = {
-    "min_object_labels": 0,
-    "support_threshold": None,
-    "support_margin_m": 0.01,
-    "propagate_frames": 0,
-    "propagate_tol_m": 0.02,
-    "propagate_agree": 2,
-    "propagate_bars": True,
-    "propagate_overlap": None,
-    "propagate_icp_m": None,
-}
-CROP_KEYS = ("crop_score", "crop_enlarge")  # the pose region: read only where a pose is searched
-DETECT_KEYS = ("n_templates", "n_inplane", *CROP_KEYS)
-
-
 def variant_adapt_settings(adapt, variant: str) -> dict:
-    """The ``adapt:`` settings a variant's outputs depend on: the baseline only detects and
-    poses (detector and crop settings), ZePHyR's shown box is its pose's visible mask, the
-    oracle never accepts a pose (and without ``oracle_pose`` searches none, so it never reads
-    the pose region's settings), OSSID never reads the oracle's keys."""
-    settings = asdict(adapt)
-    if variant == "baseline":
-        keep = set(DETECT_KEYS)
-    elif variant == "zephyr":
-        keep = {"visib_delta_mm", "min_label_px"}
-    elif variant == "oracle":
-        keep = set(settings) - set(ACCEPT_KEYS) - set(TRANSDUCTIVE_KEYS)
-        if not adapt.oracle_pose:
-            keep -= set(CROP_KEYS)
-    elif variant == "transductive":
-        keep = set(settings) - set(ORACLE_KEYS)
-    else:
-        keep = set(settings) - set(ORACLE_KEYS) - set(TRANSDUCTIVE_KEYS)
-    if variant not in LEARNING:
-        keep -= set(LEARNING_KEYS)
-    for key in ADDED_DEFAULTS:  # keyed only when set: the runs finished before it keep their keys
-        if settings[key] == ADDED_DEFAULTS[key]:
-            keep.discard(key)
-    if adapt.support_threshold is None:  # the margin is read only with the support test on
-        keep.discard("support_margin_m")
-    if not adapt.propagate_frames:  # read only with carried labels on
-        keep -= {
-            "propagate_tol_m",
-            "propagate_agree",
-            "propagate_bars",
-            "propagate_overlap",
-            "propagate_icp_m",
-        }
-    return {k: v for k, v in settings.items() if k in keep and k != "variant"}
+    """The ``adapt:`` settings a variant's outputs depend on: the sections (and fields) it
+    reads (:func:`ossid.online.policies.settings_read`), dotted key -> value."""
+    return settings_read(adapt, variant)
 
 
 def variant_key(exp: ExperimentConfig, variant: str, scorer_meta: dict) -> str:
@@ -360,9 +255,6 @@ def variant_key(exp: ExperimentConfig, variant: str, scorer_meta: dict) -> str:
         "detector": file_digest(exp.detector),
         "scorer": model_digest(load_scorer(exp.scorer).model),
     }
-    replay = settings["adapt"].get("replay_data")
-    if replay and settings["adapt"].get("replay_samples", 0) > 0:
-        settings["contents"]["replay"] = dataset_digest(replay, exp.adapt.replay_split)
     if variant in ACCEPTING:
         calibrated = [
             scorer_meta.get(k)

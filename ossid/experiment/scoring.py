@@ -51,12 +51,10 @@ def run_summary(res: dict) -> dict:
         "targets": len(state.records),
         "labels": len(state.labels),
         "rounds": state.rounds,
-        # rounds whose weights were kept (all, without the round gate: ossid.online.gate)
-        "rounds_kept": sum(r.get("gate", {}).get("kept", True) for r in state.round_log),
-        "threshold": res["cfg"].threshold,
-        "score_threshold": res["cfg"].score_threshold,
-        "full_frame_threshold": res["cfg"].full_frame_threshold,
-        "accept_on": res["cfg"].accept_on,
+        "threshold": res["cfg"].accept.threshold,
+        "score_threshold": res["cfg"].accept.score_threshold,
+        "full_frame_threshold": res["cfg"].accept.full_frame_threshold,
+        "accept_on": res["cfg"].accept.quantity,
         "wall_s": res["wall_s"],
     }
 
@@ -68,7 +66,7 @@ def evaluate_variant(exp: ExperimentConfig, out: Path, res: dict) -> dict:
     det = detection_metrics(state.records, gt)
     units = detection_units(state.records, gt)
     pose = evaluate_poses(exp.data, out / "results.csv", exp.split, images=set(stream.frames()))
-    posed = res["cfg"].variant != "oracle" or res["cfg"].oracle_pose
+    posed = res["cfg"].variant != "oracle" or res["cfg"].oracle.pose
     if not posed:  # the oracle run for its detector only: no AR (not zero)
         pose = {**pose, "ar": float("nan"), "per_scene": None}
     scored = {
@@ -147,7 +145,7 @@ def write_report(exp: ExperimentConfig, out: Path, metrics: dict, curves, scatte
     thr = next(
         (m["threshold"] for m in var_metrics.values() if m.get("threshold") is not None), None
     )
-    shown = "score" if exp.adapt.accept_on == "score" else "confidence"  # joint: confidence
+    shown = "score" if exp.adapt.accept.quantity == "score" else "confidence"  # joint: confidence
     score_vs_error(scatter, thr, out / "score_vs_error.png", shown)
     time_breakdown(var_metrics, out / "time_breakdown.png")
     if "ossid" in exp.variants:

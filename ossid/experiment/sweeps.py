@@ -9,16 +9,16 @@ independent streams per cell::
     scene: ycbv_novel                            # a shipped scene, or a path
     scene_overrides: [scenes=1, frames=30]       # key=value, as on the command line
     adapt: ossid                                 # a shipped recipe (the default), or a path
-    adapt_overrides: [adapt.oracle_pose=false]
+    adapt_overrides: [adapt.oracle.pose=false]
     variants: [baseline, oracle]
     factors:
-      - key: adapt.adapt.oracle_label_noise      # adapt.<a key of the adapt config>
+      - key: adapt.adapt.oracle.label_noise      # adapt.<a key of the adapt config>
         levels: [0.0, 0.1, 0.2, 0.4]
     streams: 3                                   # stream k has seed `seed + k`
     seed: 9100
 
 A factor's ``key`` is ``scene.<dotted key>`` (of the scene config) or ``adapt.<dotted key>``
-(of the adapt config, whose own ``adapt:`` block makes ``adapt.adapt.lr``); or ``scene`` or
+(of the adapt config, whose own ``adapt:`` block makes ``adapt.adapt.rounds.lr``); or ``scene`` or
 ``adapt`` alone, whose levels are configs (names or paths: two regimes as named scene
 configs, two recipes; the experiment's overrides apply to each). The cells are the
 product of the factors' levels. Stream k of every cell has the same seed, so cells that

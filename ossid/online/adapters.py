@@ -79,7 +79,7 @@ class LoopPose:
         """The scorer's score, the confidence and the colour agreement of a given pose
         ``T_cam_obj`` (4, 4, metres) of ``obj_id`` in observation ``o``: what
         :meth:`estimate` reports for its best hypothesis, for a pose found elsewhere (a
-        carried pose, ``ossid.online.propagate``)."""
+        carried pose, ``ossid.online.sources``)."""
         self._frame_context(o)
         obj, ctx, est = self.objects.get(obj_id), self._ctx[1], self.estimator
         score = float(est.score(np.asarray(T_cam_obj, float)[None], obj, ctx)[0])

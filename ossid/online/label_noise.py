@@ -1,6 +1,6 @@
 """Label noise for the oracle: a set fraction of its ground-truth labels made wrong in a
 stated way, so the gain of online learning can be measured against label precision
-(``adapt.oracle_label_noise``, ``adapt.oracle_noise``).
+(``adapt.oracle.label_noise``, ``adapt.oracle.noise``).
 
 Which labels: a seeded draw per target (``seed``), the same for every run of a stream, and
 independent of ``oracle_fraction``'s draw. How (each makes the label wrong by the project's

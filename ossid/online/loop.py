@@ -1,17 +1,18 @@
-"""OSSID's online self-supervised adaptation (the paper's Algorithm 1) and its variants.
+"""OSSID's online self-supervised adaptation (the paper's Algorithm 1) and its variants: the
+label pipeline's stages composed, frame by frame.
 
-For each frame in stream order and each target object of the frame: detect with the current
-detector; crop = union of the boxes scoring >= 0.5 plus the top box, each enlarged 1.2x;
-estimate the pose inside the crop; when its confidence (depth agreement, comparable across
-targets; or, with ``accept_on: score``, the scorer's score) exceeds the threshold calibrated on
-pretrain objects, make a
-pseudo-label (render the pose; visible mask = rendered depth within 15 mm of the observed
-depth, box = its tight box; template nearest the *pseudo-label's* viewpoint) and add it to
-F; after every ``finetune_every`` new labels, finetune one epoch over all of F. Every
-target's detection and pose are recorded before any finetune that includes its frame.
-With ``min_object_labels`` = N (the object guard, off by default), an object the current
-weights have trained on fewer than N labels of is detected by the pretrained weights
-instead (its record and its crop), so rounds on the stream's other objects do not cost it.
+For each frame in stream order and each target object of the frame: the policies
+(:mod:`ossid.online.policies`) pick the detector (the object guard) and the pose region
+(the detector's crop, or the full frame); the pose source searches it
+(:mod:`ossid.online.sources`); for the variants that accept poses, the filters judge it
+(:mod:`ossid.online.filters`) and an accepted pose is rendered into a pseudo-label (visible
+mask = rendered depth within ``visib_delta_mm`` of the observed depth, box = its tight box,
+template nearest the label's viewpoint; :mod:`ossid.online.labels`). At a frame end, poses
+accepted in earlier frames of the scene are carried to the targets this frame did not
+accept, refined (:mod:`ossid.online.refiners`), filtered and admitted by the frame resolver
+(:mod:`ossid.online.resolver`). A round (:mod:`ossid.online.finetune`) starts at a frame
+end once ``rounds.every`` new labels came. Every target's detection and pose are recorded
+(:class:`TargetRecord`, with each filter's verdict) before any round that includes its frame.
 
 The loop sees a :class:`Stream` (images, intrinsics, target object ids, object models and
 templates: what a robot would have) and never the ground truth; only the ``oracle`` variant
@@ -24,21 +25,28 @@ import logging
 import threading
 import time
 from dataclasses import asdict, dataclass, field
-from functools import partial
 from pathlib import Path
 
 import numpy as np
 import torch
 
-from ossid.common import rle
-from ossid.online.config import ACCEPTING, LEARNING, AdaptConfig, passes_bars
-from ossid.online.conflicts import conflicting_labels
+from ossid.common import rle, unrle
+from ossid.online.config import AdaptConfig
+from ossid.online.filters import verdicts
 from ossid.online.finetune import Finetuner, round_labels
-from ossid.online.gate import gated_round
-from ossid.online.label_noise import corrupt_label, noise_draws
+from ossid.online.label_noise import noise_draws
 from ossid.online.labels import Label
-from ossid.online.propagate import carry_labels
-from ossid.pose import Region, ossid_crop
+from ossid.online.policies import (
+    SPECS,
+    guarded_detector,
+    pose_region,
+    runs_detector,
+    searches_full_frame,
+    trains_now,
+)
+from ossid.online.refiners import refine_pose
+from ossid.online.resolver import FrameResolver
+from ossid.online.sources import carried_candidates, oracle_label, search_pose
 from sim.atomic import atomic_torch_save
 
 log = logging.getLogger(__name__)
@@ -64,17 +72,26 @@ class TargetRecord:
     pose_score: float | None = None
     pose_confidence: float | None = None
     pose_appearance: float | None = None
-    # the share of the posed model behind the frame's support plane (``support_threshold``
+    # the share of the posed model behind the frame's support plane (``accept.support``
     # set; None otherwise)
     pose_below: float | None = None
     pose_cached: bool = False
-    # detected by the pretrained weights (``min_object_labels``: too few of the object's
+    # detected by the pretrained weights (``policy.min_object_labels``: too few of the object's
     # labels trained yet)
     pretrained_detector: bool = False
     labelled: bool = False
-    conflict_dropped: bool = False  # its label was dropped at the frame end (a conflict)
-    # its label is a pose carried from an earlier frame (``propagate_frames``); R and t_mm
-    # stay the target's own pose
+    # each filter's verdict on its own pose (ossid.online.filters: bar, colour, support; and
+    # min_px where the label was rendered); None: no pose judged
+    verdicts: dict | None = None
+    # a carried candidate (``adapt.carry``): its source [scene_id, im_id, target index], the
+    # carried pose (refined; ``carry_R`` row-major, ``carry_t_mm``) and its verdicts (the
+    # filters with ``carry.filters``, min_px, overlap: the frame resolver's)
+    carry_source: list[int] | None = None
+    carry_R: list[float] | None = None
+    carry_t_mm: list[float] | None = None
+    carry_verdicts: dict | None = None
+    conflict_dropped: bool = False  # its carried label was dropped by the frame resolver
+    # its label is the carried pose's (R and t_mm stay the target's own pose)
     carried: bool = False
     label_box: list[float] | None = None
     round: int = 0  # finetune rounds completed before this target
@@ -93,7 +110,6 @@ class LoopState:
     new_labels: int = 0
     rounds: int = 0
     round_log: list[dict] = field(default_factory=list)
-    held: int = 0  # the newest labels the last round held back for its gate (not trained)
     # the first this many of ``labels`` are the ones the current weights were trained on
     trained_labels: int = 0
 
@@ -127,32 +143,31 @@ def run_online(
     the labels (None: no training). ``checkpoint``: a file the state is saved to after every
     round and resumed from. ``on_round(state)`` after each finetune (snapshots).
     ``pretrained``: a detector like ``detector`` that keeps the pretrained weights; with
-    ``cfg.min_object_labels`` = N > 0 it detects the objects the current weights were trained
-    on fewer than N labels of (required then, for the variants that finetune)."""
-    if cfg.variant == "oracle" and gt is None:
+    ``cfg.policy.min_object_labels`` = N > 0 it detects the objects the current weights were
+    trained on fewer than N labels of (required then, for the variants that finetune)."""
+    spec = SPECS[cfg.variant]
+    if spec.oracle and gt is None:
         raise ValueError("the oracle variant needs the ground-truth store")
-    missing = cfg.threshold is None or (cfg.accept_on == "joint" and cfg.score_threshold is None)
-    if missing and cfg.variant in ACCEPTING:
+    acc = cfg.accept
+    missing = acc.threshold is None or (acc.quantity == "joint" and acc.score_threshold is None)
+    if missing and spec.accepts:
         raise ValueError(
             f"variant {cfg.variant} needs a pose acceptance threshold: calibrate the scorer "
-            "(ossid calibrate-scorer) or set adapt.threshold (and adapt.score_threshold)"
+            "(ossid calibrate-scorer) or set adapt.accept.threshold (and score_threshold)"
         )
     state = (
         load_state(checkpoint, finetuner)[0] if checkpoint and checkpoint.exists() else LoopState()
     )
     targets = stream.targets()
-    every = cfg.finetune_every
-    if cfg.variant == "oracle" and cfg.oracle_finetune_every is not None:
-        every = cfg.oracle_finetune_every
-    if cfg.variant == "oracle" and cfg.oracle_lr is not None and finetuner is not None:
-        finetuner.set_lr(cfg.oracle_lr)
     bg: dict = {}
     oracle_pick = oracle_draws(cfg, len(targets))
-    noisy = noise_draws(cfg.seed, cfg.oracle_label_noise, len(targets))
-    skip_pose = cfg.variant == "oracle" and not cfg.oracle_pose
-    guard = cfg.min_object_labels > 0 and finetuner is not None and cfg.variant in LEARNING
+    noisy = noise_draws(cfg.seed, cfg.oracle.label_noise, len(targets))
+    skip_pose = spec.oracle and not cfg.oracle.pose
+    guard = cfg.policy.min_object_labels > 0 and finetuner is not None and spec.learns
     if guard and pretrained is None:
-        raise ValueError("adapt.min_object_labels needs the pretrained detector (pretrained=)")
+        raise ValueError(
+            "adapt.policy.min_object_labels needs the pretrained detector (pretrained=)"
+        )
     trained = state.trained_counts()
     for k in range(state.next_target, len(targets)):
         t = targets[k]
@@ -162,12 +177,10 @@ def run_online(
             _swap_background(bg, detector, finetuner, state, checkpoint, on_round)
             trained = state.trained_counts()
         region = None
-        full_frame = (cfg.variant in ("ossid", "ossid_conf_filter") and k < cfg.warmup_targets) or (
-            cfg.variant == "transductive" and cfg.transductive_full_frame
-        )
-        if cfg.variant != "zephyr" and not (cfg.variant == "transductive" and full_frame):
+        full_frame = searches_full_frame(cfg, k)
+        if runs_detector(cfg, full_frame):
             use = detector
-            if guard and trained.get(t.obj_id, 0) < cfg.min_object_labels:
+            if guarded_detector(cfg, trained, t.obj_id, guard):
                 use, rec.pretrained_detector = pretrained, True
             t0 = time.perf_counter()
             d = use.detect(o.rgb, t.obj_id)
@@ -176,35 +189,23 @@ def run_online(
                 rec.box = [float(v) for v in d.boxes[0]]
                 rec.score = float(d.scores[0])
                 rec.mask_rle = rle(d.masks[0].numpy())
-                crop = cfg.variant != "ossid_conf_filter" or rec.score > cfg.conf_filter
-                if crop and not full_frame:
-                    region = Region(
-                        mask=ossid_crop(
-                            d.boxes.numpy(),
-                            d.scores.numpy(),
-                            o.rgb.shape[:2],
-                            cfg.crop_score,
-                            cfg.crop_enlarge,
-                        )
-                    )
-        label, est = None, None
-        if not skip_pose:
-            t0 = time.perf_counter()
-            est = pose.estimate(o, t.obj_id, region)
-            rec.t_pose = time.perf_counter() - t0
-            if est.times.get("cached"):  # a shared identical search: its measured time counts
-                rec.t_pose, rec.pose_cached = est.times["total"], True
+                region = pose_region(cfg, d, rec.score, o.rgb.shape[:2], full_frame)
+        label = None
+        est = None if skip_pose else search_pose(pose, o, t.obj_id, region, rec)
         if est is not None and est.T_cam_obj is not None:
             T = est.T_cam_obj
             rec.R, rec.t_mm = T[:3, :3].reshape(-1).tolist(), (T[:3, 3] * 1000).tolist()
             rec.pose_score = float(est.score)
             rec.pose_confidence = float(est.confidence)
             rec.pose_appearance = float(est.appearance)
-            accepted = False
-            if cfg.variant in ACCEPTING:
+            if spec.shows_pose:  # no detector: its box is the projected pose
+                shown = labeler.label(o, t.obj_id, T, frame=k)
+                if shown is not None:
+                    rec.box, rec.score, rec.mask_rle = shown.box, float(est.score), shown.mask_rle
+            elif spec.accepts:
                 t0 = time.perf_counter()
-                accepted, rec.pose_below = passes_bars(
-                    cfg,
+                rec.verdicts, rec.pose_below = verdicts(
+                    acc,
                     pose,
                     o,
                     t.obj_id,
@@ -215,20 +216,14 @@ def run_online(
                     full_frame=region is None,
                 )
                 rec.t_pose += time.perf_counter() - t0  # the support test is part of its cost
-            if cfg.variant == "zephyr":  # no detector: its box is the projected pose
-                shown = labeler.label(o, t.obj_id, T, frame=k)
-                if shown is not None:
-                    rec.box, rec.score, rec.mask_rle = shown.box, float(est.score), shown.mask_rle
-            elif cfg.variant in ACCEPTING and accepted:
-                label = labeler.label(o, t.obj_id, T, frame=k)
-        if cfg.variant == "oracle" and oracle_pick[k]:
-            label = labeler.gt_label(gt, o, t.obj_id, frame=k)
-            if label is not None and noisy[k]:
-                rng = np.random.default_rng([cfg.seed, 13, k])
-                label = corrupt_label(
-                    label, cfg.oracle_noise, gt, o.rgb.shape[:2], rng, cfg.min_label_px
-                )
-        if label is not None and cfg.variant != "baseline":
+                if all(rec.verdicts.values()):
+                    label = labeler.label(o, t.obj_id, T, frame=k)
+                    rec.verdicts["min_px"] = label is not None
+        if spec.oracle and oracle_pick[k]:
+            label = oracle_label(
+                cfg.oracle, labeler, gt, o, t.obj_id, k, noisy[k], cfg.seed, acc.min_px
+            )
+        if label is not None:
             rec.labelled, rec.label_box = True, list(label.box)
             state.labels.append(label)
             state.new_labels += 1
@@ -236,42 +231,24 @@ def run_online(
         # rounds start between frames only: every target of a frame is detected and posed
         # before any training on a label from that frame
         frame_ends = k + 1 == len(targets) or _frame(targets[k + 1]) != _frame(t)
-        if frame_ends and cfg.propagate_frames and cfg.variant in ACCEPTING:
-            carry_labels(state, cfg, pose, labeler, o)
-        if frame_ends and cfg.conflict_overlap is not None and cfg.variant in ACCEPTING:
-            _drop_frame_conflicts(state, cfg)
-        train_now = (
-            finetuner is not None
-            and cfg.variant in LEARNING
-            and state.new_labels >= every
-            and frame_ends
-        )
-        if train_now:
+        if frame_ends and cfg.carry.frames and spec.accepts:
+            carry_frame_labels(state, cfg, pose, labeler, o)
+        if trains_now(cfg, state.new_labels, frame_ends, finetuner is not None):
             n_new, state.new_labels = state.new_labels, 0
-            # with a gate, the newest gate_labels labels judge the round instead of training
-            # in it (ossid.online.gate); the last round's held-back ones are new to this one
-            n_held = cfg.gate_labels
-            pool = state.labels[: len(state.labels) - n_held]
-            n_train = n_new + state.held - n_held
-            held, state.held = state.labels[len(pool) :], n_held
-            round_set = round_labels(pool, n_train, cfg.round_samples, cfg.seed, state.rounds)
-            if cfg.background_finetune:
+            round_set = round_labels(
+                state.labels, n_new, cfg.rounds.samples, cfg.seed, state.rounds
+            )
+            if cfg.rounds.background:
                 if not bg.get("thread"):
-                    _start_background(bg, finetuner, state, round_set, cfg.round_epochs)
+                    _start_background(bg, finetuner, state, round_set)
             else:
                 t0 = time.perf_counter()
-                train = partial(train_round, finetuner, round_set, state.rounds, cfg.round_epochs)
-                gate = None
-                if held:
-                    gate = gated_round(train, finetuner, detector, stream, held, state.records)
-                else:
-                    train()
-                    detector.refresh()
-                if gate is None or gate["kept"]:
-                    state.trained_labels = len(pool)
-                    trained = state.trained_counts()
+                train_round(finetuner, round_set, state.rounds)
+                detector.refresh()
+                state.trained_labels = len(state.labels)
+                trained = state.trained_counts()
                 rec.t_finetune = time.perf_counter() - t0
-                _finish_round(state, rec, finetuner, checkpoint, on_round, k, gate)
+                _finish_round(state, rec, finetuner, checkpoint, on_round, k)
         if progress:
             progress(k + 1, len(targets))
     if bg.get("thread"):
@@ -281,56 +258,69 @@ def run_online(
     return state
 
 
-def _drop_frame_conflicts(state: LoopState, cfg: AdaptConfig) -> None:
-    """At a frame end: drops the frame's pseudo-labels that claim another object's label's
-    pixels (:mod:`ossid.online.conflicts`); their records keep ``conflict_dropped``."""
-    frame = (state.records[-1].scene_id, state.records[-1].im_id)
-    recs = []
+def carry_frame_labels(state: LoopState, cfg: AdaptConfig, pose, labeler, o) -> None:
+    """At a frame end: the carried pipeline for the frame's targets it did not accept. Each
+    carried candidate (:func:`ossid.online.sources.carried_candidates`) is refined
+    (:mod:`ossid.online.refiners`), checked by the filters with ``carry.filters``
+    (:mod:`ossid.online.filters`; without, trusted as its source pose was), rendered into a
+    label that keeps ``accept.min_px`` pixels, and admitted by the frame resolver
+    (:mod:`ossid.online.resolver`) behind the frame's own labels. Its record keeps the
+    source, the carried pose and each verdict; the time is charged to its target."""
+    n_frame = 0
     for r in reversed(state.records):
-        if (r.scene_id, r.im_id) != frame:
+        if (r.scene_id, r.im_id) != (o.scene_id, o.im_id):
             break
-        if r.labelled:
-            recs.append(r)
-    recs.reverse()
-    if len(recs) < 2:
-        return
-    labels = state.labels[-len(recs) :]
-    drop = conflicting_labels(
-        [lb.mask_rle for lb in labels],
-        [lb.obj_id for lb in labels],
-        [(r.pose_appearance or 0.0, r.pose_confidence or 0.0) for r in recs],
-        cfg.conflict_overlap,
-        cfg.conflict_keep,
-    )
-    for i in drop:
-        recs[i].labelled, recs[i].conflict_dropped = False, True
-    state.labels[-len(recs) :] = [lb for i, lb in enumerate(labels) if i not in drop]
-    state.new_labels -= len(drop)
+        n_frame += r.labelled
+    own = []
+    if cfg.resolve.overlap is not None:
+        own = [
+            unrle(lb.mask_rle).astype(bool) for lb in state.labels[len(state.labels) - n_frame :]
+        ]
+    resolver = FrameResolver(cfg.resolve.overlap, own)
+    for cand in carried_candidates(state.records, o.scene_id, cfg.carry):
+        r, src = cand.record, cand.source
+        t0 = time.perf_counter()
+        T = refine_pose(pose, o, r.obj_id, cand.T_cam_obj, cfg.carry.icp_m)
+        r.carry_source = [src.scene_id, src.im_id, src.frame]
+        r.carry_R, r.carry_t_mm = T[:3, :3].reshape(-1).tolist(), (T[:3, 3] * 1000).tolist()
+        checks: dict[str, bool] = {}
+        if cfg.carry.filters:
+            score, confidence, appearance = pose.check(o, r.obj_id, T)
+            checks, _ = verdicts(cfg.accept, pose, o, r.obj_id, T, confidence, score, appearance)
+        label = None
+        if all(checks.values()):
+            label = labeler.label(o, r.obj_id, T, frame=r.frame)
+            checks["min_px"] = label is not None
+        if label is not None and cfg.resolve.overlap is not None:
+            checks["overlap"] = resolver.admit(unrle(label.mask_rle).astype(bool))
+            if not checks["overlap"]:
+                label, r.conflict_dropped = None, True
+        r.carry_verdicts = checks
+        r.t_pose += time.perf_counter() - t0
+        if label is not None:
+            r.labelled, r.carried, r.label_box = True, True, list(label.box)
+            state.labels.append(label)
+            state.new_labels += 1
 
 
-def train_round(finetuner, labels: list[Label], round_index: int, epochs: int = 1) -> None:
-    """One finetune round: ``epochs`` passes over the round's ``labels``, each in its own
-    seeded order (the first pass seeded as a one-pass round is, so epochs 1 is the plain
-    round)."""
-    for e in range(epochs):
-        finetuner.epoch(labels, round_index if e == 0 else round_index + 100_003 * e)
+def train_round(finetuner, labels: list[Label], round_index: int) -> None:
+    """One finetune round: a pass over the round's ``labels`` in its seeded order."""
+    finetuner.epoch(labels, round_index)
 
 
 def oracle_draws(cfg: AdaptConfig, n_targets: int) -> np.ndarray:
-    """(n_targets,) bool: which targets the oracle labels (all unless ``oracle_fraction``
+    """(n_targets,) bool: which targets the oracle labels (all unless ``oracle.fraction``
     < 1: a draw seeded by ``seed``, the same for every run of the stream)."""
-    if cfg.oracle_fraction >= 1.0:
+    if cfg.oracle.fraction >= 1.0:
         return np.ones(n_targets, bool)
-    return np.random.default_rng([cfg.seed, 7]).random(n_targets) < cfg.oracle_fraction
+    return np.random.default_rng([cfg.seed, 7]).random(n_targets) < cfg.oracle.fraction
 
 
 def _frame(target) -> tuple[int, int]:
     return (target.scene_id, target.im_id)
 
 
-def _finish_round(
-    state: LoopState, rec: TargetRecord, finetuner, checkpoint, on_round, k, gate=None
-):
+def _finish_round(state: LoopState, rec: TargetRecord, finetuner, checkpoint, on_round, k):
     state.rounds += 1
     entry = {
         "round": state.rounds,
@@ -338,8 +328,6 @@ def _finish_round(
         "after_target": k,
         "seconds": rec.t_finetune,
     }
-    if gate is not None:
-        entry["gate"] = gate
     state.round_log.append(entry)
     state.next_target = k + 1
     if on_round:  # the round's snapshot first: a state that names a round has its snapshot
@@ -348,9 +336,7 @@ def _finish_round(
         save_state(checkpoint, state, finetuner)
 
 
-def _start_background(
-    bg: dict, finetuner: Finetuner, state: LoopState, labels, epochs: int = 1
-) -> None:
+def _start_background(bg: dict, finetuner: Finetuner, state: LoopState, labels) -> None:
     """Finetunes a copy of the model in a thread; inference keeps the old weights meanwhile."""
     shadow = finetuner.clone()
     labels = list(labels)
@@ -359,7 +345,7 @@ def _start_background(
     def work():
         t0 = time.perf_counter()
         try:
-            train_round(shadow, labels, rnd, epochs)
+            train_round(shadow, labels, rnd)
         except BaseException as e:  # re-raised by _swap_background in the loop's thread
             bg["error"] = e
         bg["seconds"] = time.perf_counter() - t0
@@ -417,7 +403,6 @@ def save_state(
             "new_labels": state.new_labels,
             "rounds": state.rounds,
             "round_log": state.round_log,
-            "held": state.held,
             "trained_labels": state.trained_labels,
         },
         "finetuner": finetuner.state_dict() if finetuner else None,
@@ -440,7 +425,6 @@ def load_state(path: Path, finetuner: Finetuner | None) -> tuple[LoopState, dict
         new_labels=s["new_labels"],
         rounds=s["rounds"],
         round_log=s["round_log"],
-        held=s.get("held", 0),
         trained_labels=s.get("trained_labels", 0),
     )
     return state, blob.get("extra", {})

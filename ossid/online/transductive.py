@@ -22,7 +22,7 @@ def run_transductive(
     checkpoint: Path | None = None,
 ):
     """Pose on every frame first (full frame as in the paper, or with
-    ``transductive_full_frame=False`` in the pretrained detector's crops), then ``transductive_epochs``
+    ``transductive.full_frame: false`` in the pretrained detector's crops), then ``transductive.epochs``
     epochs over the accepted labels (lr / 10 at each drop), then the evaluation pass.
 
     ``checkpoint``: the labelling pass and then every training epoch are saved there (the
@@ -36,10 +36,10 @@ def run_transductive(
         first = run_online(stream, cfg, detector, pose, labeler, None, progress=progress)
         if checkpoint is not None:
             save_state(checkpoint, first, finetuner, {"epochs_done": 0, "train_seconds": 0.0})
-    for epoch in range(done, cfg.transductive_epochs):
+    for epoch in range(done, cfg.transductive.epochs):
         t0 = time.perf_counter()
-        drops = sum(epoch >= e for e in cfg.transductive_lr_drops)
-        finetuner.set_lr(cfg.lr * 0.1**drops)
+        drops = sum(epoch >= e for e in cfg.transductive.lr_drops)
+        finetuner.set_lr(cfg.rounds.lr * 0.1**drops)
         finetuner.epoch(first.labels, epoch)
         seconds += time.perf_counter() - t0
         if checkpoint is not None:

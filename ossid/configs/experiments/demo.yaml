@@ -12,7 +12,7 @@ description: >-
   held-out single-scene streams of the 21 novel objects.
 scene_overrides: [scenes=1, frames=32, "objects.count=[3, 5]"]
 adapt_overrides:
-  [snapshot_curve=false, adapt.oracle_pose=false, adapt.finetune_every=16, adapt.round_samples=64]
+  [snapshot_curve=false, adapt.oracle.pose=false, adapt.rounds.every=16, adapt.rounds.samples=64]
 variants: [baseline, zephyr, ossid, oracle]
 differences: [ossid-baseline, oracle-baseline, ossid-oracle, ossid-zephyr]
 ratios: [zephyr/baseline, ossid/baseline]

@@ -9,7 +9,7 @@ description: >-
   A recipe against the pretrained detector and the oracle on the development streams: the
   online mAP gain, the share of the oracle's gap it closes and its label precision.
 scene_overrides: [scenes=1, frames=50]
-adapt_overrides: [snapshot_curve=false, adapt.oracle_pose=false]
+adapt_overrides: [snapshot_curve=false, adapt.oracle.pose=false]
 variants: [baseline, ossid, oracle]
 differences: [ossid-baseline, oracle-baseline, ossid-oracle]
 factors:

@@ -10,11 +10,11 @@ description: >-
   with the OSSID recipe's schedule.
 scene: ycbv_novel
 scene_overrides: [scenes=1, frames=50]
-adapt_overrides: [snapshot_curve=false, adapt.oracle_pose=false]
+adapt_overrides: [snapshot_curve=false, adapt.oracle.pose=false]
 variants: [baseline, oracle]
 differences: [oracle-baseline]
 factors:
-  - key: adapt.adapt.oracle_fraction
+  - key: adapt.adapt.oracle.fraction
     label: share of targets the oracle labels
     levels: [0.1, 0.3]
 streams: 6

@@ -10,7 +10,7 @@ description: >-
   10 against 160 detector templates: pretrained, OSSID and the oracle, online mAP and time.
 scene: ycbv_novel
 scene_overrides: [scenes=1, frames=50]
-adapt_overrides: [snapshot_curve=false, adapt.oracle_pose=false]
+adapt_overrides: [snapshot_curve=false, adapt.oracle.pose=false]
 variants: [baseline, ossid, oracle]
 differences: [ossid-baseline, oracle-baseline]
 factors:

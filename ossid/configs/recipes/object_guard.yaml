@@ -4,6 +4,8 @@
 base: ossid
 name: object_guard
 adapt:
-  appearance_threshold: 0.6
-  support_threshold: null
-  propagate_frames: 0
+  accept:
+    colour: 0.6
+    support: null
+  carry:
+    frames: 0

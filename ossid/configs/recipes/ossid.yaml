@@ -20,22 +20,28 @@ full_frame_sampling: coarse
 snapshot_eval_stride: 10
 adapt:
   n_templates: 10
-  crop_score: 0.2
-  accept_on: joint
-  threshold: 0.1
-  score_threshold: -25.0
-  appearance_threshold: 0.5
-  support_threshold: 0.2
-  support_margin_m: 0.01
-  propagate_frames: 50
-  propagate_tol_m: 0.02
-  propagate_agree: 2
-  propagate_bars: false
-  propagate_overlap: 0.1
-  propagate_icp_m: 0.01
-  finetune_every: 32
-  round_samples: 128
-  lr: 1.0e-3
-  warmup_targets: 0
-  min_object_labels: 3
   seed: 0
+  crop:
+    score: 0.2
+  accept:
+    quantity: joint
+    threshold: 0.1
+    score_threshold: -25.0
+    colour: 0.5
+    support: 0.2
+    support_margin_m: 0.01
+  carry:
+    frames: 50
+    tol_m: 0.02
+    agree: 2
+    filters: false
+    icp_m: 0.01
+  resolve:
+    overlap: 0.1
+  rounds:
+    every: 32
+    samples: 128
+    lr: 1.0e-3
+  policy:
+    warmup_targets: 0
+    min_object_labels: 3

@@ -7,16 +7,22 @@ base: ossid
 name: paper
 full_frame_sampling: equal
 adapt:
-  crop_score: 0.5
-  accept_on: confidence
-  threshold: null
-  score_threshold: null
-  appearance_threshold: null
-  support_threshold: null
-  propagate_frames: 0
-  propagate_bars: true
-  propagate_overlap: null
-  propagate_icp_m: null
-  round_samples: null
-  lr: 1.0e-4
-  min_object_labels: 0
+  crop:
+    score: 0.5
+  accept:
+    quantity: confidence
+    threshold: null
+    score_threshold: null
+    colour: null
+    support: null
+  carry:
+    frames: 0
+    filters: true
+    icp_m: null
+  resolve:
+    overlap: null
+  rounds:
+    samples: null
+    lr: 1.0e-4
+  policy:
+    min_object_labels: 0
