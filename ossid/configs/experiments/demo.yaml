@@ -1,10 +1,13 @@
-# `ossid demo` (`make demo`): OSSID against the pretrained detector, the full-frame
-# estimator (ZePHyR-like) and the oracle (ground-truth labels, detection only, the same
-# loop) on 5 short independent single-scene streams of the 21 novel objects (32 frames of
-# 3-5 objects, a round every 16 labels of 64 samples), with the shipped weights. Intervals:
-# 95% bootstrap over the streams. Recipe: object_guard (the demo's until issue 36, item 3
-# moves it to the `ossid` recipe on new seeds, registered in docs/heldout.yaml first).
-# Its seeds 12500-12504 are the registry's set `demo_guard`.
+# `ossid demo` (`make demo`): OSSID (the shipped `ossid` recipe) against the pretrained
+# detector, the full-frame estimator (ZePHyR-like) and the oracle (ground-truth labels,
+# detection only, the same loop) on 5 short independent single-scene streams of the 21
+# novel objects (32 frames of 3-5 objects, a round every 16 labels of 64 samples), with the
+# shipped weights. Intervals: 95% bootstrap over the streams. Besides its table it draws the
+# online learning curve and one frame's boxes before and after adaptation.
+# Seeds 13300-13304: the registry's set `demo_ossid` (docs/heldout.yaml), declared before
+# the first run. The demo's earlier design with the object_guard recipe ran on 12500-12504
+# (set `demo_guard`); this reruns it: ossid experiment demo --out runs/demo_guard
+#   --workers 2 seed=12500 "factors=[{key: adapt, label: recipe, levels: [object_guard]}]"
 # Run: ossid demo   (or: ossid experiment demo --out runs/demo --workers 2)
 name: demo
 description: >-
@@ -19,6 +22,6 @@ ratios: [zephyr/baseline, ossid/baseline]
 factors:
   - key: adapt
     label: recipe
-    levels: [object_guard]
+    levels: [ossid]
 streams: 5
-seed: 12500
+seed: 13300
