@@ -31,7 +31,8 @@ from ossid.experiment import ExperimentConfig, run_variant, timing
 
 
 def one(exp: ExperimentConfig, variant: str, out: Path, background: bool = False) -> dict:
-    exp = replace(exp, adapt=replace(exp.adapt, background_finetune=background))
+    rounds = replace(exp.adapt.rounds, background=background)
+    exp = replace(exp, adapt=replace(exp.adapt, rounds=rounds))
     t0 = time.perf_counter()
     res = run_variant(exp, variant, out)
     wall = time.perf_counter() - t0
@@ -63,7 +64,7 @@ def main() -> None:
         data=args.data or exp.data,
         max_frames=args.max_frames,
         pose_cache=False,
-        adapt=replace(exp.adapt, finetune_every=args.finetune_every),
+        adapt=replace(exp.adapt, rounds=replace(exp.adapt.rounds, every=args.finetune_every)),
     )
     rows = {}
     with tempfile.TemporaryDirectory() as tmp:

@@ -82,12 +82,12 @@ def adapt_cmd(
         "--out",
         str(out),
         f"variants=[{variants}]",
-        "adapt.warmup_targets=4",
-        "adapt.finetune_every=4",
-        "adapt.round_samples=16",
-        "adapt.transductive_epochs=3",
-        "adapt.transductive_lr_drops=[2]",
-        "adapt.threshold=0.3",
+        "adapt.policy.warmup_targets=4",
+        "adapt.rounds.every=4",
+        "adapt.rounds.samples=16",
+        "adapt.transductive.epochs=3",
+        "adapt.transductive.lr_drops=[2]",
+        "adapt.accept.threshold=0.3",
         "snapshot_eval_stride=2",
     ]
 
