@@ -4,7 +4,7 @@
 # occlusion by untargeted clutter (here 6-10 pretrain objects dropped among the targets),
 # the LM-O camera (fx 572 at 640x480, against YCB-V's 1066) from 0.7-1.0 m: visible boxes a
 # fraction of YCB-V's. The environment (table, room, lights, sensor noise) is ycbv_novel's.
-# Measured (bench/regime_stats.py): see docs/benchmarks.md, "Regimes".
+# Measured (docs/notebook/bench/regime_stats.py): see docs/notebook/benchmarks.md, "Regimes".
 name: lmo_like
 scenes: 6
 frames: 50
