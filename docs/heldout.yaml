@@ -172,8 +172,8 @@ sets:
     recipes: [support_carried_icp]
     fresh_for_shipped: false
     source: docs/notebook/experiments/carried_icp_set13
-    results: [docs/notebook/experiments/carried_icp_set13]
-    note: "declared fresh before it ran (session 36, carried_icp_sets seed=13100 with the oracle); the one set fresh for the shipped recipe, now spent on it"
+    results: [docs/notebook/experiments/carried_icp_set13, docs/results/set13_check]
+    note: "declared fresh before it ran (session 36, carried_icp_sets seed=13100 with the oracle); the one set fresh for the shipped recipe, now spent on it. Re-run in issue 36 with the same recipe as `ossid` (ossid experiment heldout seed=13100) to check the refactor kept behaviour: identical per-stream figures (docs/results/set13_check); judged no other recipe"
 
   - name: set14
     role: heldout
