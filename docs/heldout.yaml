@@ -285,18 +285,18 @@ sets:
     recipes: [object_guard]
     fresh_for_shipped: false
     source: docs/notebook/experiments/demo_heldout_guard
-    results: [docs/notebook/experiments/demo_heldout_guard]
-    note: "the current demo (ossid/configs/experiments/demo.yaml, seed 12500) since session 30: object_guard on the demo's schedule, with zephyr and the oracle; re-run in session 36 with the same figures; the shipped recipe never ran here"
+    results: [docs/notebook/experiments/demo_heldout_guard, docs/results/demo_guard_check]
+    note: "the demo (ossid/configs/experiments/demo.yaml, seed 12500) from session 30 to issue 36: object_guard on the demo's schedule, with zephyr and the oracle; re-run in session 36 with the same figures; the shipped recipe never ran here"
 
   - name: demo_ossid
     role: demo
     seeds: [13300, 13301, 13302, 13303, 13304]
     scene: "ycbv_novel, scenes=1, frames=32, objects.count=[3, 5] (5 streams)"
-    recipes: []
-    fresh_for_shipped: true
-    source: ossid/configs/experiments/demo.yaml
-    results: []
-    note: "declared in issue 36 before it ran: the demo (baseline, zephyr, ossid, oracle) with the shipped recipe `ossid` on the demo's schedule; no record before names 13300-13304"
+    recipes: [ossid]
+    fresh_for_shipped: false
+    source: docs/results/demo_ossid
+    results: [docs/results/demo_ossid]
+    note: "declared in issue 36 before it ran: the demo (baseline, zephyr, ossid, oracle) with the shipped recipe `ossid` on the demo's schedule; no record before named 13300-13304. First run 2026-12-23: OSSID - pretrained +15.6 [-0.8, +33.2]; now judged, no longer fresh"
 
   # ------------------------------------------------------------------------ development seeds
   - name: dev5252
