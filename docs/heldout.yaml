@@ -338,7 +338,7 @@ sets:
     source: docs/notebook/experiments/propagate_dev_icp
     results: [docs/notebook/experiments/coverage_dev, docs/notebook/experiments/support_dev, docs/notebook/experiments/wide_bars_dev, docs/notebook/experiments/propagate_dev5, docs/notebook/experiments/propagate_dev50, docs/notebook/experiments/propagate_dev50_rerun, docs/notebook/experiments/propagate_dev_agree3, docs/notebook/experiments/propagate_dev_bars50, docs/notebook/experiments/propagate_dev_overlap, docs/notebook/experiments/propagate_dev_icp]
     overlaps: [dev5800_demo]
-    note: "where every part of the shipped recipe after the wide crop was chosen (sessions 27-36: the second demo-design probe, gate_dev, the guard in the loop, coverage_dev, support_dev, wide_bars_dev, the carried, overlap and ICP runs); same seed integers as dev5800_demo but other scene overrides, so other streams; ossid/configs/experiments/dev.yaml (issue 36) runs 5800.. at frames=50, a third design on the same seeds"
+    note: "where every part of the shipped recipe after the wide crop was chosen (sessions 27-36: the second demo-design probe, gate_dev, the guard in the loop, coverage_dev, support_dev, wide_bars_dev, the carried, overlap and ICP runs); same seed integers as dev5800_demo but other scene overrides, so other streams; ossid/configs/experiments/dev.yaml (issue 36) runs 5800.. at frames=50, a third design on the same seeds; issue 36: `dev` (3 x 50 frames) ran carry.filters false against true here"
 
   - name: dev5800_demo
     role: dev
