@@ -129,6 +129,16 @@ def cmd_paired(args) -> int:
 
 def cmd_funnel(args) -> int:
     from ossid.analysis import bar_grid, check_record_pairs, funnel, target_rows
+    from ossid.online import AcceptConfig
+
+    shipped = AcceptConfig()  # the bars not given: the shipped recipe's
+    for key, value in (
+        ("threshold", shipped.threshold),
+        ("score", shipped.score_threshold),
+        ("appearance", shipped.colour),
+    ):
+        if getattr(args, key) is None:
+            setattr(args, key, value)
 
     try:
         pairs = check_record_pairs(args.pairs)
@@ -204,9 +214,9 @@ def add_analyze_commands(sub) -> None:
         "labelled; the bars that rejected the right poses.",
     )
     f.add_argument("pairs", nargs="+", help="records.json DATA, repeated")
-    f.add_argument("--threshold", type=float, default=0.1, help="the confidence bar")
-    f.add_argument("--score", type=float, default=-25.0, help="the score bar")
-    f.add_argument("--appearance", type=float, default=0.6, help="the colour bar")
+    f.add_argument("--threshold", type=float, help="the confidence bar (default: the recipe's)")
+    f.add_argument("--score", type=float, help="the score bar (default: the recipe's)")
+    f.add_argument("--appearance", type=float, help="the colour bar (default: the recipe's)")
     f.add_argument(
         "--support", type=float, default=None, help="the support bar of the grid (runs with it)"
     )
