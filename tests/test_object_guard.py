@@ -4,9 +4,12 @@ trained (not the labels made since), survive a resume, and the setting off chang
 
 from __future__ import annotations
 
-import pytest
+from types import SimpleNamespace
 
-from ossid.online import LoopState, load_state, run_online
+import pytest
+import torch
+
+from ossid.online import LoopState, load_state, pose_region, run_online, trained_object
 from sim.configlib import ConfigError
 from tests.helpers import paper_adapt
 from tests.test_online import (
@@ -142,3 +145,21 @@ def test_the_runner_builds_a_separate_pretrained_detector_only_when_asked():
     a = pretrained_detector(exp, replace(on, variant="ossid"), stream)
     b = pretrained_detector(exp, replace(on, variant="oracle"), stream)
     assert a is not None and b is not None and a.od.model is not b.od.model
+
+
+def test_a_crop_box_cap_below_one_is_refused():
+    with pytest.raises(ConfigError, match="boxes"):
+        paper_adapt(crop={"boxes": 0}).validate()
+
+
+def test_a_trained_object_gets_the_trained_box_cap():
+    cfg = paper_adapt(variant="ossid", crop={"score": 0.1, "boxes": 3, "trained_boxes": 1})
+    boxes = torch.tensor([[10, 10, 20, 20], [50, 50, 60, 60], [80, 20, 90, 30], [0, 80, 10, 90]])
+    dets = SimpleNamespace(boxes=boxes.float(), scores=torch.tensor([0.9, 0.8, 0.7, 0.6]))
+    wide = pose_region(cfg, dets, 0.9, (100, 100), False, trained=False)
+    narrow = pose_region(cfg, dets, 0.9, (100, 100), False, trained=True)
+    assert wide.mask.sum() == 3 * 12 * 12 and narrow.mask.sum() == 12 * 12
+    # trained: the finetuned weights answer and trained on a label of the object
+    assert trained_object({5: 2}, 5, pretrained_answers=False)
+    assert not trained_object({5: 2}, 5, pretrained_answers=True)
+    assert not trained_object({5: 2}, 6, pretrained_answers=False)

@@ -25,6 +25,16 @@ def test_ossid_crop_is_the_union_of_confident_boxes_and_the_top_one():
     assert m.sum() == 2 * 12 * 12
 
 
+def test_ossid_crop_keeps_at_most_max_boxes_best_first():
+    boxes = np.array([[10, 10, 20, 20], [50, 50, 60, 60], [80, 0, 90, 10]], float)
+    scores = np.array([0.9, 0.7, 0.6])
+    assert ossid_crop(boxes, scores, (100, 100), 0.5).sum() == 3 * 12 * 12
+    two = ossid_crop(boxes, scores, (100, 100), 0.5, max_boxes=2)
+    assert two.sum() == 2 * 12 * 12 and not two[:, 75:].any()
+    one = ossid_crop(boxes, scores, (100, 100), 0.5, max_boxes=1)
+    assert one.sum() == 12 * 12 and one[15, 15]
+
+
 def test_distinct_top_skips_poses_of_the_same_instance():
     T = np.stack([make_T(np.eye(3), [x, 0, 1]) for x in (0.0, 0.01, 0.2, 0.5)])
     picked = distinct_top(T, np.array([4.0, 3.0, 2.0, 1.0]), 3, diameter_m=0.1)

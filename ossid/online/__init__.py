@@ -53,6 +53,7 @@ from ossid.online.policies import (
     runs_detector,
     searches_full_frame,
     settings_read,
+    trained_object,
     trains_now,
 )
 from ossid.online.refiners import refine_pose
@@ -122,6 +123,7 @@ __all__ = [
     "oracle_draws",
     "oracle_label",
     "pose_region",
+    "trained_object",
     "random_box",
     "refine_pose",
     "relative_motion",

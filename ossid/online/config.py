@@ -36,13 +36,21 @@ def _check(cond: bool, key: str, value, reason: str) -> None:
 @dataclass(frozen=True)
 class CropConfig:
     """The pose region: the top box and every box scoring at or above ``score``, each
-    enlarged ``enlarge`` times."""
+    enlarged ``enlarge`` times; at most ``boxes`` of them (ranked by score), and at most
+    ``trained_boxes`` for an object the finetuned weights detect (the object guard passed
+    it: ``policy.min_object_labels`` of its labels trained on; without the guard, once a
+    round has trained on any of its labels)."""
 
     score: float = 0.2  # boxes at or above join the region (with the top box)
     enlarge: float = 1.2  # each box's sides scaled by this about its centre
+    boxes: int | None = None  # at most this many boxes, best first (None: every one)
+    trained_boxes: int | None = None  # the cap for a trained object (None: ``boxes``)
 
     def validate(self) -> None:
         _check(self.enlarge >= 1.0, "enlarge", self.enlarge, "must be >= 1")
+        for key in ("boxes", "trained_boxes"):
+            v = getattr(self, key)
+            _check(v is None or v >= 1, key, v, "must be >= 1 or null")
 
 
 @dataclass(frozen=True)

@@ -42,6 +42,7 @@ from ossid.online.policies import (
     pose_region,
     runs_detector,
     searches_full_frame,
+    trained_object,
     trains_now,
 )
 from ossid.online.refiners import refine_pose
@@ -189,7 +190,8 @@ def run_online(
                 rec.box = [float(v) for v in d.boxes[0]]
                 rec.score = float(d.scores[0])
                 rec.mask_rle = rle(d.masks[0].numpy())
-                region = pose_region(cfg, d, rec.score, o.rgb.shape[:2], full_frame)
+                known = trained_object(trained, t.obj_id, rec.pretrained_detector)
+                region = pose_region(cfg, d, rec.score, o.rgb.shape[:2], full_frame, known)
         label = None
         est = None if skip_pose else search_pose(pose, o, t.obj_id, region, rec)
         if est is not None and est.T_cam_obj is not None:

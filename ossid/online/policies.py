@@ -31,6 +31,7 @@ __all__ = [
     "flatten_settings",
     "settings_read",
     "searches_full_frame",
+    "trained_object",
     "trains_now",
 ]
 
@@ -77,18 +78,29 @@ def guarded_detector(cfg: AdaptConfig, trained: dict[int, int], obj_id: int, gua
     return guard and trained.get(obj_id, 0) < cfg.policy.min_object_labels
 
 
-def pose_region(cfg: AdaptConfig, dets, top_score: float, shape, full_frame: bool) -> Region | None:
+def pose_region(
+    cfg: AdaptConfig, dets, top_score: float, shape, full_frame: bool, trained: bool = False
+) -> Region | None:
     """The pose search's region from detections ``dets`` (boxes ranked by score) of an image
     of ``shape`` (H, W): the top box and every box scoring >= ``crop.score``, each enlarged
-    ``crop.enlarge`` times; None (the full frame) for a full-frame search or, for
-    ``ossid_conf_filter``, when the top box scores at or below ``policy.conf_filter``."""
+    ``crop.enlarge`` times, at most ``crop.boxes`` of them (``crop.trained_boxes`` where
+    ``trained``: the finetuned weights detected an object they trained on); None (the full
+    frame) for a full-frame search or, for ``ossid_conf_filter``, when the top box scores at
+    or below ``policy.conf_filter``."""
     crop = cfg.variant != "ossid_conf_filter" or top_score > cfg.policy.conf_filter
     if not crop or full_frame:
         return None
-    mask = ossid_crop(
-        dets.boxes.numpy(), dets.scores.numpy(), shape, cfg.crop.score, cfg.crop.enlarge
-    )
+    c = cfg.crop
+    cap = c.trained_boxes if trained and c.trained_boxes is not None else c.boxes
+    mask = ossid_crop(dets.boxes.numpy(), dets.scores.numpy(), shape, c.score, c.enlarge, cap)
     return Region(mask=mask)
+
+
+def trained_object(trained: dict[int, int], obj_id: int, pretrained_answers: bool) -> bool:
+    """Whether the detector that answers for ``obj_id`` was trained on its labels: the
+    finetuned weights answer (not the object guard's pretrained ones) and ``trained`` (object
+    id -> labels the current weights trained on) counts at least one."""
+    return not pretrained_answers and trained.get(obj_id, 0) > 0
 
 
 def trains_now(cfg: AdaptConfig, new_labels: int, frame_ends: bool, has_finetuner: bool) -> bool:

@@ -53,12 +53,22 @@ def region_box(region: Region | None, shape: tuple[int, int], factor: float):
 REGION_MODES = ("full", "gt-box", "detector")
 
 
-def ossid_crop(boxes, scores, shape, score_threshold: float = 0.5, factor: float = 1.2):
+def ossid_crop(
+    boxes,
+    scores,
+    shape,
+    score_threshold: float = 0.5,
+    factor: float = 1.2,
+    max_boxes: int | None = None,
+):
     """OSSID's pose region: mask (H, W) bool, union of every box with score >= threshold and
-    the top box (boxes ranked by score), each enlarged ``factor`` about its centre."""
+    the top box (boxes ranked by score), each enlarged ``factor`` about its centre; the first
+    ``max_boxes`` of them only (None: all)."""
     h, w = shape
     m = np.zeros((h, w), bool)
     for k, (b, s) in enumerate(zip(boxes, scores)):
+        if max_boxes is not None and k >= max_boxes:
+            break
         if k == 0 or s >= score_threshold:
             x0, y0, x1, y1 = enlarge(b, factor, shape)
             m[int(y0) : int(np.ceil(y1)), int(x0) : int(np.ceil(x1))] = True
