@@ -26,7 +26,7 @@ def test_ossid_crop_is_the_union_of_confident_boxes_and_the_top_one():
 
 
 def test_ossid_crop_keeps_at_most_max_boxes_best_first():
-    boxes = np.array([[10, 10, 20, 20], [50, 50, 60, 60], [80, 0, 90, 10]], float)
+    boxes = np.array([[10, 10, 20, 20], [50, 50, 60, 60], [80, 20, 90, 30]], float)
     scores = np.array([0.9, 0.7, 0.6])
     assert ossid_crop(boxes, scores, (100, 100), 0.5).sum() == 3 * 12 * 12
     two = ossid_crop(boxes, scores, (100, 100), 0.5, max_boxes=2)
