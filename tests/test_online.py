@@ -478,6 +478,45 @@ def test_background_finetune_trains_the_same_number_of_rounds():
     assert state.round_log[-1]["after_target"] <= len(state.records) - 1
 
 
+def test_background_rounds_are_adopted_lag_frames_after_they_start_whatever_their_speed():
+    import time
+
+    class SleepyFT(FakeFinetuner):
+        def __init__(self, log, sleep):
+            super().__init__(log)
+            self.sleep = sleep
+
+        def clone(self):
+            return SleepyFT(self.log, self.sleep)
+
+        def epoch(self, labels, round_index):
+            time.sleep(self.sleep)
+            super().epoch(labels, round_index)
+
+        def adopt(self, other):
+            self.epochs += other.epochs
+
+    runs = []
+    for sleep in (0.0, 0.05):
+        cfg = paper_adapt(
+            rounds={"every": 4, "background": True, "lag": 3}, accept={"threshold": 1.0}
+        )
+        state = run_online(
+            FakeStream(20, objs=(1,)), cfg, FakeDetector([]), ScriptedPose([5.0]), FakeLabeler(),
+            SleepyFT([], sleep),
+        )  # fmt: skip
+        runs.append(state)
+    fast, slow = runs
+    assert [r.round for r in fast.records] == [r.round for r in slow.records]
+    assert [e["after_target"] for e in fast.round_log] == [
+        e["after_target"] for e in slow.round_log
+    ]
+    # one target a frame: the round started at the end of frame 3 (the 4th label) is
+    # adopted at the start of frame 3 + 3 = 6, so target 6 is the first to see it
+    assert [r.round for r in fast.records][:8] == [0, 0, 0, 0, 0, 0, 1, 1]
+    assert slow.records[6].t_finetune > 0.0  # the loop waited for the slow round there
+
+
 def test_a_background_round_that_fails_raises_its_error_in_the_loop():
     class FailingFT(FakeFinetuner):
         def clone(self):

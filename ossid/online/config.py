@@ -145,9 +145,12 @@ class RoundsConfig:
     lr: float = 1e-3
     weight_decay: float = 1e-6
     batch: int = 8
-    # rounds train a copy of the detector in a thread; its weights are adopted at the next
-    # frame boundary after the round ends
+    # rounds train a copy of the detector in a thread (the loop goes on with the old
+    # weights); its weights are adopted at the start of the ``lag``-th frame after the one
+    # whose end started it (the loop waits there if the round is still running), so that a
+    # run's outputs do not depend on the machine's speed
     background: bool = False
+    lag: int = 2
 
     def validate(self) -> None:
         for key in ("every", "lr", "batch"):
@@ -156,6 +159,7 @@ class RoundsConfig:
             self.samples is None or self.samples > 0, "samples", self.samples, "must be positive"
         )
         _check(self.weight_decay >= 0, "weight_decay", self.weight_decay, "must be >= 0")
+        _check(self.lag >= 1, "lag", self.lag, "must be >= 1")
 
 
 @dataclass(frozen=True)

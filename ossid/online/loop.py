@@ -170,13 +170,17 @@ def run_online(
             "adapt.policy.min_object_labels needs the pretrained detector (pretrained=)"
         )
     trained = state.trained_counts()
+    frame_no = frame_ordinals(targets)
     for k in range(state.next_target, len(targets)):
         t = targets[k]
         o = stream.observation(t.scene_id, t.im_id)
-        rec = TargetRecord(k, t.scene_id, t.im_id, t.obj_id, round=state.rounds)
-        if bg.get("done") and (k == 0 or _frame(targets[k - 1]) != _frame(t)):
-            _swap_background(bg, detector, finetuner, state, checkpoint, on_round)
+        first = k == 0 or _frame(targets[k - 1]) != _frame(t)
+        waited = 0.0  # a background round still running at its adoption frame: the wait
+        if bg.get("thread") and first and frame_no[k] >= bg["adopt_at"]:
+            waited = _swap_background(bg, detector, finetuner, state, checkpoint, on_round)
             trained = state.trained_counts()
+        rec = TargetRecord(k, t.scene_id, t.im_id, t.obj_id, round=state.rounds)
+        rec.t_finetune = waited
         region = None
         full_frame = searches_full_frame(cfg, k)
         if runs_detector(cfg, full_frame):
@@ -243,6 +247,7 @@ def run_online(
             if cfg.rounds.background:
                 if not bg.get("thread"):
                     _start_background(bg, finetuner, state, round_set)
+                    bg["adopt_at"] = frame_no[k] + cfg.rounds.lag
             else:
                 t0 = time.perf_counter()
                 train_round(finetuner, round_set, state.rounds)
@@ -318,6 +323,15 @@ def oracle_draws(cfg: AdaptConfig, n_targets: int) -> np.ndarray:
     return np.random.default_rng([cfg.seed, 7]).random(n_targets) < cfg.oracle.fraction
 
 
+def frame_ordinals(targets) -> list[int]:
+    """Per target: the ordinal of its frame in the stream (0, 0, 1, 1, 1, 2, ...)."""
+    out, n = [], -1
+    for k, t in enumerate(targets):
+        n += k == 0 or _frame(targets[k - 1]) != _frame(t)
+        out.append(n)
+    return out
+
+
 def _frame(target) -> tuple[int, int]:
     return (target.scene_id, target.im_id)
 
@@ -339,7 +353,9 @@ def _finish_round(state: LoopState, rec: TargetRecord, finetuner, checkpoint, on
 
 
 def _start_background(bg: dict, finetuner: Finetuner, state: LoopState, labels) -> None:
-    """Finetunes a copy of the model in a thread; inference keeps the old weights meanwhile."""
+    """Finetunes a copy of the model in a thread; inference keeps the old weights meanwhile
+    (the thread shares the process's torch threads: ``torch.set_num_threads`` is not
+    per thread)."""
     shadow = finetuner.clone()
     labels = list(labels)
     rnd = state.rounds
@@ -365,8 +381,11 @@ def _start_background(bg: dict, finetuner: Finetuner, state: LoopState, labels) 
 
 
 def _swap_background(bg: dict, detector, finetuner, state: LoopState, checkpoint, on_round):
-    """Adopts the finished background round's weights (at a target boundary)."""
+    """Adopts the background round's weights at a frame boundary (waiting for it to end);
+    returns the seconds waited."""
+    t0 = time.perf_counter()
     bg["thread"].join()
+    waited = time.perf_counter() - t0
     if bg.get("error") is not None:
         err = bg["error"]
         bg.clear()
@@ -390,6 +409,7 @@ def _swap_background(bg: dict, detector, finetuner, state: LoopState, checkpoint
         on_round(state)
     if checkpoint:
         save_state(checkpoint, state, finetuner)
+    return waited
 
 
 def save_state(
