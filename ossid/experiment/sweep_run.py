@@ -285,8 +285,10 @@ def execute(
     ``workers`` processes, or ray with :class:`sim.generate.RayOptions`); returns
     ``{"summaries": {task ident: summary}, "plan": ..., "wall_s": ...}``. ``progress(stage,
     done, total)`` after each task; with one local worker, ``task_progress(task)`` gives the
-    ``progress(done, total)`` callback of a task's targets."""
-    out = Path(out)
+    ``progress(done, total)`` callback of a task's targets. A relative ``out`` is made
+    absolute first: a Ray task runs in its node's working directory (where ``ray start``
+    ran), not the driver's."""
+    out = Path(out).absolute()
     out.mkdir(parents=True, exist_ok=True)
     write_resolved(exp, out)
     threads = exp.cfg.threads_per_task
