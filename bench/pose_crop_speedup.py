@@ -3,6 +3,7 @@
 The same frames and targets, estimated in one process (side by side): inside a crop
 (``gt-box``: each instance's visible box enlarged 1.2x, the upper bound of cropping; or
 ``detector`` with --detector WEIGHTS: OSSID's crop), with and without ICP (``--icp both``),
+with other PPF reference strides (``--ref-strides 10,20``: ``crop_stride10_ms``, ...),
 and on the full frame in each ``--full-sampling`` mode (``equal``: sampled as the crop, the
 paper's comparison; ``coarse``: resampled above 5000 points). Time per frame = the sum over
 the frame's targets (the results CSV's BOP ``time``). Prints one JSON line last: ``crop_ms``,
@@ -21,6 +22,7 @@ import os
 import platform
 import statistics
 import tempfile
+from dataclasses import replace
 from pathlib import Path
 
 import torch
@@ -65,11 +67,20 @@ def main() -> None:
     ap.add_argument("--max-images", type=int, default=20)
     ap.add_argument("--icp", default="no", choices=["no", "yes", "both"], help="ICP in the crop")
     ap.add_argument("--full-sampling", default="equal,coarse", help="full-frame modes to run")
+    ap.add_argument(
+        "--ref-strides",
+        default="",
+        help="also the crop with these PPF reference strides (comma-separated; shipped: 5)",
+    )
     args = ap.parse_args()
     torch.set_num_threads(2)
     result = {"machine": f"{platform.node()} {platform.machine()} {os.cpu_count()} cores"}
     icps = {"no": [False], "yes": [True], "both": [False, True]}[args.icp]
     runs = [("crop_icp" if icp else "crop", args.crop, pose_config(icp)) for icp in icps]
+    for stride in filter(None, args.ref_strides.split(",")):
+        cfg = pose_config(False)
+        hyp = replace(cfg.hypotheses, ppf_ref_stride=int(stride))
+        runs.append((f"crop_stride{stride}", args.crop, replace(cfg, hypotheses=hyp)))
     runs += [
         (f"full_{mode}", "full", pose_config(False, mode))
         for mode in args.full_sampling.split(",")

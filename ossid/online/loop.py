@@ -170,7 +170,7 @@ def run_online(
             "adapt.policy.min_object_labels needs the pretrained detector (pretrained=)"
         )
     trained = state.trained_counts()
-    frame_no = frame_ordinals(targets)
+    frame_no = _frame_ordinals(targets)
     for k in range(state.next_target, len(targets)):
         t = targets[k]
         o = stream.observation(t.scene_id, t.im_id)
@@ -323,7 +323,7 @@ def oracle_draws(cfg: AdaptConfig, n_targets: int) -> np.ndarray:
     return np.random.default_rng([cfg.seed, 7]).random(n_targets) < cfg.oracle.fraction
 
 
-def frame_ordinals(targets) -> list[int]:
+def _frame_ordinals(targets) -> list[int]:
     """Per target: the ordinal of its frame in the stream (0, 0, 1, 1, 1, 2, ...)."""
     out, n = [], -1
     for k, t in enumerate(targets):

@@ -1,0 +1,100 @@
+"""Does the loop slow down or grow over a long stream? One variant over one long stream (a
+single static scene, e.g. 500 frames), the wall time of every frame and the process's
+resident memory along the way.
+
+    python bench/long_stream.py --data DATA [--config ossid] [--variant ossid] \
+        [--window 50] [--threads 2] [--out runs/long_stream] [key=value ...]
+
+The pose cache is off (every search computed). A frame's wall time runs from the end of the
+previous frame's last target to the end of its own (its finetune round, snapshot and
+carried labels included). Prints one JSON line last: ``ms_first`` and ``ms_last`` (median ms
+per frame over the first and the last ``--window`` frames), ``growth`` (their ratio),
+``rss_mib`` (resident MiB after frames 1, window, half the stream, the last), ``rounds``,
+``labels`` and ``wall_s``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import platform
+import statistics
+import time
+from dataclasses import replace
+from pathlib import Path
+
+import torch
+
+from ossid.configs import load_named
+from ossid.experiment import ExperimentConfig, run_variant
+from ossid.online import Stream
+
+
+def rss_mib() -> float:
+    """This process's resident set size (MiB), from /proc."""
+    for line in Path("/proc/self/status").read_text().splitlines():
+        if line.startswith("VmRSS:"):
+            return int(line.split()[1]) / 1024
+    return float("nan")
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--config", default="ossid")
+    ap.add_argument("--variant", default="ossid")
+    ap.add_argument("--data", required=True)
+    ap.add_argument("--window", type=int, default=50)
+    ap.add_argument("--threads", type=int, default=2)
+    ap.add_argument("--out", default="runs/long_stream")
+    args, overrides = ap.parse_known_args()
+    torch.set_num_threads(args.threads)
+    exp = load_named(ExperimentConfig, args.config, "recipes", overrides)
+    exp = replace(exp, data=args.data, pose_cache=False, snapshot_curve=False)
+    targets = Stream(exp.data, exp.split).targets()
+    last_of_frame = {
+        k for k in range(len(targets))
+        if k + 1 == len(targets)
+        or (targets[k + 1].scene_id, targets[k + 1].im_id)
+        != (targets[k].scene_id, targets[k].im_id)
+    }  # fmt: skip
+    ends: list[float] = []
+    rss: list[float] = []
+
+    def progress(done: int, total: int) -> None:
+        if done - 1 in last_of_frame:
+            ends.append(time.perf_counter())
+            rss.append(rss_mib())
+
+    t0 = time.perf_counter()
+    res = run_variant(exp, args.variant, Path(args.out) / args.variant, progress)
+    wall = time.perf_counter() - t0
+    starts = [t0, *ends[:-1]]
+    ms = [1000 * (e - s) for s, e in zip(starts, ends)]
+    w = min(args.window, len(ms) // 2)
+    first, last = statistics.median(ms[1 : w + 1]), statistics.median(ms[-w:])
+    n = len(ms)
+    print(
+        json.dumps(
+            {
+                "machine": f"{platform.node()} {platform.processor() or platform.machine()}",
+                "config": args.config,
+                "variant": args.variant,
+                "data": args.data,
+                "frames": n,
+                "window": w,
+                "ms_first": round(first, 1),
+                "ms_last": round(last, 1),
+                "growth": round(last / first, 3),
+                "rss_mib": {
+                    str(i + 1): round(rss[i], 1) for i in sorted({0, w - 1, n // 2 - 1, n - 1})
+                },
+                "rounds": res["state"].rounds,
+                "labels": len(res["state"].labels),
+                "wall_s": round(wall, 1),
+            }
+        )
+    )
+
+
+if __name__ == "__main__":
+    main()
