@@ -687,3 +687,41 @@ def test_the_oracle_labels_its_seeded_fraction_of_targets():
         FakeFinetuner(log), gt=PermissiveGT(),
     )  # fmt: skip
     assert [r.labelled for r in part.records] == list(oracle_draws(cfg, 80))
+
+
+def test_the_cascade_keeps_the_top_box_pose_where_it_passes_and_searches_the_region_else():
+    from types import SimpleNamespace
+
+    from ossid.online import cascade_search
+    from ossid.pose import Region
+
+    top = Region(mask=np.pad(np.ones((2, 2), bool), ((0, 4), (0, 4))))
+    region = Region(mask=np.pad(np.ones((4, 4), bool), ((0, 2), (0, 2))))
+
+    class TwoRegionPose:
+        def __init__(self, top_confidence):
+            self.top_confidence, self.searched = top_confidence, []
+
+        def estimate(self, o, obj_id, reg):
+            self.searched.append("top" if reg is top else "region")
+            c = self.top_confidence if reg is top else 0.9
+            return SimpleNamespace(
+                T_cam_obj=np.eye(4), confidence=c, score=1.0, appearance=1.0,
+                times={"total": 0.0},
+            )  # fmt: skip
+
+    acc = paper_adapt(
+        accept={"quantity": "confidence", "threshold": 0.5, "colour": None, "support": None}
+    ).accept
+    for top_confidence, searched, answer in (
+        (0.8, ["top"], "top"),
+        (0.2, ["top", "region"], "region"),
+    ):
+        pose, rec = TwoRegionPose(top_confidence), SimpleNamespace(t_pose=0.0, pose_cached=False)
+        est = cascade_search(pose, None, 1, top, region, rec, acc)
+        assert pose.searched == searched and rec.cascade == answer
+        assert est.confidence == (top_confidence if answer == "top" else 0.9)
+    # a region that is the top box's is searched once
+    pose, rec = TwoRegionPose(0.2), SimpleNamespace(t_pose=0.0, pose_cached=False)
+    cascade_search(pose, None, 1, top, Region(mask=top.mask.copy()), rec, acc)
+    assert pose.searched == ["top"] and rec.cascade == "top"

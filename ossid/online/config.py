@@ -39,12 +39,16 @@ class CropConfig:
     enlarged ``enlarge`` times; at most ``boxes`` of them (ranked by score), and at most
     ``trained_boxes`` for an object the finetuned weights detect (the object guard passed
     it: ``policy.min_object_labels`` of its labels trained on; without the guard, once a
-    round has trained on any of its labels)."""
+    round has trained on any of its labels). With ``cascade``, the top box alone is searched
+    first (:func:`ossid.online.sources.cascade_search`)."""
 
     score: float = 0.2  # boxes at or above join the region (with the top box)
     enlarge: float = 1.2  # each box's sides scaled by this about its centre
     boxes: int | None = None  # at most this many boxes, best first (None: every one)
     trained_boxes: int | None = None  # the cap for a trained object (None: ``boxes``)
+    # search the top box's region first and keep its pose where it passes every acceptance
+    # filter (``accept``); the whole region only where it does not
+    cascade: bool = False
 
     def validate(self) -> None:
         _check(self.enlarge >= 1.0, "enlarge", self.enlarge, "must be >= 1")

@@ -42,12 +42,13 @@ from ossid.online.policies import (
     pose_region,
     runs_detector,
     searches_full_frame,
+    top_box_region,
     trained_object,
     trains_now,
 )
 from ossid.online.refiners import refine_pose
 from ossid.online.resolver import FrameResolver
-from ossid.online.sources import carried_candidates, oracle_label, search_pose
+from ossid.online.sources import carried_candidates, cascade_search, oracle_label, search_pose
 from sim.atomic import atomic_torch_save
 
 log = logging.getLogger(__name__)
@@ -77,6 +78,9 @@ class TargetRecord:
     # set; None otherwise)
     pose_below: float | None = None
     pose_cached: bool = False
+    # with ``crop.cascade``: which search answered ("top": the top box's, "region": the
+    # whole region's after the top box's pose failed a filter); None without
+    cascade: str | None = None
     # detected by the pretrained weights (``policy.min_object_labels``: too few of the object's
     # labels trained yet)
     pretrained_detector: bool = False
@@ -181,7 +185,7 @@ def run_online(
             trained = state.trained_counts()
         rec = TargetRecord(k, t.scene_id, t.im_id, t.obj_id, round=state.rounds)
         rec.t_finetune = waited
-        region = None
+        region = top = None
         full_frame = searches_full_frame(cfg, k)
         if runs_detector(cfg, full_frame):
             use = detector
@@ -196,8 +200,15 @@ def run_online(
                 rec.mask_rle = rle(d.masks[0].numpy())
                 known = trained_object(trained, t.obj_id, rec.pretrained_detector)
                 region = pose_region(cfg, d, rec.score, o.rgb.shape[:2], full_frame, known)
+                if cfg.crop.cascade and region is not None:
+                    top = top_box_region(cfg, d, o.rgb.shape[:2])
         label = None
-        est = None if skip_pose else search_pose(pose, o, t.obj_id, region, rec)
+        if skip_pose:
+            est = None
+        elif top is not None:
+            est = cascade_search(pose, o, t.obj_id, top, region, rec, acc)
+        else:
+            est = search_pose(pose, o, t.obj_id, region, rec)
         if est is not None and est.T_cam_obj is not None:
             T = est.T_cam_obj
             rec.R, rec.t_mm = T[:3, :3].reshape(-1).tolist(), (T[:3, 3] * 1000).tolist()

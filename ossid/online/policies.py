@@ -31,6 +31,7 @@ __all__ = [
     "flatten_settings",
     "settings_read",
     "searches_full_frame",
+    "top_box_region",
     "trained_object",
     "trains_now",
 ]
@@ -96,6 +97,15 @@ def pose_region(
     return Region(mask=mask)
 
 
+def top_box_region(cfg: AdaptConfig, dets, shape) -> Region:
+    """The region of the top box alone (enlarged ``crop.enlarge`` times): the first search
+    of ``crop.cascade``."""
+    mask = ossid_crop(
+        dets.boxes.numpy(), dets.scores.numpy(), shape, cfg.crop.score, cfg.crop.enlarge, 1
+    )
+    return Region(mask=mask)
+
+
 def trained_object(trained: dict[int, int], obj_id: int, pretrained_answers: bool) -> bool:
     """Whether the detector that answers for ``obj_id`` was trained on its labels: the
     finetuned weights answer (not the object guard's pretrained ones) and ``trained`` (object
@@ -141,13 +151,16 @@ def settings_read(cfg: AdaptConfig, variant: str) -> dict:
     """The ``adapt:`` settings variant ``variant`` reads (:data:`READS`), dotted key ->
     value, less what it cannot read: the carried-label and resolver settings with
     ``carry.frames`` 0, the support margin without the support filter, the pose region for
-    an oracle that searches no pose."""
+    an oracle that searches no pose; plus the acceptance filters for any variant whose
+    region cascades (``crop.cascade``)."""
     values = flatten_settings(dataclasses.asdict(cfg))
     wanted = set(READS[variant])
     if not cfg.carry.frames and "carry" in wanted:  # off: only the switch itself is read
         wanted = (wanted - {"carry", "resolve"}) | {"carry.frames"}
     if variant == "oracle" and not cfg.oracle.pose:
         wanted.discard("crop")
+    if cfg.crop.cascade and "crop" in wanted:  # the cascade stops where a pose is accepted
+        wanted.add("accept")
     out = {k: v for k, v in values.items() if any(k == w or k.startswith(w + ".") for w in wanted)}
     if cfg.accept.support is None:
         out.pop("accept.support_margin_m", None)

@@ -1,7 +1,9 @@
 """The label sources of the label pipeline: where a candidate label's pose comes from.
 
 - the **pose in the detector's crop** or **on the full frame**: the estimator's search in the
-  region :mod:`ossid.online.policies` chose (:func:`search_pose`);
+  region :mod:`ossid.online.policies` chose (:func:`search_pose`), or with ``crop.cascade``
+  in the top box first and the whole region only where that pose fails a filter
+  (:func:`cascade_search`);
 - the **carried pose** (``adapt.carry``): a stream's frames are views of one static scene from
   a moving camera (as in YCB-V's test videos and this testbed's trajectories). Where two
   frames both accepted poses of the same objects, those poses fix the camera's motion between
@@ -25,7 +27,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ossid.online.config import CarryConfig, OracleConfig
+from ossid.online.config import AcceptConfig, CarryConfig, OracleConfig
+from ossid.online.filters import verdicts
 from ossid.online.label_noise import corrupt_label
 
 __all__ = [
@@ -33,6 +36,7 @@ __all__ = [
     "accepted_poses",
     "carried_candidates",
     "carried_pose",
+    "cascade_search",
     "oracle_label",
     "relative_motion",
     "search_pose",
@@ -48,6 +52,30 @@ def search_pose(pose, o, obj_id: int, region, rec):
     rec.t_pose = time.perf_counter() - t0
     if est.times.get("cached"):
         rec.t_pose, rec.pose_cached = est.times["total"], True
+    return est
+
+
+def cascade_search(pose, o, obj_id: int, top, region, rec, accept: AcceptConfig):
+    """The pose of ``obj_id`` searched in the top box's region ``top`` first: kept where it
+    passes every filter of ``accept`` (:func:`ossid.online.filters.verdicts`), else the
+    search of the whole ``region`` (both :class:`ossid.pose.Region`). Both searches' time
+    is charged to ``rec``, which notes which region answered (``rec.cascade``: "top" or
+    "region"; "top" too where the region is the top box's)."""
+    est = search_pose(pose, o, obj_id, top, rec)
+    if np.array_equal(top.mask, region.mask):
+        rec.cascade = "top"
+        return est
+    spent = rec.t_pose
+    if est is not None and est.T_cam_obj is not None:
+        checks, _ = verdicts(
+            accept, pose, o, obj_id, est.T_cam_obj, est.confidence, est.score, est.appearance
+        )
+        if all(checks.values()):
+            rec.cascade = "top"
+            return est
+    est = search_pose(pose, o, obj_id, region, rec)
+    rec.t_pose += spent
+    rec.cascade = "region"
     return est
 
 
