@@ -179,11 +179,11 @@ sets:
     role: heldout
     seeds: [13200, 13201, 13202, 13203, 13204, 13205]
     scene: "ycbv_novel, scenes=1, frames=50 (experiment heldout: 6 streams, baseline, OSSID and the oracle)"
-    recipes: []
+    recipes: [ossid (issue 37: the issue-36 recipe with crop.cascade true, chosen on development streams 5800-5802)]
     fresh_for_shipped: true
     source: ossid/configs/experiments/heldout.yaml
     results: []
-    note: "declared, not yet run: the default seed of the issue-36 experiment `heldout` (seed 13200, streams 6); no record before it names 13200-13205; for the shipped recipe (ossid)"
+    note: "declared before it ran (issue 37, 2026-12-23): the default seed of the experiment `heldout` (seed 13200, streams 6); no record before it names 13200-13205; it judges the issue-37 `ossid` recipe (the top-box cascade on), and its wall time is the issue's throughput figure. Command: ossid experiment heldout --out runs/set14 --workers 2"
 
   # ---------------------------------------- controlled experiments of issue 16 (fresh then)
   - name: label_noise

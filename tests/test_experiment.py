@@ -4,7 +4,7 @@ to end (killed and resumed), the Ray backend giving the local results, the inter
 from __future__ import annotations
 
 import json
-from dataclasses import asdict
+from dataclasses import asdict, replace
 from pathlib import Path
 
 import numpy as np
@@ -254,9 +254,10 @@ def nested(flat: dict) -> dict:
 
 
 def legacy_recipe(name: str) -> ExperimentConfig:
-    """A recipe file of the notebook as it ran: its own settings over the old defaults."""
+    """A recipe file of the notebook as it ran: its own settings over the old defaults (and
+    no top-box cascade: the code then had none)."""
     data = load_yaml(NOTEBOOK_RECIPES / f"{name}.yaml")
-    data["adapt"] = nested({**OLD_DEFAULTS, **data.get("adapt", {})})
+    data["adapt"] = nested({**OLD_DEFAULTS, "crop.cascade": False, **data.get("adapt", {})})
     data.setdefault("full_frame_sampling", "equal")
     data.setdefault("snapshot_eval_stride", 3)
     return from_dict(ExperimentConfig, data)
@@ -274,10 +275,14 @@ def same_runs(a: ExperimentConfig, b: ExperimentConfig) -> None:
 
 def test_the_dataclass_defaults_are_the_ossid_recipe_and_the_recipe_that_won():
     """ExperimentConfig() is ossid/configs/recipes/ossid.yaml (so the dataclass documents
-    what ships), which runs as scenes/adapt_carried_icp.yaml did (the held-out winner)."""
+    what ships), which runs as scenes/adapt_carried_icp.yaml did (the held-out winner) with
+    the one change of issue 37: the top box's region searched first (crop.cascade)."""
     ossid = load_named(ExperimentConfig, "ossid", "recipes")
     assert ossid == ExperimentConfig()
-    same_runs(ossid, legacy_recipe("adapt_carried_icp"))
+    assert ossid.adapt.crop.cascade
+    winner = legacy_recipe("adapt_carried_icp")
+    cascaded = replace(winner.adapt, crop=replace(winner.adapt.crop, cascade=True))
+    same_runs(ossid, replace(winner, adapt=cascaded))
     now = flatten_settings(asdict(AdaptConfig()))
     differ = [k for k in OLD_DEFAULTS if now[MOVED[k]] != OLD_DEFAULTS[k]]
     assert len(differ) == 13  # the issue's count of fields the defaults and the winner differ in
@@ -285,7 +290,7 @@ def test_the_dataclass_defaults_are_the_ossid_recipe_and_the_recipe_that_won():
 
 def test_the_paper_recipe_is_the_old_defaults_and_the_object_guard_the_old_demo_recipe():
     paper = load_named(ExperimentConfig, "paper", "recipes")
-    assert paper.adapt == from_dict(AdaptConfig, nested(OLD_DEFAULTS))
+    assert paper.adapt == from_dict(AdaptConfig, nested({**OLD_DEFAULTS, "crop.cascade": False}))
     assert paper.full_frame_sampling == "equal"
     guard = load_named(ExperimentConfig, "object_guard", "recipes")
     same_runs(guard, legacy_recipe("adapt_object_guard"))

@@ -48,7 +48,7 @@ class CropConfig:
     trained_boxes: int | None = None  # the cap for a trained object (None: ``boxes``)
     # search the top box's region first and keep its pose where it passes every acceptance
     # filter (``accept``); the whole region only where it does not
-    cascade: bool = False
+    cascade: bool = True
 
     def validate(self) -> None:
         _check(self.enlarge >= 1.0, "enlarge", self.enlarge, "must be >= 1")

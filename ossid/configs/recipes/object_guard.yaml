@@ -4,6 +4,8 @@
 base: ossid
 name: object_guard
 adapt:
+  crop:
+    cascade: false
   accept:
     colour: 0.6
     support: null

@@ -2,7 +2,8 @@
 # `ossid.testbed.run_variant` run by default, and what `AdaptConfig()` / `ExperimentConfig()`
 # hold (a test keeps the three equal). Each setting below is the dataclass default; they are
 # written out so that this file reads as the recipe. Stage by stage (docs/method.md):
-# - pose in the detector's crop: boxes scoring >= 0.2 join the top box's region;
+# - pose in the detector's crop: the top box's region first, kept where its pose passes every
+#   filter below; else the region of the top box and every box scoring >= 0.2 (issue 37);
 # - a pose becomes a pseudo-label when its confidence > 0.1 and its score > -25 (joint),
 #   its colour agreement > 0.5 and at most 20% of the posed model lies behind the table;
 # - labels carried across the frames of a static scene by the camera motion that two accepted
@@ -23,6 +24,7 @@ adapt:
   seed: 0
   crop:
     score: 0.2
+    cascade: true
   accept:
     quantity: joint
     threshold: 0.1

@@ -1,5 +1,5 @@
 # The paper's Algorithm 1 (ossid-paper.tex; r-pad/OSSID_code's defaults) on top of the OSSID
-# recipe: pose in the region of the boxes scoring >= 0.5, a pose accepted on the scorer's
+# recipe: pose in the region of the boxes scoring >= 0.5 (no top-box cascade), a pose accepted on the scorer's
 # calibrated confidence alone (no colour, support or carried labels, no object guard), a
 # round every 32 labels of one epoch over all labels so far at lr 1e-4, the full frame at
 # the estimator's own sampling (ZePHyR's).
@@ -9,6 +9,7 @@ full_frame_sampling: equal
 adapt:
   crop:
     score: 0.5
+    cascade: false
   accept:
     quantity: confidence
     threshold: null
