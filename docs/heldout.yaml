@@ -179,11 +179,21 @@ sets:
     role: heldout
     seeds: [13200, 13201, 13202, 13203, 13204, 13205]
     scene: "ycbv_novel, scenes=1, frames=50 (experiment heldout: 6 streams, baseline, OSSID and the oracle)"
-    recipes: [ossid (issue 37: the issue-36 recipe with crop.cascade true, chosen on development streams 5800-5802)]
+    recipes: [ossid]   # issue 37's: the issue-36 recipe with crop.cascade true, chosen on development streams 5800-5802
+    fresh_for_shipped: false
+    source: ossid/configs/experiments/heldout.yaml
+    results: [docs/results/set14/]
+    note: "ran 2026-12-23 (commit b008026): OSSID - baseline +19.9 [+11.0, +28.4], gap share 73.1% [57.6, 87.1], 1792 targets; now spent on this recipe. Declared before it ran (issue 37, 2026-12-23): the default seed of the experiment `heldout` (seed 13200, streams 6); no record before it names 13200-13205; it judges the issue-37 `ossid` recipe (the top-box cascade on), and its wall time is the issue's throughput figure. Command: ossid experiment heldout --out runs/set14 --workers 2"
+
+  - name: set15
+    role: heldout
+    seeds: [13400, 13401, 13402, 13403, 13404, 13405]
+    scene: "ycbv_novel, scenes=1, frames=50 (experiment heldout: 6 streams, baseline, OSSID and the oracle)"
+    recipes: []
     fresh_for_shipped: true
     source: ossid/configs/experiments/heldout.yaml
     results: []
-    note: "declared before it ran (issue 37, 2026-12-23): the default seed of the experiment `heldout` (seed 13200, streams 6); no record before it names 13200-13205; it judges the issue-37 `ossid` recipe (the top-box cascade on), and its wall time is the issue's throughput figure. Command: ossid experiment heldout --out runs/set14 --workers 2"
+    note: "declared, not yet run (issue 37, after set 14 was spent): the default seed of the experiment `heldout` from now (seed 13400); no record before it names 13400-13405; for the next recipe"
 
   # ---------------------------------------- controlled experiments of issue 16 (fresh then)
   - name: label_noise

@@ -18,4 +18,4 @@ factors:
     label: recipe
     levels: [ossid]
 streams: 6
-seed: 13200
+seed: 13400

@@ -1,0 +1,5 @@
+base: ossid
+name: cascade
+adapt:
+  crop:
+    cascade: true

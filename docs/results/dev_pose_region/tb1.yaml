@@ -1,0 +1,5 @@
+base: ossid
+name: tb1
+adapt:
+  crop:
+    trained_boxes: 1

@@ -1,0 +1,7 @@
+base: ossid
+name: tb1_s64
+adapt:
+  crop:
+    trained_boxes: 1
+  rounds:
+    samples: 64
