@@ -33,16 +33,7 @@ from ossid.online.label_noise import (
     random_box,
 )
 from ossid.online.labels import Label, Labeler, TemplateBank
-from ossid.online.loop import (
-    LoopState,
-    TargetRecord,
-    carry_frame_labels,
-    load_state,
-    oracle_draws,
-    run_online,
-    save_state,
-    train_round,
-)
+from ossid.online.loop import carry_frame_labels, oracle_draws, run_online, train_round
 from ossid.online.policies import (
     READS,
     SPECS,
@@ -69,6 +60,7 @@ from ossid.online.sources import (
     relative_motion,
     search_pose,
 )
+from ossid.online.state import LoopState, TargetRecord, load_state, save_state
 from ossid.online.stream import GroundTruthStore, Stream
 from ossid.online.transductive import run_transductive
 

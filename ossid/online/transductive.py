@@ -8,7 +8,8 @@ from dataclasses import replace
 from pathlib import Path
 
 from ossid.online.config import AdaptConfig
-from ossid.online.loop import load_state, run_online, save_state
+from ossid.online.loop import run_online
+from ossid.online.state import load_state, save_state
 
 
 def run_transductive(
