@@ -1,15 +1,18 @@
 """OSSID loop timing, alone and side by side: ms per frame of zephyr (full frame), baseline
-and ossid with finetuning in the loop (sync) or in a background thread, on the first frames
+and ossid with finetuning in the loop (sync), in a background thread, or in a worker
+process (``rounds.backend: process``, ``--process-threads`` torch threads), on the first frames
 of a stream, with no pose cache (every search computed) and one variant at a time.
 
 Per variant: ms per frame split into detector / pose / finetune (finetune charged to the
 frame that ran it; a background round is charged to no frame, but it shares the CPU with
 inference, which the detector and pose times then show), the wall time and labels. Prints one
 JSON line last: ``ms_zephyr``, ``ms_baseline``, ``ms_ossid_sync``, ``ms_ossid_background``,
-``zephyr_over_ossid`` (ratio, sync), ``wall_sync_s``, ``wall_background_s``.
+``ms_ossid_process``, ``zephyr_over_ossid`` (ratio, sync), ``wall_sync_s``,
+``wall_background_s``, ``wall_process_s``.
 
     python bench/adapt_timing.py --data DATA [--config ossid] --max-frames 20 \
-        [--finetune-every 16] [--threads 2] [--rows zephyr,baseline,ossid_sync,ossid_background]
+        [--finetune-every 16] [--threads 2] [--lag 2] [--process-threads 1] \
+        [--rows zephyr,baseline,ossid_sync,ossid_background,ossid_process]
 
 Keys of rows not run are absent.
 """
@@ -30,8 +33,17 @@ from ossid.configs import load_named
 from ossid.experiment import ExperimentConfig, run_variant, timing
 
 
-def one(exp: ExperimentConfig, variant: str, out: Path, background: bool = False) -> dict:
-    rounds = replace(exp.adapt.rounds, background=background)
+def one(
+    exp: ExperimentConfig, variant: str, out: Path, backend: str | None, threads: int, lag: int
+) -> dict:
+    """One variant's run; ``backend`` None: rounds in the loop, else where they run."""
+    rounds = replace(
+        exp.adapt.rounds,
+        background=backend is not None,
+        backend=backend or "thread",
+        threads=threads,
+        lag=lag,
+    )
     exp = replace(exp, adapt=replace(exp.adapt, rounds=rounds))
     t0 = time.perf_counter()
     res = run_variant(exp, variant, out)
@@ -55,6 +67,8 @@ def main() -> None:
     ap.add_argument("--max-frames", type=int, default=20)
     ap.add_argument("--finetune-every", type=int, default=16)
     ap.add_argument("--threads", type=int, default=2)
+    ap.add_argument("--process-threads", type=int, default=1, help="the round worker's")
+    ap.add_argument("--lag", type=int, default=2, help="background rounds: adopted N frames on")
     ap.add_argument("--rows", default="zephyr,baseline,ossid_sync,ossid_background")
     args = ap.parse_args()
     torch.set_num_threads(args.threads)
@@ -69,21 +83,24 @@ def main() -> None:
     rows = {}
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
-        for name, variant, bg in (
-            ("zephyr", "zephyr", False),
-            ("baseline", "baseline", False),
-            ("ossid_sync", "ossid", False),
-            ("ossid_background", "ossid", True),
+        for name, variant, backend in (
+            ("zephyr", "zephyr", None),
+            ("baseline", "baseline", None),
+            ("ossid_sync", "ossid", None),
+            ("ossid_background", "ossid", "thread"),
+            ("ossid_process", "ossid", "process"),
         ):
             if name not in args.rows.split(","):
                 continue
-            rows[name] = one(exp, variant, tmp / name, bg)
+            rows[name] = one(exp, variant, tmp / name, backend, args.process_threads, args.lag)
             print(name, json.dumps(rows[name]), flush=True)
     summary = {
         "machine": f"{platform.node()} {platform.processor() or platform.machine()}",
         "threads": args.threads,
         "max_frames": args.max_frames,
         "finetune_every": args.finetune_every,
+        "process_threads": args.process_threads,
+        "lag": args.lag,
         "rows": rows,
     }
     for name in rows:
@@ -92,7 +109,7 @@ def main() -> None:
         summary["zephyr_over_ossid"] = round(
             rows["zephyr"]["ms_total"] / rows["ossid_sync"]["ms_total"], 2
         )
-    for name in ("ossid_sync", "ossid_background"):
+    for name in ("ossid_sync", "ossid_background", "ossid_process"):
         if name in rows:
             summary[f"wall_{name.split('_')[1]}_s"] = rows[name]["wall_s"]
     print(json.dumps(summary))

@@ -79,7 +79,7 @@ def test_a_users_recipe_extends_a_shipped_one_by_name(tmp_path):
         ),
         (
             "adapt.rounds.evry=4",
-            "key 'adapt.rounds.evry' = 4: unknown key (known: background, batch",
+            "key 'adapt.rounds.evry' = 4: unknown key (known: backend, background, batch",
         ),
     ],
 )

@@ -341,7 +341,8 @@ def test_a_local_experiment_leaves_the_callers_thread_settings(monkeypatch):
 
 def test_variant_tasks_start_longest_first_and_the_baseline_last():
     """The full-frame tasks start first, the baseline's last (after OSSID's, whose searches
-    before its first round it can reuse); streams in order within a variant; every task once."""
+    before its first round it can reuse); within a variant, streams in order, or the largest
+    first when their sizes are given; every task once."""
     from ossid.experiment import VariantTask, scheduled
 
     variants = ("baseline", "ossid", "oracle", "zephyr", "transductive")
@@ -356,4 +357,12 @@ def test_variant_tasks_start_longest_first_and_the_baseline_last():
         (v, f"s{k}")
         for v in ("zephyr", "transductive", "ossid", "oracle", "baseline")
         for k in range(3)
+    ]
+    # with stream sizes: the largest stream first within each variant
+    targets = {"s0": 10, "s1": 30, "s2": 20}
+    order = scheduled(tasks, lambda t: targets[t.run_dir])
+    assert [(tasks[i].variant, tasks[i].run_dir) for i in order] == [
+        (v, s)
+        for v in ("zephyr", "transductive", "ossid", "oracle", "baseline")
+        for s in ("s1", "s2", "s0")
     ]

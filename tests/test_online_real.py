@@ -307,6 +307,74 @@ def test_finetune_rounds_read_each_frame_once_and_train_as_without_the_cache(dat
     assert l_cached == l_plain and all(torch.equal(x, y) for x, y in zip(cached, plain))
 
 
+def test_rounds_in_a_worker_process_train_as_in_the_loops_process(data):
+    """Two rounds in a :class:`RoundWorker` (one torch thread) give the weights, optimizer
+    state and step count of the same rounds in this process with one thread; the worker
+    opens the stream and templates again from their pickles (arguments, not contents)."""
+    import pickle
+
+    from ossid.detection import TemplateDetector
+    from ossid.online import RoundWorker
+
+    stream = Stream(data)
+    bank = TemplateBank(stream.names, SMALL_TEMPLATES)
+    bank.set(stream.targets()[0].obj_id)
+    assert len(pickle.dumps(bank)) < 2000 and len(pickle.dumps(stream.rgb)) < 2000
+    labels = three_labels(stream)
+    cfg = FinetuneConfig(batch=2, lr=1e-3, scale=0.5)
+
+    def fresh():
+        torch.manual_seed(0)
+        return Finetuner(TemplateDetector(), stream.rgb, bank, cfg)
+
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)
+    try:
+        local = fresh()
+        for r in range(2):
+            local.epoch(labels, r)
+    finally:
+        torch.set_num_threads(threads)
+    remote = fresh()
+    before = [p.detach().clone() for p in remote.model.parameters()]
+    worker = RoundWorker(remote, threads=1)
+    try:
+        for r in range(2):
+            worker.submit(remote, labels, r)
+            state, seconds = worker.result()
+            remote.load_state_dict(state)
+            assert seconds > 0
+    finally:
+        worker.close()
+    assert not worker.process.is_alive()
+    assert remote.steps == local.steps == 4  # 2 rounds of 2 batches
+    assert any(not torch.equal(x, y) for x, y in zip(before, remote.model.parameters()))
+    for x, y in zip(local.model.parameters(), remote.model.parameters()):
+        assert torch.equal(x, y)
+    a, b = local.opt.state_dict()["state"], remote.opt.state_dict()["state"]
+    assert all(torch.equal(a[i]["exp_avg_sq"], b[i]["exp_avg_sq"]) for i in a)
+
+
+def test_a_round_that_fails_in_the_worker_process_raises_with_its_traceback(data):
+    from ossid.detection import TemplateDetector
+    from ossid.online import RoundWorker
+
+    stream = Stream(data)
+    ft = Finetuner(TemplateDetector(), stream.rgb, TemplateBank(stream.names, SMALL_TEMPLATES),
+                   FinetuneConfig(batch=2, scale=0.5))  # fmt: skip
+    bad = [Label(0, 0, 999, 1, [0, 0, 4, 4], three_labels(stream)[0].mask_rle, 0)]
+    worker = RoundWorker(ft)
+    try:
+        worker.submit(ft, bad, 0)  # image 999 does not exist
+        with pytest.raises(RuntimeError, match="failed in its worker process") as info:
+            worker.result()
+        assert "Traceback" in str(info.value)
+        worker.submit(ft, three_labels(stream), 0)  # the worker goes on serving
+        assert worker.result()[0]["steps"] == 2
+    finally:
+        worker.close()
+
+
 def test_frame_cache_keeps_the_most_recently_used():
     from ossid.online import FrameCache
 

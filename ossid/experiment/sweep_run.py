@@ -39,6 +39,7 @@ from ossid.experiment.runner import check_inputs, run_variant, variant_key, writ
 from ossid.experiment.scoring import evaluate_variant
 from ossid.experiment.snapshots import snapshot_curve
 from ossid.experiment.sweeps import Experiment, data_id
+from ossid.online import Stream
 from sim.atomic import atomic_write_text
 from sim.config import GenerateConfig
 from sim.configlib import to_dict
@@ -178,18 +179,38 @@ def variant_tasks(exp: Experiment, out: Path) -> tuple[dict[tuple, VariantTask],
 SCHEDULE = ("zephyr", "transductive", "ossid", "ossid_conf_filter", "oracle", "baseline")
 
 
-def scheduled(tasks: dict[tuple, VariantTask]) -> list[tuple]:
-    """The task idents in their start order (:data:`SCHEDULE`; streams in order within a
-    variant)."""
+def scheduled(tasks: dict[tuple, VariantTask], size: Callable | None = None) -> list[tuple]:
+    """The task idents in their start order: by :data:`SCHEDULE`, and within a variant the
+    streams with the most targets first (``size(task)``: a stream's target count; None:
+    streams in order), so that no long task starts last and leaves one worker idle at the
+    end (longest processing time first)."""
     rank = {v: i for i, v in enumerate(SCHEDULE)}
-    return sorted(tasks, key=lambda ident: rank.get(tasks[ident].variant, len(SCHEDULE)))
+
+    def key(ident):
+        t = tasks[ident]
+        return (rank.get(t.variant, len(SCHEDULE)), -size(t) if size else 0)
+
+    return sorted(tasks, key=key)
+
+
+def stream_size(task: VariantTask) -> int:
+    """How many targets the task's stream has (what its run time grows with)."""
+    run = task.run
+    return len(Stream(run.data, run.split, run.max_frames).targets())
 
 
 def _ordered_tasks(exp: Experiment, out: Path) -> tuple[list[tuple], list[VariantTask], dict]:
     """``(idents, tasks, plan)``: every variant task in its start order (the streams must
     exist: the inputs are checked)."""
     tasks, plan = variant_tasks(exp, out)
-    idents = scheduled(tasks)
+    sizes: dict = {}
+
+    def size(task: VariantTask) -> int:
+        if task.run_dir not in sizes:
+            sizes[task.run_dir] = stream_size(task)
+        return sizes[task.run_dir]
+
+    idents = scheduled(tasks, size)
     return idents, [tasks[i] for i in idents], plan
 
 
@@ -297,6 +318,8 @@ def execute(
 
     def counter(stage: str, total: int):
         n = [0]
+        if progress:  # the stage's bar from its start (its clock counts the first task too)
+            progress(stage, 0, total)
 
         def done(_item) -> None:
             n[0] += 1

@@ -50,6 +50,7 @@ from ossid.online.policies import (
 )
 from ossid.online.refiners import refine_pose
 from ossid.online.resolver import FrameResolver, mask_overlap
+from ossid.online.round_worker import RoundWorker, bytes_state, state_bytes
 from ossid.online.sources import (
     CarriedCandidate,
     accepted_poses,
@@ -93,6 +94,7 @@ __all__ = [
     "OracleConfig",
     "PolicyConfig",
     "ResolveConfig",
+    "RoundWorker",
     "RoundsConfig",
     "Stream",
     "TargetRecord",
@@ -102,6 +104,7 @@ __all__ = [
     "accepted_poses",
     "accepts",
     "bar_passes",
+    "bytes_state",
     "box_mask",
     "carried_candidates",
     "carried_pose",
@@ -127,6 +130,7 @@ __all__ = [
     "run_transductive",
     "runs_detector",
     "save_state",
+    "state_bytes",
     "search_pose",
     "searches_full_frame",
     "settings_read",

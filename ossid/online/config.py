@@ -155,6 +155,10 @@ class RoundsConfig:
     # run's outputs do not depend on the machine's speed
     background: bool = False
     lag: int = 2
+    # where a background round trains: "thread" (in the loop's process, sharing its torch
+    # threads) or "process" (a worker process with ``threads`` torch threads of its own)
+    backend: str = "thread"
+    threads: int = 1
 
     def validate(self) -> None:
         for key in ("every", "lr", "batch"):
@@ -164,6 +168,10 @@ class RoundsConfig:
         )
         _check(self.weight_decay >= 0, "weight_decay", self.weight_decay, "must be >= 0")
         _check(self.lag >= 1, "lag", self.lag, "must be >= 1")
+        _check(
+            self.backend in ("thread", "process"), "backend", self.backend, "not thread or process"
+        )
+        _check(self.threads >= 1, "threads", self.threads, "must be >= 1")
 
 
 @dataclass(frozen=True)

@@ -115,6 +115,15 @@ class TemplateBank:
         self._sets: dict[int, TemplateSet] = {}
         self._tensors: dict[int, torch.Tensor] = {}
 
+    def __getstate__(self) -> dict:
+        # pickles without its loaded templates (a worker process loads them again from the
+        # template cache)
+        return {"names": self.names, "n_select": self.n_select, "cfg": self.cfg}
+
+    def __setstate__(self, d: dict) -> None:
+        self.names, self.n_select, self.cfg = d["names"], d["n_select"], d["cfg"]
+        self._sets, self._tensors = {}, {}
+
     def set(self, obj_id: int) -> TemplateSet:
         if obj_id not in self._sets:
             ts = load_templates(load_object(self.names[obj_id]), self.cfg)

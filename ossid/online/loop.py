@@ -46,6 +46,7 @@ from ossid.online.policies import (
 )
 from ossid.online.refiners import refine_pose
 from ossid.online.resolver import FrameResolver
+from ossid.online.round_worker import RoundWorker
 from ossid.online.sources import carried_candidates, cascade_search, oracle_label, search_pose
 from ossid.online.state import LoopState, TargetRecord, load_state, save_state
 
@@ -101,103 +102,110 @@ def run_online(
         )
     trained = state.trained_counts()
     frame_no = _frame_ordinals(targets)
-    for k in range(state.next_target, len(targets)):
-        t = targets[k]
-        o = stream.observation(t.scene_id, t.im_id)
-        first = k == 0 or _frame(targets[k - 1]) != _frame(t)
-        waited = 0.0  # a background round still running at its adoption frame: the wait
-        if bg.get("thread") and first and frame_no[k] >= bg["adopt_at"]:
-            waited = _swap_background(bg, detector, finetuner, state, checkpoint, on_round)
-            trained = state.trained_counts()
-        rec = TargetRecord(k, t.scene_id, t.im_id, t.obj_id, round=state.rounds)
-        rec.t_finetune = waited
-        region = top = None
-        full_frame = searches_full_frame(cfg, k)
-        if runs_detector(cfg, full_frame):
-            use = detector
-            if guarded_detector(cfg, trained, t.obj_id, guard):
-                use, rec.pretrained_detector = pretrained, True
-            t0 = time.perf_counter()
-            d = use.detect(o.rgb, t.obj_id)
-            rec.t_detector = time.perf_counter() - t0
-            if len(d.boxes):
-                rec.box = [float(v) for v in d.boxes[0]]
-                rec.score = float(d.scores[0])
-                rec.mask_rle = rle(d.masks[0].numpy())
-                known = trained_object(trained, t.obj_id, rec.pretrained_detector)
-                region = pose_region(cfg, d, rec.score, o.rgb.shape[:2], full_frame, known)
-                if cfg.crop.cascade and region is not None:
-                    top = top_box_region(cfg, d, o.rgb.shape[:2])
-        label = None
-        if skip_pose:
-            est = None
-        elif top is not None:
-            est = cascade_search(pose, o, t.obj_id, top, region, rec, acc)
-        else:
-            est = search_pose(pose, o, t.obj_id, region, rec)
-        if est is not None and est.T_cam_obj is not None:
-            T = est.T_cam_obj
-            rec.R, rec.t_mm = T[:3, :3].reshape(-1).tolist(), (T[:3, 3] * 1000).tolist()
-            rec.pose_score = float(est.score)
-            rec.pose_confidence = float(est.confidence)
-            rec.pose_appearance = float(est.appearance)
-            if spec.shows_pose:  # no detector: its box is the projected pose
-                shown = labeler.label(o, t.obj_id, T, frame=k)
-                if shown is not None:
-                    rec.box, rec.score, rec.mask_rle = shown.box, float(est.score), shown.mask_rle
-            elif spec.accepts:
-                t0 = time.perf_counter()
-                rec.verdicts, rec.pose_below = verdicts(
-                    acc,
-                    pose,
-                    o,
-                    t.obj_id,
-                    T,
-                    est.confidence,
-                    est.score,
-                    est.appearance,
-                    full_frame=region is None,
-                )
-                rec.t_pose += time.perf_counter() - t0  # the support test is part of its cost
-                if all(rec.verdicts.values()):
-                    label = labeler.label(o, t.obj_id, T, frame=k)
-                    rec.verdicts["min_px"] = label is not None
-        if spec.oracle and oracle_pick[k]:
-            label = oracle_label(
-                cfg.oracle, labeler, gt, o, t.obj_id, k, noisy[k], cfg.seed, acc.min_px
-            )
-        if label is not None:
-            rec.labelled, rec.label_box = True, list(label.box)
-            state.labels.append(label)
-            state.new_labels += 1
-        state.records.append(rec)
-        # rounds start between frames only: every target of a frame is detected and posed
-        # before any training on a label from that frame
-        frame_ends = k + 1 == len(targets) or _frame(targets[k + 1]) != _frame(t)
-        if frame_ends and cfg.carry.frames and spec.accepts:
-            carry_frame_labels(state, cfg, pose, labeler, o)
-        if trains_now(cfg, state.new_labels, frame_ends, finetuner is not None):
-            n_new, state.new_labels = state.new_labels, 0
-            round_set = round_labels(
-                state.labels, n_new, cfg.rounds.samples, cfg.seed, state.rounds
-            )
-            if cfg.rounds.background:
-                if not bg.get("thread"):
-                    _start_background(bg, finetuner, state, round_set)
-                    bg["adopt_at"] = frame_no[k] + cfg.rounds.lag
-            else:
-                t0 = time.perf_counter()
-                train_round(finetuner, round_set, state.rounds)
-                detector.refresh()
-                state.trained_labels = len(state.labels)
+    try:
+        for k in range(state.next_target, len(targets)):
+            t = targets[k]
+            o = stream.observation(t.scene_id, t.im_id)
+            first = k == 0 or _frame(targets[k - 1]) != _frame(t)
+            waited = 0.0  # a background round still running at its adoption frame: the wait
+            if bg.get("running") and first and frame_no[k] >= bg["adopt_at"]:
+                waited = _swap_background(bg, detector, finetuner, state, checkpoint, on_round)
                 trained = state.trained_counts()
-                rec.t_finetune = time.perf_counter() - t0
-                _finish_round(state, rec, finetuner, checkpoint, on_round, k)
-        if progress:
-            progress(k + 1, len(targets))
-    if bg.get("thread"):
-        bg["thread"].join()
-        _swap_background(bg, detector, finetuner, state, checkpoint, on_round)
+            rec = TargetRecord(k, t.scene_id, t.im_id, t.obj_id, round=state.rounds)
+            rec.t_finetune = waited
+            region = top = None
+            full_frame = searches_full_frame(cfg, k)
+            if runs_detector(cfg, full_frame):
+                use = detector
+                if guarded_detector(cfg, trained, t.obj_id, guard):
+                    use, rec.pretrained_detector = pretrained, True
+                t0 = time.perf_counter()
+                d = use.detect(o.rgb, t.obj_id)
+                rec.t_detector = time.perf_counter() - t0
+                if len(d.boxes):
+                    rec.box = [float(v) for v in d.boxes[0]]
+                    rec.score = float(d.scores[0])
+                    rec.mask_rle = rle(d.masks[0].numpy())
+                    known = trained_object(trained, t.obj_id, rec.pretrained_detector)
+                    region = pose_region(cfg, d, rec.score, o.rgb.shape[:2], full_frame, known)
+                    if cfg.crop.cascade and region is not None:
+                        top = top_box_region(cfg, d, o.rgb.shape[:2])
+            label = None
+            if skip_pose:
+                est = None
+            elif top is not None:
+                est = cascade_search(pose, o, t.obj_id, top, region, rec, acc)
+            else:
+                est = search_pose(pose, o, t.obj_id, region, rec)
+            if est is not None and est.T_cam_obj is not None:
+                T = est.T_cam_obj
+                rec.R, rec.t_mm = T[:3, :3].reshape(-1).tolist(), (T[:3, 3] * 1000).tolist()
+                rec.pose_score = float(est.score)
+                rec.pose_confidence = float(est.confidence)
+                rec.pose_appearance = float(est.appearance)
+                if spec.shows_pose:  # no detector: its box is the projected pose
+                    shown = labeler.label(o, t.obj_id, T, frame=k)
+                    if shown is not None:
+                        rec.box, rec.score, rec.mask_rle = (
+                            shown.box,
+                            float(est.score),
+                            shown.mask_rle,
+                        )
+                elif spec.accepts:
+                    t0 = time.perf_counter()
+                    rec.verdicts, rec.pose_below = verdicts(
+                        acc,
+                        pose,
+                        o,
+                        t.obj_id,
+                        T,
+                        est.confidence,
+                        est.score,
+                        est.appearance,
+                        full_frame=region is None,
+                    )
+                    rec.t_pose += time.perf_counter() - t0  # the support test is part of its cost
+                    if all(rec.verdicts.values()):
+                        label = labeler.label(o, t.obj_id, T, frame=k)
+                        rec.verdicts["min_px"] = label is not None
+            if spec.oracle and oracle_pick[k]:
+                label = oracle_label(
+                    cfg.oracle, labeler, gt, o, t.obj_id, k, noisy[k], cfg.seed, acc.min_px
+                )
+            if label is not None:
+                rec.labelled, rec.label_box = True, list(label.box)
+                state.labels.append(label)
+                state.new_labels += 1
+            state.records.append(rec)
+            # rounds start between frames only: every target of a frame is detected and posed
+            # before any training on a label from that frame
+            frame_ends = k + 1 == len(targets) or _frame(targets[k + 1]) != _frame(t)
+            if frame_ends and cfg.carry.frames and spec.accepts:
+                carry_frame_labels(state, cfg, pose, labeler, o)
+            if trains_now(cfg, state.new_labels, frame_ends, finetuner is not None):
+                n_new, state.new_labels = state.new_labels, 0
+                round_set = round_labels(
+                    state.labels, n_new, cfg.rounds.samples, cfg.seed, state.rounds
+                )
+                if cfg.rounds.background:
+                    if not bg.get("running"):
+                        _start_background(bg, cfg, finetuner, state, round_set)
+                        bg["adopt_at"] = frame_no[k] + cfg.rounds.lag
+                else:
+                    t0 = time.perf_counter()
+                    train_round(finetuner, round_set, state.rounds)
+                    detector.refresh()
+                    state.trained_labels = len(state.labels)
+                    trained = state.trained_counts()
+                    rec.t_finetune = time.perf_counter() - t0
+                    _finish_round(state, rec, finetuner, checkpoint, on_round, k)
+            if progress:
+                progress(k + 1, len(targets))
+        if bg.get("running"):
+            _swap_background(bg, detector, finetuner, state, checkpoint, on_round)
+    finally:  # the round worker process, if one was made
+        if bg.get("worker") is not None:
+            bg["worker"].close()
     state.next_target = len(targets)
     return state
 
@@ -289,13 +297,21 @@ def _finish_round(state: LoopState, rec: TargetRecord, finetuner, checkpoint, on
         save_state(checkpoint, state, finetuner)
 
 
-def _start_background(bg: dict, finetuner: Finetuner, state: LoopState, labels) -> None:
-    """Finetunes a copy of the model in a thread; inference keeps the old weights meanwhile
-    (the thread shares the process's torch threads: ``torch.set_num_threads`` is not
-    per thread)."""
-    shadow = finetuner.clone()
+def _start_background(bg: dict, cfg: AdaptConfig, finetuner: Finetuner, state: LoopState, labels):
+    """Starts a round on the current weights; inference keeps them meanwhile. With
+    ``rounds.backend`` thread: a copy of the model trains in a thread, which shares the
+    process's torch threads (``torch.set_num_threads`` is not per thread) and its interpreter
+    lock; process: the run's :class:`~ossid.online.round_worker.RoundWorker` trains it (made at
+    the first round, closed by :func:`run_online`)."""
     labels = list(labels)
     rnd = state.rounds
+    bg.update({"running": True, "n_labels": len(state.labels)})
+    if cfg.rounds.backend == "process":
+        if bg.get("worker") is None:
+            bg["worker"] = RoundWorker(finetuner, cfg.rounds.threads)
+        bg["worker"].submit(finetuner, labels, rnd)
+        return
+    shadow = finetuner.clone()
 
     def work():
         t0 = time.perf_counter()
@@ -304,30 +320,36 @@ def _start_background(bg: dict, finetuner: Finetuner, state: LoopState, labels) 
         except BaseException as e:  # re-raised by _swap_background in the loop's thread
             bg["error"] = e
         bg["seconds"] = time.perf_counter() - t0
-        bg["done"] = True
 
-    bg.update(
-        {
-            "shadow": shadow,
-            "done": False,
-            "n_labels": len(state.labels),
-            "thread": threading.Thread(target=work),
-        }
-    )
+    bg.update({"shadow": shadow, "thread": threading.Thread(target=work)})
     bg["thread"].start()
+
+
+def _background_result(bg: dict, finetuner: Finetuner) -> float:
+    """Waits for the running round and gives ``finetuner`` its weights and optimizer state;
+    returns the seconds the round trained."""
+    if bg.get("thread") is None:  # the worker process's round
+        state, seconds = bg["worker"].result()
+        finetuner.load_state_dict(state)
+        return seconds
+    bg["thread"].join()
+    if bg.get("error") is not None:
+        err = bg.pop("error")
+        raise RuntimeError("the background finetune round failed") from err
+    finetuner.adopt(bg["shadow"])
+    return bg["seconds"]
 
 
 def _swap_background(bg: dict, detector, finetuner, state: LoopState, checkpoint, on_round):
     """Adopts the background round's weights at a frame boundary (waiting for it to end);
     returns the seconds waited."""
     t0 = time.perf_counter()
-    bg["thread"].join()
+    try:
+        seconds = _background_result(bg, finetuner)
+    finally:
+        for key in ("running", "thread", "shadow", "error"):
+            bg.pop(key, None)
     waited = time.perf_counter() - t0
-    if bg.get("error") is not None:
-        err = bg["error"]
-        bg.clear()
-        raise RuntimeError("the background finetune round failed") from err
-    finetuner.adopt(bg["shadow"])
     detector.refresh()
     state.trained_labels = bg["n_labels"]
     state.rounds += 1
@@ -335,12 +357,11 @@ def _swap_background(bg: dict, detector, finetuner, state: LoopState, checkpoint
         {
             "round": state.rounds,
             "labels": bg["n_labels"],
-            "seconds": bg["seconds"],
+            "seconds": seconds,
             "background": True,
             "after_target": len(state.records) - 1,
         }
     )
-    bg.clear()
     state.next_target = len(state.records)
     if on_round:  # snapshot before state, as in _finish_round
         on_round(state)

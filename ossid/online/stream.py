@@ -18,7 +18,7 @@ class Stream:
     """Targets in stream order: scene by scene, image by image, object id within an image."""
 
     def __init__(self, root: str | Path, split: str = "test", max_frames: int | None = None):
-        self.root, self.split = Path(root), split
+        self.root, self.split, self.max_frames = Path(root), split, max_frames
         self.obs = BopObservations(self.root, split)
         self.names = model_names(self.root)
         targets = sorted(self.obs.targets(), key=lambda t: (t.scene_id, t.im_id, t.obj_id))
@@ -30,6 +30,11 @@ class Stream:
         self._targets, self._frames = targets, frames
         self._last = None
         self._lock = threading.Lock()  # the background finetune reads frames too
+
+    def __reduce__(self):
+        # pickles as its arguments (a worker process opens the dataset again): the last
+        # observation and the lock stay behind
+        return (Stream, (self.root, self.split, self.max_frames))
 
     def targets(self) -> list[Target]:
         return list(self._targets)
