@@ -68,6 +68,9 @@ def main() -> None:
     ap.add_argument("--finetune-every", type=int, default=16)
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--process-threads", type=int, default=1, help="the round worker's")
+    ap.add_argument(
+        "--full-frame-sampling", choices=("coarse", "equal"), help="the zephyr row's (config's)"
+    )
     ap.add_argument("--lag", type=int, default=2, help="background rounds: adopted N frames on")
     ap.add_argument("--rows", default="zephyr,baseline,ossid_sync,ossid_background")
     args = ap.parse_args()
@@ -78,6 +81,7 @@ def main() -> None:
         data=args.data or exp.data,
         max_frames=args.max_frames,
         pose_cache=False,
+        full_frame_sampling=args.full_frame_sampling or exp.full_frame_sampling,
         adapt=replace(exp.adapt, rounds=replace(exp.adapt.rounds, every=args.finetune_every)),
     )
     rows = {}
@@ -101,6 +105,7 @@ def main() -> None:
         "finetune_every": args.finetune_every,
         "process_threads": args.process_threads,
         "lag": args.lag,
+        "full_frame_sampling": args.full_frame_sampling or exp.full_frame_sampling,
         "rows": rows,
     }
     for name in rows:

@@ -725,3 +725,38 @@ def test_the_cascade_keeps_the_top_box_pose_where_it_passes_and_searches_the_reg
     pose, rec = TwoRegionPose(0.2), SimpleNamespace(t_pose=0.0, pose_cached=False)
     cascade_search(pose, None, 1, top, Region(mask=top.mask.copy()), rec, acc)
     assert pose.searched == ["top"] and rec.cascade == "top"
+
+
+def test_a_kept_top_box_pose_is_judged_once_and_labelled():
+    """With the cascade on, a top-box pose that passes every filter is labelled on the
+    cascade's verdicts (the support test runs once a target, not twice); one that fails
+    sends the search to the whole region, whose pose is judged again."""
+
+    class TwoBoxes(FakeDetector):
+        def detect(self, rgb, obj_id):
+            boxes = torch.tensor([[2.0, 2.0, 10.0, 10.0], [18.0, 12.0, 28.0, 20.0]])
+            return Detections(
+                boxes, torch.tensor([0.9, 0.5]), torch.zeros(2, H, W, dtype=torch.bool),
+                torch.tensor([0, 0]),
+            )  # fmt: skip
+
+    class SupportPose(ScriptedPose):
+        def __init__(self, scores):
+            super().__init__(scores)
+            self.support_calls = 0
+
+        def support_below(self, o, obj_id, T, margin_m):
+            self.support_calls += 1
+            return 0.0
+
+    accept = {"quantity": "confidence", "threshold": 0.5, "colour": None, "support": 0.5}
+    crop = {"score": 0.2, "cascade": True}
+    for scores, searches, cascades in (([0.9], 4, ["top"] * 4), ([0.2, 0.9], 8, ["region"] * 4)):
+        cfg = paper_adapt(accept=accept, crop=crop, carry={"frames": 0})
+        pose = SupportPose(scores)
+        state = run_online(FakeStream(2), cfg, TwoBoxes([]), pose, FakeLabeler(), FakeFinetuner([]))
+        assert pose.k == searches and [r.cascade for r in state.records] == cascades
+        assert pose.support_calls == searches  # each searched pose judged exactly once
+        assert all(r.labelled for r in state.records)
+        assert all(r.verdicts == {"bar": True, "support": True, "min_px": True}
+                   for r in state.records)  # fmt: skip

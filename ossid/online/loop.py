@@ -152,19 +152,20 @@ def run_online(
                             shown.mask_rle,
                         )
                 elif spec.accepts:
-                    t0 = time.perf_counter()
-                    rec.verdicts, rec.pose_below = verdicts(
-                        acc,
-                        pose,
-                        o,
-                        t.obj_id,
-                        T,
-                        est.confidence,
-                        est.score,
-                        est.appearance,
-                        full_frame=region is None,
-                    )
-                    rec.t_pose += time.perf_counter() - t0  # the support test is part of its cost
+                    if rec.verdicts is None:  # (the cascade judged a kept top-box pose)
+                        t0 = time.perf_counter()
+                        rec.verdicts, rec.pose_below = verdicts(
+                            acc,
+                            pose,
+                            o,
+                            t.obj_id,
+                            T,
+                            est.confidence,
+                            est.score,
+                            est.appearance,
+                            full_frame=region is None,
+                        )
+                        rec.t_pose += time.perf_counter() - t0  # the support test: its cost
                     if all(rec.verdicts.values()):
                         label = labeler.label(o, t.obj_id, T, frame=k)
                         rec.verdicts["min_px"] = label is not None

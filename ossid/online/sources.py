@@ -59,20 +59,23 @@ def cascade_search(pose, o, obj_id: int, top, region, rec, accept: AcceptConfig)
     """The pose of ``obj_id`` searched in the top box's region ``top`` first: kept where it
     passes every filter of ``accept`` (:func:`ossid.online.filters.verdicts`), else the
     search of the whole ``region`` (both :class:`ossid.pose.Region`). Both searches' time
-    is charged to ``rec``, which notes which region answered (``rec.cascade``: "top" or
-    "region"; "top" too where the region is the top box's)."""
+    (and the filters') is charged to ``rec``, which notes which region answered
+    (``rec.cascade``: "top" or "region"; "top" too where the region is the top box's) and,
+    where the top box's pose is kept, its verdicts (``rec.verdicts``, ``rec.pose_below``)."""
     est = search_pose(pose, o, obj_id, top, rec)
     if np.array_equal(top.mask, region.mask):
         rec.cascade = "top"
         return est
-    spent = rec.t_pose
     if est is not None and est.T_cam_obj is not None:
-        checks, _ = verdicts(
+        t0 = time.perf_counter()
+        checks, below = verdicts(
             accept, pose, o, obj_id, est.T_cam_obj, est.confidence, est.score, est.appearance
         )
-        if all(checks.values()):
-            rec.cascade = "top"
+        rec.t_pose += time.perf_counter() - t0
+        if all(checks.values()):  # the loop keeps these verdicts (not judged twice)
+            rec.cascade, rec.verdicts, rec.pose_below = "top", checks, below
             return est
+    spent = rec.t_pose
     est = search_pose(pose, o, obj_id, region, rec)
     rec.t_pose += spent
     rec.cascade = "region"
