@@ -5,10 +5,11 @@ shipped scale 0.5) with 128 px templates, one box and mask each, trained as
 :class:`ossid.online.Finetuner` does (``detection_loss``, Adam with AMSGrad). Forward and
 backward time per top-level module by hooks (a module whose inputs need no gradient shows
 no backward: its weights' gradients are inside its successor's figure), median over
-``--steps`` steps after two warm-up steps, and the share of the step's self time in
+``--steps`` steps after two warm-up steps (``--mask-crop E``: the mask head in each box
+enlarged E times only, ``ossid.online.finetune.windowed_forward``), and the share of the step's self time in
 convolutions (``torch.profiler``).
 
-    python bench/finetune_step.py [--threads 2] [--steps 6] [--batch 8]
+    python bench/finetune_step.py [--threads 2] [--steps 6] [--batch 8] [--mask-crop 1.5]
 
 Prints a line per module and a JSON line last (ms per step, per module, conv share).
 """
@@ -24,6 +25,7 @@ import time
 import torch
 
 from ossid.detection import ObjectDetector, detection_loss
+from ossid.online.finetune import windowed_forward
 from ossid.templates import TemplateConfig
 
 
@@ -33,6 +35,9 @@ def main() -> None:
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--steps", type=int, default=6)
     ap.add_argument("--batch", type=int, default=8)
+    ap.add_argument(
+        "--mask-crop", type=float, help="the mask head in each box enlarged N times only"
+    )
     args = ap.parse_args()
     torch.set_num_threads(args.threads)
     od = ObjectDetector(args.weights, 10, TemplateConfig(n_inplane=6))
@@ -72,7 +77,11 @@ def main() -> None:
         hook(name, child)
 
     def step():
-        losses = detection_loss(model(scenes, templates), boxes, masks)
+        if args.mask_crop is None:
+            out = model(scenes, templates)
+        else:
+            out = windowed_forward(model, scenes, templates, boxes, args.mask_crop)
+        losses = detection_loss(out, boxes, masks)
         opt.zero_grad()
         losses["total"].backward()
         opt.step()
@@ -104,6 +113,7 @@ def main() -> None:
                 "machine": f"{platform.node()} {platform.processor() or platform.machine()}",
                 "threads": args.threads,
                 "batch": b,
+                "mask_crop": args.mask_crop,
                 "input_hw": [h, w],
                 "ms_per_step_median": round(statistics.median(times) * 1e3, 1),
                 "ms_per_sample": round(statistics.median(times) * 1e3 / b, 1),

@@ -563,3 +563,54 @@ def test_calibration_poses_on_the_region_it_names(data, tmp_path, monkeypatch, r
             assert region is None and cap == 5000
         else:
             assert isinstance(region, Region) and region.box is not None and cap is None
+
+
+def test_the_windowed_mask_head_equals_the_full_head_inside_each_window():
+    """``windowed_forward``: the heads as the full forward; the mask logits inside each
+    sample's window as the full head's (the window cut one cell wider where the image goes
+    on), the background constant outside; a window over the whole frame gives the full
+    forward's mask."""
+    from ossid.detection import TemplateDetector
+    from ossid.online.finetune import OUTSIDE_LOGIT, mask_windows, windowed_forward
+
+    torch.manual_seed(0)
+    model = TemplateDetector().eval()
+    scenes, templates = torch.rand(2, 3, 64, 96), torch.rand(2, 4, 32, 32)
+    boxes = torch.tensor([[10.0, 8.0, 30.0, 24.0], [60.0, 30.0, 95.0, 63.0]])  # one at the edge
+    with torch.no_grad():
+        full = model(scenes, templates)
+        part = windowed_forward(model, scenes, templates, boxes, 1.5)
+        whole = windowed_forward(model, scenes, templates, boxes, 100.0)
+    for k in ("objectness", "heatmap", "box_ltrb"):
+        assert torch.equal(full[k], part[k])
+    windows = mask_windows(boxes, 1.5, (16, 24))
+    assert windows[0] == (1, 7, 1, 9) and windows[1] == (5, 16, 12, 24)  # clipped
+    inside = torch.zeros(2, 16, 24, dtype=torch.bool)
+    for i, (a, b, c, d) in enumerate(windows):
+        inside[i, a:b, c:d] = True
+    torch.testing.assert_close(part["mask"][inside], full["mask"][inside], rtol=1e-5, atol=1e-5)
+    assert torch.all(part["mask"][~inside] == OUTSIDE_LOGIT)
+    torch.testing.assert_close(whole["mask"], full["mask"], rtol=1e-5, atol=1e-5)
+
+
+def test_a_round_with_the_mask_crop_trains_and_repeats(data):
+    from ossid.detection import TemplateDetector
+
+    stream = Stream(data)
+    bank = TemplateBank(stream.names, SMALL_TEMPLATES)
+
+    def one(mask_crop):
+        torch.manual_seed(0)
+        model = TemplateDetector()
+        cfg = FinetuneConfig(batch=2, lr=1e-3, scale=0.5, mask_crop=mask_crop)
+        ft = Finetuner(model, stream.rgb, bank, cfg)
+        losses = ft.epoch(three_labels(stream), 0)
+        return [p.detach() for p in model.parameters()], losses
+
+    plain, l_plain = one(None)
+    cropped, l_cropped = one(1.5)
+    again, l_again = one(1.5)
+    assert all(torch.equal(x, y) for x, y in zip(cropped, again)) and l_cropped == l_again
+    assert any(not torch.equal(x, y) for x, y in zip(plain, cropped))
+    # the terms other than the mask see the same forward at the first step: same objectness
+    assert l_cropped["mask"] < l_plain["mask"] and l_cropped["objectness"] > 0

@@ -88,7 +88,14 @@ def run_variant(
         od.model,
         stream.rgb,
         bank,
-        FinetuneConfig(rounds.batch, rounds.lr, rounds.weight_decay, od.scale, cfg.seed),
+        FinetuneConfig(
+            rounds.batch,
+            rounds.lr,
+            rounds.weight_decay,
+            od.scale,
+            cfg.seed,
+            mask_crop=rounds.mask_crop,
+        ),
     )
     snaps = out / "snapshots"
     snaps.mkdir(exist_ok=True)

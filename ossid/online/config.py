@@ -159,6 +159,10 @@ class RoundsConfig:
     # threads) or "process" (a worker process with ``threads`` torch threads of its own)
     backend: str = "thread"
     threads: int = 1
+    # the mask head trained on each label's box enlarged this many times only (its logits
+    # elsewhere held at background): the head runs at stride 4 and is ~28% of a step
+    # (bench/finetune_step.py); None: on the whole frame, as in pretraining
+    mask_crop: float | None = None
 
     def validate(self) -> None:
         for key in ("every", "lr", "batch"):
@@ -172,6 +176,12 @@ class RoundsConfig:
             self.backend in ("thread", "process"), "backend", self.backend, "not thread or process"
         )
         _check(self.threads >= 1, "threads", self.threads, "must be >= 1")
+        _check(
+            self.mask_crop is None or self.mask_crop >= 1.0,
+            "mask_crop",
+            self.mask_crop,
+            "must be >= 1 (the box enlarged) or null",
+        )
 
 
 @dataclass(frozen=True)

@@ -3,7 +3,8 @@
 Finetuning is OSSID's: a pass over the round's labels (``adapt.rounds``), batch 8,
 Adam with AMSGrad, lr 1e-3, weight decay 1e-6, optimizer state kept between rounds, frames
 resized to the detector's input scale, the pretraining's photometric augmentation; every
-draw seeded by (seed, round) so a resumed run repeats it exactly.
+draw seeded by (seed, round) so a resumed run repeats it exactly. With ``mask_crop`` the
+mask head trains in a window around each label only (:func:`windowed_forward`).
 """
 
 from __future__ import annotations
@@ -31,6 +32,58 @@ class FinetuneConfig:
     scale: float = 0.5  # frames resized to the detector's input scale
     seed: int = 0
     photometric: bool = True
+    # the mask head trained on each label's box enlarged this many times only (None: the
+    # whole frame); see :func:`windowed_forward`
+    mask_crop: float | None = None
+
+
+#: the logit the mask outside a label's window is held at: background, with no gradient
+OUTSIDE_LOGIT = -30.0
+
+
+def mask_windows(boxes: torch.Tensor, enlarge: float, hw: tuple[int, int], stride: int = 4):
+    """Per box ``[x0, y0, x1, y1]`` (input pixels, (B, 4)): its window on the stride-``stride``
+    mask grid of size ``hw``, the box enlarged ``enlarge`` times about its centre, as
+    ``(y0, y1, x0, x1)`` cell indices (end exclusive, clipped, at least one cell)."""
+    h, w = hw
+    out = []
+    for x0, y0, x1, y1 in boxes.tolist():
+        cx, cy = (x0 + x1) / 2, (y0 + y1) / 2
+        hw_x, hw_y = (x1 - x0) * enlarge / 2, (y1 - y0) * enlarge / 2
+        a = min(max(int(math.floor((cy - hw_y) / stride)), 0), h - 1)
+        b = max(min(int(math.ceil((cy + hw_y) / stride)), h), a + 1)
+        c = min(max(int(math.floor((cx - hw_x) / stride)), 0), w - 1)
+        d = max(min(int(math.ceil((cx + hw_x) / stride)), w), c + 1)
+        out.append((a, b, c, d))
+    return out
+
+
+def windowed_forward(
+    model: TemplateDetector,
+    scenes: torch.Tensor,
+    templates: torch.Tensor,
+    boxes: torch.Tensor,
+    enlarge: float,
+) -> dict[str, torch.Tensor]:
+    """The training forward with the mask head (the costliest part of a step: it runs at
+    stride 4) evaluated only in each sample's window (:func:`mask_windows`); the mask logits
+    outside it are :data:`OUTSIDE_LOGIT`, a constant (no loss worth counting on a background
+    pixel, no gradient). Inside the window the logits equal the full head's exactly: each
+    window is cut one cell wider where the image goes on (the head's 3x3 convolution sees
+    the same neighbours) and that border dropped. Shapes as :meth:`TemplateDetector.forward`."""
+    f4, f8 = model.scene_features(scenes)
+    out = model.heads(f4, f8, model.encode_templates(templates), with_mask=False, with_fused=True)
+    fused = out.pop("fused")
+    h4, w4 = f4.shape[-2:]
+    up = F.interpolate(fused, size=(h4, w4), mode="bilinear", align_corners=False)
+    x = torch.cat([up, f4], 1)
+    full = torch.full((len(scenes), h4, w4), OUTSIDE_LOGIT, dtype=x.dtype)
+    for i, (a, b, c, d) in enumerate(mask_windows(boxes, enlarge, (h4, w4))):
+        a1, b1, c1, d1 = max(a - 1, 0), min(b + 1, h4), max(c - 1, 0), min(d + 1, w4)
+        logits = model.mask_up(x[i : i + 1, :, a1:b1, c1:d1])[0, 0]
+        full[i, a:b, c:d] = logits[a - a1 : a - a1 + b - a, c - c1 : c - c1 + d - c]
+    out["mask"] = full
+    return out
 
 
 #: how many resized frames a finetuner keeps (about 0.9 MB each at 640 x 480, scale 0.5)
@@ -123,7 +176,11 @@ class Finetuner:
             batch = [labels[i] for i in order[b * self.cfg.batch : (b + 1) * self.cfg.batch]]
             items = [self._item(lb, gen) for lb in batch]
             scenes, templates, boxes, masks = (torch.stack(x) for x in zip(*items))
-            losses = detection_loss(self.model(scenes, templates), boxes, masks)
+            if self.cfg.mask_crop is None:
+                out = self.model(scenes, templates)
+            else:
+                out = windowed_forward(self.model, scenes, templates, boxes, self.cfg.mask_crop)
+            losses = detection_loss(out, boxes, masks)
             self.opt.zero_grad()
             losses["total"].backward()
             self.opt.step()
