@@ -24,6 +24,7 @@ import traceback
 
 import torch
 
+from ossid.detection import TemplateDetector
 from ossid.online.finetune import Finetuner
 from ossid.online.labels import Label
 
@@ -45,8 +46,6 @@ def bytes_state(blob: bytes) -> dict:
 def _serve(conn, model_cfg, frames, bank, ft_cfg, threads: int) -> None:
     """The worker's loop: ``("round", state bytes, label dicts, round index)`` ->
     ``("done", state bytes, seconds)`` or ``("error", traceback)``; ``("stop",)`` ends it."""
-    from ossid.detection import TemplateDetector
-
     torch.set_num_threads(threads)
     finetuner = Finetuner(TemplateDetector(model_cfg), frames, bank, ft_cfg)
     while True:
