@@ -23,7 +23,15 @@ from ossid.online.config import (
     TransductiveConfig,
 )
 from ossid.online.filters import accepts, bar_passes, verdicts
-from ossid.online.finetune import FinetuneConfig, Finetuner, FrameCache, round_labels
+from ossid.online.finetune import (
+    OUTSIDE_LOGIT,
+    FinetuneConfig,
+    Finetuner,
+    FrameCache,
+    mask_windows,
+    round_labels,
+    windowed_forward,
+)
 from ossid.online.label_noise import (
     box_mask,
     corrupt_label,
@@ -71,6 +79,7 @@ __all__ = [
     "LEARNING",
     "MOVED",
     "NOISE_KINDS",
+    "OUTSIDE_LOGIT",
     "READS",
     "REMOVED",
     "SECTIONS",
@@ -117,6 +126,7 @@ __all__ = [
     "guarded_detector",
     "load_state",
     "mask_overlap",
+    "mask_windows",
     "noise_draws",
     "oracle_draws",
     "oracle_label",
@@ -138,4 +148,5 @@ __all__ = [
     "train_round",
     "trains_now",
     "verdicts",
+    "windowed_forward",
 ]
