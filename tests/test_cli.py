@@ -342,8 +342,8 @@ def test_preview_of_a_dataset_without_masks_or_ground_truth(dataset, capsys, tmp
 
 def test_index_derives_the_targets_of_a_blenderproc_style_dataset(dataset, capsys, tmp_path):
     """BlenderProc's write_bop: JPEG rgb, no masks, no scene_gt_info, no targets file, no
-    models_names.json: `ossid index` writes the targets (every instance without gt_info),
-    the same objects per image as our own index lists, and never replaces a file."""
+    models_names.json: `ossid index` computes the masks and scene_gt_info from the poses and
+    writes the targets, the same as our own index lists, and never replaces a file."""
     import json
     import shutil
 
@@ -362,8 +362,8 @@ def test_index_derives_the_targets_of_a_blenderproc_style_dataset(dataset, capsy
             png.unlink()
     assert main(["index", str(bp)]) == 0
     derived = json.loads((bp / "test_targets_bop19.json").read_text())
-    key = {(t["scene_id"], t["im_id"], t["obj_id"]) for t in ours}
-    assert key <= {(t["scene_id"], t["im_id"], t["obj_id"]) for t in derived}
+    assert derived == ours
+    assert all((scene / "mask_visib").is_dir() for scene in (bp / "test").iterdir())
     from ossid.online import Stream
 
     s = Stream(bp)

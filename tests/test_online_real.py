@@ -537,6 +537,27 @@ def test_adapt_on_a_stream_with_no_targets_exits_2_and_writes_nothing(data, tmp_
     assert not (tmp_path / "run").exists()
 
 
+def test_adapt_on_poses_without_masks_says_so_before_the_run(data, tmp_path, capsys):
+    """scene_gt.json without mask_visib/ (a writer that skipped the toolkit's calc_gt_masks):
+    refused before any target runs, naming what is missing and `ossid index`; once index
+    computed them, the same command runs."""
+    from ossid.cli import main
+
+    bare = tmp_path / "bare"
+    shutil.copytree(data, bare)
+    for scene in (bare / "test").iterdir():
+        shutil.rmtree(scene / "mask_visib")
+    det, scorer = untrained_weights(tmp_path, {"threshold": 0.0, "confidence_threshold": 0.5})
+    cfg = tmp_path / "exp.yaml"
+    cfg.write_text(f"data: {bare}\ndetector: {det}\nscorer: {scorer}\nvariants: [baseline]\n")
+    assert main(["adapt", str(cfg), "--out", str(tmp_path / "run")]) == 2
+    err = capsys.readouterr().err
+    assert "has scene_gt.json but not mask_visib" in err and "ossid index" in err
+    assert not (tmp_path / "run").exists()
+    assert main(["index", str(bare)]) == 0
+    assert main(["adapt", str(cfg), "--out", str(tmp_path / "run"), "max_frames=1"]) == 0
+
+
 @pytest.mark.parametrize("region_mode", ["full", "gt-box"])
 def test_calibration_poses_on_the_region_it_names(data, tmp_path, monkeypatch, region_mode):
     """``--region full`` calibrates the full-frame poses (warm-up, fallbacks): the estimator

@@ -134,13 +134,21 @@ def cmd_preview(args) -> int:
 
 
 def cmd_index(args) -> int:
-    from sim.bop import write_targets_from_gt
+    from sim.bop import complete_ground_truth, write_targets_from_gt
 
     if not 0.0 <= args.min_visib <= 1.0:
         raise config_error("--min-visib", args.min_visib, "must be in [0, 1]")
+    if args.delta_mm <= 0:
+        raise config_error("--delta-mm", args.delta_mm, "must be positive")
+    done = complete_ground_truth(Path(args.data), args.split, args.delta_mm)
+    for scene_id, missing in done.items():
+        print(f"scene {scene_id}: computed {', '.join(missing)} from its poses (BOP toolkit)")
     try:
         out = write_targets_from_gt(Path(args.data), args.split, args.min_visib)
     except FileExistsError as e:
+        if done:  # the masks were the work; an existing targets file is kept
+            print(f"kept {Path(args.data) / 'test_targets_bop19.json'}")
+            return 0
         raise config_error("data", args.data, str(e)) from None
     print(f"wrote {out}")
     return 0
@@ -191,9 +199,14 @@ def add_generate_commands(sub) -> None:
     v.set_defaults(func=cmd_preview)
 
     x = sub.add_parser(
-        "index", help="write test_targets_bop19.json of a dataset from its ground truth"
+        "index",
+        help="complete a dataset's ground truth: masks and scene_gt_info.json from its poses "
+        "where missing, and test_targets_bop19.json",
     )
     x.add_argument("data", help="BOP dataset folder (e.g. BlenderProc's write_bop output)")
     x.add_argument("--split", default="test")
     x.add_argument("--min-visib", type=float, default=0.1, help="visible fraction of a target")
+    x.add_argument(
+        "--delta-mm", type=float, default=15.0, help="visibility tolerance (the toolkit's 15)"
+    )
     x.set_defaults(func=cmd_index)

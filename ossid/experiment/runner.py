@@ -52,7 +52,7 @@ from ossid.online.labels import TemplateBank
 from ossid.pose import ObjectCache, PoseCache, PoseEstimator, load_scorer, pose_config
 from ossid.templates import TemplateConfig
 from sim.atomic import atomic_torch_save, atomic_write_text
-from sim.bop import BopFormatError
+from sim.bop import BopFormatError, missing_ground_truth
 from sim.configlib import ConfigError
 
 log = logging.getLogger(__name__)
@@ -235,6 +235,18 @@ def check_inputs(exp: ExperimentConfig) -> dict:
             Path(exp.data) / "test_targets_bop19.json",
             f"no test targets in the scenes of {Path(exp.data) / exp.split}: nothing to run",
         )
+    if has_ground_truth(exp.data, exp.split):  # scored at the end: say now what it lacks
+        split_dir = Path(exp.data) / exp.split
+        for scene in sorted(p for p in split_dir.iterdir() if p.is_dir() and p.name.isdigit()):
+            missing = missing_ground_truth(scene)
+            if missing:
+                raise BopFormatError(
+                    scene,
+                    f"has scene_gt.json but not {', '.join(missing)}, which scoring reads: "
+                    f"run `ossid index {exp.data}` first (it computes them from the poses and "
+                    "models as the BOP toolkit does), or remove scene_gt.json to run unscored "
+                    "and score later with `ossid evaluate`",
+                )
     load_detector(exp.detector)
     return load_scorer(exp.scorer).meta
 

@@ -10,6 +10,16 @@ from sim.bop.files import (
     load_json,
     positive_number,
 )
+from sim.bop.gt_masks import (
+    DELTA_MM,
+    InstanceMasks,
+    box_xywh,
+    complete_ground_truth,
+    distance_image,
+    instance_masks,
+    missing_ground_truth,
+    visible_mask_bop19,
+)
 from sim.bop.index import complete_scene_dirs, write_split_index, write_targets_from_gt
 from sim.bop.model_reader import (
     LIBRARY_SOURCES,
@@ -41,6 +51,8 @@ from sim.bop.writer import (
 
 __all__ = [
     "AnnotatedInstance",
+    "DELTA_MM",
+    "InstanceMasks",
     "BopFormatError",
     "BopGroundTruth",
     "BopMissingFileError",
@@ -53,7 +65,13 @@ __all__ = [
     "SCENE_FILES",
     "SceneWriter",
     "Target",
+    "box_xywh",
+    "complete_ground_truth",
     "complete_scene_dirs",
+    "distance_image",
+    "instance_masks",
+    "missing_ground_truth",
+    "visible_mask_bop19",
     "depth_to_png_units",
     "dumps_json",
     "mask_bbox",
