@@ -63,16 +63,12 @@ def untrained_weights(tmp_path, scorer_meta: dict):
 
 
 def strip_ground_truth(data, dest):
-    """A copy of ``data`` with every ground-truth file deleted (poses, infos, masks, COCO)."""
-    shutil.copytree(data, dest)
-    for scene in (dest / "test").iterdir():
-        for name in ("scene_gt.json", "scene_gt_info.json", "scene_gt_distractors.json"):
-            (scene / name).unlink(missing_ok=True)
-        for folder in ("mask", "mask_visib"):
-            shutil.rmtree(scene / folder, ignore_errors=True)
-    for p in dest.glob("*_gt_coco.json"):
-        p.unlink()
-    return dest
+    """A copy of ``data`` with every ground-truth file deleted (poses, infos, masks, COCO, the
+    simulation's own record and config) and the camera's world pose stripped: what a robot
+    has (:func:`tests.test_guard_recipe.robot_copy`)."""
+    from tests.test_guard_recipe import robot_copy
+
+    return robot_copy(data, dest)
 
 
 def test_stream_works_without_any_ground_truth_file(data, tmp_path):
