@@ -99,7 +99,7 @@ sets:
     role: heldout
     seeds: [12300, 12301, 12302, 12303, 12304, 12305]
     scene: "ycbv_novel, scenes=1, frames=50"
-    recipes: [wide_crop, wide_crop_early, object_guard]
+    recipes: [wide_crop, wide_crop_early, object_guard, ossid]   # ossid: issue 38 item 5, 2026-12-23, registered before it ran
     fresh_for_shipped: false
     source: docs/notebook/experiments/schedule_heldout
     results: [docs/notebook/experiments/schedule_heldout, docs/notebook/experiments/guard_set6]
@@ -119,7 +119,7 @@ sets:
     role: heldout
     seeds: [12600, 12601, 12602, 12603, 12604, 12605]
     scene: "ycbv_novel, scenes=1, frames=50"
-    recipes: [object_guard, colour_bar_05, support_plane]
+    recipes: [object_guard, colour_bar_05, support_plane, ossid]   # ossid: issue 38 item 5, 2026-12-23, registered before it ran
     fresh_for_shipped: false
     source: docs/notebook/experiments/coverage_heldout
     results: [docs/notebook/experiments/coverage_heldout, docs/notebook/experiments/support_set8]

@@ -28,7 +28,6 @@ Depth is required: without it no visibility can be measured.
 
 from __future__ import annotations
 
-import json
 import logging
 from dataclasses import dataclass
 from pathlib import Path
@@ -37,6 +36,7 @@ import cv2
 import numpy as np
 
 from sim.atomic import atomic_write_bytes
+from sim.bop.files import BopFormatError, load_json
 from sim.bop.reader import BopObservations
 from sim.bop.writer import write_json
 from sim.render_depth import PyrenderDepthRenderer
@@ -119,14 +119,27 @@ def missing_ground_truth(scene_dir: Path) -> list[str]:
     """What a scene with ``scene_gt.json`` lacks of the toolkit's derived ground truth:
     ``scene_gt_info.json``, ``mask``, ``mask_visib`` (a folder missing or any instance's
     file absent)."""
-    gt = json.loads((scene_dir / "scene_gt.json").read_text())
+    gt = scene_gt(scene_dir)
     out = [] if (scene_dir / "scene_gt_info.json").is_file() else ["scene_gt_info.json"]
     for folder in ("mask", "mask_visib"):
-        names = (
-            f"{int(im):06d}_{k:06d}.png" for im, insts in gt.items() for k in range(len(insts))
-        )
+        names = (f"{im:06d}_{k:06d}.png" for im, insts in gt.items() for k in range(len(insts)))
         if not all((scene_dir / folder / n).is_file() for n in names):
             out.append(folder)
+    return out
+
+
+def scene_gt(scene_dir: Path) -> dict[int, list]:
+    """A scene's ``scene_gt.json``: image id -> its list of instances (a
+    :class:`~sim.bop.BopFormatError` naming the file where it is not that)."""
+    path = scene_dir / "scene_gt.json"
+    raw = load_json(path)
+    if not isinstance(raw, dict):
+        raise BopFormatError(path, "must map image ids to lists of instances")
+    out = {}
+    for im, insts in raw.items():
+        if not isinstance(insts, list) or not str(im).isdigit():
+            raise BopFormatError(path, f"entry {im!r}: not an image id with a list of instances")
+        out[int(im)] = insts
     return out
 
 
@@ -149,19 +162,19 @@ def complete_ground_truth(root: str | Path, split: str = "test", delta_mm: float
     with PyrenderDepthRenderer(obs.models()) as renderer:
         for s, missing in todo.items():
             scene_dir = root / split / f"{s:06d}"
-            gt = json.loads((scene_dir / "scene_gt.json").read_text())
+            gt = scene_gt(scene_dir)
             for folder in ("mask", "mask_visib"):
                 (scene_dir / folder).mkdir(exist_ok=True)
             infos = {}
-            for im_key in sorted(gt, key=int):
-                im = int(im_key)
+            for im in sorted(gt):
+                im_key = str(im)
                 o = obs.observation(s, im)
                 if not np.any(o.depth_mm > 0):
                     raise ValueError(
                         f"{scene_dir}: image {im} has no depth: visibility cannot be measured"
                     )
                 infos[im_key] = []
-                for k, inst in enumerate(gt[im_key]):
+                for k, inst in enumerate(gt[im]):
                     m = instance_masks(
                         renderer,
                         int(inst["obj_id"]),
