@@ -102,8 +102,8 @@ sets:
     recipes: [wide_crop, wide_crop_early, object_guard, ossid]   # ossid: issue 38 item 5, 2026-12-23, registered before it ran
     fresh_for_shipped: false
     source: docs/notebook/experiments/schedule_heldout
-    results: [docs/notebook/experiments/schedule_heldout, docs/notebook/experiments/guard_set6]
-    note: "fresh for schedule_heldout (session 29, each schedule with its oracle); its per-object listing was seen while forming the object guard (session 30), so it is not clean for the guard or any recipe holding it (the shipped one does); guard_set4.yaml seed=12300 ran the guard here, reported apart; the shipped recipe never ran here"
+    results: [docs/notebook/experiments/schedule_heldout, docs/notebook/experiments/guard_set6, docs/results/set6/]
+    note: "fresh for schedule_heldout (session 29, each schedule with its oracle); its per-object listing was seen while forming the object guard (session 30), so it is not clean for the guard or any recipe holding it (the shipped one does); guard_set4.yaml seed=12300 ran the guard here, reported apart; the shipped recipe never ran here until issue 38 (item 5), registered before it ran: 2026-12-23, commit 1767804, OSSID - baseline +23.0 [+13.7, +32.5], gap share 89.6% [78.7, 116.0], 1742 targets (docs/results/set6/); held out, not fresh"
 
   - name: set7
     role: heldout
