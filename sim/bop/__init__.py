@@ -18,6 +18,7 @@ from sim.bop.gt_masks import (
     distance_image,
     instance_masks,
     missing_ground_truth,
+    scene_gt,
     visible_mask_bop19,
 )
 from sim.bop.index import complete_scene_dirs, write_split_index, write_targets_from_gt
@@ -71,6 +72,7 @@ __all__ = [
     "distance_image",
     "instance_masks",
     "missing_ground_truth",
+    "scene_gt",
     "visible_mask_bop19",
     "depth_to_png_units",
     "dumps_json",
