@@ -38,7 +38,7 @@ import numpy as np
 from sim.atomic import atomic_write_bytes
 from sim.bop.files import BopFormatError, load_json
 from sim.bop.reader import BopObservations
-from sim.bop.writer import write_json
+from sim.bop.writer import mask_bbox, write_json
 from sim.render_depth import PyrenderDepthRenderer
 
 logger = logging.getLogger(__name__)
@@ -68,13 +68,10 @@ def visible_mask_bop19(dist_im: np.ndarray, dist_gt: np.ndarray, delta_mm: float
 
 
 def box_xywh(mask: np.ndarray, dx: int = 0, dy: int = 0) -> list[int]:
-    """``[x, y, w, h]`` of a boolean mask's pixels shifted by ``(-dx, -dy)`` (w = x_max -
-    x_min + 1), or ``[-1, -1, -1, -1]`` when empty."""
-    ys, xs = np.nonzero(mask)
-    if len(xs) == 0:
-        return list(_EMPTY)
-    x0, y0 = int(xs.min()) - dx, int(ys.min()) - dy
-    return [x0, y0, int(xs.max()) - dx - x0 + 1, int(ys.max()) - dy - y0 + 1]
+    """:func:`sim.bop.writer.mask_bbox` of ``mask`` with its corner shifted by ``(-dx, -dy)``
+    (a box on the enlarged canvas back in image pixels); ``[-1, -1, -1, -1]`` when empty."""
+    x, y, w, h = mask_bbox(mask)
+    return list(_EMPTY) if w < 0 else [x - dx, y - dy, w, h]
 
 
 @dataclass
@@ -87,10 +84,11 @@ class InstanceMasks:
     info: dict
 
 
-def instance_masks(renderer, obj_id: int, R, t_mm, depth_mm, K, delta_mm=DELTA_MM):
+def instance_masks(renderer, obj_id: int, R, t_mm, depth_mm, K, delta_mm=DELTA_MM, dist_im=None):
     """:class:`InstanceMasks` of model ``obj_id`` at ``(R, t_mm)`` (BOP's ``cam_R_m2c``,
     ``cam_t_m2c``) in an image of depth ``depth_mm`` (H, W) and intrinsics ``K``;
-    ``renderer``: a :class:`sim.render_depth.PyrenderDepthRenderer` holding the model."""
+    ``renderer``: a :class:`sim.render_depth.PyrenderDepthRenderer` holding the model;
+    ``dist_im``: the image's :func:`distance_image`, if already made."""
     h, w = depth_mm.shape
     K = np.asarray(K, dtype=np.float64).reshape(3, 3)
     K_large = K.copy()
@@ -99,7 +97,8 @@ def instance_masks(renderer, obj_id: int, R, t_mm, depth_mm, K, delta_mm=DELTA_M
     large = renderer.render(obj_id, R, t_mm, K_large, (3 * h, 3 * w))
     depth_gt = large[h : 2 * h, w : 2 * w]
     dist_gt = distance_image(depth_gt, K)
-    dist_im = distance_image(depth_mm, K)
+    if dist_im is None:  # (a frame's instances share it: pass it in)
+        dist_im = distance_image(depth_mm, K)
     visib = visible_mask_bop19(dist_im, dist_gt, delta_mm)
     mask = dist_gt > 0
     n_all = int(np.count_nonzero(large > 0))
@@ -174,6 +173,7 @@ def complete_ground_truth(root: str | Path, split: str = "test", delta_mm: float
                         f"{scene_dir}: image {im} has no depth: visibility cannot be measured"
                     )
                 infos[im_key] = []
+                dist_im = distance_image(o.depth_mm, o.K)
                 for k, inst in enumerate(gt[im]):
                     m = instance_masks(
                         renderer,
@@ -183,6 +183,7 @@ def complete_ground_truth(root: str | Path, split: str = "test", delta_mm: float
                         o.depth_mm,
                         o.K,
                         delta_mm,
+                        dist_im,
                     )
                     for folder, mask in (("mask", m.mask), ("mask_visib", m.mask_visib)):
                         ok, png = cv2.imencode(".png", mask.astype(np.uint8) * 255)
