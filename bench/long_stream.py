@@ -50,7 +50,7 @@ def main() -> None:
     torch.set_num_threads(args.threads)
     exp = load_named(ExperimentConfig, args.config, "recipes", overrides)
     exp = replace(exp, data=args.data, pose_cache=False, snapshot_curve=False)
-    targets = Stream(exp.data, exp.split).targets()
+    targets = Stream(exp.data, exp.split, targets=exp.targets).targets()
     last_of_frame = {
         k for k in range(len(targets))
         if k + 1 == len(targets)

@@ -2,8 +2,9 @@
 with ICP, the overlap rule, the support and colour bars, the object guard, the top-box
 cascade), with the shipped detector and scorer, on a simulated stream long enough that some
 poses are rejected and some labels carried, run on the dataset and on a copy that keeps only
-what a robot has: images, intrinsics, depth, the models and the targets list. Every
-record field but the measured times, and every label, must be equal."""
+what a robot has: images, intrinsics, depth, the models and the targets list (listed
+setting) or the inventory (scene setting: the BOP 2019 list removed too). Every record field
+but the measured times, and every label, must be equal."""
 
 from __future__ import annotations
 
@@ -18,11 +19,14 @@ import pytest
 GROUND_TRUTH_FILES = ("scene_sim.json", "ossid_dataset.json", "ossid_config_resolved.json")
 
 
-def robot_copy(data, dest):
+def robot_copy(data, dest, keep_targets: bool = True):
     """A copy of ``data`` without any ground truth: scene_gt*.json, mask/, mask_visib/, the
     COCO annotations, the simulation's files and the camera's world pose
-    (``cam_R_w2c``/``cam_t_w2c`` of scene_camera.json)."""
+    (``cam_R_w2c``/``cam_t_w2c`` of scene_camera.json); without ``keep_targets`` also the
+    BOP 2019 target list (made from ground truth), leaving the images list and the inventory."""
     shutil.copytree(data, dest)
+    if not keep_targets:
+        (dest / "test_targets_bop19.json").unlink()
     for p in list(dest.rglob("*")):
         if p.is_dir() and p.name in ("mask", "mask_visib"):
             shutil.rmtree(p)
@@ -50,16 +54,21 @@ def stream(tmp_path_factory):
     return tmp / "data"
 
 
-def test_the_shipped_recipe_gives_the_same_outputs_without_any_ground_truth(stream, tmp_path):
+@pytest.mark.parametrize("setting", ["listed", "scene"])
+def test_the_shipped_recipe_gives_the_same_outputs_without_any_ground_truth(
+    stream, tmp_path, setting
+):
     from ossid.experiment import ExperimentConfig, run_variant
+    from sim.bop import BopGroundTruth
 
-    blind = robot_copy(stream, tmp_path / "blind")
+    blind = robot_copy(stream, tmp_path / "blind", keep_targets=setting == "listed")
     left = {p.name for p in blind.rglob("*") if p.is_file()}
     assert not any(n.startswith("scene_gt") or n in GROUND_TRUTH_FILES for n in left)
     assert "cam_R_w2c" not in (next(blind.rglob("scene_camera.json"))).read_text()
+    assert ("test_targets_bop19.json" in left) == (setting == "listed")
 
     def run(root, out):
-        exp = ExperimentConfig()  # the ossid recipe, shipped weights
+        exp = ExperimentConfig(targets=setting)  # the ossid recipe, shipped weights
         adapt = replace(exp.adapt, rounds=replace(exp.adapt.rounds, every=8))  # rounds happen
         exp = replace(exp, data=str(root), variants=("ossid",), pose_cache=False, adapt=adapt)
         state = run_variant(exp, "ossid", out)["state"]
@@ -74,4 +83,14 @@ def test_the_shipped_recipe_gives_the_same_outputs_without_any_ground_truth(stre
     assert rejected and labels and state.rounds >= 1
     assert sum(r.carried for r in state.records) >= 1
     assert any(not r.pretrained_detector for r in state.records[len(state.records) // 2 :])
+    if setting == "scene":  # some queries are of objects the frame does not show
+        gt = BopGroundTruth(stream, "test")
+
+        def shown(r):
+            return any(
+                g.obj_id == r.obj_id and (g.visib_fract or 0.0) >= 0.1
+                for g in gt.instances(r.scene_id, r.im_id)
+            )
+
+        assert any(not shown(r) for r in state.records)
     assert run(blind, tmp_path / "b")[:2] == (records, labels)

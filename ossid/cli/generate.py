@@ -134,20 +134,49 @@ def cmd_preview(args) -> int:
 
 
 def cmd_index(args) -> int:
-    from sim.bop import complete_ground_truth, write_targets_from_gt
+    from ossid.experiment import has_ground_truth
+    from sim.bop import (
+        BopObservations,
+        complete_ground_truth,
+        write_image_targets,
+        write_inventory,
+        write_targets_from_gt,
+    )
 
     if not 0.0 <= args.min_visib <= 1.0:
         raise config_error("--min-visib", args.min_visib, "must be in [0, 1]")
     if args.delta_mm <= 0:
         raise config_error("--delta-mm", args.delta_mm, "must be positive")
-    done = complete_ground_truth(Path(args.data), args.split, args.delta_mm)
+    data = Path(args.data)
+    inventory = None
+    if args.inventory is not None:
+        try:
+            inventory = sorted({int(x) for x in args.inventory.split(",") if x.strip()})
+        except ValueError:
+            raise config_error("--inventory", args.inventory, "must be object ids: 1,5,7") from None
+        if not inventory:
+            raise config_error("--inventory", args.inventory, "names no object")
+    # what needs no ground truth: the test images (BOP 2024) and the inventory
+    print(f"wrote {write_image_targets(data, args.split)}")
+    if inventory is not None:
+        scenes = BopObservations(data, args.split).scene_ids()
+        out = write_inventory(data, {s: inventory for s in scenes})
+        print(f"wrote {out}: objects {inventory} in each of {len(scenes)} scene(s)")
+    if not has_ground_truth(data, args.split):
+        print(
+            f"{data / args.split}: no ground truth (scene_gt.json), so no "
+            "test_targets_bop19.json; the scene and library settings need none "
+            "(targets=scene reads the inventory)"
+        )
+        return 0
+    done = complete_ground_truth(data, args.split, args.delta_mm)
     for scene_id, missing in done.items():
         print(f"scene {scene_id}: computed {', '.join(missing)} from its poses (BOP toolkit)")
     try:
-        out = write_targets_from_gt(Path(args.data), args.split, args.min_visib)
+        out = write_targets_from_gt(data, args.split, args.min_visib)
     except FileExistsError as e:
-        if done:  # the masks were the work; an existing targets file is kept
-            print(f"kept {Path(args.data) / 'test_targets_bop19.json'}")
+        if done or inventory is not None:  # the masks were the work; the file is kept
+            print(f"kept {data / 'test_targets_bop19.json'}")
             return 0
         raise config_error("data", args.data, str(e)) from None
     print(f"wrote {out}")
@@ -200,13 +229,19 @@ def add_generate_commands(sub) -> None:
 
     x = sub.add_parser(
         "index",
-        help="complete a dataset's ground truth: masks and scene_gt_info.json from its poses "
-        "where missing, and test_targets_bop19.json",
+        help="index a dataset: test_targets_bop24.json (its images) and, with --inventory, "
+        "inventory.json, neither from ground truth; where it has poses, the missing masks and "
+        "scene_gt_info.json and test_targets_bop19.json",
     )
     x.add_argument("data", help="BOP dataset folder (e.g. BlenderProc's write_bop output)")
     x.add_argument("--split", default="test")
     x.add_argument("--min-visib", type=float, default=0.1, help="visible fraction of a target")
     x.add_argument(
         "--delta-mm", type=float, default=15.0, help="visibility tolerance (the toolkit's 15)"
+    )
+    x.add_argument(
+        "--inventory",
+        help="the objects on the table, e.g. 1,5,7: written to inventory.json for every scene "
+        "(what targets=scene queries in each frame)",
     )
     x.set_defaults(func=cmd_index)

@@ -1,6 +1,17 @@
 """Metrics against ground truth: detection mAP and mask IoU, BOP pose errors and AR, the BOP
 results CSV format. Needs only :mod:`ossid.common` and :mod:`sim` (no torch)."""
 
+from ossid.evaluation.bop24 import (
+    DETECTION_MSPD_THRESHOLDS,
+    DETECTION_MSSD_THRESHOLDS,
+    VISIB_GT_MIN,
+    ErrorBlock,
+    detection_ap,
+    evaluate_pose_detection,
+    greedy_matches,
+    interpolated_ap,
+    object_ap,
+)
 from ossid.evaluation.detection import (
     TargetResult,
     average_precision,
@@ -45,6 +56,15 @@ from ossid.evaluation.results_csv import (
 )
 
 __all__ = [
+    "DETECTION_MSPD_THRESHOLDS",
+    "DETECTION_MSSD_THRESHOLDS",
+    "VISIB_GT_MIN",
+    "ErrorBlock",
+    "detection_ap",
+    "evaluate_pose_detection",
+    "greedy_matches",
+    "interpolated_ap",
+    "object_ap",
     "DepthRenderer",
     "MSPD_THRESHOLDS",
     "MSSD_THRESHOLDS",

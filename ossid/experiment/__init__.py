@@ -15,6 +15,7 @@ from ossid.experiment.intervals import (
     bench_intervals,
     detection_units,
     scene_draws,
+    unit_aps,
     weighted_map,
 )
 from ossid.experiment.learning_curve import (
@@ -189,6 +190,7 @@ __all__ = [
     "variant_key",
     "variant_line",
     "variant_tasks",
+    "unit_aps",
     "weighted_map",
     "write_report",
     "write_resolved",

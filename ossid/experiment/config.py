@@ -5,7 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from ossid.configs import shipped_file
-from ossid.online import VARIANTS, AdaptConfig
+from ossid.online import TARGET_SETTINGS, VARIANTS, AdaptConfig
 from ossid.pose import pose_config
 from sim.configlib import ConfigError
 
@@ -21,6 +21,10 @@ class ExperimentConfig:
     data: str = "runs/demo/data"
     split: str = "test"
     max_frames: int | None = None
+    # what the loop is told to look for in each frame (ossid.online.setting_targets): listed
+    # (BOP 2019's per-image object list, made from ground truth), scene (every object of the
+    # scene's inventory.json) or library (every object of the dataset's models)
+    targets: str = "listed"
     variants: tuple[str, ...] = ("baseline", "zephyr", "ossid", "oracle")
     detector: str = "weights/detector_pretrain.pt"
     scorer: str = "weights/scorer_pretrain.pt"
@@ -43,6 +47,8 @@ class ExperimentConfig:
             raise ConfigError("snapshot_eval_stride", self.snapshot_eval_stride, "must be >= 1")
         if self.max_frames is not None and not self.max_frames >= 1:
             raise ConfigError("max_frames", self.max_frames, "must be >= 1 (or null: all)")
+        if self.targets not in TARGET_SETTINGS:
+            raise ConfigError("targets", self.targets, f"not in {', '.join(TARGET_SETTINGS)}")
         bad = [v for v in self.variants if v not in VARIANTS]
         if bad:
             raise ConfigError("variants", bad, f"not in {', '.join(VARIANTS)}")

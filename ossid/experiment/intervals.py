@@ -16,27 +16,38 @@ from dataclasses import dataclass
 import numpy as np
 
 from ossid.analysis.intervals import N_BOOT, draw_indices, percentile_ci
-from ossid.evaluation import ar_from_counts, box_iou, gt_boxes_masks
+from ossid.evaluation import VISIB_GT_MIN, ar_from_counts, box_iou, gt_boxes_masks, object_ap
 
 
 @dataclass(frozen=True)
 class DetectionUnits:
     """One variant's top-1 detections, one entry per target: ``scene`` (T,) int, ``obj``
-    (T,) int, ``score`` (T,) float (-inf without a box), ``tp`` (T,) bool (IoU >= 0.5)."""
+    (T,) int, ``score`` (T,) float (-inf without a box), ``tp`` (T,) bool (IoU >= 0.5).
+
+    ``n_gt`` (T,) float: the ground-truth instances each entry's query counts (None: one
+    each, the listed setting, where every target is a visible object); with false positives
+    counted an absent object's query counts 0. ``interp``: the AP's interpolation, ``voc``
+    (all-point, the listed setting's figures) or ``coco`` (101 points, as pycocotools and
+    BOP 2024 compute it)."""
 
     scene: np.ndarray
     obj: np.ndarray
     score: np.ndarray
     tp: np.ndarray
+    n_gt: np.ndarray | None = None
+    interp: str = "voc"
 
     def to_dict(self) -> dict:
         """JSON-ready lists (a missing box's -inf score as None)."""
-        return {
+        d = {
             "scene": self.scene.tolist(),
             "obj": self.obj.tolist(),
             "score": [x if np.isfinite(x) else None for x in self.score.tolist()],
             "tp": self.tp.tolist(),
         }
+        if self.n_gt is not None:
+            d["n_gt"], d["interp"] = self.n_gt.tolist(), self.interp
+        return d
 
     @classmethod
     def from_dict(cls, d: dict) -> DetectionUnits:
@@ -45,48 +56,92 @@ class DetectionUnits:
             np.asarray(d["obj"], int),
             np.array([-np.inf if x is None else x for x in d["score"]], float),
             np.asarray(d["tp"], bool),
+            np.asarray(d["n_gt"], float) if "n_gt" in d else None,
+            d.get("interp", "voc"),
         )
 
 
-def detection_units(records, gt, iou_threshold: float = 0.5) -> DetectionUnits:
-    """The units of recorded detections against the ground truth (targets without a
-    visible instance are skipped, as in :func:`ossid.experiment.metrics.detection_metrics`)."""
+def detection_units(
+    records, gt, iou_threshold: float = 0.5, false_positives: bool = False
+) -> DetectionUnits:
+    """The units of recorded detections against the ground truth.
+
+    Listed setting (``false_positives`` False): targets without a visible instance are
+    skipped, as in :func:`ossid.experiment.metrics.detection_metrics`. With
+    ``false_positives`` (the scene and library settings: a query per object, present or
+    not): a query's ground truth is its object's instances visible at least
+    :data:`ossid.evaluation.VISIB_GT_MIN`; a box that matches none of them is a false
+    positive, except one that matches a barely visible instance (ignored, as COCO and the
+    BOP toolkit ignore such ground truth); AP with COCO's interpolation."""
     rows = []
     for r in records:
-        _, boxes, _ = gt_boxes_masks(gt, r.scene_id, r.im_id, r.obj_id)
-        if not boxes:
+        inst, boxes, _ = gt_boxes_masks(gt, r.scene_id, r.im_id, r.obj_id)
+        if not false_positives:
+            if not boxes:
+                continue
+            if r.box is None:
+                rows.append((r.scene_id, r.obj_id, -np.inf, False, 1))
+                continue
+            best = max(box_iou(r.box, b) for b in boxes)
+            rows.append((r.scene_id, r.obj_id, r.score, best >= iou_threshold, 1))
             continue
+        seen = [g.visib_fract is None or g.visib_fract >= VISIB_GT_MIN for g in inst]
+        valid = [b for b, v in zip(boxes, seen) if v and b[2] > b[0]]
+        faint = [b for b, v in zip(boxes, seen) if not v and b[2] > b[0]]
         if r.box is None:
-            rows.append((r.scene_id, r.obj_id, -np.inf, False))
+            if valid:
+                rows.append((r.scene_id, r.obj_id, -np.inf, False, len(valid)))
             continue
-        best = max(box_iou(r.box, b) for b in boxes)
-        rows.append((r.scene_id, r.obj_id, r.score, best >= iou_threshold))
-    a = np.array(rows, dtype=object).reshape(-1, 4)
+        hit = bool(valid) and max(box_iou(r.box, b) for b in valid) >= iou_threshold
+        if not hit and faint and max(box_iou(r.box, b) for b in faint) >= iou_threshold:
+            if valid:  # the box ignored, the query's ground truth still counted
+                rows.append((r.scene_id, r.obj_id, -np.inf, False, len(valid)))
+            continue
+        rows.append((r.scene_id, r.obj_id, r.score, hit, len(valid)))
+    a = np.array(rows, dtype=object).reshape(-1, 5)
     return DetectionUnits(
-        a[:, 0].astype(int), a[:, 1].astype(int), a[:, 2].astype(float), a[:, 3].astype(bool)
+        a[:, 0].astype(int),
+        a[:, 1].astype(int),
+        a[:, 2].astype(float),
+        a[:, 3].astype(bool),
+        a[:, 4].astype(float) if false_positives else None,
+        "coco" if false_positives else "voc",
     )
 
 
-def weighted_map(u: DetectionUnits, scene_weight: dict[int, float]) -> float:
-    """mAP@0.5 (percent) with each target weighted by its scene's count in the draw; equal
-    to :func:`ossid.evaluation.mean_ap` when every weight is 1."""
+def unit_aps(u: DetectionUnits, scene_weight: dict[int, float]) -> dict[int, float]:
+    """Per object, AP@0.5 (fraction) with each target weighted by its scene's count in the
+    draw (objects without ground truth in the draw are left out)."""
     w = np.array([scene_weight.get(s, 0.0) for s in u.scene])
-    aps = []
+    n_gt = np.ones(len(w)) if u.n_gt is None else u.n_gt
+    aps = {}
     for o in np.unique(u.obj[w > 0]):
         sel = (u.obj == o) & (w > 0)
-        n_gt = w[sel].sum()
+        total = float((w[sel] * n_gt[sel]).sum())
+        if total <= 0:
+            continue
         det = sel & np.isfinite(u.score)
+        if u.interp == "coco":
+            aps[int(o)] = object_ap(u.score[det], u.tp[det], total, w[det])
+            continue
         order = np.argsort(-u.score[det], kind="stable")
         wd, tp = w[det][order], u.tp[det][order]
         ctp, cfp = np.cumsum(wd * tp), np.cumsum(wd * ~tp)
         if len(ctp) == 0:
-            aps.append(0.0)
+            aps[int(o)] = 0.0
             continue
-        rec = np.concatenate([[0.0], ctp / n_gt, [1.0]])
+        rec = np.concatenate([[0.0], ctp / total, [1.0]])
         prec = np.concatenate([[0.0], ctp / np.maximum(ctp + cfp, 1e-12), [0.0]])
         prec = np.maximum.accumulate(prec[::-1])[::-1]
         steps = np.nonzero(rec[1:] != rec[:-1])[0]
-        aps.append(float(np.sum((rec[steps + 1] - rec[steps]) * prec[steps + 1])))
+        aps[int(o)] = float(np.sum((rec[steps + 1] - rec[steps]) * prec[steps + 1]))
+    return aps
+
+
+def weighted_map(u: DetectionUnits, scene_weight: dict[int, float]) -> float:
+    """mAP@0.5 (percent) with each target weighted by its scene's count in the draw; equal
+    to :func:`ossid.evaluation.mean_ap` when every weight is 1 (listed setting)."""
+    aps = list(unit_aps(u, scene_weight).values())
     return 100.0 * float(np.mean(aps)) if aps else float("nan")
 
 

@@ -12,6 +12,7 @@ import numpy as np
 
 from ossid.common import unrle
 from ossid.evaluation import (
+    VISIB_GT_MIN,
     TargetResult,
     box_iou,
     gt_boxes_masks,
@@ -21,10 +22,17 @@ from ossid.evaluation import (
     mssd,
     symmetry_transforms,
 )
+from ossid.experiment.intervals import detection_units, unit_aps
 
 
-def detection_metrics(records, gt) -> dict:
-    """``map50``, ``miou`` (percent) and the per-target results of recorded detections."""
+def detection_metrics(records, gt, false_positives: bool = False) -> dict:
+    """``map50``, ``miou`` (percent) and the per-object AP of recorded detections. With
+    ``false_positives`` (the scene and library settings): AP@0.5 with every query's box
+    counted, an absent object's as a false positive, COCO-interpolated
+    (:func:`ossid.experiment.intervals.detection_units`), and mIoU over the queries of
+    objects visible at least :data:`ossid.evaluation.VISIB_GT_MIN`."""
+    if false_positives:
+        return _detection_metrics_fp(records, gt)
     results, image_ids = [], {}
     for r in records:
         _, boxes, masks = gt_boxes_masks(gt, r.scene_id, r.im_id, r.obj_id)
@@ -41,6 +49,32 @@ def detection_metrics(records, gt) -> dict:
         )
     m = mean_ap(results)
     return {"map50": m["map50"], "miou": mean_mask_iou(results), "per_object": m["per_object"]}
+
+
+def _detection_metrics_fp(records, gt) -> dict:
+    units = detection_units(records, gt, false_positives=True)
+    aps = unit_aps(units, {int(sc): 1.0 for sc in set(units.scene.tolist())})
+    ious = []
+    for r in records:
+        inst, boxes, masks = gt_boxes_masks(gt, r.scene_id, r.im_id, r.obj_id)
+        seen = [
+            k
+            for k, g in enumerate(inst)
+            if (g.visib_fract is None or g.visib_fract >= VISIB_GT_MIN)
+            and boxes[k][2] > boxes[k][0]
+        ]
+        if not seen:
+            continue
+        if r.box is None or not r.mask_rle:
+            ious.append(0.0)
+            continue
+        k = max(seen, key=lambda j: box_iou(r.box, boxes[j]))
+        ious.append(mask_iou(unrle(r.mask_rle), masks[k]))
+    return {
+        "map50": 100.0 * float(np.mean(list(aps.values()))) if aps else float("nan"),
+        "miou": 100.0 * float(np.mean(ious)) if ious else float("nan"),
+        "per_object": {o: 100.0 * a for o, a in aps.items()},
+    }
 
 
 def label_precision(records, gt, round_log) -> list[dict]:

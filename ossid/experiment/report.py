@@ -210,7 +210,7 @@ def table_md(metrics: dict, intervals: dict | None = None) -> str:
 
 def qualitative_panels(exp, out: Path, n_frames: int = 3):
     """Initial, 1/3, 2/3 and final detectors of the ossid run on a few fixed frames."""
-    stream = Stream(exp.data, exp.split, exp.max_frames)
+    stream = Stream(exp.data, exp.split, exp.max_frames, exp.targets)
     gt = GroundTruthStore(exp.data, exp.split)
     frames = stream.frames()
     picks = [frames[int(k)] for k in np.linspace(0, len(frames) - 1, n_frames)]

@@ -40,7 +40,7 @@ def evaluate_run(run_dir: str | Path, data: str | Path, echo=log.info) -> dict:
         raise ValueError(
             f"{Path(data) / exp.split}: no ground truth (scene_gt.json) to score against"
         )
-    stream = Stream(data, exp.split, exp.max_frames)
+    stream = Stream(data, exp.split, exp.max_frames, exp.targets)
     expected = [(t.scene_id, t.im_id, t.obj_id) for t in stream.targets()]
     metrics, curves, scatter = {}, {}, {}
     for v in exp.variants:

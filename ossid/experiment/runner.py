@@ -67,7 +67,7 @@ def run_variant(
     out.mkdir(parents=True, exist_ok=True)
     if resume_key is not None:
         _discard_stale_checkpoint(out, resume_key)
-    stream = Stream(exp.data, exp.split, exp.max_frames)
+    stream = Stream(exp.data, exp.split, exp.max_frames, exp.targets)
     scorer = load_scorer(exp.scorer)
     cfg = replace(exp.adapt, variant=variant, accept=calibrated_thresholds(exp.adapt, scorer.meta))
     od = ObjectDetector(exp.detector, cfg.n_templates, TemplateConfig(n_inplane=cfg.n_inplane))
@@ -230,7 +230,7 @@ def write_variant_outputs(out: Path, res: dict) -> None:
 def check_inputs(exp: ExperimentConfig) -> dict:
     """Reads the dataset and both weights files before anything is written (ValueError or
     FileNotFoundError naming the file); returns the scorer's metadata."""
-    if not Stream(exp.data, exp.split, exp.max_frames).targets():
+    if not Stream(exp.data, exp.split, exp.max_frames, exp.targets).targets():
         raise BopFormatError(
             Path(exp.data) / "test_targets_bop19.json",
             f"no test targets in the scenes of {Path(exp.data) / exp.split}: nothing to run",

@@ -7,7 +7,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from ossid.evaluation import evaluate_poses
+from ossid.evaluation import evaluate_pose_detection, evaluate_poses
 from ossid.experiment.config import ExperimentConfig
 from ossid.experiment.intervals import DetectionUnits, bench_intervals, detection_units
 from ossid.experiment.metrics import detection_metrics, label_precision, pose_error_vs_score, timing
@@ -63,12 +63,17 @@ def evaluate_variant(exp: ExperimentConfig, out: Path, res: dict) -> dict:
     """Metrics of one variant against the ground truth (after its run)."""
     state, stream = res["state"], res["stream"]
     gt = GroundTruthStore(exp.data, exp.split)
-    det = detection_metrics(state.records, gt)
-    units = detection_units(state.records, gt)
-    pose = evaluate_poses(exp.data, out / "results.csv", exp.split, images=set(stream.frames()))
+    fp = exp.targets != "listed"  # no object list: every query's box counts
+    det = detection_metrics(state.records, gt, false_positives=fp)
+    units = detection_units(state.records, gt, false_positives=fp)
+    frames = set(stream.frames())
+    pose = evaluate_poses(exp.data, out / "results.csv", exp.split, images=frames)
+    # BOP 2024's 6D detection AP (false positives counted), in every setting
+    pose_det = evaluate_pose_detection(exp.data, out / "results.csv", exp.split, images=frames)
     posed = res["cfg"].variant != "oracle" or res["cfg"].oracle.pose
     if not posed:  # the oracle run for its detector only: no AR (not zero)
         pose = {**pose, "ar": float("nan"), "per_scene": None}
+        pose_det = {**pose_det, "map": float("nan")}
     scored = {
         **run_summary(res),
         "evaluated": True,
@@ -76,6 +81,12 @@ def evaluate_variant(exp: ExperimentConfig, out: Path, res: dict) -> dict:
         "seg_miou": det["miou"],
         "pose_ar": pose["ar"],
         "pose_ar_parts": {k: pose[k] for k in ("ar_vsd", "ar_mssd", "ar_mspd")},
+        "targets_setting": exp.targets,
+        # detection AP: listed, VOC all-point over the listed targets; scene / library,
+        # COCO-interpolated with the boxes of absent objects as false positives
+        "det_ap_kind": "coco_fp" if fp else "voc_listed",
+        "pose_det_ap": pose_det["map"],
+        "pose_det_ap_parts": {k: pose_det[k] for k in ("map_mssd", "map_mspd")},
         "label_rounds": label_precision(state.records, gt, state.round_log),
         "score_vs_error": pose_error_vs_score(state.records, gt, stream.models()),
         # what the bootstrap over scenes recomputes the figures from (ossid.experiment.intervals)

@@ -29,7 +29,7 @@ def snapshot_curve(exp: ExperimentConfig, out: Path) -> list[dict]:
     """mAP@0.5 of the detector snapshots (initial, after each round) on every
     ``snapshot_eval_stride``-th frame of the stream (the paper's progress figure)."""
 
-    stream = Stream(exp.data, exp.split, exp.max_frames)
+    stream = Stream(exp.data, exp.split, exp.max_frames, exp.targets)
     gt = GroundTruthStore(exp.data, exp.split)
     od = ObjectDetector(
         exp.detector, exp.adapt.n_templates, TemplateConfig(n_inplane=exp.adapt.n_inplane)

@@ -24,13 +24,14 @@ METRICS = (
     ("det_map50", "Detection mAP@0.5"),
     ("seg_miou", "Mask mIoU"),
     ("pose_ar", "Pose AR"),
+    ("pose_det_ap", "6D detection AP (BOP 2024)"),
     ("label_precision", "Label precision (%)"),
     ("labels", "Labels"),
     ("ms_per_frame", "Time per frame (ms)"),
     ("pose_ms_per_frame", "Pose time per frame (ms)"),
 )
 RATIO_METRICS = ("ms_per_frame", "pose_ms_per_frame")
-DIFF_METRICS = ("det_map50", "seg_miou", "pose_ar")
+DIFF_METRICS = ("det_map50", "seg_miou", "pose_ar", "pose_det_ap")
 
 
 def mean_interval(values, seed: int = 0) -> dict:

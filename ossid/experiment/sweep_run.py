@@ -107,6 +107,7 @@ def summary_of(m: dict) -> dict:
         "det_map50": m["det_map50"],
         "seg_miou": m["seg_miou"],
         "pose_ar": m["pose_ar"],
+        "pose_det_ap": m.get("pose_det_ap", float("nan")),
         "ms_per_frame": m["ms_per_frame"],
         # the parts of the time per frame: pose search (the crop's saving), detector
         "pose_ms_per_frame": m["ms_breakdown"]["pose"],
@@ -196,7 +197,7 @@ def scheduled(tasks: dict[tuple, VariantTask], size: Callable | None = None) -> 
 def stream_size(task: VariantTask) -> int:
     """How many targets the task's stream has (what its run time grows with)."""
     run = task.run
-    return len(Stream(run.data, run.split, run.max_frames).targets())
+    return len(Stream(run.data, run.split, run.max_frames, run.targets).targets())
 
 
 def _ordered_tasks(exp: Experiment, out: Path) -> tuple[list[tuple], list[VariantTask], dict]:

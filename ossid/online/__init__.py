@@ -70,7 +70,7 @@ from ossid.online.sources import (
     search_pose,
 )
 from ossid.online.state import LoopState, TargetRecord, load_state, save_state
-from ossid.online.stream import GroundTruthStore, Stream
+from ossid.online.stream import TARGET_SETTINGS, GroundTruthStore, Stream, setting_targets
 from ossid.online.transductive import run_transductive
 
 __all__ = [
@@ -106,6 +106,8 @@ __all__ = [
     "RoundWorker",
     "RoundsConfig",
     "Stream",
+    "TARGET_SETTINGS",
+    "setting_targets",
     "TargetRecord",
     "TemplateBank",
     "TransductiveConfig",

@@ -2,7 +2,8 @@
 
 :class:`Stream` exposes images, depth, intrinsics, the test targets (object id and instance
 count per image, as BOP gives methods) and the object models and names; it never opens the
-ground-truth files. :class:`GroundTruthStore` wraps them for the evaluator and the oracle
+ground-truth files (in the ``scene`` and ``library`` settings not even the target list,
+which is made from them). :class:`GroundTruthStore` wraps them for the evaluator and the oracle
 variant only.
 """
 
@@ -13,15 +14,51 @@ from pathlib import Path
 
 from sim.bop import BopGroundTruth, BopObservations, Target, model_names
 
+#: the target settings: what the loop is told to look for in each frame
+TARGET_SETTINGS = ("listed", "scene", "library")
+
+
+def setting_targets(obs: BopObservations, setting: str) -> list[Target]:
+    """The queries of a target setting (one :class:`Target` per image and object):
+
+    - ``listed``: ``test_targets_bop19.json``, BOP 2019's 6D localization (the objects at
+      least 10% visible in each image and their instance counts: made from ground truth);
+    - ``scene``: every object of the scene's inventory (``inventory.json``) in every test
+      image (``test_targets_bop24.json``, images only), visible in it or not;
+    - ``library``: every object of the dataset's models in every test image.
+
+    In ``scene`` and ``library`` nothing says which objects an image shows (BOP 2024's 6D
+    detection): each query asks for one instance, and the loop decides presence itself."""
+    if setting == "listed":
+        return obs.targets()
+    if setting not in TARGET_SETTINGS:
+        raise ValueError(f"target setting {setting!r} not in {', '.join(TARGET_SETTINGS)}")
+    images = obs.test_images()
+    if setting == "scene":
+        inventory = obs.inventory()
+        return [Target(s, i, o, 1) for s, i in images for o in inventory[s]]
+    library = obs.model_ids()
+    return [Target(s, i, o, 1) for s, i in images for o in library]
+
 
 class Stream:
-    """Targets in stream order: scene by scene, image by image, object id within an image."""
+    """Targets in stream order: scene by scene, image by image, object id within an image.
+    ``targets``: the target setting (:data:`TARGET_SETTINGS`, :func:`setting_targets`)."""
 
-    def __init__(self, root: str | Path, split: str = "test", max_frames: int | None = None):
+    def __init__(
+        self,
+        root: str | Path,
+        split: str = "test",
+        max_frames: int | None = None,
+        targets: str = "listed",
+    ):
         self.root, self.split, self.max_frames = Path(root), split, max_frames
+        self.setting = targets
         self.obs = BopObservations(self.root, split)
         self.names = model_names(self.root)
-        targets = sorted(self.obs.targets(), key=lambda t: (t.scene_id, t.im_id, t.obj_id))
+        targets = sorted(
+            setting_targets(self.obs, targets), key=lambda t: (t.scene_id, t.im_id, t.obj_id)
+        )
         frames = sorted({(t.scene_id, t.im_id) for t in targets})
         if max_frames is not None:
             keep = set(frames[:max_frames])
@@ -34,7 +71,7 @@ class Stream:
     def __reduce__(self):
         # pickles as its arguments (a worker process opens the dataset again): the last
         # observation and the lock stay behind
-        return (Stream, (self.root, self.split, self.max_frames))
+        return (Stream, (self.root, self.split, self.max_frames, self.setting))
 
     def targets(self) -> list[Target]:
         return list(self._targets)

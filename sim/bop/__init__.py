@@ -21,7 +21,14 @@ from sim.bop.gt_masks import (
     scene_gt,
     visible_mask_bop19,
 )
-from sim.bop.index import complete_scene_dirs, write_split_index, write_targets_from_gt
+from sim.bop.index import (
+    complete_scene_dirs,
+    simulated_inventory,
+    write_image_targets,
+    write_inventory,
+    write_split_index,
+    write_targets_from_gt,
+)
 from sim.bop.model_reader import (
     LIBRARY_SOURCES,
     ObjectModel,
@@ -32,6 +39,7 @@ from sim.bop.model_reader import (
 )
 from sim.bop.models import ModelRecord, model_diameter, write_models, write_ply
 from sim.bop.reader import (
+    INVENTORY_FILE,
     AnnotatedInstance,
     BopGroundTruth,
     BopObservations,
@@ -51,6 +59,7 @@ from sim.bop.writer import (
 )
 
 __all__ = [
+    "INVENTORY_FILE",
     "AnnotatedInstance",
     "DELTA_MM",
     "InstanceMasks",
@@ -85,6 +94,9 @@ __all__ = [
     "write_json",
     "write_models",
     "write_ply",
+    "simulated_inventory",
+    "write_image_targets",
+    "write_inventory",
     "write_split_index",
     "write_targets_from_gt",
     "find_image",

@@ -1,5 +1,8 @@
 """Split-level index files, written once every scene of a split is complete:
-``test_targets_bop19.json`` and the COCO annotations of the split."""
+``test_targets_bop19.json`` (BOP 2019: objects and instance counts per image, from the
+ground truth), ``test_targets_bop24.json`` (BOP 2024: images only), the inventory
+(``inventory.json``: each scene's objects, what a robot knows) and the split's COCO
+annotations. The BOP 2024 file and the inventory never read ground truth."""
 
 from __future__ import annotations
 
@@ -11,7 +14,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from sim.bop.reader import BopGroundTruth, BopObservations
+from sim.bop.reader import INVENTORY_FILE, BopGroundTruth, BopObservations
 from sim.bop.writer import SCENE_DIR_RE, SCENE_FILES, write_json
 
 logger = logging.getLogger(__name__)
@@ -136,6 +139,10 @@ def write_split_index(root: Path, split: str, min_visib_fract: float = 0.1) -> N
 
     if split.startswith("test"):
         write_json(root / "test_targets_bop19.json", targets)
+        write_image_targets(root, split)
+        inventory = simulated_inventory(root, split)
+        if inventory:
+            write_inventory(root, inventory)
     categories = [{"id": c, "name": names.get(c, str(c))} for c in sorted(cat_ids)]
     coco = {"images": images, "annotations": annotations, "categories": categories}
     write_json(root / f"{split}_gt_coco.json", coco, expand=2)
@@ -176,4 +183,37 @@ def write_targets_from_gt(root: Path, split: str = "test", min_visib_fract: floa
             "%d scene(s) without scene_gt_info.json: every instance is a target", no_info
         )
     write_json(out, targets)
+    return out
+
+
+def write_image_targets(root: Path, split: str = "test") -> Path:
+    """Writes ``test_targets_bop24.json``: every image of the split's scenes (BOP 2024's
+    6D-detection targets name images only), from ``scene_camera.json``; no ground truth."""
+    root = Path(root)
+    obs = BopObservations(root, split)
+    images = [{"im_id": i, "scene_id": s} for s in obs.scene_ids() for i in obs.image_ids(s)]
+    out = root / "test_targets_bop24.json"
+    write_json(out, images)
+    return out
+
+
+def write_inventory(root: Path, inventory: dict[int, list[int]]) -> Path:
+    """Writes ``inventory.json``: scene_id -> the scene's object ids (sorted, unique)."""
+    out = Path(root) / INVENTORY_FILE
+    write_json(out, {str(s): sorted({int(o) for o in ids}) for s, ids in sorted(inventory.items())})
+    return out
+
+
+def simulated_inventory(root: Path, split: str = "test") -> dict[int, list[int]]:
+    """scene_id -> the dataset objects the simulator placed in the scene (``scene_sim.json``:
+    distractors, which have no model in the dataset, left out); scenes without the file are
+    left out. This is what the robot put on the table, not what any one image shows."""
+    out = {}
+    for scene_dir in complete_scene_dirs(Path(root) / split):
+        path = scene_dir / "scene_sim.json"
+        if path.is_file():
+            objects = _read_json(path)["objects"]
+            out[int(scene_dir.name)] = sorted(
+                {int(o["obj_id"]) for o in objects if not o["is_distractor"]}
+            )
     return out

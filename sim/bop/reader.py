@@ -39,6 +39,9 @@ from sim.transforms import T_from_bop, invert_T
 
 logger = logging.getLogger(__name__)
 
+#: the inventory file at a dataset's root: {scene_id: [obj_id, ...]}
+INVENTORY_FILE = "inventory.json"
+
 _SCENE_DIR_RE = re.compile(r"^\d{6}$")
 _RGB_EXTS = (".png", ".jpg", ".jpeg", ".tif")
 _DEPTH_EXTS = (".png", ".tif")
@@ -206,6 +209,56 @@ class BopObservations:
         if self._models is None:
             self._models = load_models(self.root / "models")
         return dict(self._models)
+
+    def test_images(self) -> list[tuple[int, int]]:
+        """(scene_id, im_id) of the test images, BOP 2024's way: ``test_targets_bop24.json``
+        (images only, no object list) where the dataset has one, else every image of
+        ``scene_camera.json``; restricted to this split's scenes, in stream order."""
+        path = self.root / "test_targets_bop24.json"
+        scenes = set(self.scene_ids())
+        if not path.is_file():
+            return [(s, i) for s in sorted(scenes) for i in self.image_ids(s)]
+        data = load_json(path)
+        if not isinstance(data, list):
+            raise BopFormatError(path, "expected a JSON list")
+        try:
+            images = {(int(t["scene_id"]), int(t["im_id"])) for t in data}
+        except (KeyError, TypeError, ValueError, OverflowError) as e:
+            raise BopFormatError(path, f"malformed entry ({e!r})") from e
+        return sorted(im for im in images if im[0] in scenes)
+
+    def inventory(self) -> dict[int, list[int]]:
+        """scene_id -> the object ids of the scene's inventory (``inventory.json``: what the
+        robot put on the table, visible or not in any one image; not ground truth)."""
+        path = self.root / INVENTORY_FILE
+        if not path.is_file():
+            raise BopMissingFileError(
+                path,
+                "inventory file does not exist (the scene setting queries every object of a "
+                "scene's inventory: `ossid index DATA --inventory ID,ID,...` writes one)",
+            )
+        data = load_json(path)
+        if not isinstance(data, dict):
+            raise BopFormatError(path, "expected a JSON object {scene_id: [obj_id, ...]}")
+        try:
+            inv = {int(k): sorted({int(o) for o in v}) for k, v in data.items()}
+        except (TypeError, ValueError, OverflowError) as e:
+            raise BopFormatError(path, f"malformed entry ({e!r})") from e
+        missing = [s for s in self.scene_ids() if s not in inv]
+        if missing:
+            raise BopFormatError(path, f"no inventory for scene(s) {missing}")
+        return inv
+
+    def model_ids(self) -> list[int]:
+        """The object ids of ``models/models_info.json`` (the dataset's object library)."""
+        path = self.root / "models" / "models_info.json"
+        data = load_json(path)
+        if not isinstance(data, dict):
+            raise BopFormatError(path, "expected a JSON object")
+        try:
+            return sorted(int(k) for k in data)
+        except ValueError as e:
+            raise BopFormatError(path, f"malformed object id ({e!r})") from e
 
     def targets(self) -> list[Target]:
         """Targets of ``test_targets_bop19.json`` (restricted to this split's scenes)."""
