@@ -122,8 +122,8 @@ sets:
     recipes: [object_guard, colour_bar_05, support_plane, ossid]   # ossid: issue 38 item 5, 2026-12-23, registered before it ran
     fresh_for_shipped: false
     source: docs/notebook/experiments/coverage_heldout
-    results: [docs/notebook/experiments/coverage_heldout, docs/notebook/experiments/support_set8]
-    note: "fresh for coverage_heldout (session 31: object_guard and colour_bar_05, each with its oracle); its wrong labels were read to find the support-plane failure (session 32), so it is not held out for the support test or any recipe holding it (the shipped one does); support_sets seed=12600 reported apart; no carried recipe and not the shipped recipe ran here"
+    results: [docs/notebook/experiments/coverage_heldout, docs/notebook/experiments/support_set8, docs/results/set8/]
+    note: "fresh for coverage_heldout (session 31: object_guard and colour_bar_05, each with its oracle); its wrong labels were read to find the support-plane failure (session 32), so it is not held out for the support test or any recipe holding it (the shipped one does); support_sets seed=12600 reported apart; no carried recipe and not the shipped recipe ran here until issue 38 (item 5), registered with set 6 before either ran: finished 2026-12-23, commit 28334f2, OSSID - baseline +30.9 [+28.2, +33.5], gap share 87.5% [73.6, 109.7], precision 93.1%, 1887 targets (docs/results/set8/); held out, not fresh"
 
   - name: set9
     role: heldout
