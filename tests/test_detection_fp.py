@@ -158,3 +158,23 @@ def test_coco_fp_ap_agrees_with_pycocotools(seed):
     prec = ev.eval["precision"][0, :, :, 0, -1]  # (recall points, category)
     theirs = [prec[:, k].mean() for k in range(prec.shape[1]) if (prec[:, k] > -1).all()]
     assert ours == pytest.approx(100.0 * float(np.mean(theirs)), abs=1e-6)
+
+
+def test_presence_rows_split_labels_by_what_the_frame_shows():
+    from ossid.analysis import presence_table, query_rows
+
+    gt = FakeGT({(0, 0): [(1, 0.9, (10, 10, 30, 30)), (2, 0.05, (40, 5, 50, 15))]})
+    recs = [
+        {"scene_id": 0, "im_id": 0, "obj_id": 1, "box": [10, 10, 30, 30], "score": 0.9,
+         "labelled": True, "carried": False, "label_box": [10, 10, 30, 30]},
+        {"scene_id": 0, "im_id": 0, "obj_id": 2, "box": [40, 5, 50, 15], "score": 0.4,
+         "labelled": False, "carried": False, "label_box": None},
+        {"scene_id": 0, "im_id": 0, "obj_id": 3, "box": [0, 0, 9, 9], "score": 0.6,
+         "labelled": True, "carried": True, "label_box": [0, 0, 9, 9]},
+    ]  # fmt: skip
+    t = presence_table(query_rows(recs, gt))
+    assert [t[p]["queries"] for p in ("shown", "faint", "absent")] == [1, 1, 1]
+    assert t["shown"]["own_right"] == 1 and t["shown"]["hits"] == 1
+    assert t["absent"]["carried_labels"] == 1 and t["absent"]["carried_right"] == 0
+    assert t["absent"]["mean_score"] == pytest.approx(0.6)
+    assert t["label_precision"] == pytest.approx(50.0)

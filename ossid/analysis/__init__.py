@@ -1,6 +1,6 @@
 """Analyses of finished experiments and runs (``ossid analyze``): the gap share and label
 precision of an experiment's results, paired differences over streams, the label funnel of
-a run's records; on the project's one bootstrap (:mod:`ossid.analysis.intervals`)."""
+a run's records, presence errors of a run without a target list; on the project's one bootstrap (:mod:`ossid.analysis.intervals`)."""
 
 from ossid.analysis.funnel import (
     TargetRow,
@@ -40,8 +40,13 @@ from ossid.analysis.paired import (
     per_seed,
     pooled_difference,
 )
+from ossid.analysis.presence import PRESENCE, QueryRow, presence_table, query_rows
 
 __all__ = [
+    "PRESENCE",
+    "QueryRow",
+    "presence_table",
+    "query_rows",
     "GapShare",
     "Interval",
     "LabelSummary",

@@ -5,6 +5,7 @@
     ossid analyze paired B.json:CELL A.json:CELL [...] [--variant ossid] [--metric det_map50]
     ossid analyze funnel RUN/ossid-*/records.json DATA [...] [--threshold 0.1] [--score -25]
         [--appearance 0.6] [--support 0.2 --grid-scores -25 -30 --grid-appearances 0.4 0.5]
+    ossid analyze presence RUN/ossid-*/records.json DATA [...]
 
 Each prints a line per figure and a JSON line last.
 """
@@ -167,6 +168,30 @@ def cmd_funnel(args) -> int:
     return 0
 
 
+def cmd_presence(args) -> int:
+    from ossid.analysis import check_record_pairs, presence_table, query_rows
+    from ossid.online import GroundTruthStore
+
+    try:
+        pairs = check_record_pairs(args.pairs)
+    except ValueError as err:
+        return _refuse(args, err)
+    rows = []
+    for rec, data in pairs:
+        rows += query_rows(json.loads(Path(rec).read_text()), GroundTruthStore(data))
+    out = presence_table(rows)
+    for p in ("shown", "faint", "absent"):
+        e = out[p]
+        print(
+            f"{p:>7}: {e['queries']:5d} queries, {e['boxes']} boxes (mean score "
+            f"{e['mean_score']:.2f}), {e['hits']} hits; own labels {e['own_labels']} "
+            f"({e['own_right']} right), carried {e['carried_labels']} ({e['carried_right']} right)"
+        )
+    print(f"label precision (absent objects' labels wrong): {out['label_precision']:.1f}%")
+    print(json.dumps(out))
+    return 0
+
+
 def add_analyze_commands(sub) -> None:
     a = sub.add_parser("analyze", help="analyses of finished experiments and runs")
     asub = a.add_subparsers(dest="analysis", required=True)
@@ -223,3 +248,12 @@ def add_analyze_commands(sub) -> None:
     f.add_argument("--grid-scores", type=float, nargs="*", default=[])
     f.add_argument("--grid-appearances", type=float, nargs="*", default=[])
     f.set_defaults(func=cmd_funnel, parser=f)
+
+    q = asub.add_parser(
+        "presence",
+        help="presence errors of runs without a target list (ground truth, for the analysis only)",
+        description="Per query of finished runs (targets=scene or library): the object shown, "
+        "barely shown or absent; the top box's score, own and carried labels, right or wrong.",
+    )
+    q.add_argument("pairs", nargs="+", help="records.json DATA, repeated")
+    q.set_defaults(func=cmd_presence, parser=q)
