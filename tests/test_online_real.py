@@ -173,6 +173,42 @@ def test_adapt_on_an_unlabelled_stream_then_evaluate_equals_adapt_with_ground_tr
     assert main(["evaluate", str(run), "--data", str(tmp_path / "none")]) == 2
 
 
+def test_the_scene_setting_runs_without_the_target_list_and_counts_false_positives(
+    data, tmp_path, capsys
+):
+    """`ossid adapt ... targets=scene` on a recording with no ground truth and no BOP 2019
+    list: every object of the inventory is queried in every frame; `ossid evaluate` scores it
+    as a run on the stream with ground truth would, with false positives counted."""
+    import json
+
+    from ossid.cli import main
+
+    blind = strip_ground_truth(data, tmp_path / "blind")
+    (blind / "test_targets_bop19.json").unlink()
+    inventory = json.loads((blind / "inventory.json").read_text())
+    det, scorer = untrained_weights(tmp_path, {"threshold": -1e9, "confidence_threshold": -1.0})
+    cfg = tmp_path / "exp.yaml"
+    cfg.write_text(
+        f"base: paper\ndetector: {det}\nscorer: {scorer}\nvariants: [baseline, ossid]\n"
+        "targets: scene\nadapt:\n  n_templates: 4\n  rounds: {every: 2}\n"
+        "  accept: {quantity: confidence}\n"
+    )
+    run, direct = tmp_path / "run", tmp_path / "direct"
+    assert main(["adapt", str(cfg), "--data", str(blind), "--out", str(run)]) == 0
+    records = json.loads((run / "ossid" / "records.json").read_text())
+    n_frames = len({(r["scene_id"], r["im_id"]) for r in records})
+    assert len(records) == n_frames * sum(len(v) for v in inventory.values())
+    assert main(["adapt", str(cfg), "--data", str(data), "--out", str(direct)]) == 0
+    assert main(["evaluate", str(run), "--data", str(data)]) == 0
+    capsys.readouterr()
+    for v in ("baseline", "ossid"):
+        a = json.loads((run / v / "metrics.json").read_text())
+        b = json.loads((direct / v / "metrics.json").read_text())
+        assert a["det_ap_kind"] == "coco_fp" and a["targets_setting"] == "scene"
+        for k in ("det_map50", "seg_miou", "pose_ar", "pose_det_ap", "labels", "label_rounds"):
+            assert a[k] == b[k], (v, k)
+
+
 def test_adapt_and_evaluate_a_dataset_laid_out_as_the_bop_site_does(data, tmp_path, capsys):
     """A BOP-site download (LM-O, YCB-V) has no models_names.json and no ossid_dataset.json:
     the objects' meshes and templates come from its own models/obj_XXXXXX.ply."""
