@@ -190,10 +190,10 @@ sets:
     seeds: [13400, 13401, 13402, 13403, 13404, 13405]
     scene: "ycbv_novel, scenes=1, frames=50 (experiment heldout: 6 streams; listed setting baseline, OSSID and the oracle; scene setting baseline, ZePHyR-like full frame, OSSID and the oracle)"
     recipes: [ossid]   # the issue-37 recipe, unchanged, in the listed and the scene target settings
-    fresh_for_shipped: true
+    fresh_for_shipped: false
     source: ossid/configs/experiments/heldout.yaml
-    results: []
-    note: "declared in issue 37 (the default seed of the experiment `heldout`, seed 13400; no record before it names 13400-13405). Registered for issue 38 (item 4) on 2026-12-23 before it ran: it judges the shipped `ossid` recipe in the scene target setting (targets=scene: every object of the scene's inventory queried in every frame, false positives counted) and, on the same streams, in the listed setting (paired). Commands: ossid experiment heldout --out runs/set15_listed --workers 2 seed=13400; ossid experiment heldout --out runs/set15_scene --workers 2 seed=13400 adapt_overrides=[snapshot_curve=false,adapt.oracle.pose=false,targets=scene] variants=[baseline,zephyr,ossid,oracle] differences=[ossid-baseline,oracle-baseline,ossid-oracle,ossid-zephyr]"
+    results: [docs/results/set15_scene/, docs/results/set15_listed/]
+    note: "declared in issue 37 (the default seed of the experiment `heldout`, seed 13400; no record before it names 13400-13405). Registered for issue 38 (item 4) on 2026-12-23 before it ran: it judges the shipped `ossid` recipe in the scene target setting (targets=scene: every object of the scene's inventory queried in every frame, false positives counted) and, on the same streams, in the listed setting (paired). Commands: ossid experiment heldout --out runs/set15_listed --workers 2 seed=13400; ossid experiment heldout --out runs/set15_scene --workers 2 seed=13400 adapt_overrides=[snapshot_curve=false,adapt.oracle.pose=false,targets=scene] variants=[baseline,zephyr,ossid,oracle] differences=[ossid-baseline,oracle-baseline,ossid-oracle,ossid-zephyr]. Ran 2026-12-23/24 (commit 359617b): scene OSSID - baseline +19.6 [+13.0, +26.3] AP@0.5 with false positives, gap share 70.8% [57.4, 80.9], precision 91.8%, 2000 queries; listed +18.8 [+9.5, +28.3], gap share 73.4%, 1710 targets; now spent on this recipe"
 
   # ---------------------------------------- controlled experiments of issue 16 (fresh then)
   - name: label_noise

@@ -12,6 +12,7 @@ the streams disagree, no more.
 from __future__ import annotations
 
 import json
+import math
 from pathlib import Path
 
 import numpy as np
@@ -59,9 +60,10 @@ def aggregate(exp: Experiment, executed: dict) -> dict:
         variants = {}
         for v in exp.cfg.variants:
             rows = [summaries[per_stream[k][v]] for k in ks]
+            # a figure a summary lacks (one written before the figure existed) is NaN
+            values = {key: [r.get(key, math.nan) for r in rows] for key, _ in METRICS}
             variants[v] = {
-                key: {**mean_interval([r[key] for r in rows]), "values": [r[key] for r in rows]}
-                for key, _ in METRICS
+                key: {**mean_interval(vals), "values": vals} for key, vals in values.items()
             }
             # each stream's run folder, relative to the experiment's
             variants[v]["runs"] = [
@@ -73,8 +75,8 @@ def aggregate(exp: Experiment, executed: dict) -> dict:
         for d in exp.cfg.differences:
             a, _, b = d.partition("-")
             for key in DIFF_METRICS:
-                va = [summaries[per_stream[k][a]][key] for k in ks]
-                vb = [summaries[per_stream[k][b]][key] for k in ks]
+                va = [summaries[per_stream[k][a]].get(key, math.nan) for k in ks]
+                vb = [summaries[per_stream[k][b]].get(key, math.nan) for k in ks]
                 vals = [x - y for x, y in zip(va, vb)]
                 diffs[f"{d}:{key}"] = {**mean_interval(vals), "values": vals}
         ratios = {}
