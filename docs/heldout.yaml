@@ -210,11 +210,11 @@ sets:
     role: heldout
     seeds: [9200, 9201, 9202]
     scene: "ycbv_novel and lmo_like, scenes=1, frames=50 (each seed gives one stream of each scene config)"
-    recipes: [bench]
+    recipes: [bench, ossid]   # ossid: issue 38 item 5, registered 2026-12-24 before it ran
     fresh_for_shipped: false
     source: docs/notebook/experiments/regimes
     results: [docs/notebook/experiments/regimes]
-    note: "issue 16: baseline, zephyr and OSSID (bench recipe) on two scene configs; kept as ossid/configs/experiments/regimes.yaml with the same seeds"
+    note: "issue 16: baseline, zephyr and OSSID (bench recipe) on two scene configs; kept as ossid/configs/experiments/regimes.yaml with the same seeds. Issue 38 (item 5): the shipped `ossid` recipe on the same streams (held out, not fresh: they judged the bench recipe), started 2026-12-24 at commit a0fe178 with 2 workers (the file says 1, for its time ratios: read those as measured under 2 workers): ossid experiment regimes --out runs/regimes_ossid --workers 2; it may be unfinished at the session's end (it resumes)"
 
   - name: depth_noise
     role: heldout
