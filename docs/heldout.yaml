@@ -213,8 +213,8 @@ sets:
     recipes: [bench, ossid]   # ossid: issue 38 item 5, registered 2026-12-24 before it ran
     fresh_for_shipped: false
     source: docs/notebook/experiments/regimes
-    results: [docs/notebook/experiments/regimes]
-    note: "issue 16: baseline, zephyr and OSSID (bench recipe) on two scene configs; kept as ossid/configs/experiments/regimes.yaml with the same seeds. Issue 38 (item 5): the shipped `ossid` recipe on the same streams (held out, not fresh: they judged the bench recipe), started 2026-12-24 at commit a0fe178 with 2 workers (the file says 1, for its time ratios: read those as measured under 2 workers): ossid experiment regimes --out runs/regimes_ossid --workers 2; it may be unfinished at the session's end (it resumes)"
+    results: [docs/notebook/experiments/regimes, docs/results/regimes_ossid/]
+    note: "issue 16: baseline, zephyr and OSSID (bench recipe) on two scene configs; kept as ossid/configs/experiments/regimes.yaml with the same seeds. Issue 38 (item 5): the shipped `ossid` recipe on the same streams (held out, not fresh: they judged the bench recipe), started 2026-12-24 at commit a0fe178 with 2 workers (the file says 1, for its time ratios: read those as measured under 2 workers): ossid experiment regimes --out runs/regimes_ossid --workers 2; finished 01:58: OSSID - baseline +29.8 [+10.3, +54.1] (YCB-V-like) and +21.0 [+12.5, +31.7] (LM-O-like), docs/results/regimes_ossid/"
 
   - name: depth_noise
     role: heldout
