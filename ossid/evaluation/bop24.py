@@ -27,6 +27,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ossid.evaluation.pose import match_poses
 from ossid.evaluation.pose_errors import mspd, mssd, symmetry_transforms
 from ossid.evaluation.results_csv import read_results_csv
 from sim.bop import open_bop
@@ -85,18 +86,9 @@ def object_ap(scores, matched, n_gt: float, weights=None) -> float:
 def greedy_matches(scores, errors: np.ndarray, threshold: float) -> np.ndarray:
     """(N,) int: the GT index each estimate is matched to (-1: none). ``scores`` (N,),
     ``errors`` (N, G) of the estimates against one image's GT of one object. In decreasing
-    score order each estimate takes the unmatched GT of lowest error below ``threshold``."""
-    out = np.full(len(scores), -1)
-    taken: set[int] = set()
-    for a in sorted(range(len(scores)), key=lambda i: -scores[i]):
-        best, best_err = -1, threshold
-        for b in range(errors.shape[1]):
-            if b not in taken and errors[a, b] < best_err:
-                best, best_err = b, errors[a, b]
-        if best >= 0:
-            taken.add(best)
-            out[a] = best
-    return out
+    score order each estimate takes the unmatched GT of lowest error below ``threshold``:
+    the BOP 2019 evaluation's :func:`ossid.evaluation.pose.match_poses`, every GT valid."""
+    return match_poses(scores, errors, threshold)
 
 
 @dataclass(frozen=True)
