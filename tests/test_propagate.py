@@ -215,6 +215,101 @@ def test_a_carried_label_on_an_own_labels_pixels_is_dropped():
     assert not any(r.conflict_dropped for r in state.records)
 
 
+class Scored(StaticScene):
+    """The true poses, each with a pose score set per object (``scores``)."""
+
+    def __init__(self, scores, **kw):
+        super().__init__(**kw)
+        self.scores = scores
+
+    def estimate(self, o, obj_id, region):
+        est = super().estimate(o, obj_id, region)
+        est.score = self.scores[obj_id]
+        return est
+
+
+def run_own(cols, scores, n_frames=2, **adapt):
+    cfg = paper_adapt(variant="ossid", **adapt, accept={"threshold": 0.5, "quantity": "confidence"})
+    return run_online(
+        stream(n_frames), cfg, FakeDetector([]), Scored(scores), MaskLabeler(cols), None
+    )
+
+
+def test_own_labels_claiming_one_objects_pixels_keep_the_better_scored_pose():
+    # objects 2 and 3 claim 6 of each other's 8 columns (0.75 of the smaller mask) in every
+    # frame; object 3's pose scores higher, so object 2's own labels are dropped
+    onto = {1: 0, 2: 10, 3: 12}
+    state = run_own(onto, {1: 0.0, 2: 1.0, 3: 5.0}, resolve={"own": 0.5})
+    assert [(r.im_id, r.obj_id) for r in state.records if r.labelled] == [
+        (0, 1),
+        (0, 3),
+        (1, 1),
+        (1, 3),
+    ]
+    assert [(lb.im_id, lb.obj_id) for lb in state.labels] == [(0, 1), (0, 3), (1, 1), (1, 3)]
+    dropped = [r for r in state.records if r.conflict_dropped]
+    assert [(r.im_id, r.obj_id) for r in dropped] == [(0, 2), (1, 2)]
+    assert all(r.verdicts["own_overlap"] is False and r.label_box is None for r in dropped)
+    assert state.records[2].verdicts["own_overlap"] is True
+    assert state.new_labels == 4
+    # the other way round when object 2 scores higher; a tie keeps the earlier target
+    state = run_own(onto, {1: 0.0, 2: 9.0, 3: 5.0}, resolve={"own": 0.5})
+    assert [r.obj_id for r in state.records if r.conflict_dropped] == [3, 3]
+    state = run_own(onto, {1: 0.0, 2: 5.0, 3: 5.0}, resolve={"own": 0.5})
+    assert [r.obj_id for r in state.records if r.conflict_dropped] == [3, 3]
+    # a bar above the overlap, masks apart, or the check off: all six kept
+    for cols, resolve in ((onto, {"own": 0.8}), ({1: 0, 2: 10, 3: 20}, {"own": 0.5}), (onto, {})):
+        state = run_own(cols, {1: 0.0, 2: 1.0, 3: 5.0}, resolve=resolve)
+        assert len(state.labels) == 6 and not any(r.conflict_dropped for r in state.records)
+
+
+def test_a_dropped_own_label_is_no_source_of_carried_labels():
+    # object 2 is dropped in frame 0 (object 3 scores higher on its pixels) and has no pose
+    # accepted in frame 1: nothing of it is carried into frame 1
+    onto = {1: 0, 2: 10, 3: 12}
+
+    class Gone(Scored):
+        def estimate(self, o, obj_id, region):
+            est = super().estimate(o, obj_id, region)
+            if o.im_id == 1 and obj_id == 2:
+                est.confidence = 0.1
+            return est
+
+    cfg = paper_adapt(
+        variant="ossid",
+        accept={"threshold": 0.5, "quantity": "confidence"},
+        carry={"frames": 1, "filters": False},
+        resolve={"own": 0.5},
+    )
+    pose = Gone({1: 0.0, 2: 1.0, 3: 5.0})
+    state = run_online(stream(2), cfg, FakeDetector([]), pose, MaskLabeler(onto), None)
+    assert not any(r.carried for r in state.records)
+    # without the own check, frame 0's pose of object 2 is carried into frame 1
+    cfg = paper_adapt(
+        variant="ossid",
+        accept={"threshold": 0.5, "quantity": "confidence"},
+        carry={"frames": 1, "filters": False},
+    )
+    pose = Gone({1: 0.0, 2: 1.0, 3: 5.0})
+    state = run_online(stream(2), cfg, FakeDetector([]), pose, MaskLabeler(onto), None)
+    assert [(r.im_id, r.obj_id) for r in state.records if r.carried] == [(1, 2)]
+
+
+def test_resolve_own_ranks_by_score_over_the_smaller_mask():
+    from ossid.online import resolve_own
+
+    big = np.zeros((10, 10), bool)
+    big[:, :6] = True  # 60 px
+    small = np.zeros((10, 10), bool)
+    small[:4, 4:8] = True  # 16 px, 8 inside big: 0.5 of the smaller
+    apart = np.zeros((10, 10), bool)
+    apart[8:, 8:] = True
+    assert resolve_own([big, small, apart], [1.0, 2.0, 0.0], 0.5) == [False, True, True]
+    assert resolve_own([big, small, apart], [1.0, 2.0, 0.0], 0.51) == [True, True, True]
+    assert resolve_own([big, small, apart], [3.0, 2.0, 0.0], 0.5) == [True, False, True]
+    assert resolve_own([], [], 0.5) == []
+
+
 def test_the_filters_measure_the_support_plane_only_where_it_is_on():
     from ossid.online import verdicts
 
@@ -255,11 +350,15 @@ def test_carried_labels_are_validated_and_keyed_only_when_on():
         paper_adapt(carry={"frames": -1})
     with pytest.raises(ConfigError, match="carry.tol_m"):
         paper_adapt(carry={"tol_m": 0.0})
+    with pytest.raises(ConfigError, match="resolve.own"):
+        paper_adapt(resolve={"own": 1.5})
+    with pytest.raises(ConfigError, match="carry.min_visib"):
+        paper_adapt(carry={"min_visib": 0.0})
     from ossid.experiment.runner import variant_adapt_settings
 
     off = variant_adapt_settings(paper_adapt(carry={"tol_m": 0.05}), "ossid")
     assert off["carry.frames"] == 0 and "carry.tol_m" not in off  # off: only the switch
-    assert not any(k.startswith("resolve.") for k in off)
+    assert [k for k in off if k.startswith("resolve.")] == ["resolve.own"]  # read carry off
     on = variant_adapt_settings(paper_adapt(carry={"frames": 3, "tol_m": 0.05}), "ossid")
     assert on["carry.frames"] == 3 and on["carry.tol_m"] == 0.05
     assert on["carry.filters"] is True and on["resolve.overlap"] is None

@@ -41,7 +41,14 @@ from ossid.online.label_noise import (
     random_box,
 )
 from ossid.online.labels import Label, Labeler, TemplateBank
-from ossid.online.loop import carry_frame_labels, oracle_draws, run_online, train_round
+from ossid.online.loop import (
+    carry_frame_labels,
+    frame_own_labels,
+    oracle_draws,
+    resolve_frame_own,
+    run_online,
+    train_round,
+)
 from ossid.online.policies import (
     READS,
     SPECS,
@@ -57,7 +64,7 @@ from ossid.online.policies import (
     trains_now,
 )
 from ossid.online.refiners import refine_pose
-from ossid.online.resolver import FrameResolver, mask_overlap
+from ossid.online.resolver import FrameResolver, mask_overlap, resolve_own
 from ossid.online.round_worker import RoundWorker, bytes_state, state_bytes
 from ossid.online.sources import (
     CarriedCandidate,
@@ -121,6 +128,8 @@ __all__ = [
     "carried_pose",
     "cascade_search",
     "carry_frame_labels",
+    "frame_own_labels",
+    "resolve_frame_own",
     "corrupt_label",
     "dilated",
     "dilation_radius",
@@ -128,6 +137,7 @@ __all__ = [
     "guarded_detector",
     "load_state",
     "mask_overlap",
+    "resolve_own",
     "mask_windows",
     "noise_draws",
     "oracle_draws",

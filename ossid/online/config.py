@@ -114,6 +114,11 @@ class CarryConfig:
     # box (enlarged 1.5x), correspondences up to this distance, before its label is made;
     # None: not refined
     icp_m: float | None = 0.01
+    # a carried label is made only where at least this share of the model's silhouette in
+    # the frame (rendered at the carried pose, inside the image) is visible (its visible mask
+    # over the silhouette): a pose carried onto an object hidden in this frame makes none;
+    # None: not checked
+    min_visib: float | None = None
 
     def validate(self) -> None:
         _check(self.frames >= 0, "frames", self.frames, "must be >= 0")
@@ -121,6 +126,8 @@ class CarryConfig:
         _check(self.agree >= 1, "agree", self.agree, "must be >= 1")
         v = self.icp_m
         _check(v is None or 0.0 < v <= 0.1, "icp_m", v, "must be in (0, 0.1] m")
+        v = self.min_visib
+        _check(v is None or 0.0 < v <= 1.0, "min_visib", v, "must be in (0, 1]")
 
 
 @dataclass(frozen=True)
@@ -131,10 +138,17 @@ class ResolveConfig:
     # frame's own labels first, then the carried ones in turn) by this share of the smaller
     # mask or more is dropped; None: not checked
     overlap: float | None = 0.1
+    # the frame's own labels against each other, before any label is carried into it: in
+    # the order of their poses' scores (the scorer's, best first), an own label whose visible
+    # mask overlaps a kept own label by this share of the smaller mask or more is dropped
+    # (two poses claim one object's pixels: one of them is on the wrong object, most often
+    # the pose of an object the frame does not show); None: not checked
+    own: float | None = None
 
     def validate(self) -> None:
-        v = self.overlap
-        _check(v is None or 0.0 < v <= 1.0, "overlap", v, "must be in (0, 1]")
+        for key in ("overlap", "own"):
+            v = getattr(self, key)
+            _check(v is None or 0.0 < v <= 1.0, key, v, "must be in (0, 1]")
 
 
 @dataclass(frozen=True)

@@ -36,15 +36,32 @@ class Labeler:
 
     def visible_mask(self, observation, obj_id: int, T_cam_obj: np.ndarray) -> np.ndarray:
         """(H, W) bool: rendered at T_cam_obj (metres) and consistent with observed depth."""
+        return self.visibility(observation, obj_id, T_cam_obj)[0]
+
+    def visibility(self, observation, obj_id: int, T_cam_obj: np.ndarray):
+        """(mask, share): the visible mask of :meth:`visible_mask` and its share of the
+        model's silhouette inside the image (0 when the silhouette is empty)."""
         d_obs = np.asarray(observation.depth_mm, np.float32)
         d_ren = self.renderer.render(
             obj_id, T_cam_obj[:3, :3], T_cam_obj[:3, 3] * 1000.0, observation.K, d_obs.shape
         )
-        return (d_ren > 0) & (d_obs > 0) & (d_ren - d_obs <= self.delta_mm)
+        mask = (d_ren > 0) & (d_obs > 0) & (d_ren - d_obs <= self.delta_mm)
+        silhouette = int((d_ren > 0).sum())
+        return mask, (float(mask.sum()) / silhouette if silhouette else 0.0)
 
-    def label(self, observation, obj_id: int, T_cam_obj: np.ndarray, frame: int) -> Label | None:
-        mask = self.visible_mask(observation, obj_id, T_cam_obj)
-        if mask.sum() < self.min_px:
+    def label(
+        self,
+        observation,
+        obj_id: int,
+        T_cam_obj: np.ndarray,
+        frame: int,
+        min_visib: float | None = None,
+    ) -> Label | None:
+        """The pseudo-label of ``obj_id`` at ``T_cam_obj`` (metres, camera frame), or None
+        where fewer than ``min_px`` pixels are visible, or (``min_visib``) less than that
+        share of its silhouette (:meth:`visibility`)."""
+        mask, share = self.visibility(observation, obj_id, T_cam_obj)
+        if mask.sum() < self.min_px or (min_visib is not None and share < min_visib):
             return None
         template = self.bank.nearest(obj_id, T_cam_obj[:3, :3], T_cam_obj[:3, 3])
         return Label(

@@ -45,7 +45,7 @@ from ossid.online.policies import (
     trains_now,
 )
 from ossid.online.refiners import refine_pose
-from ossid.online.resolver import FrameResolver
+from ossid.online.resolver import FrameResolver, resolve_own
 from ossid.online.round_worker import RoundWorker
 from ossid.online.sources import carried_candidates, cascade_search, oracle_label, search_pose
 from ossid.online.state import LoopState, TargetRecord, load_state, save_state
@@ -181,6 +181,8 @@ def run_online(
             # rounds start between frames only: every target of a frame is detected and posed
             # before any training on a label from that frame
             frame_ends = k + 1 == len(targets) or _frame(targets[k + 1]) != _frame(t)
+            if frame_ends and cfg.resolve.own is not None and spec.accepts:
+                resolve_frame_own(state, cfg.resolve.own)
             if frame_ends and cfg.carry.frames and spec.accepts:
                 carry_frame_labels(state, cfg, pose, labeler, o)
             if trains_now(cfg, state.new_labels, frame_ends, finetuner is not None):
@@ -209,6 +211,46 @@ def run_online(
             bg["worker"].close()
     state.next_target = len(targets)
     return state
+
+
+def frame_own_labels(state: LoopState) -> list[tuple[TargetRecord, Label]]:
+    """The (record, label) pairs of the last frame's own labels, in target order (the
+    frame's records are the last ones; its labels the last ones appended, before any label
+    is carried into it)."""
+    frame = (state.records[-1].scene_id, state.records[-1].im_id)
+    recs = []
+    for r in reversed(state.records):
+        if (r.scene_id, r.im_id) != frame:
+            break
+        if r.labelled and not r.carried:
+            recs.append(r)
+    recs.reverse()
+    return list(zip(recs, state.labels[len(state.labels) - len(recs) :]))
+
+
+def resolve_frame_own(state: LoopState, overlap: float) -> None:
+    """At a frame end, before labels are carried into it: the frame's own labels judged
+    against each other (:func:`ossid.online.resolver.resolve_own`, ranked by pose score).
+    A dropped label leaves ``state.labels``; its record is unlabelled, with the verdict
+    ``own_overlap`` False and ``conflict_dropped``, so it is no source of carried labels."""
+    pairs = frame_own_labels(state)
+    if len(pairs) < 2:
+        return
+    keep = resolve_own(
+        [unrle(lb.mask_rle).astype(bool) for _, lb in pairs],
+        [r.pose_score for r, _ in pairs],
+        overlap,
+    )
+    if all(keep):
+        return
+    del state.labels[len(state.labels) - len(pairs) :]
+    for (r, lb), kept in zip(pairs, keep):
+        r.verdicts = {**(r.verdicts or {}), "own_overlap": kept}
+        if kept:
+            state.labels.append(lb)
+        else:
+            r.labelled, r.label_box, r.conflict_dropped = False, None, True
+            state.new_labels -= 1
 
 
 def carry_frame_labels(state: LoopState, cfg: AdaptConfig, pose, labeler, o) -> None:
@@ -242,7 +284,10 @@ def carry_frame_labels(state: LoopState, cfg: AdaptConfig, pose, labeler, o) -> 
             checks, _ = verdicts(cfg.accept, pose, o, r.obj_id, T, confidence, score, appearance)
         label = None
         if all(checks.values()):
-            label = labeler.label(o, r.obj_id, T, frame=r.frame)
+            if cfg.carry.min_visib is None:
+                label = labeler.label(o, r.obj_id, T, frame=r.frame)
+            else:
+                label = labeler.label(o, r.obj_id, T, frame=r.frame, min_visib=cfg.carry.min_visib)
             checks["min_px"] = label is not None
         if label is not None and cfg.resolve.overlap is not None:
             checks["overlap"] = resolver.admit(unrle(label.mask_rle).astype(bool))

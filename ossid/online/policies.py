@@ -150,13 +150,14 @@ READS = {
 def settings_read(cfg: AdaptConfig, variant: str) -> dict:
     """The ``adapt:`` settings variant ``variant`` reads (:data:`READS`), dotted key ->
     value, less what it cannot read: the carried-label and resolver settings with
-    ``carry.frames`` 0, the support margin without the support filter, the pose region for
+    ``carry.frames`` 0 (but ``resolve.own``, which judges the frame's own labels), the support margin without the support filter, the pose region for
     an oracle that searches no pose; plus the acceptance filters for any variant whose
     region cascades (``crop.cascade``)."""
     values = flatten_settings(dataclasses.asdict(cfg))
     wanted = set(READS[variant])
     if not cfg.carry.frames and "carry" in wanted:  # off: only the switch itself is read
-        wanted = (wanted - {"carry", "resolve"}) | {"carry.frames"}
+        own = {"resolve.own"} if "resolve" in wanted else set()  # (read without carrying)
+        wanted = (wanted - {"carry", "resolve"}) | {"carry.frames"} | own
     if variant == "oracle" and not cfg.oracle.pose:
         wanted.discard("crop")
     if cfg.crop.cascade and "crop" in wanted:  # the cascade stops where a pose is accepted

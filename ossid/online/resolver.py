@@ -6,9 +6,13 @@ poses found in this frame), then the labels carried into it (:mod:`ossid.online.
 in turn. A carried label whose visible mask overlaps an admitted label of the frame by
 ``resolve.overlap`` of the smaller mask or more (intersection over the smaller: a small
 object's pose inside a larger neighbour's mask is caught, which IoU would miss) is dropped:
-a pose found in this frame outranks one carried into it. The frame's own labels are
-admitted as their filters left them (the rule that judged them against each other, the
-frame-conflict ablation, was not adopted: docs/notebook/ablations.md).
+a pose found in this frame outranks one carried into it.
+
+With ``resolve.own``, the frame's own labels are first judged against each other
+(:func:`resolve_own`): in the order of their poses' scores, best first, one that overlaps a
+kept own label by ``resolve.own`` or more is dropped. Two correct poses cannot both see one
+pixel, so one of the two is on the wrong object; without a target list it is most often the
+pose of an inventory object the frame does not show, fitted onto a shown one (issue 38).
 
 Uses only the labels' own masks, never ground truth.
 """
@@ -17,7 +21,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["FrameResolver", "mask_overlap"]
+__all__ = ["FrameResolver", "mask_overlap", "resolve_own"]
 
 
 def mask_overlap(a: np.ndarray, b: np.ndarray) -> float:
@@ -43,3 +47,17 @@ class FrameResolver:
             return False
         self.kept.append(mask)
         return True
+
+
+def resolve_own(masks, scores, overlap: float) -> list[bool]:
+    """Which of a frame's own labels are kept: ``masks`` their (H, W) bool visible masks,
+    ``scores`` their poses' scores (higher is better). In score order (ties: the earlier
+    first), a label whose mask overlaps an already kept one by ``overlap`` of the smaller
+    mask or more (:func:`mask_overlap`) is dropped. Returns one bool per label, in order."""
+    keep = [False] * len(masks)
+    kept: list[np.ndarray] = []
+    for i in sorted(range(len(masks)), key=lambda i: (-scores[i], i)):
+        if not any(mask_overlap(masks[i], m) >= overlap for m in kept):
+            keep[i] = True
+            kept.append(masks[i])
+    return keep

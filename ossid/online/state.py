@@ -51,16 +51,19 @@ class TargetRecord:
     pretrained_detector: bool = False
     labelled: bool = False
     # each filter's verdict on its own pose (ossid.online.filters: bar, colour, support; and
-    # min_px where the label was rendered); None: no pose judged
+    # min_px where the label was rendered; own_overlap where ``resolve.own`` judged it);
+    # None: no pose judged
     verdicts: dict | None = None
     # a carried candidate (``adapt.carry``): its source [scene_id, im_id, target index], the
     # carried pose (refined; ``carry_R`` row-major, ``carry_t_mm``) and its verdicts (the
-    # filters with ``carry.filters``, min_px, overlap: the frame resolver's)
+    # filters with ``carry.filters``, min_px (with ``carry.min_visib``: the visible share too),
+    # overlap: the frame resolver's)
     carry_source: list[int] | None = None
     carry_R: list[float] | None = None
     carry_t_mm: list[float] | None = None
     carry_verdicts: dict | None = None
-    conflict_dropped: bool = False  # its carried label was dropped by the frame resolver
+    # its label (own, with ``resolve.own``, or carried) was dropped by the frame resolver
+    conflict_dropped: bool = False
     # its label is the carried pose's (R and t_mm stay the target's own pose)
     carried: bool = False
     label_box: list[float] | None = None
