@@ -565,7 +565,14 @@ def test_adapt_on_a_stream_with_no_targets_exits_2_and_writes_nothing(data, tmp_
     cfg = tmp_path / "exp.yaml"
     cfg.write_text(f"data: {empty}\ndetector: {det}\nscorer: {scorer}\nvariants: [baseline]\n")
     assert main(["adapt", str(cfg), "--out", str(tmp_path / "run")]) == 2
-    assert "no test targets" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert "no test targets" in err and "test_targets_bop19.json" in err
+    assert not (tmp_path / "run").exists()
+    # the scene setting reads no BOP 2019 list: its error names the image list it reads
+    (empty / "test_targets_bop24.json").write_text("[]")
+    assert main(["adapt", str(cfg), "--out", str(tmp_path / "run"), "targets=scene"]) == 2
+    err = capsys.readouterr().err
+    assert "test_targets_bop24.json" in err and "scene setting" in err
     assert not (tmp_path / "run").exists()
 
 

@@ -231,9 +231,12 @@ def check_inputs(exp: ExperimentConfig) -> dict:
     """Reads the dataset and both weights files before anything is written (ValueError or
     FileNotFoundError naming the file); returns the scorer's metadata."""
     if not Stream(exp.data, exp.split, exp.max_frames, exp.targets).targets():
+        # the file the setting reads its queries from (listed) or its images from
+        source = {"listed": "test_targets_bop19.json"}.get(exp.targets, "test_targets_bop24.json")
         raise BopFormatError(
-            Path(exp.data) / "test_targets_bop19.json",
-            f"no test targets in the scenes of {Path(exp.data) / exp.split}: nothing to run",
+            Path(exp.data) / source,
+            f"no test targets in the scenes of {Path(exp.data) / exp.split} in the "
+            f"{exp.targets} setting: nothing to run",
         )
     if has_ground_truth(exp.data, exp.split):  # scored at the end: say now what it lacks
         split_dir = Path(exp.data) / exp.split
