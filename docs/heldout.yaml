@@ -195,6 +195,16 @@ sets:
     results: [docs/results/set15_scene/, docs/results/set15_listed/]
     note: "declared in issue 37 (the default seed of the experiment `heldout`, seed 13400; no record before it names 13400-13405). Registered for issue 38 (item 4) on 2026-12-23 before it ran: it judges the shipped `ossid` recipe in the scene target setting (targets=scene: every object of the scene's inventory queried in every frame, false positives counted) and, on the same streams, in the listed setting (paired). Commands: ossid experiment heldout --out runs/set15_listed --workers 2 seed=13400; ossid experiment heldout --out runs/set15_scene --workers 2 seed=13400 adapt_overrides=[snapshot_curve=false,adapt.oracle.pose=false,targets=scene] variants=[baseline,zephyr,ossid,oracle] differences=[ossid-baseline,oracle-baseline,ossid-oracle,ossid-zephyr]. Ran 2026-12-23/24 (commit 359617b): scene OSSID - baseline +19.6 [+13.0, +26.3] AP@0.5 with false positives, gap share 70.8% [57.4, 80.9], precision 91.8%, 2000 queries; listed +18.8 [+9.5, +28.3], gap share 73.4%, 1710 targets; now spent on this recipe"
 
+  - name: set16
+    role: heldout
+    seeds: [13600, 13601, 13602, 13603, 13604, 13605]
+    scene: "ycbv_novel, scenes=1, frames=50 (experiment heldout: 6 streams; scene setting baseline, ZePHyR-like full frame, OSSID and the oracle; listed setting baseline, OSSID and the oracle)"
+    recipes: [ossid]   # issue 38's: the issue-37 recipe with resolve.own 0.5, chosen on development streams 5800-5802 (scene setting)
+    fresh_for_shipped: false
+    source: ossid/configs/experiments/heldout.yaml
+    results: []   # docs/results/set16_scene/ and set16_listed/ once it has run
+    note: "declared and registered for issue 38 (the precision fix) on 2026-12-24 before it ran; no record before it names 13600-13605. It judges the shipped `ossid` recipe with resolve.own 0.5 (a frame's own labels judged against each other, the better-scored pose kept), chosen on development seeds 5800-5802 in the scene setting (runs/dev_own: precision 90.5 -> 92.9, mAP@0.5 59.4 -> 63.1; carry.min_visib 0.3 changed nothing and was not adopted), in the scene target setting and, on the same streams, the listed setting (paired). Commands: ossid experiment heldout --out runs/set16_scene --workers 2 seed=13600 adapt_overrides=[snapshot_curve=false,adapt.oracle.pose=false,targets=scene] variants=[baseline,zephyr,ossid,oracle] differences=[ossid-baseline,oracle-baseline,ossid-oracle,ossid-zephyr]; ossid experiment heldout --out runs/set16_listed --workers 2 seed=13600"
+
   # ---------------------------------------- controlled experiments of issue 16 (fresh then)
   - name: label_noise
     role: heldout

@@ -143,7 +143,7 @@ class ResolveConfig:
     # mask overlaps a kept own label by this share of the smaller mask or more is dropped
     # (two poses claim one object's pixels: one of them is on the wrong object, most often
     # the pose of an object the frame does not show); None: not checked
-    own: float | None = None
+    own: float | None = 0.5
 
     def validate(self) -> None:
         for key in ("overlap", "own"):

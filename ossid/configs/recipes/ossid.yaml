@@ -8,7 +8,8 @@
 #   its colour agreement > 0.5 and at most 20% of the posed model lies behind the table;
 # - labels carried across the frames of a static scene by the camera motion that two accepted
 #   objects agree on (2 cm), refined by ICP onto the frame's depth (1 cm), dropped where they
-#   claim 10% of a frame label's pixels;
+#   claim 10% of a frame label's pixels; of two own labels of a frame that claim half of
+#   the smaller one's pixels, the better-scored pose's is kept (issue 38);
 # - a round every 32 labels on the new ones plus older ones up to 128 samples, lr 1e-3;
 # - objects the finetuned weights trained on fewer than 3 labels of are detected by the
 #   pretrained weights (the object guard).
@@ -40,6 +41,7 @@ adapt:
     icp_m: 0.01
   resolve:
     overlap: 0.1
+    own: 0.5
   rounds:
     every: 32
     samples: 128

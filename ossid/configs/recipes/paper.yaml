@@ -1,6 +1,7 @@
 # The paper's Algorithm 1 (ossid-paper.tex; r-pad/OSSID_code's defaults) on top of the OSSID
 # recipe: pose in the region of the boxes scoring >= 0.5 (no top-box cascade), a pose accepted on the scorer's
-# calibrated confidence alone (no colour, support or carried labels, no object guard), a
+# calibrated confidence alone (no colour, support or carried labels, no frame resolver, no
+# object guard), a
 # round every 32 labels of one epoch over all labels so far at lr 1e-4, the full frame at
 # the estimator's own sampling (ZePHyR's).
 base: ossid
@@ -22,6 +23,7 @@ adapt:
     icp_m: null
   resolve:
     overlap: null
+    own: null
   rounds:
     samples: null
     lr: 1.0e-4
