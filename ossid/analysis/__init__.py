@@ -1,6 +1,7 @@
 """Analyses of finished experiments and runs (``ossid analyze``): the gap share and label
 precision of an experiment's results, paired differences over streams, the label funnel of
-a run's records, presence errors of a run without a target list; on the project's one bootstrap (:mod:`ossid.analysis.intervals`)."""
+a run's records, presence errors of a run without a target list, the domain gap between
+two cells (:mod:`ossid.analysis.shift`); on the project's one bootstrap (:mod:`ossid.analysis.intervals`)."""
 
 from ossid.analysis.funnel import (
     TargetRow,
@@ -41,12 +42,24 @@ from ossid.analysis.paired import (
     pooled_difference,
 )
 from ossid.analysis.presence import PRESENCE, QueryRow, presence_table, query_rows
+from ossid.analysis.shift import (
+    ShiftFigures,
+    level_strength,
+    plot_shift,
+    shift_figures,
+    shift_rows,
+)
 
 __all__ = [
     "PRESENCE",
     "QueryRow",
     "presence_table",
     "query_rows",
+    "ShiftFigures",
+    "level_strength",
+    "plot_shift",
+    "shift_figures",
+    "shift_rows",
     "GapShare",
     "Interval",
     "LabelSummary",

@@ -6,6 +6,7 @@
     ossid analyze funnel RUN/ossid-*/records.json DATA [...] [--threshold 0.1] [--score -25]
         [--appearance 0.6] [--support 0.2 --grid-scores -25 -30 --grid-appearances 0.4 0.5]
     ossid analyze presence RUN/ossid-*/records.json DATA [...]
+    ossid analyze shift RESULTS.json [--source 0] [--target J] [--metric det_map50] [--plot F]
 
 Each prints a line per figure and a JSON line last.
 """
@@ -192,6 +193,48 @@ def cmd_presence(args) -> int:
     return 0
 
 
+def _iv(x: dict, unit: str = "") -> str:
+    if x["value"] is None:
+        return "-"
+    lo, hi = x["ci95"]
+    return f"{x['value']:+.1f}{unit} [{lo:+.1f}, {hi:+.1f}]"
+
+
+def cmd_shift(args) -> int:
+    from ossid.analysis import plot_shift, shift_figures, shift_rows
+
+    try:
+        results = _load(args.results)
+        if args.target is not None:
+            rows = [shift_figures(results, args.source, args.target, args.metric, args.draws)]
+        else:
+            rows = shift_rows(results, args.source, args.metric, args.draws)
+    except KeyError as err:
+        return _refuse(args, ValueError(f"the results hold no {err} (cells, variants, metric)"))
+    except ValueError as err:
+        return _refuse(args, err)
+    out = []
+    for r in rows:
+        d = r.to_dict()
+        m = d["means"]
+        print(
+            f"{r.target_levels} against {r.source_levels} ({r.streams} streams, {r.metric}): "
+            f"baseline {m['baseline_source']['value']:.1f} -> {m['baseline_target']['value']:.1f}, "
+            f"OSSID {m['ossid_source']['value']:.1f} -> {m['ossid_target']['value']:.1f}"
+        )
+        print(
+            f"  drop {_iv(d['drop'])}; OSSID gain {_iv(d['gain_source'])} (source), "
+            f"{_iv(d['gain_target'])} (shifted); recovered {_iv(d['recovered'], '%')}; "
+            f"closed {_iv(d['closed'], '%')}; left after OSSID {_iv(d['residual'])}"
+        )
+        out.append(d)
+    if args.plot:
+        plot_shift(rows, args.plot)
+        print(f"wrote {args.plot}")
+    print(json.dumps(out))
+    return 0
+
+
 def add_analyze_commands(sub) -> None:
     a = sub.add_parser("analyze", help="analyses of finished experiments and runs")
     asub = a.add_subparsers(dest="analysis", required=True)
@@ -257,3 +300,18 @@ def add_analyze_commands(sub) -> None:
     )
     q.add_argument("pairs", nargs="+", help="records.json DATA, repeated")
     q.set_defaults(func=cmd_presence, parser=q)
+
+    s = asub.add_parser(
+        "shift",
+        help="the domain gap between cells: the pretrained detector's drop, OSSID's recovery",
+        description="Cells of one results.json on the same streams (a render backend or a "
+        "scene shift as the factor): the baseline's drop from the source cell, OSSID's gain in "
+        "each, the share of the drop recovered and closed, with 95%% bootstrap intervals.",
+    )
+    s.add_argument("results", help="an experiment's results.json")
+    s.add_argument("--source", type=int, default=0, help="the source cell's index (0)")
+    s.add_argument("--target", type=int, help="one shifted cell (default: every other cell)")
+    s.add_argument("--metric", default="det_map50", help="the metric (det_map50)")
+    s.add_argument("--plot", help="a PNG of the drop against shift strength")
+    s.add_argument("--draws", type=int, default=N_BOOT_ANALYSIS, help="bootstrap draws")
+    s.set_defaults(func=cmd_shift, parser=s)
