@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from sim.configlib import ConfigError
+from sim.configlib import ConfigError, to_dict
 from sim.sensor import SensorConfig
 from sim.textures import TABLE_PATTERNS
 
@@ -76,8 +76,13 @@ class TableConfig:
     size_m: tuple[float, float] = (1.0, 0.8)
     textures: tuple[str, ...] = ("wood", "checker", "marble", "tiles", "noise", "fabric")
     kind: str = "slab"  # "plane" (a textured quad) or "slab" (a 4 cm thick table top)
+    # printed-sheet patches over the texture: 40 x clutter of them (0: none; a texture shift
+    # no pretraining scene has)
+    clutter: float = 0.0
 
     def validate(self) -> None:
+        if not 0.0 <= self.clutter <= 1.0:
+            raise ConfigError("clutter", self.clutter, "must be in [0, 1]")
         if min(self.size_m) <= 0.1:
             raise ConfigError("size_m", list(self.size_m), "table sides must exceed 0.1 m")
         if not self.textures:
@@ -96,8 +101,11 @@ class BackgroundConfig:
     kind: str = "room"  # "room" (textured floor and walls) or "color" (a flat background)
     textures: tuple[str, ...] = ("plain", "noise", "tiles", "marble")
     color: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    clutter: float = 0.0  # as table.clutter, over the floor and walls
 
     def validate(self) -> None:
+        if not 0.0 <= self.clutter <= 1.0:
+            raise ConfigError("clutter", self.clutter, "must be in [0, 1]")
         if self.kind not in ("room", "color"):
             raise ConfigError("kind", self.kind, "must be 'room' or 'color'")
         if self.kind == "room" and not self.textures:
@@ -224,9 +232,15 @@ class LightingConfig:
     distance_m: tuple[float, float] = (0.8, 2.0)
     elevation_deg: tuple[float, float] = (30.0, 85.0)
     ambient: tuple[float, float] = (0.15, 0.45)
+    # each light's colour temperature, kelvin, drawn in this range (a black body's colour,
+    # brightest channel 1, times the jitter above); None: white before the jitter. Drawn from
+    # its own generator: the scene's other draws are the same with it or without
+    temperature_k: tuple[float, float] | None = None
 
     def validate(self) -> None:
         _check_range("count", self.count, lo=0, hi=4)  # pyrender shades with at most 4 point lights
+        if self.temperature_k is not None:
+            _check_range("temperature_k", self.temperature_k, lo=1000.0, hi=40000.0)
         _check_range("intensity", self.intensity, lo=0.0)
         _check_range("distance_m", self.distance_m, lo=0.05)
         _check_range("elevation_deg", self.elevation_deg, lo=-90.0, hi=90.0)
@@ -323,3 +337,25 @@ class GenerateConfig:
                 f"16-bit depth PNGs then end at {max_mm / 1000:.2f} m, nearer than "
                 f"camera.zfar_m = {self.camera.zfar_m}",
             )
+
+
+#: settings added after datasets were made with this format, with the value that means "as
+#: before": left out of a dataset's identity and folder key at that value, so the datasets
+#: made before them keep resuming and experiments keep finding them
+LATER_SETTINGS: dict[tuple[str, ...], object] = {
+    ("lighting", "temperature_k"): None,
+    ("table", "clutter"): 0.0,
+    ("background", "clutter"): 0.0,
+}
+
+
+def identity_dict(cfg: GenerateConfig) -> dict:
+    """``to_dict(cfg)`` less the :data:`LATER_SETTINGS` at their "as before" values."""
+    d = to_dict(cfg)
+    for path, value in LATER_SETTINGS.items():
+        section = d
+        for key in path[:-1]:
+            section = section.get(key, {})
+        if path[-1] in section and section[path[-1]] == value:
+            del section[path[-1]]
+    return d

@@ -72,7 +72,7 @@ def environment_meshes(env: Environment) -> list[EnvMesh]:
     out: list[EnvMesh] = []
     sx, sy = env.table_size_m
     if env.table_kind == "slab":
-        table_img = table_texture(*env.table_texture, size=1024)
+        table_img = table_texture(*env.table_texture, size=1024, clutter=env.table_clutter)
         slab = trimesh.creation.box([sx, sy, TABLE_THICKNESS_M])
         slab.apply_translation([0, 0, -TABLE_THICKNESS_M / 2])
         slab.unmerge_vertices()  # flat normals per face, not averaged over the box corners
@@ -81,9 +81,10 @@ def environment_meshes(env: Environment) -> list[EnvMesh]:
         out.append(_record("table", slab_mesh, uv, table_img, 0.8))
     elif env.table_kind != "none":
         plane, uv = quad(sx, sy, 0.0, 1.0)
-        out.append(_record("table", plane, uv, table_texture(*env.table_texture, size=1024), 0.8))
+        table_img = table_texture(*env.table_texture, size=1024, clutter=env.table_clutter)
+        out.append(_record("table", plane, uv, table_img, 0.8))
     if env.background == "room":
-        wall_img = table_texture(*env.background_texture)
+        wall_img = table_texture(*env.background_texture, clutter=env.background_clutter)
         L, H = ROOM_HALF_SIZE_M, ROOM_HEIGHT_M
         floor, uv = quad(2 * L, 2 * L, FLOOR_Z_M, 2 * L)
         out.append(_record("floor", floor, uv, wall_img, 0.9, is_wall=True))

@@ -49,8 +49,41 @@ def _mix(a: np.ndarray, b: np.ndarray, t: np.ndarray) -> np.ndarray:
     return a[None, None] * (1 - t[..., None]) + b[None, None] * t[..., None]
 
 
-def table_texture(pattern: str, seed: int, size: int = 512) -> np.ndarray:
-    """A tileable-enough (H, W, 3) uint8 table or wall texture."""
+def table_texture(pattern: str, seed: int, size: int = 512, clutter: float = 0.0) -> np.ndarray:
+    """A tileable-enough (H, W, 3) uint8 table or wall texture; with ``clutter`` in (0, 1],
+    printed-sheet-like patches over it (:func:`add_clutter`)."""
+    img = _pattern_texture(pattern, seed, size)
+    return add_clutter(img, seed, clutter) if clutter > 0 else img
+
+
+def add_clutter(image: np.ndarray, seed: int, clutter: float) -> np.ndarray:
+    """``image`` (H, W, 3) uint8 with ``round(40 * clutter)`` patches over it, each a
+    saturated colour block with rows of dark glyphs (like sheets of printed paper, or the
+    labels of the objects: a detector matching object templates is drawn to them), 4-16% of
+    the side; a pure function of ``(seed, clutter)``."""
+    out = image.astype(np.float32) / 255.0
+    h, w = out.shape[:2]
+    rng = np.random.default_rng(stable_seed("clutter", seed))
+    for _ in range(int(round(40 * clutter))):
+        ph, pw = (rng.uniform(0.04, 0.16, 2) * np.array([h, w])).astype(int) + 2
+        y0, x0 = int(rng.integers(0, h - ph)), int(rng.integers(0, w - pw))
+        out[y0 : y0 + ph, x0 : x0 + pw] = _hsv_color(
+            rng.random(), rng.uniform(0.4, 1.0), rng.uniform(0.4, 1.0)
+        )
+        ink = _hsv_color(rng.random(), rng.uniform(0.0, 0.8), rng.uniform(0.0, 0.3))
+        for _ in range(int(rng.integers(1, 5))):
+            gh = max(1, ph // 10)
+            y = y0 + int(rng.integers(0, max(1, ph - gh)))
+            x = x0 + 1
+            while x < x0 + pw - 3:
+                gw = int(rng.integers(1, 4)) * max(1, pw // 40)
+                if rng.random() > 0.25:
+                    out[y : y + gh, x : min(x + gw, x0 + pw)] = ink
+                x += gw + max(1, pw // 60)
+    return (np.clip(out, 0, 1) * 255).astype(np.uint8)
+
+
+def _pattern_texture(pattern: str, seed: int, size: int) -> np.ndarray:
     if pattern not in TABLE_PATTERNS:
         raise ValueError(f"unknown texture pattern {pattern!r}; known: {', '.join(TABLE_PATTERNS)}")
     rng = np.random.default_rng(seed)

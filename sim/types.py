@@ -82,6 +82,9 @@ class Environment:
     background_color: tuple[float, float, float]
     ambient: float
     lights: tuple[Light, ...]
+    # printed-sheet patches over the table's and the walls' textures (sim.textures.add_clutter)
+    table_clutter: float = 0.0
+    background_clutter: float = 0.0
 
 
 @dataclass

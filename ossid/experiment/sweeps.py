@@ -45,7 +45,7 @@ from ossid.common import settings_key
 from ossid.configs import TINY_ADAPT, TINY_SCENE, TINY_STREAMS, config_path, search_path
 from ossid.experiment.config import ExperimentConfig
 from ossid.online import VARIANTS
-from sim.config import GenerateConfig
+from sim.config import GenerateConfig, identity_dict
 from sim.configlib import (
     ConfigError,
     from_dict,
@@ -53,7 +53,6 @@ from sim.configlib import (
     load_yaml,
     parse_overrides,
     set_dotted,
-    to_dict,
 )
 
 TARGETS = ("scene", "adapt")
@@ -191,7 +190,7 @@ class Experiment:
 def data_id(scene: GenerateConfig) -> str:
     """A stream dataset's folder name: a hash of its resolved scene config (seed included),
     so cells with the same scene settings share it."""
-    return f"{scene.name}-{settings_key(to_dict(scene))}"
+    return f"{scene.name}-{settings_key(identity_dict(scene))}"
 
 
 KIND = {"scene": "scenes", "adapt": "recipes"}

@@ -32,7 +32,7 @@ from sim.generate.ray import (
     run_scene_task,
     unpack_scene,
 )
-from sim.generate.sampling import build_scene, object_table, scene_record
+from sim.generate.sampling import blackbody_rgb, build_scene, object_table, scene_record
 
 __all__ = [
     "DATASET_FILE",
@@ -44,6 +44,7 @@ __all__ = [
     "SceneStats",
     "SceneTaskError",
     "SceneTaskResult",
+    "blackbody_rgb",
     "build_scene",
     "close_renderers",
     "generate",

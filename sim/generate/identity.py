@@ -12,7 +12,7 @@ from pathlib import Path
 from sim.assets import ASSET_VERSION, load_object
 from sim.bop import ModelRecord, write_camera_json, write_json, write_models
 from sim.cameras import intrinsics_from_config
-from sim.config import GenerateConfig
+from sim.config import GenerateConfig, identity_dict
 from sim.configlib import to_dict
 from sim.generate.sampling import object_table
 
@@ -47,7 +47,7 @@ def publish_scene(tmp: Path, final: Path) -> None:
 def _dataset_identity(cfg: GenerateConfig) -> dict:
     """What must match for a folder to be resumed or extended: the config (but the scene
     count), the resolved objects, and the versions of the format and of asset processing."""
-    d = to_dict(cfg)
+    d = identity_dict(cfg)  # (settings added later, at their "as before" value, left out)
     d.pop("scenes")  # a dataset may be extended with more scenes
     d["render"].pop("threads")  # Blender's CPU threads: the same bytes (bench/photoreal.py)
     targets, distractors = object_table(cfg)

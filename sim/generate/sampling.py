@@ -48,14 +48,40 @@ def object_table(cfg: GenerateConfig) -> tuple[list[str], list[str]]:
     return targets, distractors
 
 
-def _sample_environment(cfg: GenerateConfig, rng: np.random.Generator) -> Environment:
+def blackbody_rgb(temperature_k: float) -> np.ndarray:
+    """(3,) float RGB in [0, 1] of a black body at ``temperature_k`` kelvin (1000-40000), its
+    brightest channel 1: Tanner Helland's fit to the CIE 1964 10-degree colour matching
+    functions (about 1% off; 6600 K is white, lower is warmer, higher bluer)."""
+    t = float(temperature_k) / 100.0
+    if t <= 66.0:
+        r = 255.0
+        g = 99.4708025861 * np.log(t) - 161.1195681661
+        b = 0.0 if t <= 19.0 else 138.5177312231 * np.log(t - 10.0) - 305.0447927307
+    else:
+        r = 329.698727446 * (t - 60.0) ** -0.1332047592
+        g = 288.1221695283 * (t - 60.0) ** -0.0755148492
+        b = 255.0
+    rgb = np.clip(np.array([r, g, b], float), 0.0, 255.0) / 255.0
+    return rgb / rgb.max()
+
+
+def _sample_environment(
+    cfg: GenerateConfig, rng: np.random.Generator, rng_tint: np.random.Generator | None = None
+) -> Environment:
+    """The lights, textures and ambient of a scene from ``rng``; the lights' colour
+    temperatures (``lighting.temperature_k``) from ``rng_tint``, so they change no other draw."""
     lc = cfg.lighting
     lights = []
     for _ in range(int(rng.integers(lc.count[0], lc.count[1] + 1))):
         d = rng.uniform(*lc.distance_m)
         el, az = np.deg2rad(rng.uniform(*lc.elevation_deg)), rng.uniform(0, 2 * np.pi)
         pos = d * np.array([np.cos(el) * np.cos(az), np.cos(el) * np.sin(az), np.sin(el)])
-        color = tuple(float(c) for c in 1.0 - lc.color_jitter * rng.random(3))
+        rgb = 1.0 - lc.color_jitter * rng.random(3)
+        if lc.temperature_k is not None:
+            if rng_tint is None:
+                raise ValueError("lighting.temperature_k needs the tint generator (rng_tint)")
+            rgb = rgb * blackbody_rgb(rng_tint.uniform(*lc.temperature_k))
+        color = tuple(float(c) for c in rgb)
         # Intensities are given as seen at ~1 m: scale by the squared distance.
         lights.append(
             Light(
@@ -75,6 +101,8 @@ def _sample_environment(cfg: GenerateConfig, rng: np.random.Generator) -> Enviro
         background_color=bg.color,
         ambient=float(rng.uniform(*lc.ambient)),
         lights=tuple(lights),
+        table_clutter=float(cfg.table.clutter),
+        background_clutter=float(bg.clutter),
     )
 
 
@@ -87,7 +115,10 @@ def build_scene(
 ) -> tuple[Scene, list[ObjectAsset]]:
     """Samples and settles scene ``scene_id``: objects, environment and camera path."""
     seq = np.random.SeedSequence([cfg.seed, scene_id])
-    rng_objects, rng_env, rng_camera, _rng_sensor = (np.random.default_rng(s) for s in seq.spawn(4))
+    # (a fifth child leaves the first four as they were: SeedSequence children are indexed)
+    rng_objects, rng_env, rng_camera, _rng_sensor, rng_tint = (
+        np.random.default_rng(s) for s in seq.spawn(5)
+    )
     n_frames = cfg.frames if n_frames is None else n_frames
     for attempt in range(5):  # a drop can lose every object off the table; retry a few times
         n = int(rng_objects.integers(cfg.objects.count[0], cfg.objects.count[1] + 1))
@@ -127,7 +158,7 @@ def build_scene(
         raise RuntimeError(f"scene {scene_id}: no drop in 5 settled with a target on the table")
     by_name = {a.name: a for a in assets}
     kept_assets = [by_name[o.name] for o in kept]
-    env = _sample_environment(cfg, rng_env)
+    env = _sample_environment(cfg, rng_env, rng_tint)
     centre = np.mean([o.T_world_obj[:3, 3] for o in kept], axis=0)
     scene = Scene(
         scene_id=scene_id,
