@@ -46,6 +46,7 @@ from sim.bop.reader import (
     Observation,
     Target,
     open_bop,
+    read_entries,
 )
 from sim.bop.writer import (
     SCENE_DIR_RE,
@@ -90,6 +91,7 @@ __all__ = [
     "library_name",
     "model_names",
     "open_bop",
+    "read_entries",
     "write_camera_json",
     "write_json",
     "write_models",

@@ -218,13 +218,7 @@ class BopObservations:
         scenes = set(self.scene_ids())
         if not path.is_file():
             return [(s, i) for s in sorted(scenes) for i in self.image_ids(s)]
-        data = load_json(path)
-        if not isinstance(data, list):
-            raise BopFormatError(path, "expected a JSON list")
-        try:
-            images = {(int(t["scene_id"]), int(t["im_id"])) for t in data}
-        except (KeyError, TypeError, ValueError, OverflowError) as e:
-            raise BopFormatError(path, f"malformed entry ({e!r})") from e
+        images = set(read_entries(path, lambda t: (int(t["scene_id"]), int(t["im_id"])), "entry"))
         return sorted(im for im in images if im[0] in scenes)
 
     def inventory(self) -> dict[int, list[int]]:
@@ -270,19 +264,14 @@ class BopObservations:
                     "test targets file does not exist (a dataset with ground truth: "
                     "`ossid index DATA` derives it)",
                 )
-            data = load_json(path)
-            if not isinstance(data, list):
-                raise BopFormatError(path, "expected a JSON list")
             scenes = set(self.scene_ids())
-            try:
-                targets = [
-                    Target(
-                        int(t["scene_id"]), int(t["im_id"]), int(t["obj_id"]), int(t["inst_count"])
-                    )
-                    for t in data
-                ]
-            except (KeyError, TypeError, ValueError, OverflowError) as e:
-                raise BopFormatError(path, f"malformed target ({e!r})") from e
+            targets = read_entries(
+                path,
+                lambda t: Target(
+                    int(t["scene_id"]), int(t["im_id"]), int(t["obj_id"]), int(t["inst_count"])
+                ),
+                "target",
+            )
             self._targets = [t for t in targets if t.scene_id in scenes]
             if len(self._targets) < len(targets):
                 logger.warning(
@@ -292,6 +281,18 @@ class BopObservations:
                     self.root / self.split,
                 )
         return list(self._targets)
+
+
+def read_entries(path: Path, parse, what: str) -> list:
+    """``parse`` of each entry of the JSON list in ``path`` (a BOP targets file); a
+    :class:`BopFormatError` naming the file when it is no list or an entry is malformed."""
+    data = load_json(path)
+    if not isinstance(data, list):
+        raise BopFormatError(path, "expected a JSON list")
+    try:
+        return [parse(t) for t in data]
+    except (KeyError, TypeError, ValueError, OverflowError) as e:
+        raise BopFormatError(path, f"malformed {what} ({e!r})") from e
 
 
 class BopGroundTruth:
