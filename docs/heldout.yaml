@@ -205,6 +205,27 @@ sets:
     results: []   # docs/results/set16_scene/ and set16_listed/ once it has run
     note: "declared and registered for issue 38 (the precision fix) on 2026-12-24 before it ran; no record before it names 13600-13605. It judges the shipped `ossid` recipe with resolve.own 0.5 (a frame's own labels judged against each other, the better-scored pose kept), chosen on development seeds 5800-5802 in the scene setting (runs/dev_own: precision 90.5 -> 92.9, mAP@0.5 59.4 -> 63.1; carry.min_visib 0.3 changed nothing and was not adopted), in the scene target setting and, on the same streams, the listed setting (paired). Commands: ossid experiment heldout --out runs/set16_scene --workers 2 seed=13600 adapt_overrides=[snapshot_curve=false,adapt.oracle.pose=false,targets=scene] variants=[baseline,zephyr,ossid,oracle] differences=[ossid-baseline,oracle-baseline,ossid-oracle,ossid-zephyr]; ossid experiment heldout --out runs/set16_listed --workers 2 seed=13600"
 
+  # ---------------------------------------------------- controlled experiments of issue 39
+  - name: domain_shift
+    role: heldout
+    seeds: [13700, 13701, 13702]
+    scene: "ycbv_novel, scenes=1, frames=30, each stream rendered by pyrender and by Cycles (4 samples, Intel denoiser) (experiment domain_shift: baseline, OSSID and the oracle)"
+    recipes: [ossid]   # the shipped recipe (issue 38's, resolve.own 0.5), unchanged
+    fresh_for_shipped: false
+    source: ossid/configs/experiments/domain_shift.yaml
+    results: []
+    note: "declared and registered for issue 39 on 2026-12-24 before it ran; no record before it names 13700-13702. The domain gap: the pretrained detector's drop from pyrender to Cycles on the same streams and OSSID's recovery. Command: ossid experiment domain_shift --out runs/domain_shift --workers 2"
+
+  - name: shift_strength
+    role: heldout
+    seeds: [13800, 13801, 13802]
+    scene: "ycbv_novel and 8 shifted versions of it (lighting, clutter, RGB sensor, object appearance, two strengths each), scenes=1, frames=30 (experiment shift_strength: baseline and OSSID)"
+    recipes: [ossid]   # the shipped recipe, unchanged
+    fresh_for_shipped: false
+    source: ossid/configs/experiments/shift_strength.yaml
+    results: []
+    note: "declared and registered for issue 39 on 2026-12-24 before it ran; no record before it names 13800-13802. Command: ossid experiment shift_strength --out runs/shift_strength --workers 2"
+
   # ---------------------------------------- controlled experiments of issue 16 (fresh then)
   - name: label_noise
     role: heldout

@@ -4,7 +4,7 @@ their identity."""
 
 from __future__ import annotations
 
-from dataclasses import asdict
+from dataclasses import asdict, replace
 from pathlib import Path
 
 import numpy as np
@@ -100,3 +100,23 @@ def test_settings_added_later_leave_old_identities_as_they_were():
     )
     assert d["table"]["clutter"] == 0.5
     assert asdict(shifted.background)["clutter"] == 0.0
+
+
+def test_every_shift_level_keeps_the_streams_layouts_and_camera_paths():
+    from ossid.experiment import load_experiment
+
+    small = load_config(GenerateConfig, REPO / "ossid/configs/scenes/ycbv_novel.yaml", SMALL)
+    shifted = ("lighting", "table", "background", "sensor", "appearance", "render")
+    for name in ("shift_strength", "domain_shift"):
+        exp = load_experiment(name)
+        scenes = []
+        for cell in exp.cells:  # each cell's shifted sections on the small camera
+            cfg = replace(small, **{k: getattr(cell.scene, k) for k in shifted})
+            scenes.append(build_scene(cfg, 0, *object_table(cfg))[0])
+        ref = scenes[0]
+        for cell, s in zip(exp.cells, scenes):
+            assert [o.name for o in s.objects] == [o.name for o in ref.objects], cell.levels
+            for a, b in zip(s.objects, ref.objects):
+                assert np.allclose(a.T_world_obj, b.T_world_obj, atol=1e-9), cell.levels
+            assert np.array_equal(np.asarray(s.T_world_cams), np.asarray(ref.T_world_cams))
+        assert len({repr(c.scene) for c in exp.cells}) == len(exp.cells)  # and they differ
