@@ -242,6 +242,9 @@ OLD_DEFAULTS = {
     "min_object_labels": 0,
 }
 NOTEBOOK_RECIPES = REPO / "docs" / "notebook" / "configs" / "recipes"
+# settings added since, off as the code then ran: the top-box cascade (issue 37), the
+# own-label rule (issue 38)
+NEWER_OFF = {"crop.cascade": False, "resolve.own": None}
 
 
 def nested(flat: dict) -> dict:
@@ -255,9 +258,9 @@ def nested(flat: dict) -> dict:
 
 def legacy_recipe(name: str) -> ExperimentConfig:
     """A recipe file of the notebook as it ran: its own settings over the old defaults (and
-    no top-box cascade: the code then had none)."""
+    no top-box cascade, no own-label rule: the code then had neither)."""
     data = load_yaml(NOTEBOOK_RECIPES / f"{name}.yaml")
-    data["adapt"] = nested({**OLD_DEFAULTS, "crop.cascade": False, **data.get("adapt", {})})
+    data["adapt"] = nested({**OLD_DEFAULTS, **NEWER_OFF, **data.get("adapt", {})})
     data.setdefault("full_frame_sampling", "equal")
     data.setdefault("snapshot_eval_stride", 3)
     return from_dict(ExperimentConfig, data)
@@ -276,13 +279,18 @@ def same_runs(a: ExperimentConfig, b: ExperimentConfig) -> None:
 def test_the_dataclass_defaults_are_the_ossid_recipe_and_the_recipe_that_won():
     """ExperimentConfig() is ossid/configs/recipes/ossid.yaml (so the dataclass documents
     what ships), which runs as scenes/adapt_carried_icp.yaml did (the held-out winner) with
-    the one change of issue 37: the top box's region searched first (crop.cascade)."""
+    the change of issue 37, the top box's region searched first (crop.cascade), and that of
+    issue 38, a frame's own labels judged against each other (resolve.own 0.5)."""
     ossid = load_named(ExperimentConfig, "ossid", "recipes")
     assert ossid == ExperimentConfig()
-    assert ossid.adapt.crop.cascade
+    assert ossid.adapt.crop.cascade and ossid.adapt.resolve.own == 0.5
     winner = legacy_recipe("adapt_carried_icp")
-    cascaded = replace(winner.adapt, crop=replace(winner.adapt.crop, cascade=True))
-    same_runs(ossid, replace(winner, adapt=cascaded))
+    newer = replace(
+        winner.adapt,
+        crop=replace(winner.adapt.crop, cascade=True),
+        resolve=replace(winner.adapt.resolve, own=0.5),
+    )
+    same_runs(ossid, replace(winner, adapt=newer))
     now = flatten_settings(asdict(AdaptConfig()))
     differ = [k for k in OLD_DEFAULTS if now[MOVED[k]] != OLD_DEFAULTS[k]]
     assert len(differ) == 13  # the issue's count of fields the defaults and the winner differ in
@@ -290,7 +298,7 @@ def test_the_dataclass_defaults_are_the_ossid_recipe_and_the_recipe_that_won():
 
 def test_the_paper_recipe_is_the_old_defaults_and_the_object_guard_the_old_demo_recipe():
     paper = load_named(ExperimentConfig, "paper", "recipes")
-    assert paper.adapt == from_dict(AdaptConfig, nested({**OLD_DEFAULTS, "crop.cascade": False}))
+    assert paper.adapt == from_dict(AdaptConfig, nested({**OLD_DEFAULTS, **NEWER_OFF}))
     assert paper.full_frame_sampling == "equal"
     guard = load_named(ExperimentConfig, "object_guard", "recipes")
     same_runs(guard, legacy_recipe("adapt_object_guard"))

@@ -1,5 +1,5 @@
 # The demo's recipe until the `ossid` recipe replaces it (issue 36, item 3): the OSSID
-# recipe without the support plane and carried labels, and the colour bar at 0.6 (what
+# recipe without the support plane, carried labels and the own-label rule, and the colour bar at 0.6 (what
 # scenes/adapt_object_guard.yaml held at commit 862743f; its history: docs/notebook/).
 base: ossid
 name: object_guard
@@ -11,3 +11,5 @@ adapt:
     support: null
   carry:
     frames: 0
+  resolve:
+    own: null

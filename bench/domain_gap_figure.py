@@ -1,0 +1,55 @@
+"""The domain gap's qualitative figure (issue 39): one frame of a finished `domain_shift`
+experiment, rendered by pyrender (top) and by Cycles (bottom), with the pretrained
+detector's boxes (left) and OSSID's (right) on each.
+
+    python bench/domain_gap_figure.py runs/domain_shift --out docs/domain_gap.jpg
+
+Each row is :func:`ossid.experiment.before_after.plot_before_after` of one cell (the last
+frame of the cell's first stream: the same frame, poses and camera in both rows); the rows are
+stacked into one JPEG. The ground truth is read for the figure only. Prints a JSON line last.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import tempfile
+from pathlib import Path
+
+import numpy as np
+from PIL import Image
+
+from ossid.experiment.before_after import experiment_before_after, plot_before_after
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("run", help="a finished domain_shift experiment folder")
+    ap.add_argument("--out", default="docs/domain_gap.jpg")
+    ap.add_argument("--width", type=int, default=1400, help="the figure's width, pixels")
+    args = ap.parse_args()
+    run = Path(args.run)
+    results = json.loads((run / "results.json").read_text())
+    rows, frames = [], []
+    with tempfile.TemporaryDirectory() as tmp:
+        for k, cell in enumerate(results["cells"]):
+            renderer = next(iter(cell["levels"].values()))
+            data = experiment_before_after(run, results, cell=k)
+            frames.append([data.scene_id, data.im_id, renderer])
+            name = "Cycles" if renderer == "blenderproc" else str(renderer)
+            png = plot_before_after(
+                data,
+                Path(tmp) / f"{k}.png",
+                titles=(f"pretrained detector, {name}", f"OSSID, {name}"),
+            )
+            img = Image.open(png).convert("RGB")
+            h = round(img.height * args.width / img.width)
+            rows.append(np.asarray(img.resize((args.width, h), Image.LANCZOS)))
+    out = Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    Image.fromarray(np.concatenate(rows, 0)).save(out, quality=85)
+    print(json.dumps({"bench": "domain_gap_figure", "out": str(out), "frames": frames}))
+
+
+if __name__ == "__main__":
+    main()
