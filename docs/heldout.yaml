@@ -213,8 +213,8 @@ sets:
     recipes: [ossid]   # the shipped recipe (issue 38's, resolve.own 0.5), unchanged
     fresh_for_shipped: false
     source: ossid/configs/experiments/domain_shift.yaml
-    results: []
-    note: "declared and registered for issue 39 on 2026-12-24 before it ran; no record before it names 13700-13702. The domain gap: the pretrained detector's drop from pyrender to Cycles on the same streams and OSSID's recovery. Command: ossid experiment domain_shift --out runs/domain_shift --workers 2"
+    results: [docs/results/domain_shift/]
+    note: "declared and registered for issue 39 on 2026-12-24 before it ran; no record before it names 13700-13702. The domain gap: the pretrained detector's drop from pyrender to Cycles on the same streams and OSSID's recovery. Command: ossid experiment domain_shift --out runs/domain_shift --workers 2. Ran 2026-12-24 04:06-04:38 (commit 6dbf68a): the pretrained detector pyrender -> Cycles -1.1 [-5.1, +1.7] mAP (no gap), OSSID - baseline on Cycles +11.9 [+10.3, +13.6], precision 85.2%, 617 targets a rendering; now spent"
 
   - name: shift_strength
     role: heldout

@@ -71,6 +71,10 @@ def test_bad_cells_are_refused():
     with pytest.raises(ValueError, match="has no ossid det_map50"):
         shift_figures(r, 0, 1)
     assert [x.target for x in shift_rows(RESULTS, 1, n_boot=100)] == [0]
+    r = json.loads(json.dumps(RESULTS))
+    r["cells"][0]["variants"]["baseline"]["det_map50"]["values"][1] = float("nan")
+    with pytest.raises(ValueError, match="undefined on some stream"):
+        shift_figures(r, 0, 1)
 
 
 @pytest.mark.parametrize(

@@ -70,12 +70,19 @@ class ShiftFigures:
 
 def _values(cell: dict, variant: str, metric: str) -> np.ndarray:
     try:
-        return np.asarray(cell["variants"][variant][metric]["values"], float)
+        values = np.asarray(cell["variants"][variant][metric]["values"], float)
     except KeyError:
         raise ValueError(
             f"cell {cell.get('id')} has no {variant} {metric} (the shift needs the baseline "
             "and OSSID in both cells)"
         ) from None
+    if not np.isfinite(values).all():
+        raise ValueError(
+            f"cell {cell.get('id')}: {variant} {metric} is undefined on some stream (e.g. "
+            "label precision, which the baseline has none of): compare one variant across "
+            "the cells with `ossid analyze paired RESULTS.json:J RESULTS.json:I`"
+        )
+    return values
 
 
 def _interval(stat, columns, n_boot: int, seed: int) -> Interval:
