@@ -82,7 +82,7 @@ class Coloured(ScriptedPose):
 
 
 class FakeLabeler:
-    def label(self, o, obj_id, T, frame):
+    def label(self, o, obj_id, T, frame, min_visib=None):
         m = np.zeros((H, W), bool)
         m[2:10, 2:10] = True
         return Label(frame, o.scene_id, o.im_id, obj_id, [2, 2, 10, 10], rle(m), 0)

@@ -179,7 +179,7 @@ class MaskLabeler:
     def __init__(self, cols):
         self.cols = cols
 
-    def label(self, o, obj_id, T, frame):
+    def label(self, o, obj_id, T, frame, min_visib=None):
         from ossid.common import rle
         from ossid.online import Label
 

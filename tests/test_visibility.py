@@ -70,7 +70,7 @@ class AskLabeler(MaskLabeler):
 
     def label(self, o, obj_id, T, frame, **kw):
         self.asked.append((o.im_id, obj_id, kw.get("min_visib")))
-        if kw.get("min_visib", 0.0) > 0.5:
+        if (kw.get("min_visib") or 0.0) > 0.5:
             return None
         return super().label(o, obj_id, T, frame)
 

@@ -70,7 +70,8 @@ def run_online(
 
     ``detector``: ``.detect(rgb, obj_id) -> Detections`` and ``.refresh()``; ``pose``:
     ``.estimate(observation, obj_id, region) -> EstimateResult``; ``labeler``:
-    ``.label(observation, obj_id, T_cam_obj) -> Label | None`` (pseudo-labels) and, for the
+    ``.label(observation, obj_id, T_cam_obj, frame, min_visib=None) -> Label | None``
+    (pseudo-labels) and, for the
     oracle only, ``.gt_labels(gt, frame, obj_id)``; ``finetuner``: one-epoch finetunes over
     the labels (None: no training). ``checkpoint``: a file the state is saved to after every
     round and resumed from. ``on_round(state)`` after each finetune (snapshots).
@@ -284,10 +285,7 @@ def carry_frame_labels(state: LoopState, cfg: AdaptConfig, pose, labeler, o) -> 
             checks, _ = verdicts(cfg.accept, pose, o, r.obj_id, T, confidence, score, appearance)
         label = None
         if all(checks.values()):
-            if cfg.carry.min_visib is None:
-                label = labeler.label(o, r.obj_id, T, frame=r.frame)
-            else:
-                label = labeler.label(o, r.obj_id, T, frame=r.frame, min_visib=cfg.carry.min_visib)
+            label = labeler.label(o, r.obj_id, T, frame=r.frame, min_visib=cfg.carry.min_visib)
             checks["min_px"] = label is not None
         if label is not None and cfg.resolve.overlap is not None:
             checks["overlap"] = resolver.admit(unrle(label.mask_rle).astype(bool))
