@@ -295,6 +295,37 @@ def test_a_dropped_own_label_is_no_source_of_carried_labels():
     assert [(r.im_id, r.obj_id) for r in state.records if r.carried] == [(1, 2)]
 
 
+def test_the_frame_resolver_judges_carried_labels_against_the_own_labels_kept():
+    # object 2's own labels cover half of object 1's and score lower: dropped in both
+    # frames. Object 3, rejected in frame 1, is carried from frame 0 onto half of object 2's
+    # pixels only: with object 2's label gone it is admitted; object 1's mask would not stop it
+    cols = {1: 0, 2: 4, 3: 8}
+    cfg = paper_adapt(
+        variant="ossid",
+        accept={"threshold": 0.5, "quantity": "confidence"},
+        carry={"frames": 1, "filters": False, "agree": 1},  # object 1 alone gives the motion
+        resolve={"own": 0.5, "overlap": 0.5},
+    )
+    pose = Scored({1: 5.0, 2: 1.0, 3: 0.0}, rejected=[(1, 3)])
+    state = run_online(stream(2), cfg, FakeDetector([]), pose, MaskLabeler(cols), None)
+    assert [(r.im_id, r.obj_id) for r in state.records if r.conflict_dropped] == [(0, 2), (1, 2)]
+    assert [(r.im_id, r.obj_id) for r in state.records if r.carried] == [(1, 3)]
+    assert [(lb.im_id, lb.obj_id) for lb in state.labels] == [(0, 1), (0, 3), (1, 1), (1, 3)]
+    # object 3 on half of object 1's kept label instead (under the own bar 0.9, over the
+    # frame resolver's 0.5): kept in frame 0, its carried label dropped in frame 1
+    cfg = paper_adapt(
+        variant="ossid",
+        accept={"threshold": 0.5, "quantity": "confidence"},
+        carry={"frames": 1, "filters": False, "agree": 1},
+        resolve={"own": 0.9, "overlap": 0.5},
+    )
+    pose = Scored({1: 5.0, 2: 1.0, 3: 0.0}, rejected=[(1, 3)])
+    labeler = MaskLabeler({1: 0, 2: 20, 3: 4})
+    state = run_online(stream(2), cfg, FakeDetector([]), pose, labeler, None)
+    assert not any(r.carried for r in state.records)
+    assert [(r.im_id, r.obj_id) for r in state.records if r.conflict_dropped] == [(1, 3)]
+
+
 def test_resolve_own_ranks_by_score_over_the_smaller_mask():
     from ossid.online import resolve_own
 

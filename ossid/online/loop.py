@@ -182,10 +182,11 @@ def run_online(
             # rounds start between frames only: every target of a frame is detected and posed
             # before any training on a label from that frame
             frame_ends = k + 1 == len(targets) or _frame(targets[k + 1]) != _frame(t)
+            own_masks = None
             if frame_ends and cfg.resolve.own is not None and spec.accepts:
-                resolve_frame_own(state, cfg.resolve.own)
+                own_masks = resolve_frame_own(state, cfg.resolve.own)
             if frame_ends and cfg.carry.frames and spec.accepts:
-                carry_frame_labels(state, cfg, pose, labeler, o)
+                carry_frame_labels(state, cfg, pose, labeler, o, own_masks)
             if trains_now(cfg, state.new_labels, frame_ends, finetuner is not None):
                 n_new, state.new_labels = state.new_labels, 0
                 round_set = round_labels(
@@ -229,21 +230,20 @@ def frame_own_labels(state: LoopState) -> list[tuple[TargetRecord, Label]]:
     return list(zip(recs, state.labels[len(state.labels) - len(recs) :]))
 
 
-def resolve_frame_own(state: LoopState, overlap: float) -> None:
+def resolve_frame_own(state: LoopState, overlap: float) -> list[np.ndarray]:
     """At a frame end, before labels are carried into it: the frame's own labels judged
     against each other (:func:`ossid.online.resolver.resolve_own`, ranked by pose score).
     A dropped label leaves ``state.labels``; its record is unlabelled, with the verdict
-    ``own_overlap`` False and ``conflict_dropped``, so it is no source of carried labels."""
+    ``own_overlap`` False and ``conflict_dropped``, so it is no source of carried labels.
+    Returns the kept labels' masks, (H, W) bool each, in ``state.labels``' order (the frame
+    resolver of :func:`carry_frame_labels` takes them instead of decoding them again)."""
     pairs = frame_own_labels(state)
+    masks = [unrle(lb.mask_rle).astype(bool) for _, lb in pairs]
     if len(pairs) < 2:
-        return
-    keep = resolve_own(
-        [unrle(lb.mask_rle).astype(bool) for _, lb in pairs],
-        [r.pose_score for r, _ in pairs],
-        overlap,
-    )
+        return masks
+    keep = resolve_own(masks, [r.pose_score for r, _ in pairs], overlap)
     if all(keep):
-        return
+        return masks
     del state.labels[len(state.labels) - len(pairs) :]
     for (r, lb), kept in zip(pairs, keep):
         r.verdicts = {**(r.verdicts or {}), "own_overlap": kept}
@@ -252,23 +252,30 @@ def resolve_frame_own(state: LoopState, overlap: float) -> None:
         else:
             r.labelled, r.label_box, r.conflict_dropped = False, None, True
             state.new_labels -= 1
+    return [m for m, kept in zip(masks, keep) if kept]
 
 
-def carry_frame_labels(state: LoopState, cfg: AdaptConfig, pose, labeler, o) -> None:
+def carry_frame_labels(
+    state: LoopState, cfg: AdaptConfig, pose, labeler, o, own_masks: list | None = None
+) -> None:
     """At a frame end: the carried pipeline for the frame's targets it did not accept. Each
     carried candidate (:func:`ossid.online.sources.carried_candidates`) is refined
     (:mod:`ossid.online.refiners`), checked by the filters with ``carry.filters``
     (:mod:`ossid.online.filters`; without, trusted as its source pose was), rendered into a
     label that keeps ``accept.min_px`` pixels, and admitted by the frame resolver
     (:mod:`ossid.online.resolver`) behind the frame's own labels. Its record keeps the
-    source, the carried pose and each verdict; the time is charged to its target."""
+    source, the carried pose and each verdict; the time is charged to its target.
+    ``own_masks``: the frame's own label masks when the caller has them decoded
+    (:func:`resolve_frame_own`'s return), else they are decoded here."""
     n_frame = 0
     for r in reversed(state.records):
         if (r.scene_id, r.im_id) != (o.scene_id, o.im_id):
             break
         n_frame += r.labelled
-    own = []
-    if cfg.resolve.overlap is not None:
+    own: list = []
+    if cfg.resolve.overlap is not None and own_masks is not None:
+        own = own_masks
+    elif cfg.resolve.overlap is not None:
         own = [
             unrle(lb.mask_rle).astype(bool) for lb in state.labels[len(state.labels) - n_frame :]
         ]
