@@ -226,6 +226,16 @@ sets:
     results: []
     note: "declared and registered for issue 39 on 2026-12-24 before it ran; no record before it names 13800-13802. Command: ossid experiment shift_strength --out runs/shift_strength --workers 2"
 
+  - name: domain_gap
+    role: heldout
+    seeds: [13900, 13901, 13902]
+    scene: "ycbv_novel, scenes=1, frames=50, each stream three ways: the rasteriser, the rasteriser with table clutter 0.4 (shift_clutter_1), that clutter by Cycles (4 samples, Intel denoiser) (experiment domain_gap: baseline, OSSID and the oracle)"
+    recipes: [ossid]   # the shipped recipe, unchanged
+    fresh_for_shipped: false
+    source: ossid/configs/experiments/domain_gap.yaml
+    results: []
+    note: "declared and registered for issue 39 on 2026-12-24 before it ran; no record before it names 13900-13902. The shift was chosen from shift_strength (seeds 13800-13802, now spent) by its drop alone: the only milder-strength shift whose drop interval is above 0. Command: ossid experiment domain_gap --out runs/domain_gap --workers 2"
+
   # ---------------------------------------- controlled experiments of issue 16 (fresh then)
   - name: label_noise
     role: heldout

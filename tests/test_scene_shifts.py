@@ -107,7 +107,7 @@ def test_every_shift_level_keeps_the_streams_layouts_and_camera_paths():
 
     small = load_config(GenerateConfig, REPO / "ossid/configs/scenes/ycbv_novel.yaml", SMALL)
     shifted = ("lighting", "table", "background", "sensor", "appearance", "render")
-    for name in ("shift_strength", "domain_shift"):
+    for name in ("shift_strength", "domain_shift", "domain_gap"):
         exp = load_experiment(name)
         scenes = []
         for cell in exp.cells:  # each cell's shifted sections on the small camera
