@@ -223,8 +223,8 @@ sets:
     recipes: [ossid]   # the shipped recipe, unchanged
     fresh_for_shipped: false
     source: ossid/configs/experiments/shift_strength.yaml
-    results: []
-    note: "declared and registered for issue 39 on 2026-12-24 before it ran; no record before it names 13800-13802. Command: ossid experiment shift_strength --out runs/shift_strength --workers 2"
+    results: [docs/results/shift_strength/]
+    note: "declared and registered for issue 39 on 2026-12-24 before it ran; no record before it names 13800-13802. Command: ossid experiment shift_strength --out runs/shift_strength --workers 2. Ran 2026-12-24 05:13-05:19 and 05:43-06:26 (resumed): the pretrained detector's drop at strength 1 / 2, lighting +4.5 / +8.0, clutter +21.8 / +26.9, sensor +0.1 / -1.6, appearance +5.7 / +18.3 mAP; OSSID recovers 69.7% of the clutter-1 drop; it chose domain_gap's shift; now spent"
 
   - name: domain_gap
     role: heldout
