@@ -166,6 +166,16 @@ def test_joint_thresholds_accept_the_most_at_the_precision_bar(seed):
     assert choose_joint(recs, min_precision=1.01)["confidence"] is None
 
 
+def test_a_calibration_that_finds_only_the_joint_pair_has_found_a_bar():
+    from ossid.pose import any_bar_found
+
+    none = {"score": {"threshold": None}, "confidence": {"threshold": None}}
+    assert not any_bar_found({**none, "joint": {"confidence": None, "score": None}})
+    assert any_bar_found({**none, "joint": {"confidence": 0.52, "score": 2.9}})
+    assert any_bar_found({**none, "confidence": {"threshold": 0.6}, "joint": {"confidence": None}})
+    assert not any_bar_found({})
+
+
 def test_a_full_frame_calibration_is_stored_apart_and_used_for_full_frame_poses(tmp_path):
     """``calibrate-scorer --region full`` stores its confidence bar as full_frame_threshold
     and leaves the crop thresholds; the loop takes it when its config leaves it unset."""

@@ -157,6 +157,7 @@ def _calibration_records(args, data, path):
 
 def cmd_calibrate_scorer(args) -> int:
     from ossid.pose import (
+        any_bar_found,
         check_thresholds,
         choose_joint,
         choose_threshold,
@@ -195,14 +196,19 @@ def cmd_calibrate_scorer(args) -> int:
         print(f"calibration: {json.dumps(choice)}")
     where = " as full_frame_threshold" if full else ""
     print(f"plot -> {args.plot}; stored in {args.scorer}{where}")
-    return 0 if any(c.get("threshold") is not None for c in choices.values()) else 1
+    return 0 if any_bar_found(choices) else 1  # the joint pair alone counts (it is a bar)
 
 
 def add_pose_commands(sub) -> None:
     c = sub.add_parser("calibrate-scorer", help="choose the scorer's acceptance threshold")
     c.add_argument("--data", required=True, help="validation BOP dataset of pretrain objects")
     c.add_argument("--split", default="train_pbr")
-    c.add_argument("--scorer", default="weights/scorer_pretrain.pt")
+    c.add_argument(
+        "--scorer",
+        default="weights/scorer_pretrain.pt",
+        help="the scorer weights; the chosen bars are stored in this file (to compare "
+        "calibrations without changing the shipped weights, give a copy)",
+    )
     c.add_argument("--max-targets", type=int)
     c.add_argument("--min-precision", type=float, default=0.9)
     c.add_argument("--max-mean-error-mm", type=float, default=20.0)

@@ -5,6 +5,7 @@ and calibration."""
 from ossid.pose.cache import PoseCache, region_key
 from ossid.pose.calibrate import (
     ERROR_FIELDS,
+    any_bar_found,
     calibration_records,
     check_thresholds,
     choose_joint,
@@ -126,6 +127,7 @@ __all__ = [
     "ScorerTrainConfig",
     "VOTE_BACKENDS",
     "add_error",
+    "any_bar_found",
     "appearance_hypotheses",
     "build_model",
     "calibration_records",

@@ -214,6 +214,15 @@ def choose_joint(
     }
 
 
+def any_bar_found(choices: dict) -> bool:
+    """Whether a calibration found any bar: a ``score`` or ``confidence`` choice's
+    ``threshold``, or the ``joint`` choice's pair (its ``confidence``)."""
+    single = any(
+        (choices.get(k) or {}).get("threshold") is not None for k in ("score", "confidence")
+    )
+    return single or (choices.get("joint") or {}).get("confidence") is not None
+
+
 def check_thresholds(records: list[dict], thresholds: dict, correct: str = "translation") -> dict:
     """Precision and count of what ``thresholds`` ({"confidence": x, "score": y}, either None
     = no bar) accept on another calibration set."""
