@@ -1,8 +1,10 @@
-"""The domain gap's qualitative figure (issue 39): one frame of a finished `domain_shift`
-experiment, rendered by pyrender (top) and by Cycles (bottom), with the pretrained
-detector's boxes (left) and OSSID's (right) on each.
+"""The domain gap's qualitative figure (issue 39): one frame of a finished `domain_shift` or
+`domain_gap` experiment, one row a cell (e.g. pyrender on top, Cycles below), with the
+pretrained detector's boxes (left) and OSSID's (right) on each.
 
     python bench/domain_gap_figure.py runs/domain_shift --out docs/domain_gap.jpg
+    python bench/domain_gap_figure.py runs/domain_gap --cells 0 2 \
+        --names "rasteriser" "Cycles, unseen table clutter" --out docs/domain_gap.jpg
 
 Each row is :func:`ossid.experiment.before_after.plot_before_after` of one cell (the last
 frame of the cell's first stream: the same frame, poses and camera in both rows); the rows are
@@ -27,16 +29,21 @@ def main() -> None:
     ap.add_argument("run", help="a finished domain_shift experiment folder")
     ap.add_argument("--out", default="docs/domain_gap.jpg")
     ap.add_argument("--width", type=int, default=1400, help="the figure's width, pixels")
+    ap.add_argument("--cells", type=int, nargs="*", help="the cells drawn, in order (default all)")
+    ap.add_argument("--names", nargs="*", help="a row title per drawn cell (default its level)")
     args = ap.parse_args()
     run = Path(args.run)
     results = json.loads((run / "results.json").read_text())
     rows, frames = [], []
     with tempfile.TemporaryDirectory() as tmp:
-        for k, cell in enumerate(results["cells"]):
-            renderer = next(iter(cell["levels"].values()))
+        cells = args.cells if args.cells else range(len(results["cells"]))
+        for row, k in enumerate(cells):
+            level = next(iter(results["cells"][k]["levels"].values()))
             data = experiment_before_after(run, results, cell=k)
-            frames.append([data.scene_id, data.im_id, renderer])
-            name = "Cycles" if renderer == "blenderproc" else str(renderer)
+            frames.append([data.scene_id, data.im_id, level])
+            name = "Cycles" if level == "blenderproc" else str(level)
+            if args.names:
+                name = args.names[row]
             png = plot_before_after(
                 data,
                 Path(tmp) / f"{k}.png",

@@ -233,8 +233,8 @@ sets:
     recipes: [ossid]   # the shipped recipe, unchanged
     fresh_for_shipped: false
     source: ossid/configs/experiments/domain_gap.yaml
-    results: []
-    note: "declared and registered for issue 39 on 2026-12-24 before it ran; no record before it names 13900-13902. The shift was chosen from shift_strength (seeds 13800-13802, now spent) by its drop alone: the only milder-strength shift whose drop interval is above 0. Command: ossid experiment domain_gap --out runs/domain_gap --workers 2"
+    results: [docs/results/domain_gap/]
+    note: "declared and registered for issue 39 on 2026-12-24 before it ran; no record before it names 13900-13902. The shift was chosen from shift_strength (seeds 13800-13802, now spent) by its drop alone: the only milder-strength shift whose drop interval is above 0. Command: ossid experiment domain_gap --out runs/domain_gap --workers 2. Ran 2026-12-24 06:27-07:35 (commit d781648, 67.5 min wall with generation): the pretrained detector loses 10.1 [7.4, 14.3] mAP from the rasteriser to Cycles with clutter; OSSID - baseline there +33.6 [+27.2, +43.1]; label precision 89.5% [79.3, 100.0]; 934 targets a cell; now spent"
 
   # ---------------------------------------- controlled experiments of issue 16 (fresh then)
   - name: label_noise
