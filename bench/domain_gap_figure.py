@@ -34,9 +34,16 @@ def main() -> None:
     args = ap.parse_args()
     run = Path(args.run)
     results = json.loads((run / "results.json").read_text())
+    n_cells = len(results["cells"])
+    if args.cells and not all(0 <= k < n_cells for k in args.cells):
+        ap.error(f"--cells {args.cells}: {run / 'results.json'} has cells 0..{n_cells - 1}")
+    if args.names and len(args.names) != len(args.cells or range(n_cells)):
+        ap.error(
+            f"--names gives {len(args.names)} title(s) for {len(args.cells or range(n_cells))} row(s)"
+        )
     rows, frames = [], []
     with tempfile.TemporaryDirectory() as tmp:
-        cells = args.cells if args.cells else range(len(results["cells"]))
+        cells = args.cells if args.cells else range(n_cells)
         for row, k in enumerate(cells):
             level = next(iter(results["cells"][k]["levels"].values()))
             data = experiment_before_after(run, results, cell=k)
