@@ -30,11 +30,11 @@ from pathlib import Path
 import torch
 
 from ossid.configs import load_named
-from ossid.experiment import ExperimentConfig, run_variant, timing
+from ossid.run import RunConfig, adapt_variant, timing
 
 
 def one(
-    exp: ExperimentConfig, variant: str, out: Path, backend: str | None, threads: int, lag: int
+    exp: RunConfig, variant: str, out: Path, backend: str | None, threads: int, lag: int
 ) -> dict:
     """One variant's run; ``backend`` None: rounds in the loop, else where they run."""
     rounds = replace(
@@ -46,9 +46,9 @@ def one(
     )
     exp = replace(exp, adapt=replace(exp.adapt, rounds=rounds))
     t0 = time.perf_counter()
-    res = run_variant(exp, variant, out)
+    res = adapt_variant(exp, variant, out)
     wall = time.perf_counter() - t0
-    state = res["state"]
+    state = res.state
     n_frames = len({(r.scene_id, r.im_id) for r in state.records})
     return {
         **{f"ms_{k}": round(v, 1) for k, v in timing(state.records, n_frames).items()},
@@ -75,7 +75,7 @@ def main() -> None:
     ap.add_argument("--rows", default="zephyr,baseline,ossid_sync,ossid_background")
     args = ap.parse_args()
     torch.set_num_threads(args.threads)
-    exp = load_named(ExperimentConfig, args.config, "recipes", [])
+    exp = load_named(RunConfig, args.config, "recipes", [])
     exp = replace(
         exp,
         data=args.data or exp.data,

@@ -26,8 +26,8 @@ from pathlib import Path
 import torch
 
 from ossid.configs import load_named
-from ossid.experiment import ExperimentConfig, run_variant
 from ossid.online import Stream
+from ossid.run import RunConfig, adapt_variant
 
 
 def rss_mib() -> float:
@@ -48,7 +48,7 @@ def main() -> None:
     ap.add_argument("--out", default="runs/long_stream")
     args, overrides = ap.parse_known_args()
     torch.set_num_threads(args.threads)
-    exp = load_named(ExperimentConfig, args.config, "recipes", overrides)
+    exp = load_named(RunConfig, args.config, "recipes", overrides)
     exp = replace(exp, data=args.data, pose_cache=False, snapshot_curve=False)
     targets = Stream(exp.data, exp.split, targets=exp.targets).targets()
     last_of_frame = {
@@ -66,7 +66,7 @@ def main() -> None:
             rss.append(rss_mib())
 
     t0 = time.perf_counter()
-    res = run_variant(exp, args.variant, Path(args.out) / args.variant, progress)
+    res = adapt_variant(exp, args.variant, Path(args.out) / args.variant, progress)
     wall = time.perf_counter() - t0
     starts = [t0, *ends[:-1]]
     ms = [1000 * (e - s) for s, e in zip(starts, ends)]
@@ -88,8 +88,8 @@ def main() -> None:
                 "rss_mib": {
                     str(i + 1): round(rss[i], 1) for i in sorted({0, w - 1, n // 2 - 1, n - 1})
                 },
-                "rounds": res["state"].rounds,
-                "labels": len(res["state"].labels),
+                "rounds": res.state.rounds,
+                "labels": len(res.state.labels),
                 "wall_s": round(wall, 1),
             }
         )

@@ -31,7 +31,7 @@ from pathlib import Path
 # is the first rule matching any frame of its stack, the stack read from the innermost
 # frame outward within each rule's turn. Carried-label work is told apart by its caller.
 STAGES = [
-    ("carried labels: ICP", r"refine_pose .*online/refiners"),
+    ("carried labels: ICP", r"refine_pose .*online/carry"),
     ("carried labels: render", r"carry_frame_labels.*\n.*label \(.*online/labels"),
     ("carried labels: motion, overlap", r"carry_frame_labels "),
     (
@@ -100,20 +100,20 @@ def child(args, overrides: list[str]) -> None:
     import torch
 
     from ossid.configs import load_named
-    from ossid.experiment import ExperimentConfig, run_variant, timing
+    from ossid.run import RunConfig, adapt_variant, timing
 
     torch.set_num_threads(args.threads)
-    exp = load_named(ExperimentConfig, args.config, "recipes", overrides)
+    exp = load_named(RunConfig, args.config, "recipes", overrides)
     exp = replace(exp, data=args.data, max_frames=args.max_frames, pose_cache=False)
     out = Path(args.out)
     t0 = time.perf_counter()
-    res = run_variant(exp, args.variant, out / args.variant)
+    res = adapt_variant(exp, args.variant, out / args.variant)
     wall = time.perf_counter() - t0
-    recs = res["state"].records
+    recs = res.state.records
     frames = len({(r.scene_id, r.im_id) for r in recs})
     guard = {
         f"detector_ms_{kind}": round(
-            1000 * sum(r.t_detector for r in recs if r.pretrained_detector == pre) / frames, 1
+            1000 * sum(r.timing.detector for r in recs if r.detection.pretrained == pre) / frames, 1
         )
         for kind, pre in (("pretrained", True), ("finetuned", False))
     }
@@ -121,8 +121,8 @@ def child(args, overrides: list[str]) -> None:
         "wall_s": round(wall, 1),
         "frames": frames,
         "targets": len(recs),
-        "labels": len(res["state"].labels),
-        "rounds": res["state"].rounds,
+        "labels": len(res.state.labels),
+        "rounds": res.state.rounds,
         "ms_per_frame_wall": round(1000 * wall / frames, 1),
         "loop_timers": {k: round(v, 1) for k, v in timing(recs, frames).items()},
         **guard,

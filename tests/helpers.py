@@ -96,9 +96,9 @@ def paper_adapt(**settings):
     from dataclasses import replace
 
     from ossid.configs import load_named
-    from ossid.experiment import ExperimentConfig
+    from ossid.run import RunConfig
 
-    cfg = load_named(ExperimentConfig, "paper", "recipes").adapt
+    cfg = load_named(RunConfig, "paper", "recipes").adapt
     top = {}
     for key, value in settings.items():
         if isinstance(value, dict):

@@ -5,14 +5,13 @@ ground-truth pose is right, one posed far off is wrong, a box on the object is a
 from __future__ import annotations
 
 import json
-from dataclasses import asdict
 
 import numpy as np
 
 from ossid.analysis import funnel, target_rows
 from ossid.cli.main import main
 from ossid.evaluation import gt_boxes_masks
-from ossid.online import GroundTruthStore, TargetRecord
+from ossid.online import AcceptConfig, GroundTruthStore, TargetRecord
 
 
 def test_rows_judge_poses_and_boxes_against_the_ground_truth(ossid_stream, tmp_path, capsys):
@@ -27,19 +26,23 @@ def test_rows_judge_poses_and_boxes_against_the_ground_truth(ossid_stream, tmp_p
     base = dict(frame=0, scene_id=f.scene_id, im_id=f.im_id, obj_id=inst.obj_id)
     pose = dict(pose_score=-5.0, pose_confidence=0.9, pose_appearance=0.9)
     records = [
-        TargetRecord(**base, box=list(box), score=0.9, R=R, t_mm=t, labelled=True, **pose),
-        TargetRecord(**base, box=[0.0, 0.0, 2.0, 2.0], score=0.5, R=R, t_mm=off, **pose),
-        TargetRecord(**base, box=None),
+        TargetRecord.from_dict(
+            {**base, "box": list(box), "score": 0.9, "R": R, "t_mm": t, "labelled": True, **pose}
+        ),
+        TargetRecord.from_dict(
+            {**base, "box": [0.0, 0.0, 2.0, 2.0], "score": 0.5, "R": R, "t_mm": off, **pose}
+        ),
+        TargetRecord.from_dict({**base, "box": None}),
     ]
     path = tmp_path / "records.json"
-    path.write_text(json.dumps([asdict(r) for r in records]))
+    path.write_text(json.dumps([r.to_dict() for r in records]))
     rows = target_rows(path, root)
     assert [(r.hit, r.posed, r.right, r.labelled) for r in rows] == [
         (True, True, True, True),
         (False, True, False, False),
         (False, False, False, False),
     ]
-    out = funnel(rows, threshold=0.1, score=-25.0, appearance=0.6)
+    out = funnel(rows, AcceptConfig(threshold=0.1, score_threshold=-25.0, colour=0.6, support=None))
     assert (out["targets"], out["hit"], out["right"], out["labelled_right"]) == (3, 1, 1, 1)
     assert main(["analyze", "funnel", str(path), str(root)]) == 0
     printed = json.loads(capsys.readouterr().out.strip().splitlines()[-1])

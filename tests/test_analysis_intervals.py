@@ -1,4 +1,4 @@
-"""The one bootstrap (:mod:`ossid.analysis.intervals`): its draws, the intervals of known
+"""The one bootstrap (:mod:`ossid.common.bootstrap`): its draws, the intervals of known
 answers, and the experiment's intervals built on it giving the bytes they gave before."""
 
 from __future__ import annotations
@@ -6,9 +6,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from ossid.analysis import bootstrap, draw_indices, interval_of_mean, mean_ci, ratio_of_differences
+from ossid.common import bootstrap, draw_indices, interval_of_mean, mean_ci, ratio_of_differences
 from ossid.experiment import mean_interval as results_mean_interval
-from ossid.experiment import scene_draws
+from ossid.run import scene_draws
 
 
 def test_draws_are_seeded_and_resample_every_unit_with_replacement():

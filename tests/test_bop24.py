@@ -1,6 +1,6 @@
 """BOP 2024 6D-detection AP (:mod:`ossid.evaluation.bop24`): hand-computed answers. The BOP
-toolkit's own functions agree on random cases (``bench/bop24_crosscheck.py``; the toolkit is
-not installable here, so that check is not a test)."""
+toolkit's own ``scripts/eval_bop24_pose.py`` scores a simulated run end to end the same way in
+``tests/test_bop24_toolkit.py`` (optional: it needs a checkout of the toolkit, ``BOP_TOOLKIT``)."""
 
 from __future__ import annotations
 

@@ -15,7 +15,7 @@ from ossid.cli import main
 from tests.test_generate import MINI
 
 REPO = Path(__file__).resolve().parents[1]
-CONFIG = str(REPO / "ossid" / "configs" / "scenes" / "ycbv_novel.yaml")
+CONFIG = str(REPO / "scenes" / "ycbv_novel.yaml")
 
 
 def tree_hashes(root: Path) -> dict[str, str]:
@@ -375,7 +375,7 @@ def test_index_derives_the_targets_of_a_blenderproc_style_dataset(dataset, capsy
 
 def test_the_analyze_commands_default_draws_are_the_librarys():
     """ossid.cli.analyze keeps its own copy so that `ossid` starts without torch."""
-    from ossid.analysis import N_BOOT_ANALYSIS as library
     from ossid.cli.analyze import N_BOOT_ANALYSIS as cli
+    from ossid.common import N_BOOT_ANALYSIS as library
 
     assert cli == library

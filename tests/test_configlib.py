@@ -22,8 +22,8 @@ from sim.configlib import (
 
 REPO = Path(__file__).resolve().parents[1]
 SCENE_FILES = [
-    REPO / "ossid" / "configs" / "scenes" / "pretrain.yaml",
-    REPO / "ossid" / "configs" / "scenes" / "ycbv_novel.yaml",
+    REPO / "scenes" / "pretrain.yaml",
+    REPO / "scenes" / "ycbv_novel.yaml",
 ]
 
 

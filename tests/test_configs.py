@@ -12,6 +12,7 @@ import pytest
 import tomllib
 import yaml
 
+from ossid.cli.reference import config_reference, field_comments, unit_of
 from ossid.configs import (
     CONFIG_ROOT,
     KINDS,
@@ -20,9 +21,9 @@ from ossid.configs import (
     shipped,
     shipped_file,
 )
-from ossid.configs.reference import config_reference, field_comments, unit_of
-from ossid.experiment import ExperimentConfig, load_experiment
+from ossid.experiment import load_experiment
 from ossid.online import CarryConfig, CropConfig
+from ossid.run import RunConfig
 from sim.configlib import ConfigError
 
 REPO = Path(__file__).resolve().parents[1]
@@ -33,12 +34,16 @@ def test_configs_are_found_by_name_by_file_name_or_by_path(tmp_path, monkeypatch
     found = CONFIG_ROOT / "recipes" / "ossid.yaml"
     for name in ("ossid", "ossid.yaml", "recipes/ossid.yaml", str(found)):
         assert config_path(name, "recipes") == found
-    assert config_path("ycbv_novel", "scenes") == CONFIG_ROOT / "scenes" / "ycbv_novel.yaml"
+    # the scene configs are scenes/ itself, at the checkout's top level (recipes and
+    # experiments in folders of it)
+    assert CONFIG_ROOT == REPO / "scenes"
+    for name in ("ycbv_novel", "ycbv_novel.yaml"):
+        assert config_path(name, "scenes") == CONFIG_ROOT / "ycbv_novel.yaml"
     mine = tmp_path / "ossid.yaml"  # a file of one's own wins over the shipped name
     mine.write_text("base: ossid\nname: mine\n")
     monkeypatch.chdir(tmp_path)
     assert config_path("ossid.yaml", "recipes") == Path("ossid.yaml")
-    assert load_named(ExperimentConfig, "ossid.yaml", "recipes").name == "mine"
+    assert load_named(RunConfig, "ossid.yaml", "recipes").name == "mine"
     with pytest.raises(ConfigError, match=r"'adapt' = 'osid'.*shipped: .*object_guard, ossid"):
         config_path("osid", "recipes", "adapt")
     with pytest.raises(ConfigError, match="no shipped scene"):
@@ -58,8 +63,8 @@ def test_every_kind_ships_configs_and_the_recipes_extend_ossid():
 def test_a_users_recipe_extends_a_shipped_one_by_name(tmp_path):
     mine = tmp_path / "mine.yaml"
     mine.write_text("base: paper\nadapt: {rounds: {lr: 0.002}}\n")
-    cfg = load_named(ExperimentConfig, mine, "recipes")
-    paper = load_named(ExperimentConfig, "paper", "recipes")
+    cfg = load_named(RunConfig, mine, "recipes")
+    paper = load_named(RunConfig, "paper", "recipes")
     assert cfg.adapt.rounds.lr == 0.002 and cfg.adapt.crop.score == paper.adapt.crop.score == 0.5
     assert cfg.adapt.rounds.every == paper.adapt.rounds.every  # the rest of the section kept
     assert cfg.name == "paper" and cfg.adapt.carry.frames == 0
@@ -85,7 +90,7 @@ def test_a_users_recipe_extends_a_shipped_one_by_name(tmp_path):
 )
 def test_an_old_flat_key_is_refused_naming_its_new_place(override, message):
     with pytest.raises(ConfigError) as err:
-        load_named(ExperimentConfig, "ossid", "recipes", [override])
+        load_named(RunConfig, "ossid", "recipes", [override])
     assert message in str(err.value) and "ossid.yaml" in str(err.value)
 
 
@@ -93,13 +98,13 @@ def test_shipped_weights_resolve_outside_the_checkout(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     path = shipped_file("weights/detector_pretrain.pt")
     assert path.is_absolute() and path.is_file()
-    assert Path(ExperimentConfig().detector) == path
+    assert Path(RunConfig().detector) == path
     assert shipped_file("weights/none.pt") == Path("weights/none.pt")  # left for the error
     assert shipped_file("data/x") == Path("data/x")
 
 
 def test_docs_config_md_is_generated_from_the_dataclasses():
-    """Run `python -m ossid.configs.reference > docs/config.md` when this fails."""
+    """Run `python -m ossid.cli.reference > docs/config.md` when this fails."""
     assert (REPO / "docs" / "config.md").read_text() == config_reference()
 
 
@@ -120,7 +125,8 @@ def test_the_reference_reads_comments_units_and_defaults():
 
 
 def test_the_package_list_holds_every_package():
-    """pyproject.toml lists the packages (it maps weights/ into one); a new one must be added."""
+    """pyproject.toml lists the packages (it maps the top-level data folders scenes/ and
+    weights/ into two); a new one must be added."""
     listed = set(
         tomllib.loads((REPO / "pyproject.toml").read_text())["tool"]["setuptools"]["packages"]
     )
@@ -129,7 +135,14 @@ def test_the_package_list_holds_every_package():
         for pkg in ("sim", "ossid")
         for p in (REPO / pkg).rglob("__init__.py")
     }
-    assert listed == on_disk | {"ossid.weights"}
+    assert listed == on_disk | {"ossid.scenes", "ossid.weights"}
+    mapped = tomllib.loads((REPO / "pyproject.toml").read_text())["tool"]["setuptools"]
+    assert mapped["package-dir"] == {"ossid.scenes": "scenes", "ossid.weights": "weights"}
+    assert set(mapped["package-data"]["ossid.scenes"]) == {
+        "*.yaml",
+        "recipes/*.yaml",
+        "experiments/*.yaml",
+    }
 
 
 # ---- the held-out registry --------------------------------------------------------------

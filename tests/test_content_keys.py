@@ -6,7 +6,7 @@ from __future__ import annotations
 import shutil
 
 from ossid.common import dataset_digest, file_digest
-from ossid.experiment import ExperimentConfig, variant_key
+from ossid.run import RunConfig, variant_key
 from tests.helpers import paper_adapt
 
 
@@ -58,7 +58,7 @@ def test_a_detector_retrained_at_the_same_path_changes_every_variant_key(tmp_pat
     (root / "ossid_dataset.json").write_text("{}")
     det = tmp_path / "detector.pt"
     shutil.copy("weights/detector_pretrain.pt", det)
-    exp = ExperimentConfig(data=str(root), detector=str(det), scorer="weights/scorer_pretrain.pt")
+    exp = RunConfig(data=str(root), detector=str(det), scorer="weights/scorer_pretrain.pt")
     before = {v: variant_key(exp, v, {}) for v in ("baseline", "ossid")}
     with open(det, "ab") as f:  # "retrained": other bytes at the same path
         f.write(b"\0")
@@ -72,9 +72,9 @@ def test_a_copied_dataset_and_weights_keep_every_variant_key(tmp_path):
     (root / "ossid_dataset.json").write_text('{"seed": 1}')
     det = tmp_path / "a" / "detector.pt"
     shutil.copy("weights/detector_pretrain.pt", det)
-    exp = ExperimentConfig(data=str(root), detector=str(det), scorer="weights/scorer_pretrain.pt")
+    exp = RunConfig(data=str(root), detector=str(det), scorer="weights/scorer_pretrain.pt")
     shutil.copytree(tmp_path / "a", tmp_path / "b")  # the experiment folder copied
-    moved = ExperimentConfig(
+    moved = RunConfig(
         data=str(tmp_path / "b" / "d"),
         detector=str(tmp_path / "b" / "detector.pt"),
         scorer="weights/scorer_pretrain.pt",
@@ -99,7 +99,7 @@ def test_a_variant_is_keyed_by_the_settings_it_reads_only(tmp_path):
     (root / "test").mkdir(parents=True)
     (root / "ossid_dataset.json").write_text("{}")
     # the paper recipe's settings (the plain loop), so each check turns one setting on
-    exp = ExperimentConfig(
+    exp = RunConfig(
         data=str(root),
         scorer="weights/scorer_pretrain.pt",
         full_frame_sampling="equal",

@@ -3,14 +3,29 @@ targets with known answers, the bar grid and the records/DATA arguments."""
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import pytest
 
 from ossid.analysis import TargetRow, bar_grid, check_record_pairs, funnel
 from ossid.cli.main import main
+from ossid.online import AcceptConfig, AdaptConfig, searched_full_frame
+
+# the bars of these tests: confidence 0.1, score -25, colour 0.6, no support test
+BARS = AcceptConfig(threshold=0.1, score_threshold=-25.0, colour=0.6, support=None)
 
 
 def row(
-    hit, right, labelled, conf=0.5, score=-10.0, app=0.9, posed=True, below=None, carried=False
+    hit,
+    right,
+    labelled,
+    conf=0.5,
+    score=-10.0,
+    app=0.9,
+    posed=True,
+    below=None,
+    carried=False,
+    full_frame=False,
 ):
     return TargetRow(
         hit=hit,
@@ -22,6 +37,7 @@ def row(
         appearance=app,
         below=below,
         carried=carried,
+        full_frame=full_frame,
     )
 
 
@@ -36,7 +52,7 @@ def test_the_funnel_counts_each_stage_and_the_bars_of_the_right_poses_it_rejecte
         row(True, False, False),  # wrong pose, rejected
         row(False, False, False, posed=False),  # no pose at all
     ]
-    out = funnel(rows, threshold=0.1, score=-25.0, appearance=0.6)
+    out = funnel(rows, BARS)
     assert out["targets"] == 8
     assert out["hit"] == 5
     assert out["right"] == 5 and out["right_hit"] == 3 and out["right_miss"] == 2
@@ -44,12 +60,11 @@ def test_the_funnel_counts_each_stage_and_the_bars_of_the_right_poses_it_rejecte
     assert out["labelled"] == 3 and out["labelled_right"] == 2
     assert out["carried"] == 2 and out["carried_right"] == 1
     assert out["right_rejected"] == 3
-    assert out["rejected_by"] == {
-        "confidence": 1,
-        "score": 1,
-        "appearance": 2,
-        "appearance_only": 1,
-    }
+    # the loop's filters by name: the joint bar (confidence and score) and the colour bar
+    assert out["rejected_by"] == {"bar": 2, "colour": 2, "only": {"bar": 1, "colour": 1}}
+    # with the support test on, a row without a recorded share fails it too
+    with_support = funnel(rows, replace(BARS, support=0.2))["rejected_by"]
+    assert with_support["support"] == 3 and with_support["only"]["support"] == 0
 
 
 def test_the_grid_counts_the_poses_each_pair_of_bars_accepts_and_the_right_ones():
@@ -61,7 +76,7 @@ def test_the_grid_counts_the_poses_each_pair_of_bars_accepts_and_the_right_ones(
         row(True, True, False, conf=0.05, below=0.0),  # under the confidence bar
         row(False, False, False, posed=False),
     ]
-    grid = bar_grid(rows, 0.1, [-25.0, -30.0], [0.5, 0.4], support=None)
+    grid = bar_grid(rows, BARS, [-25.0, -30.0], [0.5, 0.4])
     got = {(g["score"], g["appearance"]): (g["accepted"], g["right"]) for g in grid}
     assert got == {
         (-25.0, 0.5): (2, 1),
@@ -71,11 +86,37 @@ def test_the_grid_counts_the_poses_each_pair_of_bars_accepts_and_the_right_ones(
     }
     # with the support test, the pose behind the table is out; a run without the test
     # recorded no share (None) and is never counted as passing it
-    grid = bar_grid(rows, 0.1, [-30.0], [0.4], support=0.2)
+    supported = replace(BARS, support=0.2)
+    grid = bar_grid(rows, supported, [-30.0], [0.4])
     assert (grid[0]["accepted"], grid[0]["right"]) == (3, 2)
     rows[0] = row(True, True, True, score=-10.0, app=0.9, below=None)
-    grid = bar_grid(rows, 0.1, [-30.0], [0.4], support=0.2)
+    grid = bar_grid(rows, supported, [-30.0], [0.4])
     assert (grid[0]["accepted"], grid[0]["right"]) == (2, 1)
+
+
+def test_the_grid_applies_the_full_frame_bar_to_full_frame_poses():
+    rows = [
+        row(True, True, False, conf=0.15, full_frame=True),  # above 0.1, under 0.2
+        row(True, True, False, conf=0.15),  # the same pose in a crop
+        row(True, False, False, conf=0.25, full_frame=True),  # above both
+    ]
+    grid = bar_grid(rows, BARS, [-25.0], [0.6])
+    assert (grid[0]["accepted"], grid[0]["right"]) == (3, 2)
+    grid = bar_grid(rows, replace(BARS, full_frame_threshold=0.2), [-25.0], [0.6])
+    assert (grid[0]["accepted"], grid[0]["right"]) == (2, 1)
+    assert funnel(rows, replace(BARS, full_frame_threshold=0.2))["rejected_by"]["bar"] == 1
+
+
+def test_which_targets_a_finished_run_searched_on_the_full_frame():
+    ossid = AdaptConfig(variant="ossid")
+    warm = ossid.policy.warmup_targets
+    assert searched_full_frame(ossid, 0, 0.9) == (warm > 0)
+    assert searched_full_frame(ossid, warm, None)  # no box: the full frame
+    assert not searched_full_frame(ossid, warm, 0.9)
+    conf = AdaptConfig(variant="ossid_conf_filter")
+    bar = conf.policy.conf_filter
+    assert searched_full_frame(conf, warm, bar) and not searched_full_frame(conf, warm, bar + 0.1)
+    assert searched_full_frame(AdaptConfig(variant="zephyr"), 5, None)
 
 
 def test_record_pairs_name_what_is_missing(tmp_path, capsys):

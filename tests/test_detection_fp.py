@@ -13,8 +13,9 @@ import numpy as np
 import pytest
 
 from ossid.common import rle
-from ossid.experiment import detection_units, weighted_map
-from ossid.experiment.metrics import detection_metrics
+from ossid.online import DetectionPart, TargetRecord
+from ossid.run import detection_units, weighted_map
+from ossid.run.metrics import detection_metrics
 
 H, W = 40, 60
 
@@ -42,14 +43,9 @@ class FakeGT:
         return m
 
 
-@dataclass
-class Rec:
-    scene_id: int
-    im_id: int
-    obj_id: int
-    box: list | None
-    score: float = 0.0
-    mask_rle: dict | None = None
+def Rec(scene_id, im_id, obj_id, box, score=0.0, mask_rle=None) -> TargetRecord:
+    """A recorded detection (the loop's record with its detection part only)."""
+    return TargetRecord(0, scene_id, im_id, obj_id, DetectionPart(box, score, mask_rle))
 
 
 def test_a_box_on_an_absent_object_counts_against_the_variant():
@@ -140,11 +136,16 @@ def test_coco_fp_ap_agrees_with_pycocotools(seed):
         {
             "image_id": r.im_id,
             "category_id": r.obj_id,
-            "bbox": [r.box[0], r.box[1], r.box[2] - r.box[0], r.box[3] - r.box[1]],
-            "score": r.score,
+            "bbox": [
+                r.detection.box[0],
+                r.detection.box[1],
+                r.detection.box[2] - r.detection.box[0],
+                r.detection.box[3] - r.detection.box[1],
+            ],
+            "score": r.detection.score,
         }
         for r in recs
-        if r.box is not None
+        if r.detection.box is not None
     ]
     with contextlib.redirect_stdout(io.StringIO()):
         c = COCO()

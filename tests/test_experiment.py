@@ -13,13 +13,14 @@ import pytest
 from ossid.cli import main
 from ossid.configs import load_named
 from ossid.evaluation import box_iou, gt_boxes_masks
-from ossid.experiment import ExperimentConfig, load_experiment, mean_interval
-from ossid.experiment.runner import variant_adapt_settings
+from ossid.experiment import load_experiment, mean_interval
 from ossid.online import MOVED, VARIANTS, AdaptConfig, GroundTruthStore, flatten_settings
+from ossid.run import RunConfig
+from ossid.run.runner import variant_adapt_settings
 from sim.configlib import ConfigError, from_dict, load_yaml, set_dotted
 
 REPO = Path(__file__).resolve().parents[1]
-CONFIGS = REPO / "ossid" / "configs"
+CONFIGS = REPO / "scenes"  # the shipped configs: recipes/ and experiments/ in it
 LABEL_NOISE = CONFIGS / "experiments" / "label_noise.yaml"
 FIGURES = (
     "det_map50",
@@ -117,10 +118,10 @@ def test_the_bootstrap_interval_of_two_streams_is_the_analytic_one():
 @pytest.fixture(scope="module")
 def tiny_run(tmp_path_factory):
     """The tiny label-noise experiment, killed after its third variant task, then resumed."""
-    import ossid.experiment.sweep_run as sweep_run
+    import ossid.experiment.run as experiment_run
 
     out = tmp_path_factory.mktemp("experiment") / "local"
-    real = sweep_run.run_variant_task
+    real = experiment_run.run_variant_task
     calls = []
 
     def dying(task, threads, progress=None):
@@ -129,11 +130,11 @@ def tiny_run(tmp_path_factory):
         calls.append(task.out)
         return real(task, threads, progress)
 
-    sweep_run.run_variant_task = dying
+    experiment_run.run_variant_task = dying
     try:
         assert main(["experiment", str(LABEL_NOISE), "--tiny", "--out", str(out)]) == 130
     finally:
-        sweep_run.run_variant_task = real
+        experiment_run.run_variant_task = real
     finished = {p: (p / "metrics.json").stat().st_mtime_ns for p in calls}
     assert main(["experiment", str(LABEL_NOISE), "--tiny", "--out", str(out)]) == 0
     return out, finished
@@ -220,7 +221,7 @@ def test_every_shipped_experiment_file_and_its_tiny_version_validate(path):
 
 @pytest.mark.parametrize("path", sorted((CONFIGS / "recipes").glob("*.yaml")))
 def test_every_shipped_recipe_validates(path):
-    exp = load_named(ExperimentConfig, path.stem, "recipes")
+    exp = load_named(RunConfig, path.stem, "recipes")
     assert exp.variants and exp.adapt.n_templates >= 1 and exp.name == path.stem
 
 
@@ -256,17 +257,17 @@ def nested(flat: dict) -> dict:
     return out
 
 
-def legacy_recipe(name: str) -> ExperimentConfig:
+def legacy_recipe(name: str) -> RunConfig:
     """A recipe file of the notebook as it ran: its own settings over the old defaults (and
     no top-box cascade, no own-label rule: the code then had neither)."""
     data = load_yaml(NOTEBOOK_RECIPES / f"{name}.yaml")
     data["adapt"] = nested({**OLD_DEFAULTS, **NEWER_OFF, **data.get("adapt", {})})
     data.setdefault("full_frame_sampling", "equal")
     data.setdefault("snapshot_eval_stride", 3)
-    return from_dict(ExperimentConfig, data)
+    return from_dict(RunConfig, data)
 
 
-def same_runs(a: ExperimentConfig, b: ExperimentConfig) -> None:
+def same_runs(a: RunConfig, b: RunConfig) -> None:
     """``a`` and ``b`` give every variant the same settings (and so the same run keys)."""
     skip = {"name", "data", "variants", "adapt"}
     assert {k: v for k, v in asdict(a).items() if k not in skip} == {
@@ -277,12 +278,12 @@ def same_runs(a: ExperimentConfig, b: ExperimentConfig) -> None:
 
 
 def test_the_dataclass_defaults_are_the_ossid_recipe_and_the_recipe_that_won():
-    """ExperimentConfig() is ossid/configs/recipes/ossid.yaml (so the dataclass documents
+    """RunConfig() is scenes/recipes/ossid.yaml (so the dataclass documents
     what ships), which runs as scenes/adapt_carried_icp.yaml did (the held-out winner) with
     the change of issue 37, the top box's region searched first (crop.cascade), and that of
     issue 38, a frame's own labels judged against each other (resolve.own 0.5)."""
-    ossid = load_named(ExperimentConfig, "ossid", "recipes")
-    assert ossid == ExperimentConfig()
+    ossid = load_named(RunConfig, "ossid", "recipes")
+    assert ossid == RunConfig()
     assert ossid.adapt.crop.cascade and ossid.adapt.resolve.own == 0.5
     winner = legacy_recipe("adapt_carried_icp")
     newer = replace(
@@ -297,10 +298,10 @@ def test_the_dataclass_defaults_are_the_ossid_recipe_and_the_recipe_that_won():
 
 
 def test_the_paper_recipe_is_the_old_defaults_and_the_object_guard_the_old_demo_recipe():
-    paper = load_named(ExperimentConfig, "paper", "recipes")
+    paper = load_named(RunConfig, "paper", "recipes")
     assert paper.adapt == from_dict(AdaptConfig, nested({**OLD_DEFAULTS, **NEWER_OFF}))
     assert paper.full_frame_sampling == "equal"
-    guard = load_named(ExperimentConfig, "object_guard", "recipes")
+    guard = load_named(RunConfig, "object_guard", "recipes")
     same_runs(guard, legacy_recipe("adapt_object_guard"))
     assert guard.adapt.carry.frames == 0 and guard.adapt.accept.colour == 0.6
 

@@ -10,7 +10,7 @@ import os
 from pathlib import Path
 from types import SimpleNamespace
 
-import ossid.experiment.sweep_run as sweep_run
+import ossid.experiment.run as experiment_run
 from ossid.experiment import load_experiment
 
 
@@ -20,7 +20,7 @@ class _Ref:
 
 
 class NodeCwdRay:
-    """The part of the ``ray`` module that :func:`sweep_run._run_ray` uses; a task runs
+    """The part of the ``ray`` module that :func:`experiment_run._run_ray` uses; a task runs
     at once, in ``cwd`` (a node's working directory)."""
 
     def __init__(self, cwd: Path):
@@ -29,7 +29,7 @@ class NodeCwdRay:
     def remote(self, **_options):
         def decorate(fn):
             def run(*args):
-                with contextlib.chdir(self.cwd), sweep_run.threads_restored():
+                with contextlib.chdir(self.cwd), experiment_run.threads_restored():
                     return _Ref(fn(*args))
 
             return SimpleNamespace(remote=run)
@@ -50,7 +50,7 @@ def test_ray_tasks_get_absolute_paths_from_a_relative_out(tmp_path, monkeypatch)
     monkeypatch.chdir(driver)
     monkeypatch.setenv("PYOPENGL_PLATFORM", os.environ.get("PYOPENGL_PLATFORM", "egl"))
     fake = NodeCwdRay(node)
-    monkeypatch.setattr(sweep_run, "RaySession", lambda _opts: contextlib.nullcontext(fake))
+    monkeypatch.setattr(experiment_run, "RaySession", lambda _opts: contextlib.nullcontext(fake))
     fake.ray = fake  # execute() reads session.ray
     seen = []
 
@@ -59,11 +59,11 @@ def test_ray_tasks_get_absolute_paths_from_a_relative_out(tmp_path, monkeypatch)
         assert Path(task.run.data, "models").is_dir()  # found from the node's directory
         return {"wall_s": 0.0}
 
-    monkeypatch.setattr(sweep_run, "run_variant_task", variant_task)
+    monkeypatch.setattr(experiment_run, "run_variant_task", variant_task)
     exp = load_experiment(
         "demo", ["variants=[baseline, ossid]", "differences=[]", "ratios=[]"], tiny=True
     )
-    sweep_run.execute(exp, Path("exp"), backend="ray")
+    experiment_run.execute(exp, Path("exp"), backend="ray")
 
     assert len(seen) == 2 * 2
     for out, data in seen:

@@ -55,10 +55,10 @@ def valid(tmp_path_factory):
 def adapt_inputs(root: Path) -> None:
     """What ``ossid adapt`` reads of the dataset before and during its loop: its input
     checks (targets, names, weights) and every target's observation through the stream."""
-    from ossid.experiment import ExperimentConfig, check_inputs
     from ossid.online import Stream
+    from ossid.run import RunConfig, check_inputs
 
-    check_inputs(ExperimentConfig(data=str(root), variants=("baseline",)))
+    check_inputs(RunConfig(data=str(root), variants=("baseline",)))
     stream = Stream(root)
     for t in stream.targets():
         o = stream.observation(t.scene_id, t.im_id)

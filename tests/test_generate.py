@@ -51,7 +51,7 @@ def mini_config(tmp_path: Path, scenes=2, frames=3, extra=()) -> GenerateConfig:
         trimesh.creation.box(extents=(0.03, 0.05, 0.02)).export(meshes / "slab.obj")
     return load_config(
         GenerateConfig,
-        REPO / "ossid" / "configs" / "scenes" / "ycbv_novel.yaml",
+        REPO / "scenes" / "ycbv_novel.yaml",
         MINI
         + [f"scenes={scenes}", f"frames={frames}", f"distractors.split=meshes:{meshes}", *extra],
     )
@@ -230,7 +230,7 @@ def test_resume_after_a_kill_gives_the_uninterrupted_result(tmp_path):
         "-m",
         "ossid.cli",
         "generate",
-        str(REPO / "ossid/configs/scenes/ycbv_novel.yaml"),
+        str(REPO / "scenes/ycbv_novel.yaml"),
         "--out",
         str(killed),
         *cfg_args,

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import json
 import shutil
-from dataclasses import asdict, replace
+from dataclasses import replace
 
 import pytest
 
@@ -58,7 +58,7 @@ def stream(tmp_path_factory):
 def test_the_shipped_recipe_gives_the_same_outputs_without_any_ground_truth(
     stream, tmp_path, setting
 ):
-    from ossid.experiment import ExperimentConfig, run_variant
+    from ossid.run import RunConfig, adapt_variant
     from sim.bop import BopGroundTruth
 
     blind = robot_copy(stream, tmp_path / "blind", keep_targets=setting == "listed")
@@ -68,21 +68,21 @@ def test_the_shipped_recipe_gives_the_same_outputs_without_any_ground_truth(
     assert ("test_targets_bop19.json" in left) == (setting == "listed")
 
     def run(root, out):
-        exp = ExperimentConfig(targets=setting)  # the ossid recipe, shipped weights
+        exp = RunConfig(targets=setting)  # the ossid recipe, shipped weights
         adapt = replace(exp.adapt, rounds=replace(exp.adapt.rounds, every=8))  # rounds happen
         exp = replace(exp, data=str(root), variants=("ossid",), pose_cache=False, adapt=adapt)
-        state = run_variant(exp, "ossid", out)["state"]
+        state = adapt_variant(exp, "ossid", out).state
         times = ("t_detector", "t_pose", "t_finetune")
-        records = [{k: v for k, v in asdict(r).items() if k not in times} for r in state.records]
+        records = [{k: v for k, v in r.to_dict().items() if k not in times} for r in state.records]
         return records, [lb.to_dict() for lb in state.labels], state
 
     records, labels, state = run(stream, tmp_path / "a")
     # the path is exercised: poses rejected, labels made and carried, rounds trained, and the
     # object guard handing some objects to the finetuned weights
-    rejected = [r for r in state.records if r.verdicts and not all(r.verdicts.values())]
+    rejected = [r for r in state.records if r.pose.verdicts and not all(r.pose.verdicts.values())]
     assert rejected and labels and state.rounds >= 1
     assert sum(r.carried for r in state.records) >= 1
-    assert any(not r.pretrained_detector for r in state.records[len(state.records) // 2 :])
+    assert any(not r.detection.pretrained for r in state.records[len(state.records) // 2 :])
     if setting == "scene":  # some queries are of objects the frame does not show
         gt = BopGroundTruth(stream, "test")
 

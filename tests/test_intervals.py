@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from ossid.evaluation import TargetResult, ar_from_counts, mean_ap
-from ossid.experiment.intervals import (
+from ossid.run.units import (
     DetectionUnits,
     bench_intervals,
     scene_draws,
@@ -94,7 +94,7 @@ def test_intervals_contain_the_point_and_a_paired_difference_is_tighter():
 
 
 def test_the_table_shows_each_interval_and_difference():
-    from ossid.experiment import table_md
+    from ossid.run import table_md
 
     metrics = {
         v: {"det_map50": m, "seg_miou": 1.0, "pose_ar": 2.0, "ms_per_frame": 3.0, "labels": 4}

@@ -140,7 +140,7 @@ def test_the_noisy_oracle_corrupts_exactly_its_drawn_labels_without_posing():
     assert sources == ["oracle_random_box" if d else "oracle" for d in drawn]
     wrong = [box_iou(lb.box, [2, 2, 10, 10]) < 0.5 for lb in state.labels]
     assert wrong == list(drawn)
-    assert all(r.R is None for r in state.records)
+    assert all(r.pose.R is None for r in state.records)
 
 
 @pytest.mark.parametrize(

@@ -20,14 +20,19 @@ PACKAGES = ("ossid", "sim")
 # the order of the stages: a module may import its own stage and the ones before it
 STAGES = {
     "ossid.common": 0,
+    "ossid.configs": 0,
     "ossid.evaluation": 1,
     "ossid.templates": 1,
     "ossid.detection": 2,
     "ossid.pose": 3,
     "ossid.online": 4,
-    "ossid.experiment": 5,
-    "ossid.testbed": 6,
-    "ossid.cli": 7,
+    "ossid.figures": 5,
+    "ossid.run": 6,
+    "ossid.analysis": 7,
+    "ossid.experiment": 8,
+    "ossid.testbed": 9,
+    "ossid.cli": 10,
+    "ossid.pytest_plugin": 10,
 }
 # function-local imports in library code are for optional or heavy third-party packages only
 LAZY_OK = {
@@ -134,6 +139,12 @@ def test_imports_point_one_way():
     assert not wrong
 
 
+def test_every_ossid_module_has_a_stage():
+    """A new package must be ranked above: an unranked one escapes the one-way rule."""
+    unranked = [m for m in modules() if m.startswith("ossid.") and stage_of(m) is None]
+    assert not unranked
+
+
 def test_light_entry_points_import_without_torch():
     code = (
         "import sys, ossid.cli, ossid.evaluation, ossid.common, ossid.templates, sim.bop, sim.generate;"
@@ -187,7 +198,11 @@ def test_function_local_imports_only_for_optional_or_heavy_packages():
         "ossid.pose",
         "ossid.online",
         "ossid.evaluation",
+        "ossid.figures",
+        "ossid.run",
         "ossid.experiment",
+        "ossid.analysis",
+        "ossid.testbed",
         "sim.bop",
         "sim.generate",
         "sim.photoreal",

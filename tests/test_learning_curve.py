@@ -8,14 +8,14 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from ossid.experiment.before_after import (
+from ossid.figures.before_after import (
     BeforeAfter,
     FrameBox,
     display_name,
     frame_boxes,
     plot_before_after,
 )
-from ossid.experiment.learning_curve import (
+from ossid.figures.learning_curve import (
     frame_grid,
     frame_order,
     online_map,
@@ -23,7 +23,8 @@ from ossid.experiment.learning_curve import (
     runs_learning_curve,
     stream_band,
 )
-from ossid.experiment.metrics import detection_metrics
+from ossid.online import TargetRecord
+from ossid.run.metrics import detection_metrics
 
 H, W = 40, 60
 # each object's ground-truth box in every frame (x0, y0, x1, y1), exclusive right/bottom
@@ -121,7 +122,7 @@ def test_the_map_is_the_mean_over_objects_and_the_last_point_is_the_run_s_map():
     np.testing.assert_allclose(curve, [50.0, 50.0, 50.0])
     # the whole stream's point is what the run's metrics.json reports (detection_metrics)
     mixed = right_on_first_half()
-    whole = detection_metrics([SimpleNamespace(**r, mask_rle=None) for r in mixed], FakeTruth(4))
+    whole = detection_metrics([TargetRecord.from_dict(r) for r in mixed], FakeTruth(4))
     assert online_map(mixed, FakeTruth(4), [4])[0] == pytest.approx(whole["map50"])
 
 

@@ -47,7 +47,7 @@ def run(k=3, variant="ossid", n_frames=8, every=2, checkpoint=None, fail_at=None
 
 
 def flags(state):
-    return [(r.frame, r.obj_id, r.pretrained_detector) for r in state.records]
+    return [(r.frame, r.obj_id, r.detection.pretrained) for r in state.records]
 
 
 def test_objects_with_too_few_trained_labels_use_the_pretrained_weights():
@@ -133,9 +133,9 @@ def test_the_runner_builds_a_separate_pretrained_detector_only_when_asked():
     from dataclasses import replace
     from types import SimpleNamespace
 
-    from ossid.experiment import ExperimentConfig, pretrained_detector
+    from ossid.run import RunConfig, pretrained_detector
 
-    exp = ExperimentConfig(detector="weights/detector_pretrain.pt")
+    exp = RunConfig(detector="weights/detector_pretrain.pt")
     stream = SimpleNamespace(names={}, targets=lambda: [])
     on = replace(exp.adapt, policy=replace(exp.adapt.policy, min_object_labels=3))
     off = replace(exp.adapt, policy=replace(exp.adapt.policy, min_object_labels=0))

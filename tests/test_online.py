@@ -11,7 +11,7 @@ import torch
 
 from ossid.common import rle
 from ossid.detection import Detections
-from ossid.online import Label, run_online, run_transductive
+from ossid.online import Label, TargetRecord, run_online, run_transductive
 from ossid.pose import DepthAgreement, EstimateResult
 from sim.bop import Target
 from sim.transforms import make_T
@@ -161,7 +161,7 @@ def test_acceptance_thresholds_the_configured_quantity(accept_on):
     state, _, _ = run(scores=scores, confidences=confidences, threshold=0.5, accept_on=accept_on)
     chosen = confidences if accept_on == "confidence" else scores
     assert [r.labelled for r in state.records] == [v > 0.5 for v in chosen * 10]
-    assert [r.pose_confidence for r in state.records[:4]] == confidences
+    assert [r.pose.confidence for r in state.records[:4]] == confidences
 
 
 @pytest.mark.parametrize("accept_on", ["confidence", "joint"])
@@ -217,7 +217,7 @@ def test_appearance_bar_rejects_poses_of_disagreeing_colour():
         FakeStream(3), cfg, FakeDetector([]), Coloured([1.0], [0.9]), FakeLabeler(), None
     )
     assert [r.labelled for r in state.records] == [True, False] * 3
-    assert [r.pose_appearance for r in state.records[:2]] == [0.9, 0.2]
+    assert [r.pose.appearance for r in state.records[:2]] == [0.9, 0.2]
 
 
 @pytest.mark.parametrize("value", [-0.1, 1.5])
@@ -279,7 +279,7 @@ def test_warmup_targets_are_posed_on_the_full_frame():
         FakeFinetuner(log),
     )
     assert [r is None for r in regions] == [True] * 3 + [False] * 7
-    assert all(r.box is not None for r in state.records)  # detections still recorded
+    assert all(r.detection.box is not None for r in state.records)  # detections still recorded
 
 
 def test_a_round_budget_keeps_the_new_labels_and_draws_older_ones():
@@ -514,7 +514,7 @@ def test_background_rounds_are_adopted_lag_frames_after_they_start_whatever_thei
     # one target a frame: the round started at the end of frame 3 (the 4th label) is
     # adopted at the start of frame 3 + 3 = 6, so target 6 is the first to see it
     assert [r.round for r in fast.records][:8] == [0, 0, 0, 0, 0, 0, 1, 1]
-    assert slow.records[6].t_finetune > 0.0  # the loop waited for the slow round there
+    assert slow.records[6].timing.finetune > 0.0  # the loop waited for the slow round there
 
 
 def test_a_background_round_that_fails_raises_its_error_in_the_loop():
@@ -633,13 +633,13 @@ def test_pose_cache_computes_identical_searches_once_and_keeps_their_time(tmp_pa
     misses_built = len(built)
     fresh = LoopPose(est, FakeObjects(), PoseCache(tmp_path))
     state2 = run_online(FakeStream(2), cfg, FakeDetector([]), fresh, FakeLabeler(), None)
-    assert [r.pose_cached for r in state.records] == [False] * 4
+    assert [r.pose.cached for r in state.records] == [False] * 4
     assert len(built) - misses_built == misses_built == 2  # frames 0 and 1, in both runs
-    assert all(r.pose_cached for r in state2.records)
+    assert all(r.pose.cached for r in state2.records)
     firsts = [r for r in state2.records if r.obj_id == 1]  # each frame's first target
-    assert all(r.t_pose >= 0.25 + 0.02 for r in firsts)
-    assert all(r.t_pose == 0.25 for r in state2.records if r.obj_id == 2)
-    assert [r.t_mm for r in state2.records] == [r.t_mm for r in state.records]
+    assert all(r.timing.pose >= 0.25 + 0.02 for r in firsts)
+    assert all(r.timing.pose == 0.25 for r in state2.records if r.obj_id == 2)
+    assert [r.pose.t_mm for r in state2.records] == [r.pose.t_mm for r in state.records]
 
 
 class PermissiveGT:
@@ -717,14 +717,14 @@ def test_the_cascade_keeps_the_top_box_pose_where_it_passes_and_searches_the_reg
         (0.8, ["top"], "top"),
         (0.2, ["top", "region"], "region"),
     ):
-        pose, rec = TwoRegionPose(top_confidence), SimpleNamespace(t_pose=0.0, pose_cached=False)
+        pose, rec = TwoRegionPose(top_confidence), TargetRecord(0, 0, 0, 1)
         est = cascade_search(pose, None, 1, top, region, rec, acc)
-        assert pose.searched == searched and rec.cascade == answer
+        assert pose.searched == searched and rec.pose.cascade == answer
         assert est.confidence == (top_confidence if answer == "top" else 0.9)
     # a region that is the top box's is searched once
-    pose, rec = TwoRegionPose(0.2), SimpleNamespace(t_pose=0.0, pose_cached=False)
+    pose, rec = TwoRegionPose(0.2), TargetRecord(0, 0, 0, 1)
     cascade_search(pose, None, 1, top, Region(mask=top.mask.copy()), rec, acc)
-    assert pose.searched == ["top"] and rec.cascade == "top"
+    assert pose.searched == ["top"] and rec.pose.cascade == "top"
 
 
 def test_a_kept_top_box_pose_is_judged_once_and_labelled():
@@ -755,8 +755,8 @@ def test_a_kept_top_box_pose_is_judged_once_and_labelled():
         cfg = paper_adapt(accept=accept, crop=crop, carry={"frames": 0})
         pose = SupportPose(scores)
         state = run_online(FakeStream(2), cfg, TwoBoxes([]), pose, FakeLabeler(), FakeFinetuner([]))
-        assert pose.k == searches and [r.cascade for r in state.records] == cascades
+        assert pose.k == searches and [r.pose.cascade for r in state.records] == cascades
         assert pose.support_calls == searches  # each searched pose judged exactly once
         assert all(r.labelled for r in state.records)
-        assert all(r.verdicts == {"bar": True, "support": True, "min_px": True}
+        assert all(r.pose.verdicts == {"bar": True, "support": True, "min_px": True}
                    for r in state.records)  # fmt: skip

@@ -89,16 +89,15 @@ def test_the_self_supervised_loop_gives_the_same_outputs_without_ground_truth(
     the dataset and on a copy without any ground-truth file. A read of ground truth crashes
     on the copy; a use of it changes the outputs. Every record field but the measured times
     must be equal, and the labels too."""
-    from dataclasses import asdict
 
-    from ossid.experiment import ExperimentConfig, run_variant
+    from ossid.run import RunConfig, adapt_variant
 
     blind = strip_ground_truth(data, tmp_path / "blind")
     assert not list(blind.rglob("scene_gt*.json")) and not list(blind.rglob("mask_visib"))
     det, scorer = untrained_weights(tmp_path, {"threshold": -1e9, "confidence_threshold": -1.0})
 
     def run(root, out):
-        exp = ExperimentConfig(
+        exp = RunConfig(
             data=str(root),
             detector=str(det),
             scorer=str(scorer),
@@ -112,9 +111,9 @@ def test_the_self_supervised_loop_gives_the_same_outputs_without_ground_truth(
                 accept={"quantity": "confidence"},
             ),
         )
-        state = run_variant(exp, variant, out)["state"]
+        state = adapt_variant(exp, variant, out).state
         times = ("t_detector", "t_pose", "t_finetune")
-        records = [{k: v for k, v in asdict(r).items() if k not in times} for r in state.records]
+        records = [{k: v for k, v in r.to_dict().items() if k not in times} for r in state.records]
         return records, [lb.to_dict() for lb in state.labels], state.rounds
 
     with_gt = run(data, tmp_path / "a" / variant)
@@ -420,27 +419,22 @@ def test_frame_cache_keeps_the_most_recently_used():
 @pytest.mark.slow
 def test_end_to_end_adapt_on_a_mini_stream(data, tmp_path):
     """Real detector, estimator, labeler and finetuner through the harness."""
-    from ossid.experiment import (
-        ExperimentConfig,
-        evaluate_variant,
-        run_variant,
-        write_variant_outputs,
-    )
+    from ossid.run import RunConfig, adapt_variant, evaluate_variant, write_variant_outputs
 
     # thresholds below every value: accept every pose
     det, scorer = untrained_weights(tmp_path, {"threshold": -1e9, "confidence_threshold": -1.0})
-    exp = ExperimentConfig(
+    exp = RunConfig(
         data=str(data),
         detector=str(det),
         scorer=str(scorer),
         variants=("ossid",),
         adapt=paper_adapt(n_templates=4, rounds={"every": 2}),
     )
-    res = run_variant(exp, "ossid", tmp_path / "run" / "ossid")
+    res = adapt_variant(exp, "ossid", tmp_path / "run" / "ossid")
     write_variant_outputs(tmp_path / "run" / "ossid", res)
     m = evaluate_variant(exp, tmp_path / "run" / "ossid", res)
     assert m["rounds"] >= 1 and m["labels"] >= 2
-    assert m["labels"] == sum(r.labelled for r in res["state"].records)
+    assert m["labels"] == sum(r.labelled for r in res.state.records)
     # the reported mAP is the one of the written detections (read back, scored here)
     import json
 
@@ -503,13 +497,13 @@ def test_adapt_cli_skips_a_finished_variant_and_shares_pose_searches(data, tmp_p
 
 
 def test_a_checkpoint_from_other_settings_is_not_resumed(data, tmp_path):
-    from ossid.experiment import ExperimentConfig, run_variant
+    from ossid.run import RunConfig, adapt_variant
 
     det, scorer = untrained_weights(tmp_path, {"threshold": 0.0, "confidence_threshold": 0.5})
 
     def exp(every):
         adapt = paper_adapt(n_templates=4, rounds={"every": every})
-        return ExperimentConfig(data=str(data), detector=str(det), scorer=str(scorer), adapt=adapt)
+        return RunConfig(data=str(data), detector=str(det), scorer=str(scorer), adapt=adapt)
 
     def rounds(records, every):  # rounds start at the first frame end with `every` new labels
         n_rounds, new = 0, 0
@@ -524,15 +518,15 @@ def test_a_checkpoint_from_other_settings_is_not_resumed(data, tmp_path):
         return n_rounds
 
     out = tmp_path / "run" / "oracle"
-    first = run_variant(exp(2), "oracle", out, resume_key="every-2")
-    recs = first["state"].records
+    first = adapt_variant(exp(2), "oracle", out, resume_key="every-2")
+    recs = first.state.records
     assert sum(r.labelled for r in recs) > 4  # the oracle labels (almost) every target
-    assert first["state"].rounds == rounds(recs, 2)
-    same = run_variant(exp(2), "oracle", out, resume_key="every-2")  # resumes: nothing to do
-    assert same["state"].rounds == rounds(recs, 2)
-    other = run_variant(exp(3), "oracle", out, resume_key="every-3")
-    assert other["state"].rounds == rounds(other["state"].records, 3) != rounds(recs, 2)
-    assert len(list((out / "snapshots").glob("round_*.pt"))) == other["state"].rounds
+    assert first.state.rounds == rounds(recs, 2)
+    same = adapt_variant(exp(2), "oracle", out, resume_key="every-2")  # resumes: nothing to do
+    assert same.state.rounds == rounds(recs, 2)
+    other = adapt_variant(exp(3), "oracle", out, resume_key="every-3")
+    assert other.state.rounds == rounds(other.state.records, 3) != rounds(recs, 2)
+    assert len(list((out / "snapshots").glob("round_*.pt"))) == other.state.rounds
 
 
 def test_eval_detector_on_a_target_without_a_ground_truth_instance_names_the_file(data, tmp_path):

@@ -184,7 +184,7 @@ def test_a_dataset_of_a_textured_bop_model_shows_its_colour_and_keeps_its_symmet
     write_bop_textured_box(models)
     cfg = load_config(
         GenerateConfig,
-        REPO / "ossid" / "configs" / "scenes" / "ycbv_novel.yaml",
+        REPO / "scenes" / "ycbv_novel.yaml",
         [
             "camera.width=96",
             "camera.height=72",

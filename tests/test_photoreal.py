@@ -50,17 +50,15 @@ SMALL = [
 def test_render_settings_are_checked_and_the_old_backend_values_point_to_gl_platform():
     cfg = load_config(
         GenerateConfig,
-        REPO / "ossid/configs/scenes/ycbv_novel.yaml",
+        REPO / "scenes/ycbv_novel.yaml",
         ["render.backend=blenderproc"],
     )
     assert cfg.render.backend == "blenderproc" and cfg.render.samples == 16
     with pytest.raises(ConfigError, match="gl_platform"):
-        load_config(
-            GenerateConfig, REPO / "ossid/configs/scenes/ycbv_novel.yaml", ["render.backend=egl"]
-        )
+        load_config(GenerateConfig, REPO / "scenes/ycbv_novel.yaml", ["render.backend=egl"])
     for bad in ("render.samples=0", "render.denoiser=optix", "render.threads=0"):
         with pytest.raises(ConfigError, match=bad.split("=")[0].split(".")[1]):
-            load_config(GenerateConfig, REPO / "ossid/configs/scenes/ycbv_novel.yaml", [bad])
+            load_config(GenerateConfig, REPO / "scenes/ycbv_novel.yaml", [bad])
 
 
 def test_without_the_extra_the_backend_names_it(monkeypatch):
@@ -92,7 +90,7 @@ def test_scene_records_carry_the_lights_in_blender_units_and_objects_first():
             Light("directional", (1.0, 0.0, 1.0), (1.0, 0.9, 0.8), 2.0),
         ),
     )
-    cfg = load_config(GenerateConfig, REPO / "ossid/configs/scenes/ycbv_novel.yaml", SMALL)
+    cfg = load_config(GenerateConfig, REPO / "scenes/ycbv_novel.yaml", SMALL)
     scene, assets = build_scene(cfg, 0, *object_table(cfg))
     meshes, lights, world = scene_payload(scene.objects, assets, env)
     n = len(scene.objects)
@@ -115,7 +113,7 @@ def test_cycles_renders_the_scene_the_ground_truth_describes():
     """64x48, 4 samples: Cycles' object-index pass matches pyrender's visible masks, its depth
     the rasterised depth, the same seed gives the same bytes, and its image is the scene's
     (close in mean colour to pyrender's image of it, not equal)."""
-    cfg = load_config(GenerateConfig, REPO / "ossid/configs/scenes/ycbv_novel.yaml", SMALL)
+    cfg = load_config(GenerateConfig, REPO / "scenes/ycbv_novel.yaml", SMALL)
     scene, assets = build_scene(cfg, 0, *object_table(cfg))
     T = scene.T_world_cams[0]
     with Renderer(scene.intrinsics) as r:

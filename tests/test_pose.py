@@ -438,15 +438,15 @@ def test_icp_without_open3d_names_the_extra(obj, monkeypatch):
 
 
 def test_full_frame_sampling_modes():
-    from ossid.experiment import ExperimentConfig
     from ossid.pose import pose_config
+    from ossid.run import RunConfig
     from sim.configlib import ConfigError
 
     assert pose_config().hypotheses.max_scene_points is None  # equal: sampled as a crop
     assert pose_config(True, "coarse").hypotheses.max_scene_points == 5000
     assert pose_config(True, "coarse").icp
     with pytest.raises(ConfigError) as err:
-        ExperimentConfig(full_frame_sampling="dense")
+        RunConfig(full_frame_sampling="dense")
     assert err.value.key == "full_frame_sampling"
 
 

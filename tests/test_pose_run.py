@@ -179,8 +179,8 @@ def test_a_calibration_that_finds_only_the_joint_pair_has_found_a_bar():
 def test_a_full_frame_calibration_is_stored_apart_and_used_for_full_frame_poses(tmp_path):
     """``calibrate-scorer --region full`` stores its confidence bar as full_frame_threshold
     and leaves the crop thresholds; the loop takes it when its config leaves it unset."""
-    from ossid.experiment import calibrated_thresholds
     from ossid.pose import PointScorer, save_scorer, write_threshold
+    from ossid.run import calibrated_thresholds
 
     path = tmp_path / "s.pt"
     save_scorer(PointScorer(), path, {})

@@ -122,7 +122,7 @@ def test_the_loop_carries_a_rejected_targets_label_from_an_earlier_frame():
     assert (lb.frame, lb.im_id, lb.obj_id) == (5, 1, 3)
     # its record keeps the target's own (rejected) pose
     r = state.records[5]
-    assert r.labelled and r.carried and r.pose_confidence == pytest.approx(0.1)
+    assert r.labelled and r.carried and r.pose.confidence == pytest.approx(0.1)
     # two frames back, frame 2 reaches frame 0's pose of object 3
     pose = StaticScene(rejected=[(1, 3), (2, 3)])
     state = run(pose, carry={"frames": 2})
@@ -249,8 +249,8 @@ def test_own_labels_claiming_one_objects_pixels_keep_the_better_scored_pose():
     assert [(lb.im_id, lb.obj_id) for lb in state.labels] == [(0, 1), (0, 3), (1, 1), (1, 3)]
     dropped = [r for r in state.records if r.conflict_dropped]
     assert [(r.im_id, r.obj_id) for r in dropped] == [(0, 2), (1, 2)]
-    assert all(r.verdicts["own_overlap"] is False and r.label_box is None for r in dropped)
-    assert state.records[2].verdicts["own_overlap"] is True
+    assert all(r.pose.verdicts["own_overlap"] is False and r.label_box is None for r in dropped)
+    assert state.records[2].pose.verdicts["own_overlap"] is True
     assert state.new_labels == 4
     # the other way round when object 2 scores higher; a tie keeps the earlier target
     state = run_own(onto, {1: 0.0, 2: 9.0, 3: 5.0}, resolve={"own": 0.5})
@@ -385,7 +385,7 @@ def test_carried_labels_are_validated_and_keyed_only_when_on():
         paper_adapt(resolve={"own": 1.5})
     with pytest.raises(ConfigError, match="carry.min_visib"):
         paper_adapt(carry={"min_visib": 0.0})
-    from ossid.experiment.runner import variant_adapt_settings
+    from ossid.run.runner import variant_adapt_settings
 
     off = variant_adapt_settings(paper_adapt(carry={"tol_m": 0.05}), "ossid")
     assert off["carry.frames"] == 0 and "carry.tol_m" not in off  # off: only the switch

@@ -36,9 +36,7 @@ def test_blackbody_colours_match_the_published_table(kelvin, rgb):
 
 
 def scene(*overrides):
-    cfg = load_config(
-        GenerateConfig, REPO / "ossid/configs/scenes/ycbv_novel.yaml", [*SMALL, *overrides]
-    )
+    cfg = load_config(GenerateConfig, REPO / "scenes/ycbv_novel.yaml", [*SMALL, *overrides])
     return build_scene(cfg, 0, *object_table(cfg))[0]
 
 
@@ -74,13 +72,11 @@ def test_clutter_covers_more_of_the_texture_the_stronger_it_is():
     env = scene("table.clutter=0.5", "background.clutter=1.0").environment
     assert (env.table_clutter, env.background_clutter) == (0.5, 1.0)
     with pytest.raises(ConfigError, match="clutter"):
-        load_config(
-            GenerateConfig, REPO / "ossid/configs/scenes/ycbv_novel.yaml", ["table.clutter=2"]
-        )
+        load_config(GenerateConfig, REPO / "scenes/ycbv_novel.yaml", ["table.clutter=2"])
 
 
 def test_settings_added_later_leave_old_identities_as_they_were():
-    cfg = load_config(GenerateConfig, REPO / "ossid/configs/scenes/ycbv_novel.yaml", SMALL)
+    cfg = load_config(GenerateConfig, REPO / "scenes/ycbv_novel.yaml", SMALL)
     d, full = identity_dict(cfg), to_dict(cfg)
     assert "temperature_k" not in d["lighting"] and "clutter" not in d["table"]
     assert "clutter" not in d["background"]
@@ -90,7 +86,7 @@ def test_settings_added_later_leave_old_identities_as_they_were():
     assert d == full
     shifted = load_config(
         GenerateConfig,
-        REPO / "ossid/configs/scenes/ycbv_novel.yaml",
+        REPO / "scenes/ycbv_novel.yaml",
         [*SMALL, "lighting.temperature_k=[3000, 4000]", "table.clutter=0.5"],
     )
     d = identity_dict(shifted)
@@ -105,7 +101,7 @@ def test_settings_added_later_leave_old_identities_as_they_were():
 def test_every_shift_level_keeps_the_streams_layouts_and_camera_paths():
     from ossid.experiment import load_experiment
 
-    small = load_config(GenerateConfig, REPO / "ossid/configs/scenes/ycbv_novel.yaml", SMALL)
+    small = load_config(GenerateConfig, REPO / "scenes/ycbv_novel.yaml", SMALL)
     shifted = ("lighting", "table", "background", "sensor", "appearance", "render")
     for name in ("shift_strength", "domain_shift", "domain_gap"):
         exp = load_experiment(name)

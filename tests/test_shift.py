@@ -80,7 +80,7 @@ def test_bad_cells_are_refused():
 @pytest.mark.parametrize(
     "levels, want",
     [
-        ({"scene": "ossid/configs/scenes/shifts/light_2.yaml"}, ("light", 2.0)),
+        ({"scene": "my_scenes/shifts/light_2.yaml"}, ("light", 2.0)),
         ({"scene": "sensor_1"}, ("sensor", 1.0)),
         ({"scene.render.backend": "blenderproc"}, ("blenderproc", 1.0)),
     ],

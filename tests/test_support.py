@@ -162,7 +162,7 @@ def test_the_loop_labels_only_poses_outside_the_table(monkeypatch):
     pose = Sunk()
     state = run_online(FakeStream(3), cfg, FakeDetector([]), pose, FakeLabeler(), None)
     assert [r.labelled for r in state.records] == [True, False] * 3
-    assert [r.pose_below for r in state.records[:2]] == [0.0, 0.5]
+    assert [r.pose.below for r in state.records[:2]] == [0.0, 0.5]
     assert pose.asked[:2] == [(0, 1, 0.01), (0, 2, 0.01)]
     base = Sunk()
     run_online(

@@ -102,13 +102,13 @@ def test_the_simulator_inventory_leaves_distractors_out(dataset):
 
 
 def test_the_setting_is_a_checked_top_level_key():
-    from ossid.experiment import ExperimentConfig
+    from ossid.run import RunConfig
     from sim.configlib import ConfigError
 
-    assert ExperimentConfig().targets == "listed"
-    assert ExperimentConfig(targets="scene").targets == "scene"
+    assert RunConfig().targets == "listed"
+    assert RunConfig(targets="scene").targets == "scene"
     with pytest.raises(ConfigError, match="targets"):
-        ExperimentConfig(targets="visible")
+        RunConfig(targets="visible")
 
 
 def test_index_writes_the_bop24_targets_and_inventory_of_a_recording_without_ground_truth(

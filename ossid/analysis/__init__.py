@@ -1,7 +1,7 @@
 """Analyses of finished experiments and runs (``ossid analyze``): the gap share and label
 precision of an experiment's results, paired differences over streams, the label funnel of
 a run's records, presence errors of a run without a target list, the domain gap between
-two cells (:mod:`ossid.analysis.shift`); on the project's one bootstrap (:mod:`ossid.analysis.intervals`)."""
+two cells (:mod:`ossid.analysis.shift`); on the project's one bootstrap (:mod:`ossid.common.bootstrap`)."""
 
 from ossid.analysis.funnel import (
     TargetRow,
@@ -20,18 +20,6 @@ from ossid.analysis.gap_share import (
     label_summary,
     merge_oracle,
     pooled,
-)
-from ossid.analysis.intervals import (
-    N_BOOT,
-    N_BOOT_ANALYSIS,
-    Interval,
-    bootstrap,
-    draw_indices,
-    finite,
-    interval_of_mean,
-    mean_ci,
-    percentile_ci,
-    ratio_of_differences,
 )
 from ossid.analysis.paired import (
     PairDifference,
@@ -61,33 +49,23 @@ __all__ = [
     "shift_figures",
     "shift_rows",
     "GapShare",
-    "Interval",
     "LabelSummary",
-    "N_BOOT",
-    "N_BOOT_ANALYSIS",
     "PairDifference",
     "PooledDifference",
     "TargetRow",
     "bar_grid",
     "best_iou",
-    "bootstrap",
     "cell_gap_shares",
     "cell_headline",
     "check_record_pairs",
-    "draw_indices",
-    "finite",
     "funnel",
     "gap_share",
     "label_summary",
-    "mean_ci",
-    "interval_of_mean",
     "merge_oracle",
     "pair_differences",
     "paired_cells",
     "per_seed",
-    "percentile_ci",
     "pooled",
     "pooled_difference",
-    "ratio_of_differences",
     "target_rows",
 ]

@@ -5,20 +5,30 @@ bars that rejected them.
 
 Right means box IoU >= 0.5 with a visible ground-truth box of the object (the pose's box:
 its rendered visible mask's tight box, as a label's): ground truth, for this analysis only.
-The bars are the run's (confidence ``threshold``, ``score``, ``appearance``).
+The bars are an :class:`ossid.online.AcceptConfig` (the run's, or others to try), judged by
+the loop's own table of filters (:data:`ossid.online.CHECKS`, full-frame bar included).
 """
 
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
 
 from ossid.common import tight_box
 from ossid.evaluation import box_iou, gt_boxes_masks
-from ossid.online import GroundTruthStore, Labeler, Stream
+from ossid.online import (
+    AcceptConfig,
+    AdaptConfig,
+    GroundTruthStore,
+    Labeler,
+    PoseMeasures,
+    Stream,
+    judge,
+    searched_full_frame,
+)
 
 
 @dataclass(frozen=True)
@@ -29,7 +39,8 @@ class TargetRow:
     (a carried label), the pose's ``confidence``, ``score`` and ``appearance`` (None when
     not posed), ``below`` (the share of the model behind the support plane, None when the
     run did not record it), ``pretrained`` (the object guard sent it to the pretrained
-    weights) and the ``round`` it was seen in."""
+    weights), the ``round`` it was seen in and ``full_frame`` (its pose was searched on the
+    whole frame, where the full-frame bar applies)."""
 
     hit: bool
     posed: bool
@@ -42,6 +53,17 @@ class TargetRow:
     carried: bool = False
     pretrained: bool = False
     round: int | None = None
+    full_frame: bool = False
+
+    def measures(self) -> PoseMeasures:
+        """What the filters read of the row's pose (a posed row's)."""
+        return PoseMeasures(
+            self.confidence, self.score, self.appearance, self.below, self.full_frame
+        )
+
+    def passes(self, accept: AcceptConfig) -> bool:
+        """Whether the row's pose passes every filter of ``accept`` (a pose at all)."""
+        return self.posed and all(judge(accept, self.measures()).values())
 
 
 def check_record_pairs(pairs: list[str]) -> list[tuple[str, str]]:
@@ -64,10 +86,15 @@ def best_iou(box, boxes) -> float:
     return max((box_iou(box, b) for b in boxes), default=0.0)
 
 
-def target_rows(records_path: str | Path, data: str | Path) -> list[TargetRow]:
+def target_rows(
+    records_path: str | Path, data: str | Path, adapt: AdaptConfig | None = None
+) -> list[TargetRow]:
     """One row per target of a run's ``records.json`` against its dataset ``data``'s ground
     truth; a pose without a label is rendered (its visible mask's tight box) to judge it.
-    The records are read as written (fields a run of another version lacks read as unset)."""
+    The records are read as written (fields a run of another version lacks read as unset).
+    ``adapt``: the run's settings, for which targets were searched on the full frame
+    (:func:`ossid.online.searched_full_frame`; None: the shipped recipe's ossid variant)."""
+    adapt = adapt or AdaptConfig(variant="ossid")
     records = json.loads(Path(records_path).read_text())
     stream, gt = Stream(str(data)), GroundTruthStore(str(data))
     labeler = Labeler(stream, bank=None)
@@ -99,6 +126,9 @@ def target_rows(records_path: str | Path, data: str | Path) -> list[TargetRow]:
                     carried=bool(r.get("carried", False)),
                     pretrained=bool(r.get("pretrained_detector", False)),
                     round=r.get("round"),
+                    full_frame=searched_full_frame(
+                        adapt, r["frame"], r.get("score") if r.get("box") is not None else None
+                    ),
                 )
             )
     finally:
@@ -106,17 +136,21 @@ def target_rows(records_path: str | Path, data: str | Path) -> list[TargetRow]:
     return rows
 
 
-def funnel(rows: list[TargetRow], threshold: float, score: float, appearance: float) -> dict:
+def funnel(rows: list[TargetRow], accept: AcceptConfig) -> dict:
     """The funnel's counts over ``rows``: ``targets``, ``hit``, ``right`` (``right_hit``,
     ``right_miss``: inside the top box or not), ``wrong_hit`` (posed wrong in a found box),
     ``labelled`` and ``labelled_right``, ``carried`` and ``carried_right`` (carried labels),
     ``right_rejected`` (right poses not labelled) and ``rejected_by``: how many of those each
-    bar rejects (a value at or below it), and the colour bar alone (``appearance_only``)."""
+    filter of ``accept`` rejects (:data:`ossid.online.CHECKS`), and under ``only`` how many
+    it rejects alone."""
 
     def count(pred) -> int:
         return sum(1 for r in rows if pred(r))
 
     rejected = [r for r in rows if r.right and not r.labelled]
+    failed = [[k for k, ok in judge(accept, r.measures()).items() if not ok] for r in rejected]
+    names = [k for k in judge(accept, PoseMeasures(0.0, 0.0))]
+    by = {k: sum(k in f for f in failed) for k in names}
     return {
         "targets": len(rows),
         "hit": count(lambda r: r.hit),
@@ -129,43 +163,24 @@ def funnel(rows: list[TargetRow], threshold: float, score: float, appearance: fl
         "carried": count(lambda r: r.carried and r.labelled),
         "carried_right": count(lambda r: r.carried and r.labelled and r.right),
         "right_rejected": len(rejected),
-        "rejected_by": {
-            "confidence": sum(1 for r in rejected if r.confidence <= threshold),
-            "score": sum(1 for r in rejected if r.score <= score),
-            "appearance": sum(1 for r in rejected if r.appearance <= appearance),
-            "appearance_only": sum(
-                1
-                for r in rejected
-                if r.appearance <= appearance and r.confidence > threshold and r.score > score
-            ),
-        },
+        "rejected_by": {**by, "only": {k: sum(f == [k] for f in failed) for k in names}},
     }
 
 
 def bar_grid(
-    rows: list[TargetRow],
-    threshold: float,
-    scores: list[float],
-    appearances: list[float],
-    support: float | None = None,
+    rows: list[TargetRow], accept: AcceptConfig, scores: list[float], appearances: list[float]
 ) -> list[dict]:
     """Offline, on the run's own trajectory: the poses each pair of score and colour bars
-    accepts (confidence above ``threshold``, score above the score bar, appearance above
-    the colour bar; with ``support``, at most that share of the model behind the support
-    plane, ``below``, which only runs made with the test recorded), and how many of them are
-    right: one {score, appearance, accepted, right} per pair, scores outermost."""
+    accepts (``accept`` with its ``score_threshold`` and ``colour`` replaced: every filter of
+    the loop's table, the confidence and full-frame bars and, with ``accept.support``, the
+    support test, which only runs made with it recorded: a row without ``below`` fails it),
+    and how many of them are right: one {score, appearance, accepted, right} per pair,
+    scores outermost."""
     out = []
     for s in scores:
         for a in appearances:
-            ok = [
-                r
-                for r in rows
-                if r.posed
-                and r.confidence > threshold
-                and r.score > s
-                and r.appearance > a
-                and (support is None or (r.below is not None and r.below <= support))
-            ]
+            bars = replace(accept, score_threshold=s, colour=a)
+            ok = [r for r in rows if r.passes(bars)]
             right = sum(1 for r in ok if r.right)
             out.append({"score": s, "appearance": a, "accepted": len(ok), "right": right})
     return out

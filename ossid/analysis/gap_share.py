@@ -1,5 +1,5 @@
 """The share of the baseline-to-oracle gap OSSID closes, and OSSID's label precision, from an
-experiment's ``results.json`` (:func:`ossid.experiment.sweep_report.aggregate`).
+experiment's ``results.json`` (:func:`ossid.experiment.results.aggregate`).
 
 The gap share of a cell is 100 (mean OSSID - mean baseline) / (mean oracle - mean baseline)
 of a metric (detection mAP@0.5 by default) over the cell's streams, in percent, with a 95%
@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ossid.analysis.intervals import (
+from ossid.common.bootstrap import (
     N_BOOT_ANALYSIS,
     bootstrap,
     finite,

@@ -2,7 +2,7 @@
 run in different experiments on the same streams (matched by seed), pooled over several such
 pairs; and each variant's difference between two cells of one experiment (the same streams).
 Intervals are 95% bootstrap intervals of the mean difference over the (pooled) streams
-(:func:`ossid.analysis.intervals.mean_ci`, a fresh ``default_rng(seed)`` per figure).
+(:func:`ossid.common.bootstrap.mean_ci`, a fresh ``default_rng(seed)`` per figure).
 """
 
 from __future__ import annotations
@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ossid.analysis.intervals import N_BOOT_ANALYSIS, mean_ci
+from ossid.common.bootstrap import N_BOOT_ANALYSIS, mean_ci
 
 
 @dataclass(frozen=True)

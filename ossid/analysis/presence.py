@@ -5,7 +5,7 @@ loop made of it: its own labels and carried labels, right or wrong, on shown and
 objects, and the detector's top-box scores on each.
 
 Right means label box IoU >= 0.5 with a visible ground-truth box of the object, as
-:func:`ossid.experiment.metrics.label_precision` counts it: ground truth, for this analysis
+:func:`ossid.run.metrics.label_precision` counts it: ground truth, for this analysis
 only.
 """
 

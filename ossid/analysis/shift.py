@@ -3,7 +3,7 @@ drop from a source rendering to a shifted one, OSSID's gain in each, and the sha
 drop OSSID recovers, each with its 95% bootstrap interval over the streams.
 
 The two cells hold the same streams (the same seeds: the same scene layouts, poses and
-camera paths, rendered two ways; :mod:`ossid.experiment.sweeps`). Per stream ``k``, with
+camera paths, rendered two ways; :mod:`ossid.experiment.config`). Per stream ``k``, with
 ``b`` the baseline (the pretrained detector) and ``o`` OSSID, ``s`` the source cell and ``t``
 the shifted one:
 
@@ -27,13 +27,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ossid.analysis.intervals import (
+from ossid.common.bootstrap import (
     N_BOOT_ANALYSIS,
     Interval,
     bootstrap,
     percentile_ci,
     ratio_of_differences,
 )
+from ossid.common.plotting import pyplot, save_figure
 
 __all__ = ["ShiftFigures", "level_strength", "plot_shift", "shift_figures", "shift_rows"]
 
@@ -178,11 +179,7 @@ def plot_shift(rows: list[ShiftFigures], path, metric_label: str = "mAP@0.5") ->
     """Two panels against shift strength (:func:`level_strength`; the source at 0), one
     line per kind: the pretrained detector's drop, and what the shift still costs OSSID
     (``residual``), each with its 95% interval; written to ``path`` (PNG)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt = pyplot()
     kinds: dict[str, list[tuple[float, ShiftFigures]]] = {}
     for r in rows:
         kind, x = level_strength(r.target_levels)
@@ -207,5 +204,4 @@ def plot_shift(rows: list[ShiftFigures], path, metric_label: str = "mAP@0.5") ->
     axes[0].set_ylabel(f"source - shifted, {metric_label}")
     axes[1].legend(fontsize=8)
     fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    save_figure(fig, path, dpi=120)

@@ -11,9 +11,9 @@ from pathlib import Path
 def cmd_adapt(args) -> int:
     from ossid.cli.common import progress_bar
     from ossid.configs import load_named
-    from ossid.experiment import ExperimentConfig, run_experiment
+    from ossid.run import RunConfig, run_experiment
 
-    exp = load_named(ExperimentConfig, args.config, "recipes", args.overrides)
+    exp = load_named(RunConfig, args.config, "recipes", args.overrides)
     if args.data:
         exp = replace(exp, data=args.data)
     out = Path(args.out)
@@ -25,7 +25,7 @@ def cmd_adapt(args) -> int:
 
 
 def cmd_evaluate(args) -> int:
-    from ossid.experiment import evaluate_run
+    from ossid.run import evaluate_run
 
     out = Path(args.run)
     evaluate_run(out, args.data, echo=print)

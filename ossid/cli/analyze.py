@@ -130,18 +130,21 @@ def cmd_paired(args) -> int:
 
 
 def cmd_funnel(args) -> int:
+    from dataclasses import replace
+
     from ossid.analysis import bar_grid, check_record_pairs, funnel, target_rows
     from ossid.online import AcceptConfig
 
     shipped = AcceptConfig()  # the bars not given: the shipped recipe's
-    for key, value in (
-        ("threshold", shipped.threshold),
-        ("score", shipped.score_threshold),
-        ("appearance", shipped.colour),
-    ):
-        if getattr(args, key) is None:
-            setattr(args, key, value)
-
+    accept = replace(
+        shipped,
+        quantity="joint",
+        threshold=shipped.threshold if args.threshold is None else args.threshold,
+        score_threshold=shipped.score_threshold if args.score is None else args.score,
+        colour=shipped.colour if args.appearance is None else args.appearance,
+        support=args.support,
+        full_frame_threshold=args.full_frame_threshold,
+    )
     try:
         pairs = check_record_pairs(args.pairs)
     except ValueError as err:
@@ -149,16 +152,14 @@ def cmd_funnel(args) -> int:
     rows = []
     for rec, data in pairs:
         rows += target_rows(rec, data)
-    out = funnel(rows, args.threshold, args.score, args.appearance)
+    out = funnel(rows, accept)
     n = max(out["targets"], 1)
     for k, v in out.items():
         if isinstance(v, int):
             print(f"{k:>15}: {v:5d} ({100.0 * v / n:5.1f}% of targets)")
-    print(f"right poses rejected, by bar: {out['rejected_by']}")
+    print(f"right poses rejected, by filter: {out['rejected_by']}")
     if args.grid_scores and args.grid_appearances:
-        out["grid"] = bar_grid(
-            rows, args.threshold, args.grid_scores, args.grid_appearances, args.support
-        )
+        out["grid"] = bar_grid(rows, accept, args.grid_scores, args.grid_appearances)
         for g in out["grid"]:
             share = 100.0 * g["right"] / max(g["accepted"], 1)
             print(
@@ -286,7 +287,13 @@ def add_analyze_commands(sub) -> None:
     f.add_argument("--score", type=float, help="the score bar (default: the recipe's)")
     f.add_argument("--appearance", type=float, help="the colour bar (default: the recipe's)")
     f.add_argument(
-        "--support", type=float, default=None, help="the support bar of the grid (runs with it)"
+        "--support", type=float, default=None, help="the support bar (runs made with it)"
+    )
+    f.add_argument(
+        "--full-frame-threshold",
+        type=float,
+        default=None,
+        help="the confidence bar of full-frame searches (default: the confidence bar)",
     )
     f.add_argument("--grid-scores", type=float, nargs="*", default=[])
     f.add_argument("--grid-appearances", type=float, nargs="*", default=[])

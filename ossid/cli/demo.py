@@ -1,6 +1,6 @@
 """``ossid demo``: the main job. OSSID and its baselines on a few short held-out streams of
 the novel objects with the shipped weights (the shipped experiment ``demo``,
-``ossid/configs/experiments/demo.yaml``),
+``scenes/experiments/demo.yaml``),
 then one table: detection mAP, pose AR, pseudo-labels and time per frame, with 95% bootstrap
 intervals over the streams, and the paired differences; then two figures: the online learning
 curve (mAP@0.5 against frames seen, a line per method with its band over the streams) and
@@ -132,8 +132,8 @@ def demo_figures(out: Path, results: dict, split: str) -> tuple[Path, Path | Non
     frames seen, a line per variant named as the table names it, its 95% band over the
     streams) and ``before_after.png`` (the first stream's last frame: the pretrained
     detector's boxes and OSSID's; None when the run lacks either variant)."""
-    from ossid.experiment.before_after import experiment_before_after, plot_before_after
-    from ossid.experiment.learning_curve import experiment_learning_curve, plot_learning_curve
+    from ossid.figures.before_after import experiment_before_after, plot_before_after
+    from ossid.figures.learning_curve import experiment_learning_curve, plot_learning_curve
 
     names = dict(ROWS)
     curve = plot_learning_curve(

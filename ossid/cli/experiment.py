@@ -1,5 +1,5 @@
 """``ossid experiment``: a controlled adaptation experiment, from its file to results with
-intervals and figures (:mod:`ossid.experiment.sweeps`)."""
+intervals and figures (:mod:`ossid.experiment.config`)."""
 
 from __future__ import annotations
 

@@ -134,7 +134,7 @@ def cmd_preview(args) -> int:
 
 
 def cmd_index(args) -> int:
-    from ossid.experiment import has_ground_truth
+    from ossid.run import has_ground_truth
     from sim.bop import (
         BopObservations,
         complete_ground_truth,

@@ -1,12 +1,39 @@
-"""Pieces every stage shares: masks (COCO RLE, tight boxes), content hashes, atomic writes."""
+"""Pieces every stage shares: masks (COCO RLE, tight boxes), content hashes, atomic writes, the
+project's one bootstrap (:mod:`ossid.common.bootstrap`) and its one way to draw and save a
+figure (:mod:`ossid.common.plotting`)."""
 
+from ossid.common.bootstrap import (
+    N_BOOT,
+    N_BOOT_ANALYSIS,
+    Interval,
+    bootstrap,
+    draw_indices,
+    finite,
+    interval_of_mean,
+    mean_ci,
+    percentile_ci,
+    ratio_of_differences,
+)
 from ossid.common.hashing import dataset_digest, file_digest, model_digest, settings_key
 from ossid.common.masks import rle, tight_box, unrle
 from ossid.common.numerics import TINY_WEIGHT, flush_tiny_weights
+from ossid.common.plotting import pyplot, save_figure
 from sim.atomic import atomic_path, atomic_torch_save, atomic_write_bytes, atomic_write_text
 from sim.configlib import ConfigError
 
 __all__ = [
+    "Interval",
+    "N_BOOT",
+    "N_BOOT_ANALYSIS",
+    "bootstrap",
+    "draw_indices",
+    "finite",
+    "interval_of_mean",
+    "mean_ci",
+    "percentile_ci",
+    "pyplot",
+    "ratio_of_differences",
+    "save_figure",
     "ConfigError",
     "TINY_WEIGHT",
     "atomic_path",

@@ -1,8 +1,25 @@
-"""OSSID's online loop (Algorithm 1) and its label pipeline: label sources, refiners,
-filters, the frame resolver and the policies; the stream, labels, the finetuner and the
-adapters of the detector and the pose estimator."""
+"""OSSID's online loop (Algorithm 1) and its label pipeline, a module a stage: the label
+sources (:mod:`~ossid.online.sources`: the pose in the crop or the full frame, the oracle's
+label), carrying (:mod:`~ossid.online.carry`: source, refiner and all), the filters
+(:mod:`~ossid.online.filters`: one table of named checks), the frame resolver
+(:mod:`~ossid.online.resolver`), the policies (:mod:`~ossid.online.policies`) and the rounds
+(:mod:`~ossid.online.rounds`); the stream, labels, the finetuner, the loop's record and
+state, and the adapters of the detector and the pose estimator."""
 
-from ossid.online.adapters import LoopDetector, LoopPose
+from ossid.online.adapters import (
+    LoopDetector,
+    LoopPose,
+)
+from ossid.online.carry import (
+    CarriedCandidate,
+    accepted_poses,
+    carried_candidates,
+    carried_pose,
+    carry_frame_labels,
+    own_accepted,
+    refine_pose,
+    relative_motion,
+)
 from ossid.online.config import (
     ACCEPT_ON,
     ACCEPTING,
@@ -22,8 +39,17 @@ from ossid.online.config import (
     RoundsConfig,
     TransductiveConfig,
 )
-from ossid.online.filters import accepts, bar_passes, verdicts
+from ossid.online.filters import (
+    CHECKS,
+    Check,
+    PoseMeasures,
+    accepts,
+    bar_passes,
+    judge,
+    verdicts,
+)
 from ossid.online.finetune import (
+    FRAME_CACHE_FRAMES,
     OUTSIDE_LOGIT,
     FinetuneConfig,
     Finetuner,
@@ -40,124 +66,187 @@ from ossid.online.label_noise import (
     noise_draws,
     random_box,
 )
-from ossid.online.labels import Label, Labeler, TemplateBank
+from ossid.online.labels import (
+    Label,
+    Labeler,
+    TemplateBank,
+)
 from ossid.online.loop import (
-    carry_frame_labels,
-    frame_own_labels,
+    LoopParts,
+    accept_pose,
+    check_ready,
+    detect_target,
+    end_frame,
+    frame_of,
+    frame_ordinals,
+    label_target,
     oracle_draws,
-    resolve_frame_own,
     run_online,
-    train_round,
+    search_target,
 )
 from ossid.online.policies import (
     READS,
     SPECS,
     VariantSpec,
+    crops,
     flatten_settings,
     guarded_detector,
     pose_region,
     runs_detector,
+    searched_full_frame,
     searches_full_frame,
     settings_read,
     top_box_region,
     trained_object,
     trains_now,
 )
-from ossid.online.refiners import refine_pose
-from ossid.online.resolver import FrameResolver, mask_overlap, resolve_own
-from ossid.online.round_worker import RoundWorker, bytes_state, state_bytes
+from ossid.online.resolver import (
+    FrameResolver,
+    frame_own_labels,
+    mask_overlap,
+    resolve_frame_own,
+    resolve_own,
+)
+from ossid.online.round_worker import (
+    RoundWorker,
+    bytes_state,
+    state_bytes,
+)
+from ossid.online.rounds import (
+    Rounds,
+    train_round,
+)
 from ossid.online.sources import (
-    CarriedCandidate,
-    accepted_poses,
-    carried_candidates,
-    carried_pose,
     cascade_search,
     oracle_label,
-    relative_motion,
     search_pose,
 )
-from ossid.online.state import LoopState, TargetRecord, load_state, save_state
-from ossid.online.stream import TARGET_SETTINGS, GroundTruthStore, Stream, setting_targets
-from ossid.online.transductive import run_transductive
+from ossid.online.state import (
+    RECORD_KEYS,
+    CarryPart,
+    DetectionPart,
+    LoopState,
+    PosePart,
+    TargetRecord,
+    Timing,
+    load_state,
+    pose_lists,
+    pose_matrix,
+    save_state,
+)
+from ossid.online.stream import (
+    TARGET_SETTINGS,
+    GroundTruthStore,
+    Stream,
+    setting_targets,
+)
+from ossid.online.transductive import (
+    run_transductive,
+)
 
 __all__ = [
-    "ACCEPT_ON",
     "ACCEPTING",
-    "LEARNING",
-    "MOVED",
-    "NOISE_KINDS",
-    "OUTSIDE_LOGIT",
-    "READS",
-    "REMOVED",
-    "SECTIONS",
-    "SPECS",
-    "VARIANTS",
+    "ACCEPT_ON",
     "AcceptConfig",
     "AdaptConfig",
+    "CHECKS",
     "CarriedCandidate",
     "CarryConfig",
+    "CarryPart",
+    "Check",
     "CropConfig",
+    "DetectionPart",
+    "FRAME_CACHE_FRAMES",
     "FinetuneConfig",
     "Finetuner",
     "FrameCache",
     "FrameResolver",
     "GroundTruthStore",
+    "LEARNING",
     "Label",
     "Labeler",
     "LoopDetector",
+    "LoopParts",
     "LoopPose",
     "LoopState",
+    "MOVED",
+    "NOISE_KINDS",
+    "OUTSIDE_LOGIT",
     "OracleConfig",
     "PolicyConfig",
+    "PoseMeasures",
+    "PosePart",
+    "READS",
+    "RECORD_KEYS",
+    "REMOVED",
     "ResolveConfig",
     "RoundWorker",
+    "Rounds",
     "RoundsConfig",
+    "SECTIONS",
+    "SPECS",
     "Stream",
     "TARGET_SETTINGS",
-    "setting_targets",
     "TargetRecord",
     "TemplateBank",
+    "Timing",
     "TransductiveConfig",
+    "VARIANTS",
     "VariantSpec",
+    "accept_pose",
     "accepted_poses",
     "accepts",
     "bar_passes",
-    "bytes_state",
     "box_mask",
+    "bytes_state",
     "carried_candidates",
     "carried_pose",
-    "cascade_search",
     "carry_frame_labels",
-    "frame_own_labels",
-    "resolve_frame_own",
+    "cascade_search",
+    "check_ready",
     "corrupt_label",
+    "crops",
+    "detect_target",
     "dilated",
     "dilation_radius",
+    "end_frame",
     "flatten_settings",
+    "frame_of",
+    "frame_ordinals",
+    "frame_own_labels",
     "guarded_detector",
+    "judge",
+    "label_target",
     "load_state",
     "mask_overlap",
-    "resolve_own",
     "mask_windows",
     "noise_draws",
     "oracle_draws",
     "oracle_label",
+    "own_accepted",
+    "pose_lists",
+    "pose_matrix",
     "pose_region",
-    "trained_object",
     "random_box",
     "refine_pose",
     "relative_motion",
+    "resolve_frame_own",
+    "resolve_own",
     "round_labels",
     "run_online",
     "run_transductive",
     "runs_detector",
     "save_state",
-    "state_bytes",
     "search_pose",
+    "search_target",
+    "searched_full_frame",
     "searches_full_frame",
+    "setting_targets",
     "settings_read",
+    "state_bytes",
     "top_box_region",
     "train_round",
+    "trained_object",
     "trains_now",
     "verdicts",
     "windowed_forward",

@@ -3,13 +3,14 @@ in one section per stage of the label pipeline (docs/method.md):
 
 - ``crop``: the pose region the detector's boxes make (:mod:`ossid.online.policies`);
 - ``accept``: the filters a pose passes to become a pseudo-label (:mod:`ossid.online.filters`);
-- ``carry``: labels carried across the frames of a static scene (:mod:`ossid.online.sources`,
-  refined by :mod:`ossid.online.refiners`);
+- ``carry``: labels carried across the frames of a static scene, refined and admitted
+  (:mod:`ossid.online.carry`);
 - ``resolve``: the frame resolver, one pixel one object (:mod:`ossid.online.resolver`);
-- ``rounds``: when and how the detector trains; ``policy``: which detector answers and
+- ``rounds``: when and how the detector trains (:mod:`ossid.online.rounds`); ``policy``:
+  which detector answers and
   where the pose is searched; ``oracle`` and ``transductive``: those variants' own settings.
 
-The defaults are the ``ossid`` recipe (``ossid/configs/recipes/ossid.yaml``; a test keeps
+The defaults are the ``ossid`` recipe (``scenes/recipes/ossid.yaml``; a test keeps
 them equal). A flat key of the settings before the sections (``crop_score``) is refused
 with a message naming its new place (:data:`MOVED`); the settings of ablations no shipped
 recipe uses were removed (:data:`REMOVED`; their figures: docs/notebook/ablations.md).

@@ -24,6 +24,8 @@ from ossid.pose import Region, ossid_crop
 __all__ = [
     "SPECS",
     "VariantSpec",
+    "crops",
+    "searched_full_frame",
     "guarded_detector",
     "READS",
     "pose_region",
@@ -88,13 +90,30 @@ def pose_region(
     ``trained``: the finetuned weights detected an object they trained on); None (the full
     frame) for a full-frame search or, for ``ossid_conf_filter``, when the top box scores at
     or below ``policy.conf_filter``."""
-    crop = cfg.variant != "ossid_conf_filter" or top_score > cfg.policy.conf_filter
-    if not crop or full_frame:
+    if not crops(cfg, top_score, full_frame):
         return None
     c = cfg.crop
     cap = c.trained_boxes if trained and c.trained_boxes is not None else c.boxes
     mask = ossid_crop(dets.boxes.numpy(), dets.scores.numpy(), shape, c.score, c.enlarge, cap)
     return Region(mask=mask)
+
+
+def crops(cfg: AdaptConfig, top_score: float, full_frame: bool) -> bool:
+    """Whether a target whose top box scores ``top_score`` is searched in the detector's
+    crop: not a full-frame search (``full_frame``: :func:`searches_full_frame`) and, for
+    ``ossid_conf_filter``, a top box scoring above ``policy.conf_filter``."""
+    passes = cfg.variant != "ossid_conf_filter" or top_score > cfg.policy.conf_filter
+    return passes and not full_frame
+
+
+def searched_full_frame(cfg: AdaptConfig, k: int, top_score: float | None) -> bool:
+    """Whether target ``k``'s pose is searched on the whole frame (the full-frame bar
+    applies to it), given its top box's score (None: no box, or the detector not run): the
+    targets :func:`pose_region` gives no region for. For analyses of finished records."""
+    full_frame = searches_full_frame(cfg, k)
+    if not runs_detector(cfg, full_frame) or top_score is None:
+        return True
+    return not crops(cfg, top_score, full_frame)
 
 
 def top_box_region(cfg: AdaptConfig, dets, shape) -> Region:

@@ -14,6 +14,9 @@ kept own label by ``resolve.own`` or more is dropped. Two correct poses cannot b
 pixel, so one of the two is on the wrong object; without a target list it is most often the
 pose of an inventory object the frame does not show, fitted onto a shown one (issue 38).
 
+:func:`resolve_frame_own` applies that rule to the loop's state at a frame end; the carried
+labels meet a :class:`FrameResolver` in :func:`ossid.online.carry.carry_frame_labels`.
+
 Uses only the labels' own masks, never ground truth.
 """
 
@@ -21,7 +24,15 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["FrameResolver", "mask_overlap", "resolve_own"]
+from ossid.common import unrle
+
+__all__ = [
+    "FrameResolver",
+    "frame_own_labels",
+    "mask_overlap",
+    "resolve_frame_own",
+    "resolve_own",
+]
 
 
 def mask_overlap(a: np.ndarray, b: np.ndarray) -> float:
@@ -61,3 +72,47 @@ def resolve_own(masks, scores, overlap: float) -> list[bool]:
             keep[i] = True
             kept.append(masks[i])
     return keep
+
+
+def frame_own_labels(state) -> list[tuple[object, object]]:
+    """The (record, label) pairs of the last frame's own labels, in target order: the frame's
+    records (the last ones of ``state.records``) that hold an own (not carried) label, each
+    with the label of ``state.labels`` made for its target (``Label.frame`` is the target's
+    index, ``TargetRecord.frame``)."""
+    last = state.records[-1]
+    recs = []
+    for r in reversed(state.records):
+        if (r.scene_id, r.im_id) != (last.scene_id, last.im_id):
+            break
+        if r.own_label:
+            recs.append(r)
+    recs.reverse()
+    by_target = {lb.frame: lb for lb in state.labels[len(state.labels) - len(recs) :]}
+    missing = [r.frame for r in recs if r.frame not in by_target]
+    if missing:
+        raise ValueError(f"targets {missing} are labelled but their labels are not the last")
+    return [(r, by_target[r.frame]) for r in recs]
+
+
+def resolve_frame_own(state, overlap: float) -> list[np.ndarray]:
+    """At a frame end, before labels are carried into it: the frame's own labels judged
+    against each other (:func:`resolve_own`, ranked by pose score). A dropped label leaves
+    ``state.labels`` (the others keep their order); its record is unlabelled, with the
+    verdict ``own_overlap`` False and ``conflict_dropped``, so it is no source of carried
+    labels. Returns the kept labels' masks, (H, W) bool each, in ``state.labels``' order
+    (the frame resolver of the carried labels takes them instead of decoding them again)."""
+    pairs = frame_own_labels(state)
+    masks = [unrle(lb.mask_rle).astype(bool) for _, lb in pairs]
+    if len(pairs) < 2:
+        return masks
+    keep = resolve_own(masks, [r.pose.score for r, _ in pairs], overlap)
+    if all(keep):
+        return masks
+    dropped = {id(lb) for (_, lb), kept in zip(pairs, keep) if not kept}
+    state.labels[:] = [lb for lb in state.labels if id(lb) not in dropped]
+    for (r, _), kept in zip(pairs, keep):
+        r.pose.verdicts = {**(r.pose.verdicts or {}), "own_overlap": kept}
+        if not kept:
+            r.labelled, r.label_box, r.conflict_dropped = False, None, True
+            state.new_labels -= 1
+    return [m for m, kept in zip(masks, keep) if kept]

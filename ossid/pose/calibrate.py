@@ -22,13 +22,14 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from ossid.common.plotting import pyplot, save_figure
 from ossid.evaluation import mssd, symmetry_transforms
 from ossid.pose.estimate_poses import region_detector
 from ossid.pose.estimator import PoseConfig, PoseEstimator, load_scorer
 from ossid.pose.features import FrameContext
 from ossid.pose.objects import ObjectCache
 from ossid.pose.region import Region, enlarge, ossid_crop, xywh_to_xyxy
-from sim.atomic import atomic_path, atomic_torch_save
+from sim.atomic import atomic_torch_save
 from sim.bop import open_bop
 from sim.configlib import ConfigError
 
@@ -246,11 +247,7 @@ def plot_calibration(
 ) -> None:
     """Pose error (MSSD or translation, / diameter) against the scorer's score and against the
     confidence, with thresholds."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt = pyplot()
     e = np.array([max(r[ERROR_FIELDS[correct]], 1e-3) for r in records])
     ok = e < 0.1
     keys = [k for k in ("score", "confidence") if k in choices]
@@ -274,9 +271,7 @@ def plot_calibration(
         ax.set_ylabel(f"{correct} error / diameter")
         ax.legend(fontsize=7)
     fig.tight_layout()
-    with atomic_path(path) as tmp:
-        fig.savefig(tmp)
-    plt.close(fig)
+    save_figure(fig, path)
 
 
 def write_threshold(

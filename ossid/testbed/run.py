@@ -10,17 +10,12 @@ from pathlib import Path
 
 from ossid.configs import DEFAULT_RECIPE, load_named
 from ossid.configs import TINY_ADAPT as TINY_ADAPT_OVERRIDES
-from ossid.experiment import (
-    ExperimentConfig,
-    evaluate_variant,
-    write_variant_outputs,
-)
-from ossid.experiment import run_variant as harness_run_variant
 from ossid.online import VARIANTS
+from ossid.run import RunConfig, adapt_variant, evaluate_variant, write_variant_outputs
 from ossid.testbed.stream import SimStream
 from sim.configlib import ConfigError
 
-#: the recipe :func:`run_variant` runs by default (ossid/configs/recipes/ossid.yaml)
+#: the recipe :func:`run_variant` runs by default (scenes/recipes/ossid.yaml)
 DEFAULT_ADAPT = DEFAULT_RECIPE
 #: what :func:`run_variant` applies by default, for tiny streams (seconds): the tiny
 #: version's adapt overrides (ossid.configs.TINY_ADAPT), no progress curve
@@ -48,12 +43,12 @@ def variant_config(
     stream: SimStream | str | Path,
     adapt: str | Path | None = None,
     overrides: list[str] | tuple[str, ...] | None = None,
-) -> ExperimentConfig:
+) -> RunConfig:
     """The run's config: ``adapt`` (a recipe's name or file; None: ``ossid``) on the stream's
     folder, with ``overrides`` (None: :data:`TINY_ADAPT`)."""
     root = stream.root if isinstance(stream, SimStream) else Path(stream)
     extra = list(TINY_ADAPT if overrides is None else overrides)
-    return load_named(ExperimentConfig, adapt or DEFAULT_ADAPT, "recipes", [f"data={root}", *extra])
+    return load_named(RunConfig, adapt or DEFAULT_ADAPT, "recipes", [f"data={root}", *extra])
 
 
 def run_variant(
@@ -72,7 +67,7 @@ def run_variant(
     exp = variant_config(stream, adapt, overrides)
     exp = replace(exp, variants=(variant,))
     out = Path(out) if out is not None else Path(tempfile.mkdtemp(prefix=f"ossid_{variant}_"))
-    res = harness_run_variant(exp, variant, out)
+    res = adapt_variant(exp, variant, out)
     write_variant_outputs(out, res)
     metrics = evaluate_variant(exp, out, res)
     metrics.pop("score_vs_error", None)

@@ -6,7 +6,7 @@ A draw picks as many scenes as the run has, with replacement; a scene drawn k ti
 its targets k times. mAP is recomputed from per-target units (score, correct at IoU >= 0.5)
 and AR from per-scene matched counts (:func:`ossid.evaluation.scene_counts`), so no draw
 re-runs the evaluation. Percentile intervals; the seed is fixed (same run, same intervals).
-The draws and percentiles are :mod:`ossid.analysis.intervals`' (the project's one bootstrap).
+The draws and percentiles are :mod:`ossid.common.bootstrap`' (the project's one bootstrap).
 """
 
 from __future__ import annotations
@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ossid.analysis.intervals import N_BOOT, draw_indices, percentile_ci
+from ossid.common.bootstrap import N_BOOT, draw_indices, percentile_ci
 from ossid.evaluation import VISIB_GT_MIN, ar_from_counts, box_iou, gt_boxes_masks, object_ap
 
 
@@ -67,7 +67,7 @@ def detection_units(
     """The units of recorded detections against the ground truth.
 
     Listed setting (``false_positives`` False): targets without a visible instance are
-    skipped, as in :func:`ossid.experiment.metrics.detection_metrics`. With
+    skipped, as in :func:`ossid.run.metrics.detection_metrics`. With
     ``false_positives`` (the scene and library settings: a query per object, present or
     not): a query's ground truth is its object's instances visible at least
     :data:`ossid.evaluation.VISIB_GT_MIN`; a box that matches none of them is a false
@@ -76,28 +76,29 @@ def detection_units(
     rows = []
     for r in records:
         inst, boxes, _ = gt_boxes_masks(gt, r.scene_id, r.im_id, r.obj_id)
+        box, score = r.detection.box, r.detection.score
         if not false_positives:
             if not boxes:
                 continue
-            if r.box is None:
+            if box is None:
                 rows.append((r.scene_id, r.obj_id, -np.inf, False, 1))
                 continue
-            best = max(box_iou(r.box, b) for b in boxes)
-            rows.append((r.scene_id, r.obj_id, r.score, best >= iou_threshold, 1))
+            best = max(box_iou(box, b) for b in boxes)
+            rows.append((r.scene_id, r.obj_id, score, best >= iou_threshold, 1))
             continue
         seen = [g.visib_fract is None or g.visib_fract >= VISIB_GT_MIN for g in inst]
         valid = [b for b, v in zip(boxes, seen) if v and b[2] > b[0]]
         faint = [b for b, v in zip(boxes, seen) if not v and b[2] > b[0]]
-        if r.box is None:
+        if box is None:
             if valid:
                 rows.append((r.scene_id, r.obj_id, -np.inf, False, len(valid)))
             continue
-        hit = bool(valid) and max(box_iou(r.box, b) for b in valid) >= iou_threshold
-        if not hit and faint and max(box_iou(r.box, b) for b in faint) >= iou_threshold:
+        hit = bool(valid) and max(box_iou(box, b) for b in valid) >= iou_threshold
+        if not hit and faint and max(box_iou(box, b) for b in faint) >= iou_threshold:
             if valid:  # the box ignored, the query's ground truth still counted
                 rows.append((r.scene_id, r.obj_id, -np.inf, False, len(valid)))
             continue
-        rows.append((r.scene_id, r.obj_id, r.score, hit, len(valid)))
+        rows.append((r.scene_id, r.obj_id, score, hit, len(valid)))
     a = np.array(rows, dtype=object).reshape(-1, 5)
     return DetectionUnits(
         a[:, 0].astype(int),

@@ -1,4 +1,4 @@
-"""Running an experiment (:mod:`ossid.experiment.sweeps`): its stream datasets, then one
+"""Running an experiment (:mod:`ossid.experiment.config`): its stream datasets, then one
 task per (stream, variant, settings), locally or as Ray tasks, resumed after a kill.
 
 Layout under the experiment's folder::
@@ -34,12 +34,17 @@ from pathlib import Path
 
 import torch
 
-from ossid.experiment.config import ExperimentConfig
-from ossid.experiment.runner import check_inputs, run_variant, variant_key, write_variant_outputs
-from ossid.experiment.scoring import evaluate_variant
-from ossid.experiment.snapshots import snapshot_curve
-from ossid.experiment.sweeps import Experiment, data_id
+from ossid.experiment.config import Experiment, data_id
 from ossid.online import Stream
+from ossid.run import (
+    RunConfig,
+    adapt_variant,
+    check_inputs,
+    evaluate_variant,
+    snapshot_curve,
+    variant_key,
+    write_variant_outputs,
+)
 from sim.atomic import atomic_write_text
 from sim.config import GenerateConfig
 from sim.configlib import to_dict
@@ -60,7 +65,7 @@ class StreamTask:
 class VariantTask:
     """Run one variant of ``run`` (its ``data`` one stream) into ``run_dir/VARIANT-KEY``."""
 
-    run: ExperimentConfig
+    run: RunConfig
     variant: str
     run_dir: str
     key: str
@@ -130,7 +135,7 @@ def run_variant_task(task: VariantTask, threads: int, progress=None) -> dict:
         if m.get("settings_key") == task.key:
             return summary_of(m)
     set_threads(threads)
-    res = run_variant(task.run, task.variant, task.out, progress, task.key)
+    res = adapt_variant(task.run, task.variant, task.out, progress, task.key)
     write_variant_outputs(task.out, res)
     m = evaluate_variant(task.run, task.out, res)
     m.pop("score_vs_error")

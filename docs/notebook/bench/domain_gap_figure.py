@@ -1,12 +1,14 @@
+# Made docs/domain_gap.jpg (README, issue 39: `runs/domain_gap --cells 0 2`, ec9ed34; before it
+# `runs/domain_shift`, f54720b); moved from bench/ by issue 47, its import now ossid.figures.
 """The domain gap's qualitative figure (issue 39): one frame of a finished `domain_shift` or
 `domain_gap` experiment, one row a cell (e.g. pyrender on top, Cycles below), with the
 pretrained detector's boxes (left) and OSSID's (right) on each.
 
-    python bench/domain_gap_figure.py runs/domain_shift --out docs/domain_gap.jpg
-    python bench/domain_gap_figure.py runs/domain_gap --cells 0 2 \
+    python docs/notebook/bench/domain_gap_figure.py runs/domain_shift --out docs/domain_gap.jpg
+    python docs/notebook/bench/domain_gap_figure.py runs/domain_gap --cells 0 2 \
         --names "rasteriser" "Cycles, unseen table clutter" --out docs/domain_gap.jpg
 
-Each row is :func:`ossid.experiment.before_after.plot_before_after` of one cell (the last
+Each row is :func:`ossid.figures.plot_before_after` of one cell (the last
 frame of the cell's first stream: the same frame, poses and camera in both rows); the rows are
 stacked into one JPEG. The ground truth is read for the figure only. Prints a JSON line last.
 """
@@ -21,7 +23,7 @@ from pathlib import Path
 import numpy as np
 from PIL import Image
 
-from ossid.experiment.before_after import experiment_before_after, plot_before_after
+from ossid.figures import experiment_before_after, plot_before_after
 
 
 def main() -> None:

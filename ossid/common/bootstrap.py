@@ -8,8 +8,8 @@ interval is the 2.5th to 97.5th percentile of the statistic over the draws.
 
 The generator is passed in, seeded by the caller: the same input and seed give the same
 bytes. :func:`draw_indices` is the single place draws are made; ``ossid.experiment``'s scene
-draws (:func:`ossid.experiment.intervals.scene_draws`) and results' means
-(:func:`ossid.experiment.sweep_report.mean_interval`) are built on it.
+draws (:func:`ossid.run.units.scene_draws`) and results' means
+(:func:`ossid.experiment.results.mean_interval`) are built on it.
 """
 
 from __future__ import annotations

@@ -1,7 +1,7 @@
 """docs/config.md, generated from the config dataclasses: every field of the scene config
 (``ossid generate``), the recipe (``ossid adapt``, its ``adapt:`` section) and the experiment
 file (``ossid experiment``), with its type, default, unit, valid values and the comment that
-documents it in the source. ``python -m ossid.configs.reference > docs/config.md`` rewrites
+documents it in the source. ``python -m ossid.cli.reference > docs/config.md`` rewrites
 it; a test fails when the committed page is stale.
 
 What each column holds: *default* is the dataclass's (for the recipe: the ``ossid`` recipe's);
@@ -20,8 +20,8 @@ import types
 import typing
 
 from ossid.experiment.config import ExperimentConfig
-from ossid.experiment.sweeps import SweepConfig
 from ossid.online.config import ACCEPT_ON, NOISE_KINDS, VARIANTS
+from ossid.run.config import RunConfig
 from sim.config import GenerateConfig
 
 UNITS = {
@@ -38,7 +38,7 @@ CHOICES = {
     ("AdaptConfig", "variant"): VARIANTS,
     ("AcceptConfig", "quantity"): ACCEPT_ON,
     ("OracleConfig", "noise"): NOISE_KINDS,
-    ("ExperimentConfig", "full_frame_sampling"): ("coarse", "equal"),
+    ("RunConfig", "full_frame_sampling"): ("coarse", "equal"),
 }
 # a literal ConfigError("key", value, "message") or _check(condition, "key", value,
 # "message") in a class's source
@@ -164,17 +164,17 @@ def config_reference() -> str:
     out = [
         "# Config reference",
         "",
-        "Generated from the config dataclasses by `python -m ossid.configs.reference > "
+        "Generated from the config dataclasses by `python -m ossid.cli.reference > "
         "docs/config.md`; a test fails when this page is stale. Every command takes a shipped "
-        "name (`ossid/configs/`) or a YAML file, which may extend another with `base: NAME`, "
+        "name (`scenes/`, `scenes/recipes/`, `scenes/experiments/`) or a YAML file, which may extend another with `base: NAME`, "
         "and `key=value` overrides; an unknown key or a bad value is refused naming the file, "
         "the key and the value.",
         "",
     ]
     for title, cls, what in (
         ("Scene config", GenerateConfig, "`ossid generate SCENE` (shipped: ycbv_novel, ...)"),
-        ("Recipe", ExperimentConfig, "`ossid adapt RECIPE` (shipped: ossid, paper, ...)"),
-        ("Experiment file", SweepConfig, "`ossid experiment EXPERIMENT` (shipped: demo, ...)"),
+        ("Recipe", RunConfig, "`ossid adapt RECIPE` (shipped: ossid, paper, ...)"),
+        ("Experiment file", ExperimentConfig, "`ossid experiment EXPERIMENT` (shipped: demo, ...)"),
     ):
         out += [f"## {title}: {what}", ""]
         section(cls, "", out, set())

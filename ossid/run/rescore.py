@@ -12,15 +12,15 @@ import logging
 from dataclasses import replace
 from pathlib import Path
 
-from ossid.experiment.config import ExperimentConfig
-from ossid.experiment.scoring import (
+from ossid.online import Label, LoopState, Stream, TargetRecord
+from ossid.run.config import RunConfig, VariantRun
+from ossid.run.scoring import (
     evaluate_variant,
     has_ground_truth,
     variant_line,
     write_report,
 )
-from ossid.experiment.snapshots import snapshot_curve
-from ossid.online import Label, LoopState, Stream, TargetRecord
+from ossid.run.snapshots import snapshot_curve
 from sim.atomic import atomic_write_text
 from sim.configlib import load_config
 
@@ -35,7 +35,7 @@ def evaluate_run(run_dir: str | Path, data: str | Path, echo=log.info) -> dict:
     resolved = out / "config_resolved.json"
     if not resolved.is_file():
         raise FileNotFoundError(f"{resolved}: not a run folder of `ossid adapt`")
-    exp = replace(load_config(ExperimentConfig, str(resolved), []), data=str(data))
+    exp = replace(load_config(RunConfig, str(resolved), []), data=str(data))
     if not has_ground_truth(data, exp.split):
         raise ValueError(
             f"{Path(data) / exp.split}: no ground truth (scene_gt.json) to score against"
@@ -50,7 +50,7 @@ def evaluate_run(run_dir: str | Path, data: str | Path, echo=log.info) -> dict:
             echo(f"{v}: not run in {out}; skipped")
             continue
         before = json.loads(done.read_text())
-        records = [TargetRecord(**r) for r in json.loads((vd / "records.json").read_text())]
+        records = [TargetRecord.from_dict(r) for r in json.loads((vd / "records.json").read_text())]
         if [(r.scene_id, r.im_id, r.obj_id) for r in records] != expected:
             raise ValueError(
                 f"{data}: its test targets are not the ones {vd} ran on (another stream?)"
@@ -69,7 +69,7 @@ def evaluate_run(run_dir: str | Path, data: str | Path, echo=log.info) -> dict:
             full_frame_threshold=before.get("full_frame_threshold"),
         )
         cfg = replace(exp.adapt, variant=v, accept=accept)
-        res = {"state": state, "cfg": cfg, "wall_s": before["wall_s"], "stream": stream}
+        res = VariantRun(state, cfg, before["wall_s"], stream)
         m = evaluate_variant(exp, vd, res)
         scatter[v] = m.pop("score_vs_error")
         if v != "zephyr":

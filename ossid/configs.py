@@ -1,8 +1,10 @@
 """The configs that ship with the package, found by name.
 
-``ossid/configs/`` holds three kinds of YAML: ``scenes/`` (what ``ossid generate`` draws:
-``ycbv_novel``, ``lmo_like``, ``pretrain``), ``recipes/`` (what ``ossid adapt`` runs:
-``ossid``, the default, and ``paper``, the paper's Algorithm 1) and ``experiments/`` (what
+``scenes/`` (at the checkout's top level; installed as the package data ``ossid.scenes``, as
+``weights/`` is installed as ``ossid.weights``) holds three kinds of YAML: the scene configs
+themselves (what ``ossid generate`` draws: ``ycbv_novel``, ``lmo_like``, ``pretrain``, the
+``shift_*`` scenes), ``scenes/recipes/`` (what ``ossid adapt`` runs: ``ossid``, the default,
+``paper``, the paper's Algorithm 1, and ``object_guard``) and ``scenes/experiments/`` (what
 ``ossid experiment`` runs: ``demo``, ``heldout``, ``dev`` and a few studies). Everywhere a
 command takes a config it takes a name of these or a path to a file of one's own; a file may
 extend another with ``base: NAME`` (:func:`sim.configlib.load_yaml`), looked for beside the
@@ -18,7 +20,15 @@ from pathlib import Path
 
 from sim.configlib import ConfigError, load_config
 
-CONFIG_ROOT = Path(__file__).resolve().parent
+PACKAGE_ROOT = Path(__file__).resolve().parent
+#: the checkout's top level (where ``scenes/`` and ``weights/`` are), or the installed
+#: package's folder, where ``pyproject.toml`` maps them (``ossid.scenes``, ``ossid.weights``)
+DATA_ROOTS = (PACKAGE_ROOT.parent, PACKAGE_ROOT)
+#: the shipped configs' folder: the checkout's ``scenes/``, else the installed package's copy
+CONFIG_ROOT = next(
+    (r / "scenes" for r in DATA_ROOTS if (r / "scenes" / "recipes").is_dir()),
+    DATA_ROOTS[0] / "scenes",
+)
 KINDS = ("scenes", "recipes", "experiments")
 #: the recipe every command runs by default
 DEFAULT_RECIPE = "ossid"
@@ -45,16 +55,22 @@ TINY_SCENE = (
 TINY_ADAPT = ("adapt.rounds.every=2", "adapt.rounds.samples=4", "adapt.n_templates=4")
 
 
-def shipped(kind: str) -> list[str]:
-    """The names of the shipped configs of ``kind`` (scenes, recipes or experiments)."""
+def kind_folder(kind: str) -> Path:
+    """The folder of the shipped configs of ``kind``: ``scenes/`` itself for the scene
+    configs, ``scenes/recipes/`` and ``scenes/experiments/``."""
     if kind not in KINDS:
         raise ValueError(f"kind must be one of {', '.join(KINDS)}, not {kind!r}")
-    return sorted(p.stem for p in (CONFIG_ROOT / kind).glob("*.yaml"))
+    return CONFIG_ROOT if kind == "scenes" else CONFIG_ROOT / kind
+
+
+def shipped(kind: str) -> list[str]:
+    """The names of the shipped configs of ``kind`` (scenes, recipes or experiments)."""
+    return sorted(p.stem for p in kind_folder(kind).glob("*.yaml"))
 
 
 def search_path(kind: str) -> tuple[Path, ...]:
     """Where a ``base:`` named without a path is looked for after its own file's folder."""
-    return (CONFIG_ROOT / kind,)
+    return (kind_folder(kind),)
 
 
 def config_path(name_or_path: str | Path, kind: str, key: str = "") -> Path:
@@ -66,7 +82,7 @@ def config_path(name_or_path: str | Path, kind: str, key: str = "") -> Path:
         return path
     name = path.name[:-5] if path.name.endswith(".yaml") else path.name
     if path.parent in (Path("."), Path(kind)):
-        found = CONFIG_ROOT / kind / f"{name}.yaml"
+        found = kind_folder(kind) / f"{name}.yaml"
         if found.is_file():
             return found
     raise ConfigError(
@@ -83,7 +99,7 @@ def load_named(cls, name_or_path: str | Path, kind: str, overrides: list[str] | 
     return load_config(cls, config_path(name_or_path, kind), overrides, search=search_path(kind))
 
 
-REPO_DIRS = ("weights",)
+REPO_DIRS = ("weights", "scenes")
 
 
 def shipped_file(path: str | Path) -> Path:
@@ -94,7 +110,7 @@ def shipped_file(path: str | Path) -> Path:
         return path
     # the checkout's folder, then the installed package's copy (pyproject maps weights/ to
     # the package ossid.weights)
-    for root in (CONFIG_ROOT.parents[1], CONFIG_ROOT.parent):
+    for root in DATA_ROOTS:
         if (root / path).exists():
             return root / path
     return path
@@ -102,12 +118,14 @@ def shipped_file(path: str | Path) -> Path:
 
 __all__ = [
     "CONFIG_ROOT",
+    "DATA_ROOTS",
     "DEFAULT_RECIPE",
     "KINDS",
     "TINY_ADAPT",
     "TINY_SCENE",
     "TINY_STREAMS",
     "config_path",
+    "kind_folder",
     "load_named",
     "search_path",
     "shipped",

@@ -22,14 +22,14 @@ from ossid.evaluation import (
     mssd,
     symmetry_transforms,
 )
-from ossid.experiment.intervals import detection_units, unit_aps
+from ossid.run.units import detection_units, unit_aps
 
 
 def detection_metrics(records, gt, false_positives: bool = False) -> dict:
     """``map50``, ``miou`` (percent) and the per-object AP of recorded detections. With
     ``false_positives`` (the scene and library settings): AP@0.5 with every query's box
     counted, an absent object's as a false positive, COCO-interpolated
-    (:func:`ossid.experiment.intervals.detection_units`), and mIoU over the queries of
+    (:func:`ossid.run.units.detection_units`), and mIoU over the queries of
     objects visible at least :data:`ossid.evaluation.VISIB_GT_MIN`."""
     if false_positives:
         return _detection_metrics_fp(records, gt)
@@ -39,13 +39,14 @@ def detection_metrics(records, gt, false_positives: bool = False) -> dict:
         if not boxes:
             continue
         image_id = image_ids.setdefault((r.scene_id, r.im_id), len(image_ids))
-        if r.box is None:
+        d = r.detection
+        if d.box is None:
             results.append(TargetResult(image_id, r.obj_id, tuple(boxes[0]), None))
             continue
-        k = int(np.argmax([box_iou(r.box, b) for b in boxes]))
-        m_iou = mask_iou(unrle(r.mask_rle), masks[k]) if r.mask_rle else 0.0
+        k = int(np.argmax([box_iou(d.box, b) for b in boxes]))
+        m_iou = mask_iou(unrle(d.mask_rle), masks[k]) if d.mask_rle else 0.0
         results.append(
-            TargetResult(image_id, r.obj_id, tuple(boxes[k]), tuple(r.box), r.score, m_iou)
+            TargetResult(image_id, r.obj_id, tuple(boxes[k]), tuple(d.box), d.score, m_iou)
         )
     m = mean_ap(results)
     return {"map50": m["map50"], "miou": mean_mask_iou(results), "per_object": m["per_object"]}
@@ -65,11 +66,12 @@ def _detection_metrics_fp(records, gt) -> dict:
         ]
         if not seen:
             continue
-        if r.box is None or not r.mask_rle:
+        d = r.detection
+        if d.box is None or not d.mask_rle:
             ious.append(0.0)
             continue
-        k = max(seen, key=lambda j: box_iou(r.box, boxes[j]))
-        ious.append(mask_iou(unrle(r.mask_rle), masks[k]))
+        k = max(seen, key=lambda j: box_iou(d.box, boxes[j]))
+        ious.append(mask_iou(unrle(d.mask_rle), masks[k]))
     return {
         "map50": 100.0 * float(np.mean(list(aps.values()))) if aps else float("nan"),
         "miou": 100.0 * float(np.mean(ious)) if ious else float("nan"),
@@ -105,7 +107,7 @@ def pose_error_vs_score(records, gt, models) -> list[dict]:
     """(score, MSSD / diameter) of each recorded pose against the nearest instance."""
     out, syms = [], {}
     for r in records:
-        if r.R is None:
+        if r.pose.R is None:
             continue
         inst = [g for g in gt.instances(r.scene_id, r.im_id) if g.obj_id == r.obj_id]
         if not inst:
@@ -114,13 +116,13 @@ def pose_error_vs_score(records, gt, models) -> list[dict]:
         if r.obj_id not in syms:
             syms[r.obj_id] = symmetry_transforms(m.info)
         pts = m.vertices_mm[:: max(1, len(m.vertices_mm) // 500)]
-        R, t = np.reshape(r.R, (3, 3)), np.asarray(r.t_mm)
+        R, t = np.reshape(r.pose.R, (3, 3)), np.asarray(r.pose.t_mm)
         g = min(inst, key=lambda g: np.linalg.norm(g.t_mm - t))
         e = mssd(R, t, g.R, g.t_mm, pts, syms[r.obj_id]) / float(m.info["diameter"])
         out.append(
             {
-                "score": r.pose_score,
-                "confidence": r.pose_confidence,
+                "score": r.pose.score,
+                "confidence": r.pose.confidence,
                 "mssd_frac": e,
                 "frame": r.frame,
             }
@@ -131,7 +133,7 @@ def pose_error_vs_score(records, gt, models) -> list[dict]:
 def timing(records, n_frames: int) -> dict:
     """Milliseconds per frame of each stage (finetune charged to the frame that ran it)."""
     tot = {
-        k: 1000.0 * sum(getattr(r, f"t_{k}") for r in records) / max(n_frames, 1)
+        k: 1000.0 * sum(getattr(r.timing, k) for r in records) / max(n_frames, 1)
         for k in ("detector", "pose", "finetune")
     }
     tot["total"] = sum(tot.values())

@@ -8,9 +8,9 @@ import torch
 
 from ossid.common import rle
 from ossid.detection import ObjectDetector
-from ossid.experiment.config import ExperimentConfig
-from ossid.experiment.metrics import detection_metrics
-from ossid.online import GroundTruthStore, Stream, TargetRecord
+from ossid.online import DetectionPart, GroundTruthStore, Stream, TargetRecord
+from ossid.run.config import RunConfig
+from ossid.run.metrics import detection_metrics
 from ossid.templates import TemplateConfig
 
 
@@ -25,7 +25,7 @@ def load_snapshot(od: ObjectDetector, path: Path) -> None:
     od.refresh()
 
 
-def snapshot_curve(exp: ExperimentConfig, out: Path) -> list[dict]:
+def snapshot_curve(exp: RunConfig, out: Path) -> list[dict]:
     """mAP@0.5 of the detector snapshots (initial, after each round) on every
     ``snapshot_eval_stride``-th frame of the stream (the paper's progress figure)."""
 
@@ -47,7 +47,7 @@ def snapshot_curve(exp: ExperimentConfig, out: Path) -> list[dict]:
 
 
 def snapshot_metrics(
-    exp: ExperimentConfig, od: ObjectDetector, stream: Stream, gt: GroundTruthStore
+    exp: RunConfig, od: ObjectDetector, stream: Stream, gt: GroundTruthStore
 ) -> dict:
     """Detection metrics of detector ``od`` as it is (top-1 box per target) on every
     ``snapshot_eval_stride``-th frame of ``stream``."""
@@ -64,9 +64,11 @@ def snapshot_metrics(
                 t.scene_id,
                 t.im_id,
                 t.obj_id,
-                [float(v) for v in d.boxes[0]] if len(d.boxes) else None,
-                float(d.scores[0]) if len(d.boxes) else 0.0,
-                rle(d.masks[0].numpy()) if len(d.boxes) else None,
+                DetectionPart(
+                    [float(v) for v in d.boxes[0]] if len(d.boxes) else None,
+                    float(d.scores[0]) if len(d.boxes) else 0.0,
+                    rle(d.masks[0].numpy()) if len(d.boxes) else None,
+                ),
             )
         )
     return detection_metrics(recs, gt)

@@ -4,9 +4,9 @@ For each variant and each stream, the *online* mAP@0.5 over the first ``n`` fram
 stream: the records of frames 1..n (each target's top-1 box as the loop recorded it, before
 any finetune that included its frame), scored with the project's mAP
 (:func:`ossid.evaluation.mean_ap`, the matching of
-:func:`ossid.experiment.metrics.detection_metrics`), for ``n`` on a grid. Per variant, the
+:func:`ossid.run.detection_metrics`), for ``n`` on a grid. Per variant, the
 mean over the streams and its 95% bootstrap interval over the streams
-(:func:`ossid.analysis.interval_of_mean`, the project's one bootstrap), drawn as a line with
+(:func:`ossid.common.interval_of_mean`, the project's one bootstrap), drawn as a line with
 its shaded band (the paper's figure of mAP against images seen).
 
 This is evaluation: the ground truth is read here, after the runs, and nowhere else.
@@ -21,31 +21,14 @@ from pathlib import Path
 
 import numpy as np
 
-from ossid.analysis import N_BOOT, interval_of_mean
+from ossid.common.bootstrap import N_BOOT, interval_of_mean
+from ossid.common.plotting import pyplot, save_figure
 from ossid.evaluation import TargetResult, box_iou, gt_boxes_masks, mean_ap
 from ossid.online import GroundTruthStore
-from sim.atomic import atomic_path
 
 # the learning curve's marker and dash of the k-th variant
 MARKERS = ("o", "s", "^", "D", "v", "P")
 LINE_STYLES = ("-", "--", "-.", ":")
-
-
-def pyplot():
-    """matplotlib's pyplot on the Agg backend (no display)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
-
-
-def save_figure(fig, path: Path) -> None:
-    """Saves ``fig`` to ``path`` (PNG) atomically, cropped to what it draws (legends below
-    the axes included)."""
-    with atomic_path(path) as tmp:
-        fig.savefig(tmp, format="png", bbox_inches="tight", pad_inches=0.08)
 
 
 @dataclass(frozen=True)
@@ -131,7 +114,7 @@ def target_results(records: Sequence[Mapping], gt) -> tuple[list[int], list[Targ
     0-based position in :func:`frame_order`, and the record's top-1 box against the visible
     box of the best-matching instance of its object (a target with no instance of its object
     is skipped, and a record without a box is a miss, as in
-    :func:`ossid.experiment.metrics.detection_metrics`). ``records``: ``records.json``'s
+    :func:`ossid.run.detection_metrics`). ``records``: ``records.json``'s
     dicts (``scene_id``, ``im_id``, ``obj_id``, ``box`` [x0, y0, x1, y1] pixels or None,
     ``score``); ``gt``: a :class:`ossid.online.GroundTruthStore`."""
     index = {f: k for k, f in enumerate(frame_order(records))}
@@ -174,7 +157,7 @@ def stream_band(
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """``(mean, lo, hi)``, each (G,): at each grid point, the mean of the finite entries of
     ``per_stream`` (S, G) and its 95% bootstrap interval over those streams
-    (:func:`ossid.analysis.interval_of_mean`; each point's draws from a generator seeded with
+    (:func:`ossid.common.interval_of_mean`; each point's draws from a generator seeded with
     ``seed``, so a point's band does not depend on the grid); NaN where none is finite."""
     per_stream = np.asarray(per_stream, float)
     g = per_stream.shape[1]
@@ -219,7 +202,7 @@ def experiment_runs(out: Path, results: dict, cell: int = 0) -> dict[str, list[P
 
 def stream_data(out: Path, run_dir: Path) -> Path:
     """The dataset a run of an experiment ran on: ``out/data/DATA_ID`` for a run folder
-    ``out/runs/DATA_ID/VARIANT-KEY`` (:mod:`ossid.experiment.sweep_run`'s layout)."""
+    ``out/runs/DATA_ID/VARIANT-KEY`` (:mod:`ossid.experiment.run`'s layout)."""
     return Path(out) / "data" / Path(run_dir).parent.name
 
 
@@ -290,6 +273,5 @@ def plot_learning_curve(
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8, loc="best", framealpha=0.85)
     fig.tight_layout()
-    save_figure(fig, Path(path))
-    plt.close(fig)
+    save_figure(fig, path, bbox_inches="tight", pad_inches=0.08)
     return Path(path)

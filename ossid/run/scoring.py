@@ -8,19 +8,12 @@ import json
 from pathlib import Path
 
 from ossid.evaluation import evaluate_pose_detection, evaluate_poses
-from ossid.experiment.config import ExperimentConfig
-from ossid.experiment.intervals import DetectionUnits, bench_intervals, detection_units
-from ossid.experiment.metrics import detection_metrics, label_precision, pose_error_vs_score, timing
-from ossid.experiment.report import (
-    map_vs_images,
-    qualitative_grid,
-    qualitative_panels,
-    score_vs_error,
-    table_md,
-    table_unscored,
-    time_breakdown,
-)
+from ossid.figures import map_vs_images, qualitative_grid, score_vs_error, time_breakdown
 from ossid.online import GroundTruthStore
+from ossid.run.config import RunConfig, VariantRun
+from ossid.run.metrics import detection_metrics, label_precision, pose_error_vs_score, timing
+from ossid.run.report import qualitative_panels, table_md, table_unscored
+from ossid.run.units import DetectionUnits, bench_intervals, detection_units
 from sim.atomic import atomic_write_text
 
 #: variants that read ground truth (refused on a stream without it)
@@ -39,9 +32,9 @@ def has_ground_truth(root, split: str) -> bool:
     return bool(scenes) and all((p / "scene_gt.json").is_file() for p in scenes)
 
 
-def run_summary(res: dict) -> dict:
+def run_summary(res: VariantRun) -> dict:
     """What a run measures without ground truth: timings, labels, rounds, thresholds."""
-    state, stream = res["state"], res["stream"]
+    state, stream = res.state, res.stream
     t = timing(state.records, len(stream.frames()))
     return {
         "evaluated": False,
@@ -51,17 +44,17 @@ def run_summary(res: dict) -> dict:
         "targets": len(state.records),
         "labels": len(state.labels),
         "rounds": state.rounds,
-        "threshold": res["cfg"].accept.threshold,
-        "score_threshold": res["cfg"].accept.score_threshold,
-        "full_frame_threshold": res["cfg"].accept.full_frame_threshold,
-        "accept_on": res["cfg"].accept.quantity,
-        "wall_s": res["wall_s"],
+        "threshold": res.cfg.accept.threshold,
+        "score_threshold": res.cfg.accept.score_threshold,
+        "full_frame_threshold": res.cfg.accept.full_frame_threshold,
+        "accept_on": res.cfg.accept.quantity,
+        "wall_s": res.wall_s,
     }
 
 
-def evaluate_variant(exp: ExperimentConfig, out: Path, res: dict) -> dict:
+def evaluate_variant(exp: RunConfig, out: Path, res: VariantRun) -> dict:
     """Metrics of one variant against the ground truth (after its run)."""
-    state, stream = res["state"], res["stream"]
+    state, stream = res.state, res.stream
     gt = GroundTruthStore(exp.data, exp.split)
     fp = exp.targets != "listed"  # no object list: every query's box counts
     det = detection_metrics(state.records, gt, false_positives=fp)
@@ -70,7 +63,7 @@ def evaluate_variant(exp: ExperimentConfig, out: Path, res: dict) -> dict:
     pose = evaluate_poses(exp.data, out / "results.csv", exp.split, images=frames)
     # BOP 2024's 6D detection AP (false positives counted), in every setting
     pose_det = evaluate_pose_detection(exp.data, out / "results.csv", exp.split, images=frames)
-    posed = res["cfg"].variant != "oracle" or res["cfg"].oracle.pose
+    posed = res.cfg.variant != "oracle" or res.cfg.oracle.pose
     if not posed:  # the oracle run for its detector only: no AR (not zero)
         pose = {**pose, "ar": float("nan"), "per_scene": None}
         pose_det = {**pose_det, "map": float("nan")}
@@ -89,7 +82,7 @@ def evaluate_variant(exp: ExperimentConfig, out: Path, res: dict) -> dict:
         "pose_det_ap_parts": {k: pose_det[k] for k in ("map_mssd", "map_mspd")},
         "label_rounds": label_precision(state.records, gt, state.round_log),
         "score_vs_error": pose_error_vs_score(state.records, gt, stream.models()),
-        # what the bootstrap over scenes recomputes the figures from (ossid.experiment.intervals)
+        # what the bootstrap over scenes recomputes the figures from (ossid.run.units)
         "det_units": units.to_dict(),
         "pose_scene_counts": pose["per_scene"],
     }
@@ -131,7 +124,7 @@ def variant_line(v: str, m: dict) -> str:
     return f"{v}: mAP {m['det_map50']:.1f}  mIoU {m['seg_miou']:.1f}  AR {m['pose_ar']:.1f}  {tail}"
 
 
-def write_report(exp: ExperimentConfig, out: Path, metrics: dict, curves, scatter, echo) -> dict:
+def write_report(exp: RunConfig, out: Path, metrics: dict, curves, scatter, echo) -> dict:
     """``metrics.json``, ``table.md`` and the figures of a run's variants (``intervals.json``
     and the metric figures only when every variant is scored)."""
     var_metrics = {k: v for k, v in metrics.items() if not k.startswith("_")}

@@ -1,6 +1,7 @@
-"""The report of an ``ossid adapt`` run: the paper's Table I layout (:func:`table_md`) and the
-figures (matplotlib, written atomically as PNG): mAP against images seen, pose error against
-score, the time breakdown and the qualitative grid of the detector's snapshots."""
+"""The report of an ``ossid adapt`` run: the paper's Table I layout (:func:`table_md`), the
+table of a run without ground truth (:func:`table_unscored`) and the panels of the qualitative
+grid (:func:`qualitative_panels`: the detector's snapshots on a few fixed frames; drawn by
+:func:`ossid.figures.qualitative_grid`)."""
 
 from __future__ import annotations
 
@@ -11,126 +12,9 @@ import numpy as np
 
 from ossid.detection import ObjectDetector
 from ossid.evaluation import box_iou, gt_boxes_masks
-from ossid.experiment.snapshots import load_snapshot, snapshot_files
 from ossid.online import VARIANTS, GroundTruthStore, Stream
+from ossid.run.snapshots import load_snapshot, snapshot_files
 from ossid.templates import TemplateConfig
-from sim.atomic import atomic_path
-
-
-def _plt():
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
-
-
-def _save(fig, path: Path) -> None:
-    with atomic_path(path) as tmp:
-        fig.savefig(tmp)
-
-
-def map_vs_images(curves: dict[str, list[dict]], path: Path) -> None:
-    plt = _plt()
-    fig, ax = plt.subplots(figsize=(5, 3.5), dpi=120)
-    for v, c in curves.items():
-        if c:
-            ax.plot(
-                [p["frames_seen"] for p in c], [p["map50"] for p in c], marker="o", ms=3, label=v
-            )
-    ax.set_xlabel("images seen")
-    ax.set_ylabel("detection mAP@0.5 (whole stream)")
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=7)
-    fig.tight_layout()
-    _save(fig, path)
-    plt.close(fig)
-
-
-def score_vs_error(
-    points: dict[str, list[dict]], threshold, path: Path, key: str = "confidence"
-) -> None:
-    """Pose error against the acceptance quantity ``key`` (confidence or score)."""
-    plt = _plt()
-    fig, ax = plt.subplots(figsize=(5, 3.5), dpi=120)
-    for v, pts in points.items():
-        if pts:
-            ax.scatter(
-                [p[key] for p in pts],
-                [max(p["mssd_frac"], 1e-3) for p in pts],
-                s=5,
-                label=v,
-                alpha=0.6,
-            )
-    if threshold is not None:
-        ax.axvline(threshold, color="k", ls="--", lw=1, label="threshold")
-    ax.axhline(0.1, color="grey", ls=":", lw=1)
-    ax.set_yscale("log")
-    ax.set_xlabel("pose " + key)
-    ax.set_ylabel("MSSD / diameter")
-    ax.legend(fontsize=7)
-    fig.tight_layout()
-    _save(fig, path)
-    plt.close(fig)
-
-
-def time_breakdown(metrics: dict, path: Path) -> None:
-    plt = _plt()
-    vs = list(metrics)
-    fig, ax = plt.subplots(figsize=(5, 3.5), dpi=120)
-    bottom = np.zeros(len(vs))
-    for k in ("detector", "pose", "finetune"):
-        vals = np.array([metrics[v]["ms_breakdown"][k] for v in vs])
-        ax.bar(vs, vals, bottom=bottom, label=k)
-        bottom += vals
-    ax.set_ylabel("ms per frame (CPU)")
-    ax.tick_params(axis="x", labelsize=7, rotation=20)
-    ax.legend(fontsize=7)
-    fig.tight_layout()
-    _save(fig, path)
-    plt.close(fig)
-
-
-def qualitative_grid(panels: list[tuple[str, list[tuple[np.ndarray, list]]]], path: Path) -> None:
-    """``panels``: (title, [(rgb, [(box, gt_box, correct)...]) per frame]) per column:
-    green = correct detection, blue = false detection, red = the missed ground truth."""
-    plt = _plt()
-    n_col, n_row = len(panels), max(len(p[1]) for p in panels)
-    fig, axes = plt.subplots(
-        n_row, n_col, figsize=(2.6 * n_col, 2.0 * n_row), dpi=110, squeeze=False
-    )
-    for c, (title, frames) in enumerate(panels):
-        for r in range(n_row):
-            ax = axes[r][c]
-            ax.axis("off")
-            if r >= len(frames):
-                continue
-            rgb, dets = frames[r]
-            ax.imshow(rgb)
-            for box, gt_box, ok in dets:
-                if box is not None:
-                    x0, y0, x1, y1 = box
-                    ax.add_patch(
-                        plt.Rectangle(
-                            (x0, y0),
-                            x1 - x0,
-                            y1 - y0,
-                            fill=False,
-                            lw=1,
-                            ec="lime" if ok else "blue",
-                        )
-                    )
-                if not ok and gt_box is not None:
-                    x0, y0, x1, y1 = gt_box
-                    ax.add_patch(
-                        plt.Rectangle((x0, y0), x1 - x0, y1 - y0, fill=False, lw=1, ec="red")
-                    )
-            if r == 0:
-                ax.set_title(title, fontsize=8)
-    fig.tight_layout()
-    _save(fig, path)
-    plt.close(fig)
 
 
 def _ci(intervals: dict | None, v: str, metric: str) -> str:
@@ -163,7 +47,7 @@ def _missing(value) -> bool:
 
 def table_md(metrics: dict, intervals: dict | None = None) -> str:
     """The paper's Table I layout: rows are metrics, columns the variants; with
-    ``intervals`` (:func:`ossid.experiment.intervals.bench_intervals`), each mAP and AR with
+    ``intervals`` (:func:`ossid.run.units.bench_intervals`), each mAP and AR with
     its 95% interval over scenes, then the differences and gap shares with theirs."""
     names = {
         "baseline": "DTOID-like (pretrained)",

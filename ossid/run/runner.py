@@ -23,16 +23,6 @@ import numpy as np
 from ossid.common import dataset_digest, file_digest, model_digest, settings_key
 from ossid.detection import ObjectDetector, load_detector
 from ossid.evaluation import ResultRow, write_results_csv
-from ossid.experiment.config import ExperimentConfig
-from ossid.experiment.scoring import (
-    GT_VARIANTS,
-    evaluate_variant,
-    has_ground_truth,
-    run_summary,
-    variant_line,
-    write_report,
-)
-from ossid.experiment.snapshots import snapshot_curve
 from ossid.online import (
     ACCEPTING,
     LEARNING,
@@ -50,6 +40,16 @@ from ossid.online import (
 )
 from ossid.online.labels import TemplateBank
 from ossid.pose import ObjectCache, PoseCache, PoseEstimator, load_scorer, pose_config
+from ossid.run.config import RunConfig, VariantRun
+from ossid.run.scoring import (
+    GT_VARIANTS,
+    evaluate_variant,
+    has_ground_truth,
+    run_summary,
+    variant_line,
+    write_report,
+)
+from ossid.run.snapshots import snapshot_curve
 from ossid.templates import TemplateConfig
 from sim.atomic import atomic_torch_save, atomic_write_text
 from sim.bop import BopFormatError, missing_ground_truth
@@ -58,12 +58,14 @@ from sim.configlib import ConfigError
 log = logging.getLogger(__name__)
 
 
-def run_variant(
-    exp: ExperimentConfig, variant: str, out: Path, progress=None, resume_key: str | None = None
-) -> dict:
-    """Runs one variant (resuming from its checkpoint) and returns its raw outputs. With a
-    ``resume_key`` (:func:`variant_key`), a checkpoint written under other settings is discarded (the variant
-    starts over) instead of being resumed."""
+def adapt_variant(
+    exp: RunConfig, variant: str, out: Path, progress=None, resume_key: str | None = None
+) -> VariantRun:
+    """Runs one variant's online loop on ``exp``'s dataset into ``out`` (resuming from its
+    checkpoint) and returns what it gave. With a ``resume_key`` (:func:`variant_key`), a
+    checkpoint written under other settings is discarded (the variant starts over) instead of
+    being resumed. (:func:`ossid.testbed.run_variant` is this, written and scored, for
+    users' tests.)"""
     out.mkdir(parents=True, exist_ok=True)
     if resume_key is not None:
         _discard_stale_checkpoint(out, resume_key)
@@ -72,43 +74,12 @@ def run_variant(
     cfg = replace(exp.adapt, variant=variant, accept=calibrated_thresholds(exp.adapt, scorer.meta))
     od = ObjectDetector(exp.detector, cfg.n_templates, TemplateConfig(n_inplane=cfg.n_inplane))
     detector = LoopDetector(od, stream.names)
-    pose_cfg = pose_config(exp.icp, exp.full_frame_sampling)
-    cache = None
-    if exp.pose_cache:
-        key = settings_key(
-            asdict(pose_cfg), model_digest(scorer.model), dataset_digest(exp.data, exp.split)
-        )
-        cache = PoseCache(out.parent / "pose_cache" / key)
-    pose = LoopPose(PoseEstimator(scorer.model, pose_cfg), ObjectCache.for_dataset(exp.data), cache)
+    pose = loop_pose(exp, scorer, out)
     # finetune templates: the nearest of the ones the detector matches at inference
     bank = TemplateBank(stream.names, od.template_cfg, cfg.n_templates)
     labeler = Labeler(stream, bank, cfg.visib_delta_mm, cfg.accept.min_px)
-    rounds = cfg.rounds
-    finetuner = Finetuner(
-        od.model,
-        stream.rgb,
-        bank,
-        FinetuneConfig(
-            rounds.batch,
-            rounds.lr,
-            rounds.weight_decay,
-            od.scale,
-            cfg.seed,
-            mask_crop=rounds.mask_crop,
-        ),
-    )
-    snaps = out / "snapshots"
-    snaps.mkdir(exist_ok=True)
-    frames_seen = {}
-
-    def on_round(state):
-        seen = len({(r.scene_id, r.im_id) for r in state.records})
-        frames_seen[state.rounds] = seen
-        atomic_torch_save(
-            {"model": od.model.state_dict(), "round": state.rounds, "frames_seen": seen},
-            snaps / f"round_{state.rounds:03d}.pt",
-        )
-
+    finetuner = loop_finetuner(od, stream, bank, cfg)
+    on_round = snapshot_writer(od, out / "snapshots")
     gt = GroundTruthStore(exp.data, exp.split) if variant == "oracle" else None
     obj_ids = sorted({t.obj_id for t in stream.targets()})
     detector.warm_up(obj_ids)
@@ -141,10 +112,48 @@ def run_variant(
     if variant == "transductive":
         on_round(state)
     atomic_torch_save({"model": od.model.state_dict()}, out / "detector_final.pt")
-    return {"state": state, "cfg": cfg, "wall_s": wall, "stream": stream}
+    return VariantRun(state, cfg, wall, stream)
 
 
-def pretrained_detector(exp: ExperimentConfig, cfg, stream: Stream):
+def loop_pose(exp: RunConfig, scorer, out: Path) -> LoopPose:
+    """The loop's pose source: the estimator on the scorer's model with the run's pose
+    settings and, with ``pose_cache``, the searches the run's variants share
+    (``RUN_DIR/pose_cache/KEY``, keyed by the settings, the scorer's weights and the dataset's
+    contents)."""
+    pose_cfg = pose_config(exp.icp, exp.full_frame_sampling)
+    cache = None
+    if exp.pose_cache:
+        key = settings_key(
+            asdict(pose_cfg), model_digest(scorer.model), dataset_digest(exp.data, exp.split)
+        )
+        cache = PoseCache(out.parent / "pose_cache" / key)
+    return LoopPose(PoseEstimator(scorer.model, pose_cfg), ObjectCache.for_dataset(exp.data), cache)
+
+
+def loop_finetuner(od: ObjectDetector, stream: Stream, bank: TemplateBank, cfg) -> Finetuner:
+    """The finetuner of detector ``od``'s model on the stream's frames with the ``rounds``
+    settings of ``cfg`` (an :class:`ossid.online.AdaptConfig`)."""
+    r = cfg.rounds
+    ft = FinetuneConfig(r.batch, r.lr, r.weight_decay, od.scale, cfg.seed, mask_crop=r.mask_crop)
+    return Finetuner(od.model, stream.rgb, bank, ft)
+
+
+def snapshot_writer(od: ObjectDetector, snaps: Path):
+    """The loop's ``on_round(state)``: the detector's weights after each round, with the
+    round and the frames seen, into ``snaps/round_NNN.pt`` (the progress curve's input)."""
+    snaps.mkdir(exist_ok=True)
+
+    def on_round(state):
+        seen = len({(r.scene_id, r.im_id) for r in state.records})
+        atomic_torch_save(
+            {"model": od.model.state_dict(), "round": state.rounds, "frames_seen": seen},
+            snaps / f"round_{state.rounds:03d}.pt",
+        )
+
+    return on_round
+
+
+def pretrained_detector(exp: RunConfig, cfg, stream: Stream):
     """A second detector on the pretrained weights (never finetuned) for the objects the
     finetuned weights have not trained on ``cfg.policy.min_object_labels`` labels of; None
     when the setting is off or the variant does not finetune."""
@@ -188,25 +197,27 @@ def _discard_stale_checkpoint(out: Path, key: str) -> None:
     atomic_write_text(marker, key)
 
 
-def write_variant_outputs(out: Path, res: dict) -> None:
-    state = res["state"]
+def write_variant_outputs(out: Path, res: VariantRun) -> None:
+    """Writes a variant's outputs into ``out``: ``results.csv`` (BOP), ``detections.json``
+    (COCO-style), ``records.json``, ``labels.json`` and ``rounds.json``."""
+    state = res.state
     per_image: dict = {}
     for r in state.records:
         per_image[(r.scene_id, r.im_id)] = per_image.get((r.scene_id, r.im_id), 0.0) + (
-            r.t_detector + r.t_pose + r.t_finetune
+            r.timing.detector + r.timing.pose + r.timing.finetune
         )
     rows = [
         ResultRow(
             r.scene_id,
             r.im_id,
             r.obj_id,
-            r.pose_score,
-            np.reshape(r.R, (3, 3)),
-            np.asarray(r.t_mm),
+            r.pose.score,
+            np.reshape(r.pose.R, (3, 3)),
+            np.asarray(r.pose.t_mm),
             per_image[(r.scene_id, r.im_id)],
         )
         for r in state.records
-        if r.R is not None
+        if r.pose.R is not None
     ]
     write_results_csv(out / "results.csv", rows)
     dets = [
@@ -214,20 +225,20 @@ def write_variant_outputs(out: Path, res: dict) -> None:
             "scene_id": r.scene_id,
             "im_id": r.im_id,
             "category_id": r.obj_id,
-            "bbox": [r.box[0], r.box[1], r.box[2] - r.box[0], r.box[3] - r.box[1]],
-            "score": r.score,
-            "segmentation": r.mask_rle,
+            "bbox": [d.box[0], d.box[1], d.box[2] - d.box[0], d.box[3] - d.box[1]],
+            "score": d.score,
+            "segmentation": d.mask_rle,
         }
-        for r in state.records
-        if r.box is not None
+        for r, d in ((r, r.detection) for r in state.records)
+        if d.box is not None
     ]
     atomic_write_text(out / "detections.json", json.dumps(dets))
-    atomic_write_text(out / "records.json", json.dumps([asdict(r) for r in state.records]))
+    atomic_write_text(out / "records.json", json.dumps([r.to_dict() for r in state.records]))
     atomic_write_text(out / "labels.json", json.dumps([lb.to_dict() for lb in state.labels]))
     atomic_write_text(out / "rounds.json", json.dumps(state.round_log, default=float))
 
 
-def check_inputs(exp: ExperimentConfig) -> dict:
+def check_inputs(exp: RunConfig) -> dict:
     """Reads the dataset and both weights files before anything is written (ValueError or
     FileNotFoundError naming the file); returns the scorer's metadata."""
     if not Stream(exp.data, exp.split, exp.max_frames, exp.targets).targets():
@@ -260,7 +271,7 @@ def variant_adapt_settings(adapt, variant: str) -> dict:
     return settings_read(adapt, variant)
 
 
-def variant_key(exp: ExperimentConfig, variant: str, scorer_meta: dict) -> str:
+def variant_key(exp: RunConfig, variant: str, scorer_meta: dict) -> str:
     """The settings a variant's finished outputs depend on, hashed: the run's settings but
     the name, the variant list and the paths, the ``adapt:`` settings of :func:`variant_adapt_settings`,
     the contents of what the paths name (the dataset, the detector file, the scorer's weights:
@@ -292,7 +303,7 @@ def variant_key(exp: ExperimentConfig, variant: str, scorer_meta: dict) -> str:
 
 
 def run_experiment(
-    exp: ExperimentConfig,
+    exp: RunConfig,
     out: Path,
     progress_for: Callable[[str], AbstractContextManager] | None = None,
     echo: Callable[[str], None] = log.info,
@@ -339,7 +350,7 @@ def run_experiment(
                 metrics[v] = m
                 continue
         with progress_for(v) if progress_for else nullcontext(None) as progress:
-            res = run_variant(exp, v, out / v, progress, key)
+            res = adapt_variant(exp, v, out / v, progress, key)
         write_variant_outputs(out / v, res)
         if labelled:
             m = evaluate_variant(exp, out / v, res)

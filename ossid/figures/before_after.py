@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from ossid.evaluation import box_iou, gt_boxes_masks
-from ossid.experiment.learning_curve import (
+from ossid.figures.learning_curve import (
     experiment_runs,
     frame_order,
     pyplot,
@@ -211,6 +211,5 @@ def plot_before_after(
         f"(scene {fig_data.scene_id}, image {fig_data.im_id})",
         fontsize=10,
     )
-    save_figure(fig, Path(path))
-    plt.close(fig)
+    save_figure(fig, path, bbox_inches="tight", pad_inches=0.08)
     return Path(path)
