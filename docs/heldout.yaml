@@ -30,7 +30,7 @@
 # - role: heldout (a held-out check or a controlled experiment's fresh streams), dev (tuning),
 #   demo (the demo's streams), bench (the seed-7000 bench).
 # - source: the main record of the set; results: its result folders (docs/notebook/experiments/).
-shipped_recipe: ossid                 # ossid/configs/recipes/ossid.yaml
+shipped_recipe: ossid                 # scenes/recipes/ossid.yaml
 shipped_recipe_aliases: [support_carried_icp]   # what scenes/adapt_carried_icp.yaml was at 862743f
 
 sets:
@@ -173,7 +173,7 @@ sets:
     fresh_for_shipped: false
     source: docs/notebook/experiments/carried_icp_set13
     results: [docs/notebook/experiments/carried_icp_set13, docs/results/set13_check]
-    note: "declared fresh before it ran (session 36, carried_icp_sets seed=13100 with the oracle); the one set fresh for the shipped recipe, now spent on it. Re-run in issue 36 with the same recipe as `ossid` (ossid experiment heldout seed=13100) to check the refactor kept behaviour: identical per-stream figures (docs/results/set13_check); judged no other recipe"
+    note: "declared fresh before it ran (session 36, carried_icp_sets seed=13100 with the oracle); the one set fresh for the shipped recipe of the day (issue 36's `ossid`), now spent on it. Re-run in issue 36 with the same recipe as `ossid` (ossid experiment heldout seed=13100) to check the refactor kept behaviour: identical per-stream figures (docs/results/set13_check); judged no other recipe"
 
   - name: set14
     role: heldout
@@ -181,7 +181,7 @@ sets:
     scene: "ycbv_novel, scenes=1, frames=50 (experiment heldout: 6 streams, baseline, OSSID and the oracle)"
     recipes: [ossid]   # issue 37's: the issue-36 recipe with crop.cascade true, chosen on development streams 5800-5802
     fresh_for_shipped: false
-    source: ossid/configs/experiments/heldout.yaml
+    source: scenes/experiments/heldout.yaml
     results: [docs/results/set14/]
     note: "ran 2026-12-23 (commit b008026): OSSID - baseline +19.9 [+11.0, +28.4], gap share 73.1% [57.6, 87.1], 1792 targets; now spent on this recipe. Declared before it ran (issue 37, 2026-12-23): the default seed of the experiment `heldout` (seed 13200, streams 6); no record before it names 13200-13205; it judges the issue-37 `ossid` recipe (the top-box cascade on), and its wall time is the issue's throughput figure. Command: ossid experiment heldout --out runs/set14 --workers 2"
 
@@ -191,9 +191,9 @@ sets:
     scene: "ycbv_novel, scenes=1, frames=50 (experiment heldout: 6 streams; listed setting baseline, OSSID and the oracle; scene setting baseline, ZePHyR-like full frame, OSSID and the oracle)"
     recipes: [ossid]   # the issue-37 recipe, unchanged, in the listed and the scene target settings
     fresh_for_shipped: false
-    source: ossid/configs/experiments/heldout.yaml
+    source: scenes/experiments/heldout.yaml
     results: [docs/results/set15_scene/, docs/results/set15_listed/]
-    note: "declared in issue 37 (the default seed of the experiment `heldout`, seed 13400; no record before it names 13400-13405). Registered for issue 38 (item 4) on 2026-12-23 before it ran: it judges the shipped `ossid` recipe in the scene target setting (targets=scene: every object of the scene's inventory queried in every frame, false positives counted) and, on the same streams, in the listed setting (paired). Commands: ossid experiment heldout --out runs/set15_listed --workers 2 seed=13400; ossid experiment heldout --out runs/set15_scene --workers 2 seed=13400 adapt_overrides=[snapshot_curve=false,adapt.oracle.pose=false,targets=scene] variants=[baseline,zephyr,ossid,oracle] differences=[ossid-baseline,oracle-baseline,ossid-oracle,ossid-zephyr]. Ran 2026-12-23/24 (commit 359617b): scene OSSID - baseline +19.6 [+13.0, +26.3] AP@0.5 with false positives, gap share 70.8% [57.4, 80.9], precision 91.8%, 2000 queries; listed +18.8 [+9.5, +28.3], gap share 73.4%, 1710 targets; now spent on this recipe"
+    note: "declared in issue 37 (the default seed of the experiment `heldout`, seed 13400; no record before it names 13400-13405). Registered for issue 38 (item 4) on 2026-12-23 before it ran: it judges the shipped `ossid` recipe in the scene target setting (targets=scene: every object of the scene's inventory queried in every frame, false positives counted) and, on the same streams, in the listed setting (paired). Commands: ossid experiment heldout --out runs/set15_listed --workers 2 seed=13400; ossid experiment heldout --out runs/set15_scene --workers 2 seed=13400 adapt_overrides=[snapshot_curve=false,adapt.oracle.pose=false,targets=scene] variants=[baseline,zephyr,ossid,oracle] differences=[ossid-baseline,oracle-baseline,ossid-oracle,ossid-zephyr]. Ran 2026-12-23/24 (commit 359617b): scene OSSID - baseline +19.6 [+13.0, +26.3] AP@0.5 with false positives, gap share 70.8% [57.4, 80.9], precision 91.8%, 2000 queries; listed +18.8 [+9.5, +28.3], gap share 73.4%, 1710 targets; now spent on this recipe. Its scene-setting precision, under issue 38's 93%, is what motivated resolve.own: stream 13404 had 39 own labels of object 4, which no frame shows, posed onto objects 11 and 2 (76.5% precise against 95.1% listed; docs/results/set15_scene/presence.txt). The cause was found on set 15's records after it was spent (ossid analyze presence and an offline replay: diagnosis only, nothing chosen on it); the rule was chosen on dev5800 (docs/results/dev_resolve_own) and judged on set 16"
 
   - name: set16
     role: heldout
@@ -201,9 +201,9 @@ sets:
     scene: "ycbv_novel, scenes=1, frames=50 (experiment heldout: 6 streams; scene setting baseline, ZePHyR-like full frame, OSSID and the oracle; listed setting baseline, OSSID and the oracle)"
     recipes: [ossid]   # issue 38's: the issue-37 recipe with resolve.own 0.5, chosen on development streams 5800-5802 (scene setting)
     fresh_for_shipped: false
-    source: ossid/configs/experiments/heldout.yaml
+    source: scenes/experiments/heldout.yaml
     results: [docs/results/set16_scene/, docs/results/set16_listed/]
-    note: "declared and registered for issue 38 (the precision fix) on 2026-12-24 before it ran; no record before it names 13600-13605. It judges the shipped `ossid` recipe with resolve.own 0.5 (a frame's own labels judged against each other, the better-scored pose kept), chosen on development seeds 5800-5802 in the scene setting (runs/dev_own: precision 90.5 -> 92.9, mAP@0.5 59.4 -> 63.1; carry.min_visib 0.3 changed nothing and was not adopted), in the scene target setting and, on the same streams, the listed setting (paired). Commands: ossid experiment heldout --out runs/set16_scene --workers 2 seed=13600 adapt_overrides=[snapshot_curve=false,adapt.oracle.pose=false,targets=scene] variants=[baseline,zephyr,ossid,oracle] differences=[ossid-baseline,oracle-baseline,ossid-oracle,ossid-zephyr]; ossid experiment heldout --out runs/set16_listed --workers 2 seed=13600. Ran 2026-12-24 03:00-04:07 (commit a65ed2a): scene OSSID - baseline +23.5 [+14.9, +33.6] AP@0.5 with false positives, gap share 73.1% [58.1, 84.2], precision 95.6% [92.4, 98.6], 2000 queries; listed +21.4 [+11.2, +33.0], gap share 65.9%, precision 96.0%, 1832 targets; now spent on this recipe"
+    note: "declared and registered for issue 38 (the precision fix for set 15's scene-setting failure, see set15) on 2026-12-24 before it ran; no record before it names 13600-13605. It judges the shipped `ossid` recipe with resolve.own 0.5 (a frame's own labels judged against each other, the better-scored pose kept), chosen on development seeds 5800-5802 in the scene setting (runs/dev_own: precision 90.5 -> 92.9, mAP@0.5 59.4 -> 63.1; carry.min_visib 0.3 changed nothing and was not adopted), in the scene target setting and, on the same streams, the listed setting (paired). Commands: ossid experiment heldout --out runs/set16_scene --workers 2 seed=13600 adapt_overrides=[snapshot_curve=false,adapt.oracle.pose=false,targets=scene] variants=[baseline,zephyr,ossid,oracle] differences=[ossid-baseline,oracle-baseline,ossid-oracle,ossid-zephyr]; ossid experiment heldout --out runs/set16_listed --workers 2 seed=13600. Ran 2026-12-24 03:00-04:07 (commit a65ed2a): scene OSSID - baseline +23.5 [+14.9, +33.6] AP@0.5 with false positives, gap share 73.1% [58.1, 84.2], precision 95.6% [92.4, 98.6], 2000 queries; listed +21.4 [+11.2, +33.0], gap share 65.9%, precision 96.0%, 1832 targets; now spent on this recipe. Set 16 did not run with resolve.own off, so its 95.6% is the shipped recipe's precision, not the rule's effect (the rule fired on 3 of 6 streams and dropped 42 own labels)"
 
   # ---------------------------------------------------- controlled experiments of issue 39
   - name: domain_shift
@@ -212,9 +212,9 @@ sets:
     scene: "ycbv_novel, scenes=1, frames=30, each stream rendered by pyrender and by Cycles (4 samples, Intel denoiser) (experiment domain_shift: baseline, OSSID and the oracle)"
     recipes: [ossid]   # the shipped recipe (issue 38's, resolve.own 0.5), unchanged
     fresh_for_shipped: false
-    source: ossid/configs/experiments/domain_shift.yaml
+    source: scenes/experiments/domain_shift.yaml
     results: [docs/results/domain_shift/]
-    note: "declared and registered for issue 39 on 2026-12-24 before it ran; no record before it names 13700-13702. The domain gap: the pretrained detector's drop from pyrender to Cycles on the same streams and OSSID's recovery. Command: ossid experiment domain_shift --out runs/domain_shift --workers 2. Ran 2026-12-24 04:06-04:38 (commit 6dbf68a): the pretrained detector pyrender -> Cycles -1.1 [-5.1, +1.7] mAP (no gap), OSSID - baseline on Cycles +11.9 [+10.3, +13.6], precision 85.2%, 617 targets a rendering; now spent"
+    note: "declared and registered for issue 39 on 2026-12-24 before it ran; no record before it names 13700-13702. The domain gap: the pretrained detector's drop from pyrender to Cycles on the same streams and OSSID's recovery. Command: ossid experiment domain_shift --out runs/domain_shift --workers 2. Ran 2026-12-24 04:06-04:38 (commit 6dbf68a): the pretrained detector pyrender -> Cycles -1.1 [-5.1, +1.7] mAP (no gap), OSSID - baseline on Cycles +11.9 [+10.3, +13.6], precision 85.2%, 617 targets a rendering; brackets over these 3 streams are the range of the 3 streams; its README figure docs/domain_gap.jpg was replaced by domain_gap's at ec9ed34 (git show f54720b:docs/domain_gap.jpg); now spent"
 
   - name: shift_strength
     role: heldout
@@ -222,9 +222,9 @@ sets:
     scene: "ycbv_novel and 8 shifted versions of it (lighting, clutter, RGB sensor, object appearance, two strengths each), scenes=1, frames=30 (experiment shift_strength: baseline and OSSID)"
     recipes: [ossid]   # the shipped recipe, unchanged
     fresh_for_shipped: false
-    source: ossid/configs/experiments/shift_strength.yaml
+    source: scenes/experiments/shift_strength.yaml
     results: [docs/results/shift_strength/]
-    note: "declared and registered for issue 39 on 2026-12-24 before it ran; no record before it names 13800-13802. Command: ossid experiment shift_strength --out runs/shift_strength --workers 2. Ran 2026-12-24 05:13-05:19 and 05:43-06:26 (resumed): the pretrained detector's drop at strength 1 / 2, lighting +4.5 / +8.0, clutter +21.8 / +26.9, sensor +0.1 / -1.6, appearance +5.7 / +18.3 mAP; OSSID recovers 69.7% of the clutter-1 drop; it chose domain_gap's shift; now spent"
+    note: "declared and registered for issue 39 on 2026-12-24 before it ran; no record before it names 13800-13802. Command: ossid experiment shift_strength --out runs/shift_strength --workers 2. Ran 2026-12-24 05:13-05:19 and 05:43-06:26 (resumed): the pretrained detector's drop at strength 1 / 2, lighting +4.5 / +8.0, clutter +21.8 / +26.9, sensor +0.1 / -1.6, appearance +5.7 / +18.3 mAP; on clutter 1 OSSID closes 41.7% [-8.5, +141.6] of the drop (the issue's share recovered 69.7% [0.7, 184.3]); brackets over these 3 streams are the range of the 3 streams; it chose domain_gap's shift (the only strength-1 drop above 0 in all 3 streams); now spent"
 
   - name: domain_gap
     role: heldout
@@ -232,9 +232,9 @@ sets:
     scene: "ycbv_novel, scenes=1, frames=50, each stream three ways: the rasteriser, the rasteriser with table clutter 0.4 (shift_clutter_1), that clutter by Cycles (4 samples, Intel denoiser) (experiment domain_gap: baseline, OSSID and the oracle)"
     recipes: [ossid]   # the shipped recipe, unchanged
     fresh_for_shipped: false
-    source: ossid/configs/experiments/domain_gap.yaml
+    source: scenes/experiments/domain_gap.yaml
     results: [docs/results/domain_gap/]
-    note: "declared and registered for issue 39 on 2026-12-24 before it ran; no record before it names 13900-13902. The shift was chosen from shift_strength (seeds 13800-13802, now spent) by its drop alone: the only milder-strength shift whose drop interval is above 0. Command: ossid experiment domain_gap --out runs/domain_gap --workers 2. Ran 2026-12-24 06:27-07:35 (commit d781648, 67.5 min wall with generation): the pretrained detector loses 10.1 [7.4, 14.3] mAP from the rasteriser to Cycles with clutter; OSSID - baseline there +33.6 [+27.2, +43.1]; label precision 89.5% [79.3, 100.0]; 934 targets a cell; now spent"
+    note: "declared and registered for issue 39 on 2026-12-24 before it ran; no record before it names 13900-13902. The shift was chosen from shift_strength (seeds 13800-13802, now spent) by its drop alone: the only milder-strength shift whose drop interval is above 0 (over 3 streams that interval is their range: all three dropped). Command: ossid experiment domain_gap --out runs/domain_gap --workers 2. Ran 2026-12-24 06:27-07:35 (commit d781648, 67.5 min wall with generation): the pretrained detector loses 10.1 [7.4, 14.3] mAP from the rasteriser to Cycles with clutter; OSSID - baseline there +33.6 [+27.2, +43.1] against +29.4 on the source, so OSSID closes 41.5% [-124.6, +111.7] of the drop and stays 5.9 [-1.0, +16.6] below itself on the source (the issue's share recovered, 334% [190, 510], is over 100% because OSSID on Cycles ends above the pretrained detector on the rasteriser); label precision 89.5% [79.3, 100.0]; 934 targets a cell; brackets over these 3 streams are the range of the 3 streams; now spent"
 
   # ---------------------------------------- controlled experiments of issue 16 (fresh then)
   - name: label_noise
@@ -245,7 +245,7 @@ sets:
     fresh_for_shipped: false
     source: docs/notebook/experiments/label_noise
     results: [docs/notebook/experiments/label_noise]
-    note: "issue 16: baseline and the oracle with 0-40% of its labels moved to another object (the bench's schedule); no OSSID run; the experiment is kept as ossid/configs/experiments/label_noise.yaml with the same seeds"
+    note: "issue 16: baseline and the oracle with 0-40% of its labels moved to another object (the bench's schedule); no OSSID run; the experiment is kept as scenes/experiments/label_noise.yaml with the same seeds"
 
   - name: regimes
     role: heldout
@@ -255,7 +255,7 @@ sets:
     fresh_for_shipped: false
     source: docs/notebook/experiments/regimes
     results: [docs/notebook/experiments/regimes, docs/results/regimes_ossid/]
-    note: "issue 16: baseline, zephyr and OSSID (bench recipe) on two scene configs; kept as ossid/configs/experiments/regimes.yaml with the same seeds. Issue 38 (item 5): the shipped `ossid` recipe on the same streams (held out, not fresh: they judged the bench recipe), started 2026-12-24 at commit a0fe178 with 2 workers (the file says 1, for its time ratios: read those as measured under 2 workers): ossid experiment regimes --out runs/regimes_ossid --workers 2; finished 01:58: OSSID - baseline +29.8 [+10.3, +54.1] (YCB-V-like) and +21.0 [+12.5, +31.7] (LM-O-like), docs/results/regimes_ossid/"
+    note: "issue 16: baseline, zephyr and OSSID (bench recipe) on two scene configs; kept as scenes/experiments/regimes.yaml with the same seeds. Issue 38 (item 5): the shipped `ossid` recipe on the same streams (held out, not fresh: they judged the bench recipe), started 2026-12-24 at commit a0fe178 (docs/results.md names 1636f45; the commits between differ in docs only) with 2 workers (the file says 1, for its time ratios: read those as measured under 2 workers): ossid experiment regimes --out runs/regimes_ossid --workers 2; finished 01:58: OSSID - baseline +29.8 [+10.3, +54.1] (YCB-V-like) and +21.0 [+12.5, +31.7] (LM-O-like; ranges of the 3 streams), docs/results/regimes_ossid/; the recipe was issue 37's (before resolve.own)"
 
   - name: depth_noise
     role: heldout
@@ -265,7 +265,7 @@ sets:
     fresh_for_shipped: false
     source: docs/notebook/experiments/depth_noise
     results: [docs/notebook/experiments/depth_noise]
-    note: "issue 16: baseline and OSSID (bench recipe) at four depth-noise floors; kept as ossid/configs/experiments/depth_noise.yaml with the same seeds"
+    note: "issue 16: baseline and OSSID (bench recipe) at four depth-noise floors; kept as scenes/experiments/depth_noise.yaml with the same seeds"
 
   - name: templates
     role: heldout
@@ -275,7 +275,7 @@ sets:
     fresh_for_shipped: false
     source: docs/notebook/experiments/templates
     results: [docs/notebook/experiments/templates]
-    note: "issue 16: baseline, OSSID and the oracle (bench recipe) with 10 and 160 detector templates; kept as ossid/configs/experiments/templates.yaml with the same seeds; the records say 'seeds 9100-9503' for issue 16, but no run used 9300-9399 or 9503"
+    note: "issue 16: baseline, OSSID and the oracle (bench recipe) with 10 and 160 detector templates; kept as scenes/experiments/templates.yaml with the same seeds; the records say 'seeds 9100-9503' for issue 16, but no run used 9300-9399 or 9503"
 
   # ------------------------------------------------------------------------------ the bench
   - name: bench7000
@@ -337,7 +337,7 @@ sets:
     fresh_for_shipped: false
     source: docs/notebook/experiments/demo_heldout_guard
     results: [docs/notebook/experiments/demo_heldout_guard, docs/results/demo_guard_check]
-    note: "the demo (ossid/configs/experiments/demo.yaml, seed 12500) from session 30 to issue 36: object_guard on the demo's schedule, with zephyr and the oracle; re-run in session 36 with the same figures; the shipped recipe never ran here"
+    note: "the demo (scenes/experiments/demo.yaml, seed 12500) from session 30 to issue 36: object_guard on the demo's schedule, with zephyr and the oracle; re-run in session 36 with the same figures; the shipped recipe never ran here"
 
   - name: demo_ossid
     role: demo
@@ -346,8 +346,8 @@ sets:
     recipes: [ossid]
     fresh_for_shipped: false
     source: docs/results/demo_ossid
-    results: [docs/results/demo_ossid]
-    note: "declared in issue 36 before it ran: the demo (baseline, zephyr, ossid, oracle) with the shipped recipe `ossid` on the demo's schedule; no record before named 13300-13304. First run 2026-12-23: OSSID - pretrained +15.6 [-0.8, +33.2]; now judged, no longer fresh"
+    results: [docs/results/demo_ossid, docs/results/demo_ossid_f54720b]
+    note: "declared in issue 36 before it ran: the demo (baseline, zephyr, ossid, oracle) with the shipped recipe `ossid` on the demo's schedule; no record before named 13300-13304. First run 2026-12-23 at c06e041 (issue 36's recipe): OSSID - pretrained +15.6 [-0.8, +33.2]; now judged, no longer fresh. Re-run on these spent seeds at f54720b (2026-12-24, the shipped recipe with the top-box cascade and resolve.own; a rerun, not a fresh judgment): OSSID - pretrained +17.9 [-0.5, +37.1], precision 95.2%, 655 s (docs/results/demo_ossid_f54720b, the README's table); make demo from a fresh clone at ec9ed34 printed the same figures"
 
   # ------------------------------------------------------------------------ development seeds
   - name: dev5252
@@ -384,12 +384,12 @@ sets:
     role: dev
     seeds: [5800, 5801, 5802]
     scene: "ycbv_novel, scenes=1, frames=40 (3 x 40 frames, 5-8 novel objects)"
-    recipes: [wide_crop, object_guard, colour_bar_05, support_plane, support_wide_bars, support_carried, support_carried_overlap, support_carried_icp]
+    recipes: [wide_crop, object_guard, colour_bar_05, support_plane, support_wide_bars, support_carried, support_carried_overlap, support_carried_icp, ossid]
     fresh_for_shipped: false
     source: docs/notebook/experiments/propagate_dev_icp
     results: [docs/notebook/experiments/coverage_dev, docs/notebook/experiments/support_dev, docs/notebook/experiments/wide_bars_dev, docs/notebook/experiments/propagate_dev5, docs/notebook/experiments/propagate_dev50, docs/notebook/experiments/propagate_dev50_rerun, docs/notebook/experiments/propagate_dev_agree3, docs/notebook/experiments/propagate_dev_bars50, docs/notebook/experiments/propagate_dev_overlap, docs/notebook/experiments/propagate_dev_icp]
     overlaps: [dev5800_demo]
-    note: "where every part of the shipped recipe after the wide crop was chosen (sessions 27-36: the second demo-design probe, gate_dev, the guard in the loop, coverage_dev, support_dev, wide_bars_dev, the carried, overlap and ICP runs); same seed integers as dev5800_demo but other scene overrides, so other streams; ossid/configs/experiments/dev.yaml (issue 36) runs 5800.. at frames=50, a third design on the same seeds; issue 36: `dev` (3 x 50 frames) ran carry.filters false against true here"
+    note: "where every part of the shipped recipe after the wide crop was chosen (sessions 27-36: the second demo-design probe, gate_dev, the guard in the loop, coverage_dev, support_dev, wide_bars_dev, the carried, overlap and ICP runs); same seed integers as dev5800_demo but other scene overrides, so other streams; scenes/experiments/dev.yaml (issue 36) runs 5800.. at frames=50, a third design on the same seeds; issue 36: `dev` (3 x 50 frames) ran carry.filters false against true here (docs/results/dev_carry_filters); issue 37: crop.boxes, crop.trained_boxes, rounds.samples 64, crop.cascade (chosen here), rounds.mask_crop and rounds.samples 96 (docs/results/dev_pose_region, dev_rounds), and stream 5800 alone for the profiles and timings (docs/results/profile_issue37); issue 38: resolve.own 0.5 (chosen here) and carry.min_visib in the scene setting (docs/results/dev_resolve_own)"
 
   - name: dev5800_demo
     role: dev
@@ -422,6 +422,16 @@ sets:
     results: [docs/notebook/experiments/demo_dev_colour_bar, docs/notebook/experiments/demo_dev_support, docs/notebook/experiments/demo_dev_wide_bars]
     note: "the demo's development streams (demo_dev.yaml, sessions 30-33, the demo's schedule); the carried recipes were not run here"
 
+  - name: dev5810
+    role: dev
+    seeds: [5810]
+    scene: "ycbv_novel, one dataset runs/perf/dev5810_500: 1 scene x 500 frames (ossid generate ycbv_novel --out runs/perf/dev5810_500 --scenes 1 --frames 500 --seed 5810)"
+    recipes: [ossid]
+    fresh_for_shipped: false
+    source: "docs/performance.md, 'Issue 37: the goals and where they stand' (the long stream)"
+    results: [docs/results/profile_issue37]
+    note: "issue 37 (2026-12-23): issue 37's `ossid` on one 500-frame stream for growth and memory (bench/long_stream.py; long_stream.json); a speed measurement, nothing chosen on it"
+
   # ------------------------------------------------- component development data (no recipe loop)
   - name: dev2000
     role: dev
@@ -450,8 +460,8 @@ sets:
     recipes: []
     fresh_for_shipped: false
     source: "docs/notebook/benchmarks.md, 'Calibration with distractors and a margin'"
-    results: []
-    note: "the scorer's calibration data: its bars (weights/scorer_pretrain.json) were chosen here"
+    results: [docs/results/calib_cycles]
+    note: "the scorer's calibration data: its bars (weights/scorer_pretrain.json) were chosen here. Issue 39 (item 4, 2026-12-24): 5 scenes x 6 frames of seed 2600 (the overrides of docs/results/calib_cycles/commands.sh) rendered by the rasteriser and by Cycles, bars calibrated on each and checked on the other; none shipped"
 
   - name: calib2700
     role: dev
