@@ -122,7 +122,8 @@ def icp_refine(
         import open3d as o3d
     except ImportError as err:
         raise ImportError(
-            f"ICP needs open3d: pip install 'ossid-sim[open3d]' (or open3d-cpu) ({err})"
+            f"ICP needs open3d: pip install 'ossid-sim[open3d]' (or open3d-cpu); on Debian"
+            f" it also needs libusb-1.0-0 and libgl1 ({err})"
         ) from None
 
     if len(scene_pts) < 10:

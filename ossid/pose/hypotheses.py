@@ -77,7 +77,12 @@ def _o3d():
     try:
         import open3d as o3d
     except ImportError as err:  # pragma: no cover
-        raise ImportError("pose hypotheses need open3d (pip install open3d-cpu)") from err
+        # the cause matters: open3d-cpu installed without its system libraries (libusb-1.0,
+        # libgl1; `make setup` installs them) fails here as a missing module would
+        raise ImportError(
+            f"pose hypotheses need open3d: pip install 'ossid-sim[open3d]' (or open3d-cpu);"
+            f" on Debian it also needs libusb-1.0-0 and libgl1 ({err})"
+        ) from err
     return o3d
 
 
