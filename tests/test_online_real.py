@@ -668,3 +668,27 @@ def test_a_round_with_the_mask_crop_trains_and_repeats(data):
     assert any(not torch.equal(x, y) for x, y in zip(plain, cropped))
     # the terms other than the mask see the same forward at the first step: same objectness
     assert l_cropped["mask"] < l_plain["mask"] and l_cropped["objectness"] > 0
+
+
+def test_a_cheap_round_trains_repeats_and_keeps_the_frozen_stages(data):
+    """Windows (one whole frame a batch) and the stem and stride-4 block frozen: the round
+    repeats bit for bit, leaves those two stages as they were and moves the rest."""
+    from ossid.detection import TemplateDetector
+
+    stream = Stream(data)
+    bank = TemplateBank(stream.names, SMALL_TEMPLATES)
+
+    def one():
+        torch.manual_seed(0)
+        model = TemplateDetector()
+        before = {k: v.clone() for k, v in model.state_dict().items()}
+        cfg = FinetuneConfig(batch=2, lr=1e-3, scale=0.5, window=64, full_frames=1, freeze_at=2)
+        losses = Finetuner(model, stream.rgb, bank, cfg).epoch(three_labels(stream), 0)
+        return before, model.state_dict(), losses
+
+    before, after, losses = one()
+    _, again, losses_again = one()
+    assert losses == losses_again and all(torch.equal(after[k], again[k]) for k in after)
+    assert not torch.equal(before["s8.0.weight"], after["s8.0.weight"])
+    assert not torch.equal(before["mask_up.0.weight"], after["mask_up.0.weight"])
+    assert all(torch.equal(before[k], after[k]) for k in after if k.startswith(("stem.", "s4.")))

@@ -41,6 +41,7 @@ from ossid.experiment.run import (
     summary_of,
     threads_restored,
     variant_tasks,
+    worker_pool,
     write_resolved,
 )
 
@@ -75,6 +76,7 @@ __all__ = [
     "threads_restored",
     "tiny_version",
     "variant_tasks",
+    "worker_pool",
     "write_resolved",
     "write_results",
 ]

@@ -14,9 +14,11 @@ read share its run (the baseline runs once per stream in an experiment on the or
 noise). A finished task (its ``metrics.json`` holds its key) is not run again; a killed one
 resumes from its checkpoint; a killed generation resumes as ``ossid generate`` does.
 
-Both backends run every task with ``threads_per_task`` torch threads, so they compute the
-same numbers (a reduction over another thread count differs in its last bits, which can
-reorder two detections).
+Both backends run every task with ``threads_per_task`` threads in each of torch, numba, Open3D
+and llvmpipe (:mod:`ossid.common.threads`; local workers start with OpenMP, MKL, OpenBLAS and
+numba's pools at that count too), so they compute the same numbers (a reduction over another
+thread count differs in its last bits, which can reorder two detections) and two workers do
+not run more threads than they were given.
 """
 
 from __future__ import annotations
@@ -32,8 +34,7 @@ from contextlib import contextmanager
 from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 
-import torch
-
+from ossid.common.threads import CHILD_ENV, children_at, restore_threads, set_threads, thread_counts
 from ossid.experiment.config import Experiment, data_id
 from ossid.online import Stream
 from ossid.run import (
@@ -75,25 +76,15 @@ class VariantTask:
         return Path(self.run_dir) / f"{self.variant}-{self.key}"
 
 
-def set_threads(n: int) -> None:
-    """Torch threads and llvmpipe's rasteriser threads of this process."""
-    torch.set_num_threads(n)
-    os.environ["LP_NUM_THREADS"] = str(n)
-
-
 @contextmanager
 def threads_restored():
     """Leaves this process's thread settings as it found them (tasks run in the caller's
     process with one local worker)."""
-    n, lp = torch.get_num_threads(), os.environ.get("LP_NUM_THREADS")
+    counts = thread_counts()
     try:
         yield
     finally:
-        torch.set_num_threads(n)
-        if lp is None:
-            os.environ.pop("LP_NUM_THREADS", None)
-        else:
-            os.environ["LP_NUM_THREADS"] = lp
+        restore_threads(counts)
 
 
 def run_stream_task(task: StreamTask, threads: int) -> str:
@@ -247,7 +238,24 @@ def write_resolved(exp: Experiment, out: Path) -> None:
 def _init_worker(threads: int) -> None:
     logging.basicConfig(level=logging.WARNING)
     os.environ.setdefault("PYOPENGL_PLATFORM", "egl")
-    os.environ["LP_NUM_THREADS"] = str(threads)
+    set_threads(threads)
+
+
+@contextmanager
+def worker_pool(workers: int, threads: int):
+    """A pool of ``workers`` spawned processes (each makes its own GL context), each started
+    with its libraries at ``threads`` threads (:func:`ossid.common.children_at`, in force while
+    the pool lives: it starts its processes at the first submits) and pinned there."""
+    with (
+        children_at(threads),
+        ProcessPoolExecutor(
+            max_workers=workers,
+            mp_context=mp.get_context("spawn"),
+            initializer=_init_worker,
+            initargs=(threads,),
+        ) as pool,
+    ):
+        yield pool
 
 
 def _run_local(
@@ -262,12 +270,7 @@ def _run_local(
                 results.append(fn(it, threads))
             done(it)
         return results
-    with ProcessPoolExecutor(
-        max_workers=workers,
-        mp_context=mp.get_context("spawn"),  # each worker makes its own GL context
-        initializer=_init_worker,
-        initargs=(threads,),
-    ) as pool:
+    with worker_pool(workers, threads) as pool:
         futures = {pool.submit(fn, it, threads): i for i, it in enumerate(items)}
         results = [None] * len(items)
         try:
@@ -281,13 +284,14 @@ def _run_local(
 
 
 def _ray_task(fn, item, threads: int, env: dict):
-    os.environ.update(env)
+    os.environ.update(env)  # (a Ray worker's libraries started before: set_threads pins them)
     return fn(item, threads)
 
 
 def _run_ray(ray, fn, items: list, threads: int, done: Callable) -> list:
     task = ray.remote(num_cpus=threads, max_retries=2, retry_exceptions=True)(_ray_task)
     env = {"PYOPENGL_PLATFORM": os.environ.get("PYOPENGL_PLATFORM", "egl")}
+    env.update({k: str(threads) for k in CHILD_ENV})  # read by the libraries it starts later
     refs = {task.remote(fn, it, threads, env): i for i, it in enumerate(items)}
     results = [None] * len(items)
     pending = list(refs)

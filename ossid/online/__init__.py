@@ -54,8 +54,12 @@ from ossid.online.finetune import (
     FinetuneConfig,
     Finetuner,
     FrameCache,
+    batch_losses,
+    freeze_backbone,
+    label_window,
     mask_windows,
     round_labels,
+    window_item,
     windowed_forward,
 )
 from ossid.online.label_noise import (
@@ -219,6 +223,9 @@ __all__ = [
     "label_target",
     "load_state",
     "mask_overlap",
+    "batch_losses",
+    "freeze_backbone",
+    "label_window",
     "mask_windows",
     "noise_draws",
     "oracle_draws",
@@ -249,5 +256,6 @@ __all__ = [
     "trained_object",
     "trains_now",
     "verdicts",
+    "window_item",
     "windowed_forward",
 ]

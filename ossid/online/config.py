@@ -178,6 +178,18 @@ class RoundsConfig:
     # elsewhere held at background): the head runs at stride 4 and is ~28% of a step
     # (bench/finetune_step.py); None: on the whole frame, as in pretraining
     mask_crop: float | None = None
+    # cheap rounds: samples as windows of this many input pixels a side around their label
+    # (more where the box is larger; at the detector's input scale, the corner drawn on the
+    # stride-16 grid); None: every sample a whole frame, as in pretraining
+    window: int | None = None
+    # with ``window``: the first this many samples of each batch stay whole frames (the
+    # negatives: the frame's background and other objects)
+    full_frames: int = 1
+    # the scene backbone's first stages frozen in rounds: 1 the stem, 2 the stem and the
+    # stride-4 block (3% of the weights; Detectron2's freeze_at=2); 0 none
+    freeze_at: int = 0
+    # rounds under bfloat16 autocast (losses in float32)
+    bf16: bool = False
 
     def validate(self) -> None:
         for key in ("every", "lr", "batch"):
@@ -197,6 +209,14 @@ class RoundsConfig:
             self.mask_crop,
             "must be >= 1 (the box enlarged) or null",
         )
+        _check(
+            self.window is None or (self.window >= 32 and self.window % 16 == 0),
+            "window",
+            self.window,
+            "must be a multiple of 16, >= 32, or null",
+        )
+        _check(self.full_frames >= 0, "full_frames", self.full_frames, "must be >= 0")
+        _check(self.freeze_at in (0, 1, 2), "freeze_at", self.freeze_at, "must be 0, 1 or 2")
 
 
 @dataclass(frozen=True)

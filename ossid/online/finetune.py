@@ -35,6 +35,16 @@ class FinetuneConfig:
     # the mask head trained on each label's box enlarged this many times only (None: the
     # whole frame); see :func:`windowed_forward`
     mask_crop: float | None = None
+    # samples as windows of this many input pixels a side around their label (None: whole
+    # frames), the first ``full_frames`` of each batch still whole (the frame's background
+    # and other objects as negatives); see :func:`label_window`
+    window: int | None = None
+    full_frames: int = 1
+    # the scene backbone's first stages frozen: 1 the stem, 2 the stem and the stride-4
+    # block (Detectron2's freeze_at); 0 none
+    freeze_at: int = 0
+    # the forward and backward under bfloat16 autocast (the CPU's AVX-512 BF16)
+    bf16: bool = False
 
 
 #: the logit the mask outside a label's window is held at: background, with no gradient
@@ -86,6 +96,42 @@ def windowed_forward(
     return out
 
 
+def label_window(
+    box: torch.Tensor, hw: tuple[int, int], size: int, gen: torch.Generator, step: int = 16
+) -> tuple[int, int, int, int]:
+    """A training window ``(y0, x0, h, w)`` (input pixels) for a label whose box ``[x0, y0,
+    x1, y1]`` lies in a frame of size ``hw``: ``size`` a side (more where the box is larger,
+    the box plus a cell each side; at most the frame), its corner on the ``step`` grid (the
+    detector's stride: cells keep their place) drawn by ``gen`` among the corners whose
+    window holds the whole box (the nearest one when none does)."""
+    h, w = hw
+    x0, y0, x1, y1 = (float(v) for v in box)
+
+    def side(lo: float, hi: float, n: int) -> tuple[int, int]:
+        need = math.ceil((hi - lo + 2 * step) / step) * step
+        length = min(n - n % step if n % step else n, max(size, need))
+        last = (n - length) // step  # corners on the grid: 0 .. last steps
+        first_ok = max(0, math.ceil((hi - length) / step))
+        last_ok = min(last, math.floor(lo / step))
+        if first_ok > last_ok:  # no corner holds the box: the one nearest to centring it
+            c = round(((lo + hi) / 2 - length / 2) / step)
+            first_ok = last_ok = min(max(c, 0), last)
+        k = first_ok + int(torch.randint(last_ok - first_ok + 1, (1,), generator=gen))
+        return k * step, length
+
+    top, hh = side(y0, y1, h)
+    left, ww = side(x0, x1, w)
+    return top, left, hh, ww
+
+
+def freeze_backbone(model: TemplateDetector, freeze_at: int) -> None:
+    """Stops the gradients of the scene backbone's first ``freeze_at`` stages (1: the stem, 2:
+    and the stride-4 block); their weights stay as pretrained."""
+    for stage in (model.stem, model.s4)[:freeze_at]:
+        for p in stage.parameters():
+            p.requires_grad_(False)
+
+
 #: how many resized frames a finetuner keeps (about 0.9 MB each at 640 x 480, scale 0.5)
 FRAME_CACHE_FRAMES = 256
 
@@ -117,6 +163,7 @@ class Finetuner:
     def __init__(self, model: TemplateDetector, frames, bank: TemplateBank, cfg: FinetuneConfig):
         self.model, self.frames, self.bank, self.cfg = model, frames, bank, cfg
         self.labelled: set[tuple[int, int, int]] = set()  # (scene, image, object) trained on
+        freeze_backbone(model, cfg.freeze_at)
         self.opt = torch.optim.Adam(
             model.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay, amsgrad=True
         )
@@ -175,12 +222,7 @@ class Finetuner:
         for b in range(n):
             batch = [labels[i] for i in order[b * self.cfg.batch : (b + 1) * self.cfg.batch]]
             items = [self._item(lb, gen) for lb in batch]
-            scenes, templates, boxes, masks = (torch.stack(x) for x in zip(*items))
-            if self.cfg.mask_crop is None:
-                out = self.model(scenes, templates)
-            else:
-                out = windowed_forward(self.model, scenes, templates, boxes, self.cfg.mask_crop)
-            losses = detection_loss(out, boxes, masks)
+            losses = batch_losses(self.model, items, self.cfg, gen)
             self.opt.zero_grad()
             losses["total"].backward()
             self.opt.step()
@@ -225,6 +267,63 @@ class Finetuner:
         self.opt.load_state_dict(d["optim"])
         self.steps = d["steps"]
         self.labelled = {tuple(x) for x in d.get("labelled", [])}
+
+
+def batch_losses(
+    model: TemplateDetector, items: list, cfg: FinetuneConfig, gen: torch.Generator
+) -> dict[str, torch.Tensor]:
+    """The losses of one batch of samples ``(frame (3, H, W), template (4, S, S), box (4,)
+    input pixels, mask (H, W) bool)``: whole frames, or (``cfg.window``) the first
+    ``cfg.full_frames`` whole and the rest cut to their :func:`label_window` (drawn by
+    ``gen``), each group its own forward, every term averaged over the groups weighted by
+    their samples (one group: exactly its :func:`detection_loss`)."""
+    groups = [items]
+    if cfg.window is not None:
+        k = min(cfg.full_frames, len(items))
+        groups = [
+            g for g in (items[:k], [window_item(it, cfg.window, gen) for it in items[k:]]) if g
+        ]
+    total: dict[str, torch.Tensor] = {}
+    for g in groups:
+        scenes, templates, boxes, masks = (torch.stack(x) for x in zip(*_same_size(g)))
+        with torch.autocast("cpu", torch.bfloat16, enabled=cfg.bf16):
+            if cfg.mask_crop is None:
+                out = model(scenes, templates)
+            else:
+                out = windowed_forward(model, scenes, templates, boxes, cfg.mask_crop)
+        if cfg.bf16:  # the losses in float32
+            out = {name: v.float() for name, v in out.items()}
+        for name, v in detection_loss(out, boxes, masks).items():
+            total[name] = total.get(name, 0.0) + v * (len(g) / len(items))
+    return total
+
+
+def window_item(item, size: int, gen: torch.Generator):
+    """One sample cut to its :func:`label_window` of ``size`` (its box shifted into it)."""
+    img, template, box, m = item
+    top, left, hh, ww = label_window(box, img.shape[1:], size, gen)
+    shift = torch.tensor([left, top, left, top], dtype=box.dtype)
+    return (
+        img[:, top : top + hh, left : left + ww],
+        template,
+        box - shift,
+        m[top : top + hh, left : left + ww],
+    )
+
+
+def _same_size(items: list) -> list:
+    """Windows of one batch at one size: each padded (zeros, bottom and right; its mask and
+    box unchanged) to the group's largest window."""
+    h = max(it[0].shape[1] for it in items)
+    w = max(it[0].shape[2] for it in items)
+    out = []
+    for img, template, box, m in items:
+        dh, dw = h - img.shape[1], w - img.shape[2]
+        if dh or dw:
+            img = F.pad(img, (0, dw, 0, dh))
+            m = F.pad(m, (0, dw, 0, dh))
+        out.append((img, template, box, m))
+    return out
 
 
 def round_labels(

@@ -134,7 +134,18 @@ def loop_finetuner(od: ObjectDetector, stream: Stream, bank: TemplateBank, cfg) 
     """The finetuner of detector ``od``'s model on the stream's frames with the ``rounds``
     settings of ``cfg`` (an :class:`ossid.online.AdaptConfig`)."""
     r = cfg.rounds
-    ft = FinetuneConfig(r.batch, r.lr, r.weight_decay, od.scale, cfg.seed, mask_crop=r.mask_crop)
+    ft = FinetuneConfig(
+        r.batch,
+        r.lr,
+        r.weight_decay,
+        od.scale,
+        cfg.seed,
+        mask_crop=r.mask_crop,
+        window=r.window,
+        full_frames=r.full_frames,
+        freeze_at=r.freeze_at,
+        bf16=r.bf16,
+    )
     return Finetuner(od.model, stream.rgb, bank, ft)
 
 
