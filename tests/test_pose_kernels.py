@@ -46,13 +46,72 @@ def ppf_case():
 
 @pytest.mark.parametrize("stride", [1, 5])
 def test_compiled_ppf_voting_gives_the_numpy_votes_and_poses(ppf_case, stride):
+    """The float32 kernel against the float64 numpy reference: a feature within float32
+    rounding of a bin edge may bin the other way (on crops about 1 pair key in 10^6,
+    docs/results/ppf_kernel), which can move a reference point's peak. Stated tolerance: at
+    least 99% of the reference points with votes give the reference's cell and votes, and
+    every reference point's votes lie within 2% (+1) of the reference's. The first compiled
+    kernel (``numba-v1``, the reference's arithmetic) gives the votes exactly."""
     model, pts, nrm, _ = ppf_case
     P_np, V_np = ppf.vote(model, pts, nrm, stride, backend="numpy")
-    P_nb, V_nb = ppf.vote(model, pts, nrm, stride, backend="numba")
     live = V_np > 0  # the numpy path drops a chunk without matches; both drop them later
     assert live.sum() > 100
-    np.testing.assert_array_equal(V_nb[live], V_np[live])
-    np.testing.assert_allclose(P_nb[live], P_np[live], atol=1e-12)
+    P_v1, V_v1 = ppf.vote(model, pts, nrm, stride, backend="numba-v1")
+    np.testing.assert_array_equal(V_v1[live], V_np[live])
+    np.testing.assert_allclose(P_v1[live], P_np[live], atol=1e-12)
+    P_nb, V_nb = ppf.vote(model, pts, nrm, stride, backend="numba")
+    same = (V_nb[live] == V_np[live]) & (np.abs(P_nb[live] - P_np[live]).max(axis=(1, 2)) < 1e-9)
+    assert same.mean() >= 0.99
+    assert np.all(np.abs(V_nb[live] - V_np[live]) <= 0.02 * V_np[live] + 1)
+
+
+def test_compiled_ppf_voting_clusters_to_the_numpy_poses(ppf_case):
+    """What the pipeline keeps of the votes, the clustered poses: the best few agree."""
+    model, pts, nrm, _ = ppf_case
+    tops = []
+    for backend in ("numpy", "numba"):
+        P, V = ppf.vote(model, pts, nrm, 5, backend=backend)
+        tops.append(ppf.cluster_poses(P, V, 0.1 * model.diameter, 12.0, 3))
+    (T_np, s_np), (T_nb, s_nb) = tops
+    np.testing.assert_allclose(s_nb, s_np, rtol=0.02)
+    np.testing.assert_allclose(T_nb, T_np, atol=1e-3)
+
+
+def test_angle_bins_from_edge_cosines_equal_the_arccos_bins():
+    """``floor(arccos(c) / step)`` by counting the bin edges' cosines >= c: the arccos bin
+    for every c away from an edge, the upper bin on an edge (arccos(c) = k step floors to
+    k), and a c outside [-1, 1] bins as clamped."""
+    from ossid.pose.kernels import _angle_bin
+
+    for n_angle in (30, 31, 12, 64):
+        edges = ppf._angle_edges(n_angle)
+        step = 2 * np.pi / n_angle
+        c = np.random.default_rng(n_angle).uniform(-1, 1, 20000).astype(np.float32)
+        c = np.r_[c, -1, 1, -1.0000001, 1.0000001, 0].astype(np.float32)
+        want = np.floor(np.arccos(np.clip(c.astype(np.float64), -1, 1)) / step)
+        got = np.array([_angle_bin(x, edges) for x in c])
+        near = np.abs(c[:, None] - edges[None, 1:]).min(1) < 1e-6  # float32 ties
+        np.testing.assert_array_equal(got[~near], want[~near])
+        assert np.all(np.abs(got - want) <= 1)
+        for k in range(1, n_angle // 2 + 1):  # on an edge: its upper bin
+            assert _angle_bin(edges[k], edges) == k
+        assert _angle_bin(np.float32(-1), edges) == n_angle // 2
+
+
+@pytest.mark.parametrize("max_cells", [1 << 22, 8])
+def test_neighbour_grid_holds_every_pair_within_a_cell_side(max_cells):
+    """Each point's 27 neighbour cells hold every point within one cell side of it (also
+    when the grid had to coarsen to ``max_cells``)."""
+    rng = np.random.default_rng(2)
+    pts = rng.random((400, 3)) * [0.6, 0.5, 0.3]
+    order, cell_of, start, dims = ppf._neighbour_grid(pts, 0.07, max_cells)
+    assert np.prod(dims) <= max_cells and len(start) == np.prod(dims) + 1
+    s = pts[order]
+    coords = np.stack(np.unravel_index(cell_of, dims), 1)
+    assert np.all(np.diff(cell_of) >= 0)  # sorted by cell
+    for i in range(0, len(s), 7):
+        near = np.nonzero(np.linalg.norm(s - s[i], axis=1) <= 0.07)[0]
+        assert np.all(np.abs(coords[near] - coords[i]).max(1) <= 1)
 
 
 def test_compiled_ppf_voting_finds_the_pose(ppf_case):

@@ -27,6 +27,7 @@ import ossid.pose.ppf as ppf
 from ossid.pose.kernels import free_space_kernel
 from ossid.pose.objects import PoseObject
 from ossid.pose.region import Region
+from ossid.pose.support import SupportConfig, SupportPlane, fit_support_plane
 from sim.transforms import backproject, invert_T
 
 # pixels of image kept around a region's box for SIFT: its keypoints there are those of the
@@ -51,6 +52,12 @@ class HypothesisConfig:
     # on a 1.2 m table for a 17 cm object (17-35 s of numpy voting per object, ~0.5 s
     # compiled); 5000 is the named ``coarse`` full-frame mode. Crops (1-2k) are never affected.
     max_scene_points: int | None = None
+    # scene points within this of the frame's support plane (or behind it) are no PPF
+    # reference points; they still pair with the others. None: every point may be one. On
+    # 58 novel-stream GT-box targets: AR 56.1 -> 60.3, voting 37.5 -> 23.4 ms a target
+    # (0.005: 59.2, 0.02: 58.5; dropping the points from voting altogether: AR 54.4;
+    # docs/results/ppf_kernel)
+    table_ref_margin_m: float | None = 0.01
     n_appearance: int = 100
     sift_ratio: float = 0.8
     min_pnp_matches: int = 6
@@ -113,11 +120,32 @@ def model_ppf(obj: PoseObject, cfg: HypothesisConfig) -> ppf.PPFModel:
     return obj.cache[key]
 
 
+# the frame's support plane for ``table_ref_margin_m``: coarser than support.py's default
+# (every 8th pixel, 64 RANSAC draws: ~5 ms a 640x480 frame; the table holds > 20% of it)
+TABLE_PLANE = SupportConfig(stride_px=8, iterations=64)
+_plane_cache: list = [None, None]  # (key, plane) of the last frame: one fit per frame
+
+
+def _frame_support_plane(depth_m: np.ndarray, K: np.ndarray) -> SupportPlane | None:
+    """:func:`ossid.pose.support.fit_support_plane` of the frame with :data:`TABLE_PLANE`,
+    fitted once per frame: the last frame's plane is kept, keyed by the sampled depth and
+    ``K`` (exactly the fit's inputs)."""
+    s = TABLE_PLANE.stride_px
+    key = (depth_m.shape, np.asarray(K, np.float64).tobytes(), depth_m[::s, ::s].tobytes())
+    if _plane_cache[0] != key:
+        _plane_cache[:] = [key, fit_support_plane(depth_m, K, TABLE_PLANE)]
+    return _plane_cache[1]
+
+
 def geometric_hypotheses(
-    scene_pts: np.ndarray, obj: PoseObject, cfg: HypothesisConfig
+    scene_pts: np.ndarray,
+    obj: PoseObject,
+    cfg: HypothesisConfig,
+    plane: SupportPlane | None = None,
 ) -> tuple[np.ndarray, dict]:
     """PPF voting on the scene cloud ``scene_pts`` (N, 3) camera-frame metres, then pose
-    clustering. Returns (T (n, 4, 4), times)."""
+    clustering; with a support ``plane`` and ``cfg.table_ref_margin_m``, its points are no
+    reference points. Returns (T (n, 4, 4), times)."""
     t0 = time.perf_counter()
     model = model_ppf(obj, cfg)
     if len(scene_pts) < 3:
@@ -131,7 +159,12 @@ def geometric_hypotheses(
         s_pts, s_nrm = _downsample(scene_pts, voxel)
     times = {"features": time.perf_counter() - t0}
     t0 = time.perf_counter()
-    poses, votes = ppf.vote(model, s_pts, s_nrm, ref_stride=cfg.ppf_ref_stride)
+    keep = None
+    if plane is not None and cfg.table_ref_margin_m is not None:
+        keep = plane.signed_distance_m(s_pts) > cfg.table_ref_margin_m
+        if keep.sum() < 10:  # (nearly) all of the crop on the plane: every point, as before
+            keep = None
+    poses, votes = ppf.vote(model, s_pts, s_nrm, ref_stride=cfg.ppf_ref_stride, ref_keep=keep)
     if len(poses):
         poses, _ = ppf.cluster_poses(
             poses, votes, cfg.cluster_dist_frac * obj.diameter_m, cfg.cluster_deg, cfg.n_geometric
@@ -313,7 +346,12 @@ def generate_hypotheses(
         t0 = time.perf_counter()
         pts = backproject(depth_m, K, pix)
         times["backproject"] = time.perf_counter() - t0
-        T, t = geometric_hypotheses(pts, obj, cfg)
+        plane = None
+        if cfg.table_ref_margin_m is not None:
+            t0 = time.perf_counter()
+            plane = _frame_support_plane(depth_m, K)
+            times["support_plane"] = time.perf_counter() - t0
+        T, t = geometric_hypotheses(pts, obj, cfg, plane)
         times.update(t)
         poses.append(T)
         source.append(np.zeros(len(T), int))

@@ -14,22 +14,28 @@ a translation and rotation tolerance of a higher-voted one) and ranked.
 All lengths in the caller's unit (metres here). Normals: unit, outward for the model,
 towards the camera for the scene.
 
-Two implementations of the voting give the same votes and poses: ``numba`` (compiled, parallel
-over reference points, the default) and ``numpy`` (vectorised, the reference the tests compare
-against).
+Two implementations of the voting: ``numba`` (compiled, parallel over reference points, the
+default: float32 arithmetic, no ``arccos``, a neighbour grid, :func:`ossid.pose.kernels.
+vote_kernel`) and ``numpy`` (vectorised, float64 features, the independent reference the
+tests compare against). They agree up to a bin flipped where a feature lies within float32
+rounding of a bin edge (on crops about 1 pair key in 10^6 and 1 vote's angle bin in 3 x 10^6,
+no reference point's peak in 12711: ``docs/results/ppf_kernel``; the tests state the
+tolerance). ``numba-v1`` is the first compiled kernel (float64 features, the
+reference's arithmetic), kept as the baseline of ``bench/ppf_vote.py``.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
+import numba
 import numpy as np
 from scipy.spatial import cKDTree
 from scipy.spatial.transform import Rotation
 
 from ossid.pose.kernels import cluster_assign_kernel, vote_kernel
 
-VOTE_BACKENDS = ("numba", "numpy")
+VOTE_BACKENDS = ("numba", "numpy", "numba-v1")
 
 
 def _align_to_x(points: np.ndarray, normals: np.ndarray) -> np.ndarray:
@@ -82,6 +88,8 @@ class PPFModel:
     n_angle: int
     diameter: float
     table_start: np.ndarray | None = None  # (n_keys + 1,) offsets into keys, per key
+    # the compiled kernel's tables (:func:`_kernel_tables`), built on first use
+    kernel: dict | None = field(default=None, repr=False)
 
     def key(self, f: np.ndarray) -> np.ndarray:
         q = np.floor(f[:, 0] / self.dist_step).astype(np.int64)
@@ -150,10 +158,14 @@ def vote(
     ref_stride: int = 5,
     refs_per_chunk: int = 128,
     backend: str = "numba",
+    ref_keep: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Voting over reference points: (poses (R, 4, 4), votes (R,)) one peak per reference.
 
-    ``backend``: ``numba`` (compiled) or ``numpy`` (the reference); the same result."""
+    ``backend``: ``numba`` (compiled), ``numpy`` (the reference) or ``numba-v1`` (the first
+    compiled kernel, the bench's baseline); the same result up to float32 bin flips.
+    ``ref_keep`` (N,) bool: only these scene points may be reference points (every
+    ``ref_stride``-th point as before, those outside ``ref_keep`` skipped); all still pair."""
     if backend not in VOTE_BACKENDS:
         raise ValueError(f"backend {backend!r}: not one of {', '.join(VOTE_BACKENDS)}")
     unit = np.abs(np.linalg.norm(scene_normals, axis=1) - 1) < 1e-3  # PPF needs unit normals
@@ -162,8 +174,14 @@ def vote(
     if n_s < 2:
         return np.zeros((0, 4, 4)), np.zeros(0)
     refs = np.arange(0, n_s, ref_stride)
+    if ref_keep is not None:
+        refs = refs[np.asarray(ref_keep, bool)[unit][refs]]
+        if len(refs) == 0:
+            return np.zeros((0, 4, 4)), np.zeros(0)
     if backend == "numba":
         return _vote_compiled(model, scene_pts, scene_normals, refs)
+    if backend == "numba-v1":
+        return _vote_compiled_v1(model, scene_pts, scene_normals, refs)
     tree = cKDTree(scene_pts)
     poses, votes = [], []
     for c in range(0, len(refs), refs_per_chunk):  # bounds the accumulator's memory
@@ -204,9 +222,156 @@ def _vote_chunk(model, scene_pts, scene_normals, refs, tree):
     return poses, votes
 
 
+def _angle_edges(n_angle: int) -> np.ndarray:
+    """float32 cosines of the angle bins' edges, ``edges[k] = cos(k * 2 pi / n_angle)`` for
+    k = 1 .. floor(n_angle / 2) (the largest bin of an angle in [0, pi]), padded with -2
+    (never counted) to a power of two; ``edges[0]`` is unused."""
+    n_edges = n_angle // 2
+    edges = np.full(1 << n_edges.bit_length(), -2.0, np.float32)
+    edges[0] = 2.0
+    edges[1 : n_edges + 1] = np.cos(np.arange(1, n_edges + 1) * (2 * np.pi / n_angle))
+    return edges
+
+
+def _kernel_tables(model: PPFModel) -> dict:
+    """The compiled kernel's view of the model table (cached on the model): offsets per
+    compact key (each angle takes only ``n_angle // 2 + 1`` values, features lie in
+    [0, pi]; a 16x smaller table than ``table_start``, which stays in cache), each pair's
+    accumulator row ``cell_base`` (model point x n_angle) and ``theta``, and the cosines of
+    the angle bin edges (:func:`_angle_edges`)."""
+    if model.kernel is not None:
+        return model.kernel
+    na = model.n_angle
+    na_c = na // 2 + 1
+
+    def compact(k):
+        q, a1, a2, a3 = k // na**3, (k // na**2) % na, (k // na) % na, k % na
+        return ((q * na_c + a1) * na_c + a2) * na_c + a3
+
+    n_keys = compact(np.int64(len(model.table_start) - 2)) + 1
+    # the same pair order: the compact key preserves the full key's order
+    start = np.searchsorted(compact(model.keys), np.arange(n_keys + 1)).astype(np.int32)
+    # within a key, pairs by model point: a lookup's votes walk the accumulator's rows in
+    # order (~10% faster voting; the counts do not depend on the order)
+    order = np.lexsort((model.first, model.keys))
+    model.kernel = {
+        "table_start": start,
+        "cell_base": (model.first[order].astype(np.int32) * np.int32(na)).astype(np.int32),
+        "theta": np.ascontiguousarray(model.theta[order], np.float32),
+        "edges": _angle_edges(na),
+    }
+    return model.kernel
+
+
+def _neighbour_grid(points: np.ndarray, cell: float, max_cells: int = 1 << 22):
+    """Points sorted into a dense grid of cubes of side >= ``cell``: (order (N,) the sort,
+    cell of each sorted point (N,), offsets ``start`` (n_cells + 1,) of each cell's points,
+    dims (3,)). A cube grows (x2) until the grid has at most ``max_cells`` cells."""
+    lo = points.min(0)
+    extent = points.max(0) - lo
+    cell = max(cell * (1 + 1e-6), 1e-9)  # rounding cannot put a neighbour two cells away
+    while True:
+        dims = (extent // cell).astype(np.int64) + 1
+        if np.prod(dims) <= max_cells:
+            break
+        cell *= 2
+    c = np.minimum(((points - lo) // cell).astype(np.int64), dims - 1)
+    lin = (c[:, 0] * dims[1] + c[:, 1]) * dims[2] + c[:, 2]
+    order = np.argsort(lin, kind="stable")
+    lin = lin[order]
+    start = np.searchsorted(lin, np.arange(np.prod(dims) + 1)).astype(np.int32)
+    return order, lin.astype(np.int32), start, dims
+
+
 def _vote_compiled(model: PPFModel, scene_pts, scene_normals, refs):
     T_s = _align_to_x(scene_pts[refs], scene_normals[refs])
+    tab = _kernel_tables(model)
+    order, cell_of, start, dims = _neighbour_grid(scene_pts, model.diameter)
+    pos = np.empty(len(order), np.int64)
+    pos[order] = np.arange(len(order))
+    centre = scene_pts.mean(0)  # float32 differences of points near the origin
+    pts = np.ascontiguousarray(scene_pts[order] - centre, np.float32)
+    nrm = np.ascontiguousarray(scene_normals[order], np.float32)
     cell, votes = vote_kernel(
+        pts,
+        nrm,
+        cell_of,
+        start,
+        dims,
+        pos[refs],
+        np.ascontiguousarray(T_s[:, 1:3, :3], np.float32),
+        float(model.diameter),
+        float(model.dist_step),
+        int(model.n_angle),
+        tab["edges"],
+        tab["table_start"],
+        tab["cell_base"],
+        tab["theta"],
+        len(model.points) * int(model.n_angle),
+        max(1, min(len(refs), numba.get_num_threads())),
+    )
+    return peak_poses(model, T_s, cell), votes.astype(float)
+
+
+@numba.njit(parallel=True, cache=True)
+def _vote_kernel_v1(
+    pts, nrm, refs, T_s, radius, dist_step, n_angle, table_start, first, theta, n_m
+):
+    """The first PPF voting kernel (``vote(backend="numba-v1")``), kept as the baseline of
+    ``bench/ppf_vote.py``: per reference point, the accumulator cell
+    with the most votes (the first of equals, as ``argmax``) and its votes. The arithmetic of
+    the numpy reference (float64 features, float32 angle binning), so both give the same
+    cells."""
+    n_refs, n_pts = len(refs), len(pts)
+    best_cell = np.zeros(n_refs, np.int64)
+    best_votes = np.zeros(n_refs, np.int64)
+    angle_step = 2 * np.pi / n_angle
+    max_key = len(table_start) - 2
+    pi32 = np.float32(np.pi)
+    bins32 = np.float32(n_angle / (2 * np.pi))
+    r2 = radius * radius
+    for r in numba.prange(n_refs):
+        acc = np.zeros(n_m * n_angle, np.int32)
+        i = refs[r]
+        p1x, p1y, p1z = pts[i, 0], pts[i, 1], pts[i, 2]
+        n1x, n1y, n1z = nrm[i, 0], nrm[i, 1], nrm[i, 2]
+        for j in range(n_pts):
+            if j == i:
+                continue
+            dx, dy, dz = pts[j, 0] - p1x, pts[j, 1] - p1y, pts[j, 2] - p1z
+            if dx * dx + dy * dy + dz * dz > r2:
+                continue
+            dist = np.sqrt(dx * dx + dy * dy + dz * dz)
+            inv = max(dist, 1e-12)
+            ux, uy, uz = dx / inv, dy / inv, dz / inv
+            n2x, n2y, n2z = nrm[j, 0], nrm[j, 1], nrm[j, 2]
+            f1 = np.arccos(min(max(n1x * ux + n1y * uy + n1z * uz, -1.0), 1.0))
+            f2 = np.arccos(min(max(n2x * ux + n2y * uy + n2z * uz, -1.0), 1.0))
+            f3 = np.arccos(min(max(n1x * n2x + n1y * n2y + n1z * n2z, -1.0), 1.0))
+            q = np.int64(np.floor(dist / dist_step))
+            a1 = np.int64(np.floor(f1 / angle_step))
+            a2 = np.int64(np.floor(f2 / angle_step))
+            a3 = np.int64(np.floor(f3 / angle_step))
+            key = ((q * n_angle + a1) * n_angle + a2) * n_angle + a3
+            key = min(max(key, 0), max_key)
+            qy = T_s[r, 1, 0] * pts[j, 0] + T_s[r, 1, 1] * pts[j, 1] + T_s[r, 1, 2] * pts[j, 2]
+            qz = T_s[r, 2, 0] * pts[j, 0] + T_s[r, 2, 1] * pts[j, 1] + T_s[r, 2, 2] * pts[j, 2]
+            theta_s = np.float32(np.arctan2(qz + T_s[r, 2, 3], qy + T_s[r, 1, 3]))
+            for mi in range(table_start[key], table_start[key + 1]):
+                alpha = theta_s - theta[mi]
+                a_bin = np.int32((alpha + pi32) * bins32) % n_angle
+                acc[first[mi] * n_angle + a_bin] += 1
+        b, bv = 0, acc[0]
+        for c in range(1, len(acc)):
+            if acc[c] > bv:
+                b, bv = c, acc[c]
+        best_cell[r], best_votes[r] = b, bv
+    return best_cell, best_votes
+
+
+def _vote_compiled_v1(model: PPFModel, scene_pts, scene_normals, refs):
+    T_s = _align_to_x(scene_pts[refs], scene_normals[refs])
+    cell, votes = _vote_kernel_v1(
         np.ascontiguousarray(scene_pts, np.float64),
         np.ascontiguousarray(scene_normals, np.float64),
         refs.astype(np.int64),
