@@ -349,6 +349,16 @@ sets:
     results: [docs/results/demo_ossid, docs/results/demo_ossid_f54720b]
     note: "declared in issue 36 before it ran: the demo (baseline, zephyr, ossid, oracle) with the shipped recipe `ossid` on the demo's schedule; no record before named 13300-13304. First run 2026-12-23 at c06e041 (issue 36's recipe): OSSID - pretrained +15.6 [-0.8, +33.2]; now judged, no longer fresh. Re-run on these spent seeds at f54720b (2026-12-24, the shipped recipe with the top-box cascade and resolve.own; a rerun, not a fresh judgment): OSSID - pretrained +17.9 [-0.5, +37.1], precision 95.2%, 655 s (docs/results/demo_ossid_f54720b, the README's table); make demo from a fresh clone at ec9ed34 printed the same figures"
 
+  - name: set17
+    role: heldout
+    seeds: [14000, 14001, 14002, 14003, 14004, 14005]
+    scene: "ycbv_novel, scenes=1, frames=50 (experiment heldout: 6 streams, listed setting; baseline, OSSID and the oracle)"
+    recipes: []   # to judge issue 48's `ossid`: the new PPF kernel with table points no reference points, rounds with freeze_at 2
+    fresh_for_shipped: true
+    source: scenes/experiments/heldout.yaml
+    results: []
+    note: "declared 2026-12-25 (issue 48) before it ran; no record before it names 14000-14005. It judges the `ossid` recipe after issue 48's shipped changes (PPF voting: float32 kernel, table-plane points no reference points; rounds: the stem and the stride-4 block frozen, chosen on dev5820). Command: ossid experiment heldout --out runs/set17 --workers 2 seed=14000"
+
   # ------------------------------------------------------------------------ development seeds
   - name: dev5252
     role: dev
@@ -410,7 +420,7 @@ sets:
     fresh_for_shipped: false
     source: "docs/notebook/benchmarks.md, 'Session 29: a cheaper cold start, the demo on 5 streams, corrective labels'"
     results: []
-    note: "session 29: the demo's timing run (demo.yaml with seed 5900, 2-4 objects) and the 3-5-object probe (demo_dev.yaml seed=5900), both wide_crop on the demo's schedule; session 30: the object guard on the 3-5-object streams"
+    note: "session 29: the demo's timing run (demo.yaml with seed 5900, 2-4 objects) and the 3-5-object probe (demo_dev.yaml seed=5900), both wide_crop on the demo's schedule; session 30: the object guard on the 3-5-object streams; issue 48 (2026-12-25): seed 5900 once more as a 2-scene x 6-frame ycbv_novel dataset (`ossid generate ycbv_novel --scenes 2 --frames 6 --seed 5900`), PPF voting in ground-truth boxes (bench/ppf_vote.py, docs/results/ppf_kernel): the table-plane reference margin chosen there"
 
   - name: dev6100
     role: dev
@@ -431,6 +441,16 @@ sets:
     source: "docs/performance.md, 'Issue 37: the goals and where they stand' (the long stream)"
     results: [docs/results/profile_issue37]
     note: "issue 37 (2026-12-23): issue 37's `ossid` on one 500-frame stream for growth and memory (bench/long_stream.py; long_stream.json); a speed measurement, nothing chosen on it"
+
+  - name: dev5820
+    role: dev
+    seeds: [5820, 5821, 5822, 5823, 5824, 5825]
+    scene: "ycbv_novel, scenes=1, frames=50 (scenes/experiments/dev.yaml with seed=5820 streams=6)"
+    recipes: [ossid]
+    fresh_for_shipped: false
+    source: "docs/results.md, 'Development-stream ablations since the notebook' (issue 48)"
+    results: [docs/results/dev_cheap_rounds]
+    note: "issue 48 (2026-12-25): cheap finetune rounds against the shipped rounds, baseline and OSSID: ossid_cheap (160-px label windows, one whole frame a batch, freeze_at 2; its first run had the pose code changing under it), then ossid_freeze2 and ossid_window apart on the committed PPF kernel"
 
   # ------------------------------------------------- component development data (no recipe loop)
   - name: dev2000

@@ -245,7 +245,7 @@ OLD_DEFAULTS = {
 NOTEBOOK_RECIPES = REPO / "docs" / "notebook" / "configs" / "recipes"
 # settings added since, off as the code then ran: the top-box cascade (issue 37), the
 # own-label rule (issue 38)
-NEWER_OFF = {"crop.cascade": False, "resolve.own": None}
+NEWER_OFF = {"crop.cascade": False, "resolve.own": None, "rounds.freeze_at": 0}
 
 
 def nested(flat: dict) -> dict:
@@ -281,15 +281,18 @@ def test_the_dataclass_defaults_are_the_ossid_recipe_and_the_recipe_that_won():
     """RunConfig() is scenes/recipes/ossid.yaml (so the dataclass documents
     what ships), which runs as scenes/adapt_carried_icp.yaml did (the held-out winner) with
     the change of issue 37, the top box's region searched first (crop.cascade), and that of
-    issue 38, a frame's own labels judged against each other (resolve.own 0.5)."""
+    issue 38, a frame's own labels judged against each other (resolve.own 0.5), and that of
+    issue 48, the stem and the stride-4 block frozen in rounds (rounds.freeze_at 2)."""
     ossid = load_named(RunConfig, "ossid", "recipes")
     assert ossid == RunConfig()
     assert ossid.adapt.crop.cascade and ossid.adapt.resolve.own == 0.5
+    assert ossid.adapt.rounds.freeze_at == 2
     winner = legacy_recipe("adapt_carried_icp")
     newer = replace(
         winner.adapt,
         crop=replace(winner.adapt.crop, cascade=True),
         resolve=replace(winner.adapt.resolve, own=0.5),
+        rounds=replace(winner.adapt.rounds, freeze_at=2),
     )
     same_runs(ossid, replace(winner, adapt=newer))
     now = flatten_settings(asdict(AdaptConfig()))

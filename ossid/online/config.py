@@ -186,8 +186,9 @@ class RoundsConfig:
     # negatives: the frame's background and other objects)
     full_frames: int = 1
     # the scene backbone's first stages frozen in rounds: 1 the stem, 2 the stem and the
-    # stride-4 block (3% of the weights; Detectron2's freeze_at=2); 0 none
-    freeze_at: int = 0
+    # stride-4 block (3% of the weights; Detectron2's freeze_at=2); 0 none (issue 48, dev
+    # 5820-5825: 2 against 0, finetune 919 -> 663 ms a frame, mAP -0.5 [-4.3, +3.2])
+    freeze_at: int = 2
     # rounds under bfloat16 autocast (losses in float32)
     bf16: bool = False
 

@@ -13,3 +13,5 @@ adapt:
     frames: 0
   resolve:
     own: null
+  rounds:
+    freeze_at: 0   # every weight trains, as then

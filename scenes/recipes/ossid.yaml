@@ -10,7 +10,8 @@
 #   objects agree on (2 cm), refined by ICP onto the frame's depth (1 cm), dropped where they
 #   claim 10% of a frame label's pixels; of two own labels of a frame that claim half of
 #   the smaller one's pixels, the better-scored pose's is kept (issue 38);
-# - a round every 32 labels on the new ones plus older ones up to 128 samples, lr 1e-3;
+# - a round every 32 labels on the new ones plus older ones up to 128 samples, lr 1e-3, the
+#   scene backbone's stem and stride-4 block frozen (issue 48);
 # - objects the finetuned weights trained on fewer than 3 labels of are detected by the
 #   pretrained weights (the object guard).
 # Held-out figures: docs/results.md. Its history (how each setting was chosen): docs/notebook/.
@@ -46,6 +47,7 @@ adapt:
     every: 32
     samples: 128
     lr: 1.0e-3
+    freeze_at: 2
   policy:
     warmup_targets: 0
     min_object_labels: 3

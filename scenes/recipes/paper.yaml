@@ -27,5 +27,6 @@ adapt:
   rounds:
     samples: null
     lr: 1.0e-4
+    freeze_at: 0   # every weight trains, as in the authors' finetuning
   policy:
     min_object_labels: 0
