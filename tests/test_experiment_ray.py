@@ -29,8 +29,13 @@ class NodeCwdRay:
     def remote(self, **_options):
         def decorate(fn):
             def run(*args):
-                with contextlib.chdir(self.cwd), experiment_run.threads_restored():
-                    return _Ref(fn(*args))
+                saved = dict(os.environ)  # a task sets its worker's variables
+                try:
+                    with contextlib.chdir(self.cwd), experiment_run.threads_restored():
+                        return _Ref(fn(*args))
+                finally:
+                    os.environ.clear()
+                    os.environ.update(saved)
 
             return SimpleNamespace(remote=run)
 

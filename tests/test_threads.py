@@ -54,3 +54,24 @@ def test_an_experiments_workers_run_at_the_tasks_thread_count():
     assert counts["open3d"] in (None, 1)
     assert counts["LP_NUM_THREADS"] == "1"
     assert env == {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1"}
+
+
+def test_a_ray_tasks_environment_lets_numba_compile_after_its_pool_started(monkeypatch):
+    """A Ray task sets its variables in a worker where numba's pool may have started; numba
+    recompiles only if NUMBA_NUM_THREADS still agrees with that pool (else RuntimeError)."""
+    import numba
+
+    from ossid.experiment import ray_task_env
+
+    numba.set_num_threads(1)  # starts the pool, at numba.config.NUMBA_NUM_THREADS threads
+    threads = numba.config.NUMBA_NUM_THREADS + 1  # a count the pool was not started at
+    env = ray_task_env(threads)
+    assert env["OMP_NUM_THREADS"] == str(threads)
+    for k, v in env.items():
+        monkeypatch.setenv(k, v)
+
+    @numba.njit
+    def plus_one(x):
+        return x + 1
+
+    assert plus_one(41) == 42

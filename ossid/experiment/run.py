@@ -283,6 +283,17 @@ def _run_local(
     return results
 
 
+def ray_task_env(threads: int) -> dict:
+    """The variables a Ray task sets in its worker before it runs: the GL platform and the
+    thread counts of the libraries that worker starts later (OpenMP, MKL, OpenBLAS). Not
+    ``NUMBA_NUM_THREADS``: numba is imported (this module imports it) before a task runs, its
+    pool's size is fixed then, and numba's next compilation would refuse a variable that
+    disagrees with the started pool (``RuntimeError``); :func:`set_threads` pins its count."""
+    env = {"PYOPENGL_PLATFORM": os.environ.get("PYOPENGL_PLATFORM", "egl")}
+    env.update({k: str(threads) for k in CHILD_ENV if k != "NUMBA_NUM_THREADS"})
+    return env
+
+
 def _ray_task(fn, item, threads: int, env: dict):
     os.environ.update(env)  # (a Ray worker's libraries started before: set_threads pins them)
     return fn(item, threads)
@@ -290,8 +301,7 @@ def _ray_task(fn, item, threads: int, env: dict):
 
 def _run_ray(ray, fn, items: list, threads: int, done: Callable) -> list:
     task = ray.remote(num_cpus=threads, max_retries=2, retry_exceptions=True)(_ray_task)
-    env = {"PYOPENGL_PLATFORM": os.environ.get("PYOPENGL_PLATFORM", "egl")}
-    env.update({k: str(threads) for k in CHILD_ENV})  # read by the libraries it starts later
+    env = ray_task_env(threads)
     refs = {task.remote(fn, it, threads, env): i for i, it in enumerate(items)}
     results = [None] * len(items)
     pending = list(refs)
