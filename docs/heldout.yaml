@@ -353,11 +353,11 @@ sets:
     role: heldout
     seeds: [14000, 14001, 14002, 14003, 14004, 14005]
     scene: "ycbv_novel, scenes=1, frames=50 (experiment heldout: 6 streams, listed setting; baseline, OSSID and the oracle)"
-    recipes: []   # to judge issue 48's `ossid`: the new PPF kernel with table points no reference points, rounds with freeze_at 2
-    fresh_for_shipped: true
+    recipes: [ossid]   # issue 48's: the new PPF kernel with table points no reference points, rounds with freeze_at 2 (chosen on dev5820)
+    fresh_for_shipped: false
     source: scenes/experiments/heldout.yaml
-    results: []
-    note: "declared 2026-12-25 (issue 48) before it ran; no record before it names 14000-14005. It judges the `ossid` recipe after issue 48's shipped changes (PPF voting: float32 kernel, table-plane points no reference points; rounds: the stem and the stride-4 block frozen, chosen on dev5820). Command: ossid experiment heldout --out runs/set17 --workers 2 seed=14000"
+    results: [docs/results/set17/]
+    note: "declared 2026-12-25 (issue 48) before it ran; no record before it names 14000-14005. Ran 2026-12-25 05:51-06:02 (commit 699e76d), 2 workers, nothing else running but a pip install: OSSID - baseline +13.1 [+5.5, +21.7] mAP@0.5, gap share 71.4% [37.8, 98.7], label precision 89.3% [77.3, 98.1] (stream 14004: 61.2%, OSSID - baseline -0.6), 1499 targets; 622 s wall, 877 s of task time; now spent on this recipe. It judges the `ossid` recipe after issue 48's shipped changes (PPF voting: float32 kernel, table-plane points no reference points; rounds: the stem and the stride-4 block frozen). Command: ossid experiment heldout --out runs/set17 --workers 2 seed=14000"
 
   # ------------------------------------------------------------------------ development seeds
   - name: dev5252
