@@ -349,6 +349,16 @@ sets:
     results: [docs/results/demo_ossid, docs/results/demo_ossid_f54720b]
     note: "declared in issue 36 before it ran: the demo (baseline, zephyr, ossid, oracle) with the shipped recipe `ossid` on the demo's schedule; no record before named 13300-13304. First run 2026-12-23 at c06e041 (issue 36's recipe): OSSID - pretrained +15.6 [-0.8, +33.2]; now judged, no longer fresh. Re-run on these spent seeds at f54720b (2026-12-24, the shipped recipe with the top-box cascade and resolve.own; a rerun, not a fresh judgment): OSSID - pretrained +17.9 [-0.5, +37.1], precision 95.2%, 655 s (docs/results/demo_ossid_f54720b, the README's table); make demo from a fresh clone at ec9ed34 printed the same figures"
 
+  - name: demo_6x50
+    role: demo
+    seeds: [14100, 14101, 14102, 14103, 14104, 14105]
+    scene: "ycbv_novel, scenes=1, frames=50, objects.count=[3, 5] (6 streams)"
+    recipes: []   # to judge: the demo's new design (6 x 50 frames, the demo's round schedule) with the shipped `ossid` (issue 48)
+    fresh_for_shipped: true
+    source: scenes/experiments/demo.yaml
+    results: []
+    note: "declared 2026-12-25 (issue 48, item 5) before it ran; no record before it names 14100-14105. The demo (baseline, zephyr, ossid, oracle) at 6 streams x 50 frames of 3-5 objects, the demo's schedule (a round every 16 labels of 64 samples), the shipped `ossid` recipe; its design chosen before any run on it (issue 48 asks for an interval above 0 in about 10 minutes; set 17's 6 x 50 x 3 took 622 s). Command: ossid demo (make demo)"
+
   - name: set17
     role: heldout
     seeds: [14000, 14001, 14002, 14003, 14004, 14005]

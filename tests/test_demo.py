@@ -42,20 +42,19 @@ def _results(gain: tuple[float, float, float]) -> dict:
     }
 
 
-def test_the_table_says_whether_the_gain_exceeds_its_interval():
-    # +6 with [+2, +12]: half-width 5 < 6
+def test_the_table_says_whether_the_gains_interval_lies_above_0():
     table = demo_table(_results((6.0, 2.0, 12.0)))
     assert (
         "| OSSID (pseudo-labels, online) | 40.0 [30.0, 50.0] | 30.0 [25.0, 35.0] | 120 |" in table
     )
     assert "97.5 [95.0, 99.0]" in table and "321 targets" in table
     assert "| ossid-baseline | +6.0 [+2.0, +12.0] | +1.0 [-1.0, +3.0] |" in table
-    assert "+6.0 mAP, larger than the interval's half-width 5.0" in table
+    assert "+6.0 mAP; its 95% interval [+2.0, +12.0] over 4 streams lies above 0" in table
     assert "zephyr" not in table.lower()  # a variant the run lacks has no row
-    # +6 with [-1, +14]: half-width 7.5 > 6
-    assert "+6.0 mAP, NOT larger than the interval's half-width 7.5" in demo_table(
-        _results((6.0, -1.0, 14.0))
+    assert "[-1.0, +14.0] over 4 streams includes 0: these streams do NOT show a gain" in (
+        demo_table(_results((6.0, -1.0, 14.0)))
     )
+    assert "[-6.0, -1.0] over 4 streams lies below 0" in demo_table(_results((-3.0, -6.0, -1.0)))
 
 
 def test_the_flags_override_the_demo_file():

@@ -42,7 +42,7 @@ def demo_overrides(args, base_scene_overrides: tuple[str, ...]) -> list[str]:
 
 def demo_table(results: dict) -> str:
     """The demo's table (Markdown) from an experiment's ``results.json`` content: one row per
-    method, then the paired differences, then whether OSSID's gain exceeds its interval."""
+    method, then the paired differences, then whether OSSID's gain's interval lies above 0."""
     from ossid.experiment import format_interval
 
     cell = results["cells"][0]
@@ -76,12 +76,16 @@ def demo_table(results: dict) -> str:
     gain = diffs.get("ossid-baseline:det_map50")
     if gain is not None and gain["mean"] is not None:
         lo, hi = gain["ci95"]
-        half = (hi - lo) / 2
-        verdict = "larger than" if gain["mean"] > half else "NOT larger than"
+        if lo > 0:
+            verdict = "lies above 0: OSSID gained on these streams"
+        elif hi < 0:
+            verdict = "lies below 0: OSSID lost on these streams"
+        else:
+            verdict = "includes 0: these streams do NOT show a gain"
         lines += [
             "",
-            f"OSSID - pretrained: {gain['mean']:+.1f} mAP, {verdict} the interval's half-width "
-            f"{half:.1f} (interval [{lo:+.1f}, {hi:+.1f}], {results['streams']} streams).",
+            f"OSSID - pretrained: {gain['mean']:+.1f} mAP; its 95% interval [{lo:+.1f}, {hi:+.1f}] "
+            f"over {results['streams']} streams {verdict}.",
         ]
     return "\n".join(lines) + "\n"
 
@@ -155,8 +159,8 @@ def add_demo_command(sub) -> None:
         "demo", help="the main job: OSSID and its baselines on short held-out streams"
     )
     d.add_argument("--out", default="runs/demo", help="output folder (resumed when re-run)")
-    d.add_argument("--streams", type=int, help="independent streams (the file's: 5)")
-    d.add_argument("--frames", type=int, help="frames per stream (the file's: 32)")
+    d.add_argument("--streams", type=int, help="independent streams (default: the file's)")
+    d.add_argument("--frames", type=int, help="frames per stream (default: the file's)")
     d.add_argument("--seed", type=int, help="first stream's seed (the file's, held out)")
     d.add_argument(
         "--workers",
