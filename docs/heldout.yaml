@@ -353,11 +353,11 @@ sets:
     role: demo
     seeds: [14100, 14101, 14102, 14103, 14104, 14105]
     scene: "ycbv_novel, scenes=1, frames=50, objects.count=[3, 5] (6 streams)"
-    recipes: []   # to judge: the demo's new design (6 x 50 frames, the demo's round schedule) with the shipped `ossid` (issue 48)
-    fresh_for_shipped: true
+    recipes: [ossid]   # issue 48's shipped `ossid` on the demo's new design (6 x 50 frames, the demo's round schedule)
+    fresh_for_shipped: false
     source: scenes/experiments/demo.yaml
-    results: []
-    note: "declared 2026-12-25 (issue 48, item 5) before it ran; no record before it names 14100-14105. The demo (baseline, zephyr, ossid, oracle) at 6 streams x 50 frames of 3-5 objects, the demo's schedule (a round every 16 labels of 64 samples), the shipped `ossid` recipe; its design chosen before any run on it (issue 48 asks for an interval above 0 in about 10 minutes; set 17's 6 x 50 x 3 took 622 s). Command: ossid demo (make demo)"
+    results: [docs/results/demo_6x50]
+    note: "declared 2026-12-25 (issue 48, item 5) before it ran; no record before it names 14100-14105. The demo (baseline, zephyr, ossid, oracle) at 6 streams x 50 frames of 3-5 objects, the demo's schedule (a round every 16 labels of 64 samples), the shipped `ossid` recipe; its design chosen before any run on it (issue 48 asks for an interval above 0 in about 10 minutes; set 17's 6 x 50 x 3 took 622 s). Ran 2026-12-25 06:38-06:47 (commit 926368f, make demo, nothing else running): OSSID - pretrained +40.8 [+24.6, +57.0] mAP@0.5, labels 98.7% precise, oracle - pretrained +41.6, 1124 targets, 555 s (9 min 28 s with make); now spent. Command: ossid demo (make demo)"
 
   - name: set17
     role: heldout
@@ -460,7 +460,7 @@ sets:
     fresh_for_shipped: false
     source: "docs/results.md, 'Development-stream ablations since the notebook' (issue 48)"
     results: [docs/results/dev_cheap_rounds]
-    note: "issue 48 (2026-12-25): cheap finetune rounds against the shipped rounds, baseline and OSSID: ossid_cheap (160-px label windows, one whole frame a batch, freeze_at 2; its first run had the pose code changing under it), then ossid_freeze2 and ossid_window apart on the committed PPF kernel"
+    note: "issue 48 (2026-12-25): cheap finetune rounds against the shipped rounds, baseline and OSSID: ossid_cheap (160-px label windows, one whole frame a batch, freeze_at 2; its first run had the pose code changing under it), then ossid_freeze2 and ossid_window apart on the committed PPF kernel; its first two streams (5820-5821) also timed issue 48 before (b473e50) against after, 2 and 1 workers (docs/results/issue48_speed/)"
 
   # ------------------------------------------------- component development data (no recipe loop)
   - name: dev2000

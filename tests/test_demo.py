@@ -76,12 +76,13 @@ def test_the_demo_design_and_its_seeds_which_no_other_shipped_experiment_uses():
     adapt = exp.cells[0].run.adapt
     assert exp.cells[0].run.name == "ossid"  # the shipped recipe
     assert adapt.carry.frames == 50 and adapt.policy.min_object_labels == 3
-    assert (exp.cells[0].scene.frames, exp.cfg.streams) == (32, 5)
+    assert (exp.cells[0].scene.frames, exp.cfg.streams) == (50, 6)  # issue 48's design
     others = [load_experiment(n).seeds() for n in shipped("experiments") if n != "demo"]
     assert not set(exp.seeds()) & {s for seeds in others for s in seeds}
     # the earlier held-out runs' seeds (4 x 45 frames, 4 x 32, 5 x 32)
     earlier = set(range(12000, 12004)) | set(range(12100, 12104)) | set(range(12200, 12205))
     earlier |= set(range(12500, 12505))  # the object_guard design's
+    earlier |= set(range(13300, 13305))  # the 5 x 32 design's with `ossid` (demo_ossid)
     assert not set(exp.seeds()) & earlier
 
 
