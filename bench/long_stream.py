@@ -10,13 +10,21 @@ previous frame's last target to the end of its own (its finetune round, snapshot
 carried labels included). Prints one JSON line last: ``ms_first`` and ``ms_last`` (median ms
 per frame over the first and the last ``--window`` frames), ``growth`` (their ratio),
 ``rss_mib`` (resident MiB after frames 1, window, half the stream, the last), ``rounds``,
-``labels`` and ``wall_s``.
+``labels`` and ``wall_s``; ``rss_mib_trimmed``: the resident MiB at the end after glibc's
+``malloc_trim(0)`` (memory the allocator held but no object used: a large drop means the
+growth is the allocator's free lists or arenas, not live objects), and
+``rss_mib_collected_trimmed`` after a garbage collection and another trim; and
+``malloc_arena_max`` (the environment's ``MALLOC_ARENA_MAX``, e.g. 2, or null). The resident
+MiB after every frame go to ``OUT/rss_mib.json``.
 """
 
 from __future__ import annotations
 
 import argparse
+import ctypes
+import gc
 import json
+import os
 import platform
 import statistics
 import time
@@ -36,6 +44,20 @@ def rss_mib() -> float:
         if line.startswith("VmRSS:"):
             return int(line.split()[1]) / 1024
     return float("nan")
+
+
+def trimmed_rss_mib() -> tuple[float | None, float | None]:
+    """The resident MiB after glibc's ``malloc_trim(0)``, then after ``gc.collect()`` and
+    another trim; (None, None) off glibc."""
+    try:
+        trim = ctypes.CDLL("libc.so.6").malloc_trim
+    except (OSError, AttributeError):
+        return None, None
+    trim(0)
+    first = rss_mib()
+    gc.collect()
+    trim(0)
+    return first, rss_mib()
 
 
 def main() -> None:
@@ -68,6 +90,10 @@ def main() -> None:
     t0 = time.perf_counter()
     res = adapt_variant(exp, args.variant, Path(args.out) / args.variant, progress)
     wall = time.perf_counter() - t0
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "rss_mib.json").write_text(json.dumps([round(x, 1) for x in rss]))
+    trimmed = trimmed_rss_mib()
     starts = [t0, *ends[:-1]]
     ms = [1000 * (e - s) for s, e in zip(starts, ends)]
     w = min(args.window, len(ms) // 2)
@@ -88,6 +114,9 @@ def main() -> None:
                 "rss_mib": {
                     str(i + 1): round(rss[i], 1) for i in sorted({0, w - 1, n // 2 - 1, n - 1})
                 },
+                "rss_mib_trimmed": None if trimmed[0] is None else round(trimmed[0], 1),
+                "rss_mib_collected_trimmed": None if trimmed[1] is None else round(trimmed[1], 1),
+                "malloc_arena_max": os.environ.get("MALLOC_ARENA_MAX"),
                 "rounds": res.state.rounds,
                 "labels": len(res.state.labels),
                 "wall_s": round(wall, 1),

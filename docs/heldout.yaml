@@ -449,8 +449,8 @@ sets:
     recipes: [ossid]
     fresh_for_shipped: false
     source: "docs/performance.md, 'Issue 37: the goals and where they stand' (the long stream)"
-    results: [docs/results/profile_issue37]
-    note: "issue 37 (2026-12-23): issue 37's `ossid` on one 500-frame stream for growth and memory (bench/long_stream.py; long_stream.json); a speed measurement, nothing chosen on it"
+    results: [docs/results/profile_issue37, docs/results/issue48_memory]
+    note: "issue 37 (2026-12-23): issue 37's `ossid` on one 500-frame stream for growth and memory (bench/long_stream.py; long_stream.json); a speed measurement, nothing chosen on it. Issue 48 (2026-12-25): the same for memory, default, MALLOC_ARENA_MAX=2 and a trim after every round (docs/results/issue48_memory/); nothing shipped"
 
   - name: dev5820
     role: dev
