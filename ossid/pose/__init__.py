@@ -56,6 +56,7 @@ from ossid.pose.kernels import (
     free_space_kernel,
     point_features_kernel,
     vote_kernel,
+    vote_kernel_v1,
 )
 from ossid.pose.objects import ObjectCache, PoseObject, make_pose_object, sample_surface
 from ossid.pose.ppf import (
@@ -180,6 +181,7 @@ __all__ = [
     "train_scorer",
     "vote",
     "vote_kernel",
+    "vote_kernel_v1",
     "write_threshold",
     "xywh_to_xyxy",
     "zephyr_loss",

@@ -6,8 +6,8 @@ numpy backend, :func:`ossid.pose.scorer.point_features_loop`,
 reference's arithmetic and agree to float rounding (a value exactly on a bin or pixel
 boundary may round the other way); the voting computes in float32 (a feature within float32
 rounding of a bin edge may bin the other way: the tests state the tolerance; the first
-kernel, with the reference's float64 arithmetic, is ``ossid.pose.ppf._vote_kernel_v1``, kept
-for ``bench/ppf_vote.py``).
+kernel, with the reference's float64 arithmetic, is :func:`vote_kernel_v1`, kept for
+``bench/ppf_vote.py``).
 """
 
 from __future__ import annotations
@@ -15,9 +15,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-# OpenMP (shipped with torch) or numba's own pool; not TBB, whose older builds numba refuses
-# with a warning at the first parallel call
-numba.config.THREADING_LAYER_PRIORITY = ["omp", "workqueue", "tbb"]
+import ossid.common.threads  # noqa: F401  (numba's threading layer: OpenMP first, not TBB)
 
 
 @numba.njit(cache=True, inline="always")
@@ -272,3 +270,57 @@ def cluster_assign_kernel(R, t, order, dist, cos_min):
             n_seeds += 1
         label[k] = hit
     return label, seeds[:n_seeds]
+
+
+@numba.njit(parallel=True, cache=True)
+def vote_kernel_v1(pts, nrm, refs, T_s, radius, dist_step, n_angle, table_start, first, theta, n_m):
+    """The first PPF voting kernel (``vote(backend="numba-v1")``), kept as the baseline of
+    ``bench/ppf_vote.py``: per reference point, the accumulator cell
+    with the most votes (the first of equals, as ``argmax``) and its votes. The arithmetic of
+    the numpy reference (float64 features, float32 angle binning), so both give the same
+    cells."""
+    n_refs, n_pts = len(refs), len(pts)
+    best_cell = np.zeros(n_refs, np.int64)
+    best_votes = np.zeros(n_refs, np.int64)
+    angle_step = 2 * np.pi / n_angle
+    max_key = len(table_start) - 2
+    pi32 = np.float32(np.pi)
+    bins32 = np.float32(n_angle / (2 * np.pi))
+    r2 = radius * radius
+    for r in numba.prange(n_refs):
+        acc = np.zeros(n_m * n_angle, np.int32)
+        i = refs[r]
+        p1x, p1y, p1z = pts[i, 0], pts[i, 1], pts[i, 2]
+        n1x, n1y, n1z = nrm[i, 0], nrm[i, 1], nrm[i, 2]
+        for j in range(n_pts):
+            if j == i:
+                continue
+            dx, dy, dz = pts[j, 0] - p1x, pts[j, 1] - p1y, pts[j, 2] - p1z
+            if dx * dx + dy * dy + dz * dz > r2:
+                continue
+            dist = np.sqrt(dx * dx + dy * dy + dz * dz)
+            inv = max(dist, 1e-12)
+            ux, uy, uz = dx / inv, dy / inv, dz / inv
+            n2x, n2y, n2z = nrm[j, 0], nrm[j, 1], nrm[j, 2]
+            f1 = np.arccos(min(max(n1x * ux + n1y * uy + n1z * uz, -1.0), 1.0))
+            f2 = np.arccos(min(max(n2x * ux + n2y * uy + n2z * uz, -1.0), 1.0))
+            f3 = np.arccos(min(max(n1x * n2x + n1y * n2y + n1z * n2z, -1.0), 1.0))
+            q = np.int64(np.floor(dist / dist_step))
+            a1 = np.int64(np.floor(f1 / angle_step))
+            a2 = np.int64(np.floor(f2 / angle_step))
+            a3 = np.int64(np.floor(f3 / angle_step))
+            key = ((q * n_angle + a1) * n_angle + a2) * n_angle + a3
+            key = min(max(key, 0), max_key)
+            qy = T_s[r, 1, 0] * pts[j, 0] + T_s[r, 1, 1] * pts[j, 1] + T_s[r, 1, 2] * pts[j, 2]
+            qz = T_s[r, 2, 0] * pts[j, 0] + T_s[r, 2, 1] * pts[j, 1] + T_s[r, 2, 2] * pts[j, 2]
+            theta_s = np.float32(np.arctan2(qz + T_s[r, 2, 3], qy + T_s[r, 1, 3]))
+            for mi in range(table_start[key], table_start[key + 1]):
+                alpha = theta_s - theta[mi]
+                a_bin = np.int32((alpha + pi32) * bins32) % n_angle
+                acc[first[mi] * n_angle + a_bin] += 1
+        b, bv = 0, acc[0]
+        for c in range(1, len(acc)):
+            if acc[c] > bv:
+                b, bv = c, acc[c]
+        best_cell[r], best_votes[r] = b, bv
+    return best_cell, best_votes
