@@ -6,14 +6,15 @@ shipped scale 0.5) with 128 px templates, one box (~64 x 60 px) and mask each, t
 :class:`ossid.online.Finetuner` does (:func:`ossid.online.batch_losses`, Adam with AMSGrad).
 Each ``--settings`` entry is a comma-separated list of :class:`ossid.online.FinetuneConfig`
 fields (``full``: the defaults, whole frames; e.g. ``window=160,full_frames=1,freeze_at=2``,
-``bf16=1``, ``mask_crop=1.5``), each on its own copy of the weights; the steps run in turns
+``bf16=1``, ``mask_crop=1.5``; ``layout=nchw``: the contiguous layout the detector ran in
+before issue 48), each on its own copy of the weights; the steps run in turns
 (one step of each setting, then the next), so that the machine's load falls on all alike.
 Forward and backward time per top-level module by hooks (a module whose inputs need no
 gradient shows no backward: its weights' gradients are inside its successor's figure),
 median over ``--steps`` steps after two warm-up steps each.
 
     python bench/finetune_step.py [--threads 2] [--steps 6] [--batch 8]
-        [--settings full window=160,freeze_at=2 ...]
+        [--settings freeze_at=2,layout=nchw freeze_at=2 ...]
 
 Prints a block per setting and a JSON line last (per setting: ms per step, per sample, per
 module; the ratio of each to the first).
@@ -36,13 +37,20 @@ from ossid.online import FinetuneConfig, batch_losses, freeze_backbone
 from ossid.templates import TemplateConfig
 
 
-def parse_setting(text: str) -> FinetuneConfig:
-    cfg = FinetuneConfig()
+def parse_setting(text: str) -> tuple[FinetuneConfig, str]:
+    """``(config, layout)``: ``layout=nchw`` runs the model in the contiguous layout (the
+    detector runs NHWC, ``torch.channels_last``, since issue 48)."""
+    cfg, layout = FinetuneConfig(), "nhwc"
     if text == "full":
-        return cfg
+        return cfg, layout
     types = {f.name: f.type for f in fields(FinetuneConfig)}
     for part in text.split(","):
         key, value = part.split("=")
+        if key == "layout":
+            if value not in ("nchw", "nhwc"):
+                raise SystemExit(f"--settings {text!r}: layout is nchw or nhwc")
+            layout = value
+            continue
         if key not in types:
             raise SystemExit(f"--settings {text!r}: {key!r} is not a FinetuneConfig field")
         t = types[key]
@@ -53,7 +61,7 @@ def parse_setting(text: str) -> FinetuneConfig:
         else:
             v = int(value)
         cfg = replace(cfg, **{key: v})
-    return cfg
+    return cfg, layout
 
 
 def hooked(model, spent: dict) -> None:
@@ -105,8 +113,10 @@ def main() -> None:
         )
     runs = []
     for text in args.settings:
-        cfg = parse_setting(text)
+        cfg, layout = parse_setting(text)
         model = copy.deepcopy(od.model)
+        if layout == "nchw":
+            model = model.to(memory_format=torch.contiguous_format)
         model.train()
         freeze_backbone(model, cfg.freeze_at)
         spent: dict[str, list[float]] = {}

@@ -240,3 +240,35 @@ def test_object_detector_reuses_the_frame_features_until_refreshed():
     od.frame_features(rgb)
     od.refresh()  # weights changed: features are stale
     assert od.frame_features(rgb) is not first
+
+
+def test_channels_last_layout_gives_the_contiguous_predictions_and_gradients():
+    """ObjectDetector runs its model NHWC (torch.channels_last, faster on CPU): the inputs
+    follow the weights' layout, and predictions and weight gradients agree with the
+    contiguous layout's to float rounding."""
+    import copy
+
+    from ossid.detection import ObjectDetector
+
+    nchw = TemplateDetector().train()
+    nhwc = copy.deepcopy(nchw)
+    assert ObjectDetector(nhwc, n_templates=4).model is nhwc  # converted in place
+    assert nchw.layout() == torch.contiguous_format and nhwc.layout() == torch.channels_last
+    assert nhwc.stem[0].weight.is_contiguous(memory_format=torch.channels_last)
+    scene, t = torch.rand(2, 3, H, W), torch.rand(2, 4, 128, 128)
+    outs = []
+    for model in (nchw, nhwc):
+        out = model(scene, t)
+        (out["objectness"].sum() + out["mask"].sum() + out["box_ltrb"].mean()).backward()
+        outs.append(out)
+        f4, _ = model.scene_features(scene)
+        expected = model.layout()
+        assert f4.is_contiguous(memory_format=expected)
+    for k in outs[0]:
+        assert_close(outs[1][k].detach(), outs[0][k].detach(), atol=1e-4, what=k)
+    for (name, a), (_, b) in zip(nchw.named_parameters(), nhwc.named_parameters()):
+        assert (a.grad is None) == (b.grad is None), name
+        if a.grad is None:  # a head outside this loss
+            continue
+        scale = float(a.grad.abs().max()) + 1e-6
+        assert_close(b.grad / scale, a.grad / scale, atol=1e-4, what=name)

@@ -15,6 +15,7 @@ import trimesh
 from ossid.evaluation import (
     ResultRow,
     ResultsFormatError,
+    depth_to_distance,
     evaluate_poses,
     match_poses,
     mspd,
@@ -334,3 +335,43 @@ def test_malformed_results_csv_names_file_and_line(tmp_path):
         read_results_csv(path)
     with pytest.raises(FileNotFoundError, match="missing.csv"):
         read_results_csv(tmp_path / "missing.csv")
+
+
+def test_depth_to_distance_of_a_window_is_the_window_of_the_whole():
+    rng = np.random.default_rng(3)
+    depth = rng.uniform(300, 900, (48, 64)) * (rng.random((48, 64)) > 0.2)
+    K = np.array([[60.0, 0, 31.5], [0, 62.0, 24.2], [0, 0, 1]])
+    whole = depth_to_distance(depth, K)
+    assert np.array_equal(depth_to_distance(depth[10:30, 7:50], K, (7, 10)), whole[10:30, 7:50])
+
+
+def _vsd_whole_image(d_e, d_g, d_test, K, delta, taus, diameter):
+    """VSD over the whole image (the definition, no window): the reference for the windowed
+    computation of vsd_from_depths."""
+    dt, dg, de = (depth_to_distance(d, K) for d in (d_test, d_g, d_e))
+    vis_g = ((dg.astype(np.float32) - dt.astype(np.float32) <= delta) | (dt == 0)) & (dg > 0)
+    vis_e = ((de.astype(np.float32) - dt.astype(np.float32) <= delta) | (dt == 0)) & (de > 0)
+    vis_e |= vis_g & (de > 0)
+    union, inter = vis_g | vis_e, vis_g & vis_e
+    if not union.any():
+        return [1.0] * len(taus)
+    dist = np.abs(dg[inter] - de[inter]) / diameter
+    out = union.sum() - inter.sum()
+    return [float((np.count_nonzero(dist >= t) + out) / union.sum()) for t in taus]
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_vsd_in_the_renders_window_equals_the_whole_image_definition(seed):
+    rng = np.random.default_rng(seed)
+    h, w = 60, 80
+    K = np.array([[70.0, 0, 40.3], [0, 70.0, 29.7], [0, 0, 1]])
+    d_test = rng.uniform(400, 700, (h, w)) * (rng.random((h, w)) > 0.1)
+    d_e, d_g = np.zeros((h, w), np.float32), np.zeros((h, w), np.float32)
+    for d in (d_e, d_g):  # a blob each, overlapping or not
+        y0, x0 = rng.integers(0, h - 20), rng.integers(0, w - 20)
+        d[y0 : y0 + rng.integers(5, 20), x0 : x0 + rng.integers(5, 20)] = rng.uniform(380, 720)
+    taus = [0.05, 0.1, 0.2, 0.3, 0.5]
+    got = vsd_from_depths(d_e, d_g, d_test, K, 15.0, taus, 100.0)
+    assert got == _vsd_whole_image(d_e, d_g, d_test, K, 15.0, taus, 100.0)
+    empty = np.zeros((h, w), np.float32)
+    assert vsd_from_depths(empty, empty, d_test, K, 15.0, taus, 100.0) == [1.0] * 5

@@ -103,9 +103,17 @@ class TemplateDetector(nn.Module):
             ident[:, 1, 1] = 1.0
             self.global_kernel.bias.copy_(ident.reshape(-1))
 
+    def layout(self) -> torch.memory_format:
+        """The memory layout of the weights (``torch.channels_last`` after
+        ``model.to(memory_format=torch.channels_last)``, as :class:`ObjectDetector` runs it):
+        inputs are converted to it, so that every convolution runs in one layout."""
+        w = self.stem[0].weight
+        nhwc = w.is_contiguous(memory_format=torch.channels_last) and not w.is_contiguous()
+        return torch.channels_last if nhwc else torch.contiguous_format
+
     def scene_features(self, scene: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         """Template-independent part: (stride-4, stride-8) features, computed once per image."""
-        x = (scene - _MEAN.to(scene)) / _STD.to(scene)
+        x = ((scene - _MEAN.to(scene)) / _STD.to(scene)).contiguous(memory_format=self.layout())
         f4 = self.s4(self.stem(x))
         return f4, self.s8(f4)
 
@@ -116,7 +124,11 @@ class TemplateDetector(nn.Module):
         if global_t is None:
             s = self.cfg.global_template_size
             global_t = F.interpolate(local_t, size=(s, s), mode="bilinear", align_corners=False)
-        b = local_t.shape[0]
+        b, fmt = local_t.shape[0], self.layout()
+        local_t, global_t = (
+            local_t.contiguous(memory_format=fmt),
+            global_t.contiguous(memory_format=fmt),
+        )
         g = self.global_encoder(global_t).mean(dim=(2, 3))
         t16 = self.local_encoder(local_t)
         return TemplateCode(

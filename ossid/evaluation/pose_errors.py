@@ -161,14 +161,16 @@ class DepthRenderer(Protocol):
         ...
 
 
-def depth_to_distance(depth_mm: np.ndarray, K) -> np.ndarray:
+def depth_to_distance(depth_mm: np.ndarray, K, origin: tuple[int, int] = (0, 0)) -> np.ndarray:
     """Distance from the camera centre (mm, float64) of each pixel's 3D point, from its depth
-    (camera z); 0 stays 0. Pixel (u, v) = (column, row) looks along ``K^-1 [u, v, 1]``."""
+    (camera z); 0 stays 0. Pixel (u, v) = (column, row) looks along ``K^-1 [u, v, 1]``;
+    ``depth_mm`` may be a window of the image whose first pixel is ``origin`` = (u0, v0)."""
     d = np.asarray(depth_mm, dtype=np.float64)
     K = np.asarray(K, dtype=np.float64).reshape(3, 3)
     h, w = d.shape
-    x = (np.arange(w, dtype=np.float64) - K[0, 2]) / K[0, 0]
-    y = (np.arange(h, dtype=np.float64) - K[1, 2]) / K[1, 1]
+    u0, v0 = origin
+    x = (np.arange(u0, u0 + w, dtype=np.float64) - K[0, 2]) / K[0, 0]
+    y = (np.arange(v0, v0 + h, dtype=np.float64) - K[1, 2]) / K[1, 1]
     return np.sqrt((x[None, :] * d) ** 2 + (y[:, None] * d) ** 2 + d**2)
 
 
@@ -201,9 +203,16 @@ def vsd_from_depths(
     shapes = {np.shape(depth_est_mm), np.shape(depth_gt_mm), depth_test.shape}
     if len(shapes) != 1 or depth_test.ndim != 2:
         raise ValueError(f"depth images must share one (H, W) shape, got {sorted(shapes)}")
-    dist_test = depth_to_distance(depth_test, K)
-    dist_gt = depth_to_distance(depth_gt_mm, K)
-    dist_est = depth_to_distance(depth_est_mm, K)
+    # every mask below needs a rendered depth: the window around both renders is exact
+    rendered = (np.asarray(depth_est_mm) > 0) | (np.asarray(depth_gt_mm) > 0)
+    rows, cols = np.flatnonzero(rendered.any(1)), np.flatnonzero(rendered.any(0))
+    if len(rows) == 0:
+        return [1.0] * len(taus)
+    win = np.s_[rows[0] : rows[-1] + 1, cols[0] : cols[-1] + 1]
+    origin = (int(cols[0]), int(rows[0]))
+    dist_test = depth_to_distance(depth_test[win], K, origin)
+    dist_gt = depth_to_distance(np.asarray(depth_gt_mm)[win], K, origin)
+    dist_est = depth_to_distance(np.asarray(depth_est_mm)[win], K, origin)
     visib_gt = _visible(dist_test, dist_gt, delta_mm)
     visib_est = _visible(dist_test, dist_est, delta_mm) | (visib_gt & (dist_est > 0))
     inter = visib_gt & visib_est

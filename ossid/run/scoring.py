@@ -60,13 +60,15 @@ def evaluate_variant(exp: RunConfig, out: Path, res: VariantRun) -> dict:
     det = detection_metrics(state.records, gt, false_positives=fp)
     units = detection_units(state.records, gt, false_positives=fp)
     frames = set(stream.frames())
-    pose = evaluate_poses(exp.data, out / "results.csv", exp.split, images=frames)
-    # BOP 2024's 6D detection AP (false positives counted), in every setting
-    pose_det = evaluate_pose_detection(exp.data, out / "results.csv", exp.split, images=frames)
     posed = res.cfg.variant != "oracle" or res.cfg.oracle.pose
-    if not posed:  # the oracle run for its detector only: no AR (not zero)
-        pose = {**pose, "ar": float("nan"), "per_scene": None}
-        pose_det = {**pose_det, "map": float("nan")}
+    if posed:
+        pose = evaluate_poses(exp.data, out / "results.csv", exp.split, images=frames)
+        # BOP 2024's 6D detection AP (false positives counted), in every setting
+        pose_det = evaluate_pose_detection(exp.data, out / "results.csv", exp.split, images=frames)
+    else:  # the oracle run for its detector only: no AR (not zero), nothing scored
+        nan = float("nan")
+        pose = {"ar": nan, "per_scene": None, "ar_vsd": nan, "ar_mssd": nan, "ar_mspd": nan}
+        pose_det = {"map": nan, "map_mssd": nan, "map_mspd": nan}
     scored = {
         **run_summary(res),
         "evaluated": True,
