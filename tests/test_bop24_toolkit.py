@@ -12,7 +12,7 @@ the toolkit's ``ycbv`` dataset, split ``train``, split type ``pbr``: the scene f
 ``test_targets_bop24.json`` (every image) at the dataset's root. The stream has YCB-V's camera
 (640 x 480): the toolkit's MSPD takes the image width from its table of YCB-V (640), ours from
 the image, so a stream of another width would differ there by design. The ``ossid`` variant
-runs on it in the scene setting (:func:`ossid.testbed.run_variant`, about a minute), its
+runs on it in the inventory setting (:func:`ossid.testbed.run_variant`, about a minute), its
 ``results.csv`` is scored by the toolkit in a subprocess, and the toolkit's MSSD, MSPD and BOP
 2024 figures, per object and overall, and its targets per object must equal ours: within
 1e-6 in AP as a fraction (the same formulas in float64; only rounding separates them).
@@ -58,9 +58,9 @@ RESULT_NAME = "ossidsim_ycbv-train-pbr"
 #: and has instances less than 10% visible (ignored GT)
 CAMERA_KEYS = {"camera.width", "camera.height", "camera.fx", "camera.fy", "camera.cx", "camera.cy"}
 SEED, FRAMES, OBJECTS = 1, 3, "objects.count=[5, 5]"
-#: the run: the tiny adapt settings in the scene setting (BOP 2024's: every object of the
+#: the run: the tiny adapt settings in the inventory setting (as BOP 2024 scores it: every object of the
 #: inventory queried in every frame)
-TARGETS = "targets=scene"
+TARGETS = "targets=inventory"
 
 
 def stream_overrides() -> list[str]:

@@ -1,4 +1,4 @@
-"""Detection AP with false positives counted (the scene and library settings): known answers,
+"""Detection AP with false positives counted (the inventory and library settings): known answers,
 and pycocotools as the independent implementation. (pycocotools' COCOeval replaces an
 annotation's ``ignore`` by its ``iscrowd``, whose IoU differs, so the rule for barely visible
 instances is checked by a known answer instead.)"""
@@ -102,7 +102,7 @@ def test_coco_fp_ap_agrees_with_pycocotools(seed):
             vis = float(rng.choice([0.5, 0.9]))
             rows.append((int(o), vis, (x0, y0, min(x0 + w, W), min(y0 + h, H))))
         table[(0, im)] = rows
-        for o in [1, 2, 3, 4]:  # every object queried in every image (the scene setting)
+        for o in [1, 2, 3, 4]:  # every object queried in every image (the inventory setting)
             if rng.random() < 0.15:
                 recs.append(Rec(0, im, o, None))
                 continue

@@ -3,8 +3,9 @@ with ICP, the overlap rule, the support and colour bars, the object guard, the t
 cascade), with the shipped detector and scorer, on a simulated stream long enough that some
 poses are rejected and some labels carried, run on the dataset and on a copy that keeps only
 what a robot has: images, intrinsics, depth, the models and the targets list (listed
-setting) or the inventory (scene setting: the BOP 2019 list removed too). Every record field
-but the measured times, and every label, must be equal."""
+setting), or the inventory (inventory setting: the BOP 2019 list removed too), or nothing
+more (library setting, BOP 2024's: the inventory removed too). Every record field but the
+measured times, and every label, must be equal."""
 
 from __future__ import annotations
 
@@ -19,14 +20,17 @@ import pytest
 GROUND_TRUTH_FILES = ("scene_sim.json", "ossid_dataset.json", "ossid_config_resolved.json")
 
 
-def robot_copy(data, dest, keep_targets: bool = True):
+def robot_copy(data, dest, keep_targets: bool = True, keep_inventory: bool = True):
     """A copy of ``data`` without any ground truth: scene_gt*.json, mask/, mask_visib/, the
     COCO annotations, the simulation's files and the camera's world pose
     (``cam_R_w2c``/``cam_t_w2c`` of scene_camera.json); without ``keep_targets`` also the
-    BOP 2019 target list (made from ground truth), leaving the images list and the inventory."""
+    BOP 2019 target list (made from ground truth), leaving the images list and the inventory;
+    without ``keep_inventory`` also the inventory (made from the simulator's own record)."""
     shutil.copytree(data, dest)
     if not keep_targets:
         (dest / "test_targets_bop19.json").unlink()
+    if not keep_inventory:
+        (dest / "inventory.json").unlink()
     for p in list(dest.rglob("*")):
         if p.is_dir() and p.name in ("mask", "mask_visib"):
             shutil.rmtree(p)
@@ -54,18 +58,24 @@ def stream(tmp_path_factory):
     return tmp / "data"
 
 
-@pytest.mark.parametrize("setting", ["listed", "scene"])
+@pytest.mark.parametrize("setting", ["listed", "inventory", "library"])
 def test_the_shipped_recipe_gives_the_same_outputs_without_any_ground_truth(
     stream, tmp_path, setting
 ):
     from ossid.run import RunConfig, adapt_variant
     from sim.bop import BopGroundTruth
 
-    blind = robot_copy(stream, tmp_path / "blind", keep_targets=setting == "listed")
+    blind = robot_copy(
+        stream,
+        tmp_path / "blind",
+        keep_targets=setting == "listed",
+        keep_inventory=setting != "library",
+    )
     left = {p.name for p in blind.rglob("*") if p.is_file()}
     assert not any(n.startswith("scene_gt") or n in GROUND_TRUTH_FILES for n in left)
     assert "cam_R_w2c" not in (next(blind.rglob("scene_camera.json"))).read_text()
     assert ("test_targets_bop19.json" in left) == (setting == "listed")
+    assert ("inventory.json" in left) == (setting != "library")
 
     def run(root, out):
         exp = RunConfig(targets=setting)  # the ossid recipe, shipped weights
@@ -83,7 +93,7 @@ def test_the_shipped_recipe_gives_the_same_outputs_without_any_ground_truth(
     assert rejected and labels and state.rounds >= 1
     assert sum(r.carried for r in state.records) >= 1
     assert any(not r.detection.pretrained for r in state.records[len(state.records) // 2 :])
-    if setting == "scene":  # some queries are of objects the frame does not show
+    if setting != "listed":  # some queries are of objects the frame does not show
         gt = BopGroundTruth(stream, "test")
 
         def shown(r):

@@ -172,10 +172,10 @@ def test_adapt_on_an_unlabelled_stream_then_evaluate_equals_adapt_with_ground_tr
     assert main(["evaluate", str(run), "--data", str(tmp_path / "none")]) == 2
 
 
-def test_the_scene_setting_runs_without_the_target_list_and_counts_false_positives(
+def test_the_inventory_setting_runs_without_the_target_list_and_counts_false_positives(
     data, tmp_path, capsys
 ):
-    """`ossid adapt ... targets=scene` on a recording with no ground truth and no BOP 2019
+    """`ossid adapt ... targets=inventory` on a recording with no ground truth and no BOP 2019
     list: every object of the inventory is queried in every frame; `ossid evaluate` scores it
     as a run on the stream with ground truth would, with false positives counted."""
     import json
@@ -189,7 +189,7 @@ def test_the_scene_setting_runs_without_the_target_list_and_counts_false_positiv
     cfg = tmp_path / "exp.yaml"
     cfg.write_text(
         f"base: paper\ndetector: {det}\nscorer: {scorer}\nvariants: [baseline, ossid]\n"
-        "targets: scene\nadapt:\n  n_templates: 4\n  rounds: {every: 2}\n"
+        "targets: inventory\nadapt:\n  n_templates: 4\n  rounds: {every: 2}\n"
         "  accept: {quantity: confidence}\n"
     )
     run, direct = tmp_path / "run", tmp_path / "direct"
@@ -203,7 +203,7 @@ def test_the_scene_setting_runs_without_the_target_list_and_counts_false_positiv
     for v in ("baseline", "ossid"):
         a = json.loads((run / v / "metrics.json").read_text())
         b = json.loads((direct / v / "metrics.json").read_text())
-        assert a["det_ap_kind"] == "coco_fp" and a["targets_setting"] == "scene"
+        assert a["det_ap_kind"] == "coco_fp" and a["targets_setting"] == "inventory"
         for k in ("det_map50", "seg_miou", "pose_ar", "pose_det_ap", "labels", "label_rounds"):
             assert a[k] == b[k], (v, k)
 
@@ -562,11 +562,11 @@ def test_adapt_on_a_stream_with_no_targets_exits_2_and_writes_nothing(data, tmp_
     err = capsys.readouterr().err
     assert "no test targets" in err and "test_targets_bop19.json" in err
     assert not (tmp_path / "run").exists()
-    # the scene setting reads no BOP 2019 list: its error names the image list it reads
+    # the inventory setting reads no BOP 2019 list: its error names the image list it reads
     (empty / "test_targets_bop24.json").write_text("[]")
-    assert main(["adapt", str(cfg), "--out", str(tmp_path / "run"), "targets=scene"]) == 2
+    assert main(["adapt", str(cfg), "--out", str(tmp_path / "run"), "targets=inventory"]) == 2
     err = capsys.readouterr().err
-    assert "test_targets_bop24.json" in err and "scene setting" in err
+    assert "test_targets_bop24.json" in err and "inventory setting" in err
     assert not (tmp_path / "run").exists()
 
 

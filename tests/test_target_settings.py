@@ -1,4 +1,4 @@
-"""The target settings (``targets: listed | scene | library``), the files they read
+"""The target settings (``targets: listed | inventory | library``), the files they read
 (``test_targets_bop24.json``, ``inventory.json``) and ``ossid index`` writing them for a
 recording without ground truth."""
 
@@ -51,11 +51,11 @@ def test_the_index_lists_images_only_for_bop24(dataset):
     assert BopObservations(dataset, "test").test_images() == [(1, 0), (1, 3), (2, 1)]
 
 
-def test_scene_and_library_settings_query_every_object_without_the_target_list(dataset):
+def test_inventory_and_library_settings_query_every_object_without_the_target_list(dataset):
     write_inventory(dataset, {1: [10, 7, 5, 7], 2: [5]})
     (dataset / "test_targets_bop19.json").unlink()  # made from ground truth: never read
     obs = BopObservations(dataset, "test")
-    assert keys(setting_targets(obs, "scene")) == [
+    assert keys(setting_targets(obs, "inventory")) == [
         (1, 0, 5, 1),
         (1, 0, 7, 1),  # in the inventory, absent from every image: queried all the same
         (1, 0, 10, 1),
@@ -67,7 +67,7 @@ def test_scene_and_library_settings_query_every_object_without_the_target_list(d
     assert keys(setting_targets(obs, "library")) == [(1, 0, 5, 1), (1, 3, 5, 1), (2, 1, 5, 1)]
     with pytest.raises(BopMissingFileError, match="test_targets_bop19"):
         setting_targets(obs, "listed")
-    s = Stream(dataset, targets="scene", max_frames=2)
+    s = Stream(dataset, targets="inventory", max_frames=2)
     assert s.frames() == [(1, 0), (1, 3)] and len(s.targets()) == 6
     import pickle
 
@@ -77,7 +77,7 @@ def test_scene_and_library_settings_query_every_object_without_the_target_list(d
 def test_the_listed_setting_reads_the_bop19_targets(dataset):
     obs = BopObservations(dataset, "test")
     assert keys(setting_targets(obs, "listed")) == keys(obs.targets())
-    with pytest.raises(ValueError, match="not in listed, scene, library"):
+    with pytest.raises(ValueError, match="not in listed, inventory, library"):
         setting_targets(obs, "visible")
 
 
@@ -106,9 +106,14 @@ def test_the_setting_is_a_checked_top_level_key():
     from sim.configlib import ConfigError
 
     assert RunConfig().targets == "listed"
-    assert RunConfig(targets="scene").targets == "scene"
+    assert RunConfig(targets="inventory").targets == "inventory"
     with pytest.raises(ConfigError, match="targets"):
         RunConfig(targets="visible")
+    # the earlier name of the inventory setting is refused, naming the new one
+    with pytest.raises(ConfigError, match="now called 'inventory'"):
+        RunConfig(targets="scene")
+    with pytest.raises(ValueError, match="now called 'inventory'"):
+        Stream("nowhere", targets="scene")
 
 
 def test_index_writes_the_bop24_targets_and_inventory_of_a_recording_without_ground_truth(
@@ -128,7 +133,7 @@ def test_index_writes_the_bop24_targets_and_inventory_of_a_recording_without_gro
     out = capsys.readouterr().out
     assert "no ground truth" in out and not (rec / "test_targets_bop19.json").exists()
     assert json.loads((rec / "inventory.json").read_text()) == {"1": [5, 10], "2": [5, 10]}
-    s = Stream(rec, targets="scene")
+    s = Stream(rec, targets="inventory")
     assert keys(s.targets()) == [
         (1, 0, 5, 1),
         (1, 0, 10, 1),

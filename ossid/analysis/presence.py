@@ -1,4 +1,4 @@
-"""Where a run without a target list (``targets: scene`` or ``library``) goes wrong on
+"""Where a run without a target list (``targets: inventory`` or ``library``) goes wrong on
 presence: per query (one object asked for in one frame) of finished runs (``records.json``),
 whether the object is shown (visible at least 10%), barely shown or absent, and what the
 loop made of it: its own labels and carried labels, right or wrong, on shown and absent

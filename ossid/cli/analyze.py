@@ -302,7 +302,7 @@ def add_analyze_commands(sub) -> None:
     q = asub.add_parser(
         "presence",
         help="presence errors of runs without a target list (ground truth, for the analysis only)",
-        description="Per query of finished runs (targets=scene or library): the object shown, "
+        description="Per query of finished runs (targets=inventory or library): the object shown, "
         "barely shown or absent; the top box's score, own and carried labels, right or wrong.",
     )
     q.add_argument("pairs", nargs="+", help="records.json DATA, repeated")

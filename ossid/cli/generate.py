@@ -165,8 +165,8 @@ def cmd_index(args) -> int:
     if not has_ground_truth(data, args.split):
         print(
             f"{data / args.split}: no ground truth (scene_gt.json), so no "
-            "test_targets_bop19.json; the scene and library settings need none "
-            "(targets=scene reads the inventory)"
+            "test_targets_bop19.json; the inventory and library settings need none "
+            "(targets=inventory reads it)"
         )
         return 0
     done = complete_ground_truth(data, args.split, args.delta_mm)
@@ -242,6 +242,6 @@ def add_generate_commands(sub) -> None:
     x.add_argument(
         "--inventory",
         help="the objects on the table, e.g. 1,5,7: written to inventory.json for every scene "
-        "(what targets=scene queries in each frame)",
+        "(what targets=inventory queries in each frame)",
     )
     x.set_defaults(func=cmd_index)

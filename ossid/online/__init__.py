@@ -139,9 +139,11 @@ from ossid.online.state import (
     save_state,
 )
 from ossid.online.stream import (
+    RENAMED_SETTINGS,
     TARGET_SETTINGS,
     GroundTruthStore,
     Stream,
+    check_setting,
     setting_targets,
 )
 from ossid.online.transductive import (
@@ -190,6 +192,7 @@ __all__ = [
     "SECTIONS",
     "SPECS",
     "Stream",
+    "RENAMED_SETTINGS",
     "TARGET_SETTINGS",
     "TargetRecord",
     "TemplateBank",
@@ -208,6 +211,7 @@ __all__ = [
     "carry_frame_labels",
     "cascade_search",
     "check_ready",
+    "check_setting",
     "corrupt_label",
     "crops",
     "detect_target",

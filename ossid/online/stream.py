@@ -2,7 +2,7 @@
 
 :class:`Stream` exposes images, depth, intrinsics, the test targets (object id and instance
 count per image, as BOP gives methods) and the object models and names; it never opens the
-ground-truth files (in the ``scene`` and ``library`` settings not even the target list,
+ground-truth files (in the ``inventory`` and ``library`` settings not even the target list,
 which is made from them). :class:`GroundTruthStore` wraps them for the evaluator and the oracle
 variant only.
 """
@@ -14,27 +14,48 @@ from pathlib import Path
 
 from sim.bop import BopGroundTruth, BopObservations, Target, model_names
 
-#: the target settings: what the loop is told to look for in each frame
-TARGET_SETTINGS = ("listed", "scene", "library")
+#: the target settings: what the loop is told to look for in each frame, named for what
+#: they give a method: ``listed`` a hint made from ground truth (BOP 2019), ``inventory`` a
+#: hint from the simulator's own state (what it put on the table), ``library`` nothing
+#: (BOP 2024's 6D detection)
+TARGET_SETTINGS = ("listed", "inventory", "library")
+
+#: earlier names of the target settings: refused, naming the new one
+RENAMED_SETTINGS = {"scene": "inventory"}
+
+
+def check_setting(setting: str) -> None:
+    """Raises ValueError unless ``setting`` is one of :data:`TARGET_SETTINGS` (an earlier
+    name: the message names its new one)."""
+    if setting in RENAMED_SETTINGS:
+        new = RENAMED_SETTINGS[setting]
+        raise ValueError(
+            f"target setting {setting!r} is now called {new!r} (the objects put on the table: "
+            f"a hint; BOP 2024's setting, every model queried, is 'library')"
+        )
+    if setting not in TARGET_SETTINGS:
+        raise ValueError(f"target setting {setting!r} not in {', '.join(TARGET_SETTINGS)}")
 
 
 def setting_targets(obs: BopObservations, setting: str) -> list[Target]:
     """The queries of a target setting (one :class:`Target` per image and object):
 
     - ``listed``: ``test_targets_bop19.json``, BOP 2019's 6D localization (the objects at
-      least 10% visible in each image and their instance counts: made from ground truth);
-    - ``scene``: every object of the scene's inventory (``inventory.json``) in every test
+      least 10% visible in each image and their instance counts: a hint made from ground
+      truth);
+    - ``inventory``: every object of the scene's inventory (``inventory.json``: a simulated
+      dataset writes the objects it placed, a hint a bin-picking cell may have) in every test
       image (``test_targets_bop24.json``, images only), visible in it or not;
-    - ``library``: every object of the dataset's models in every test image.
+    - ``library``: every object of the dataset's models in every test image: BOP 2024's 6D
+      detection, images only.
 
-    In ``scene`` and ``library`` nothing says which objects an image shows (BOP 2024's 6D
-    detection): each query asks for one instance, and the loop decides presence itself."""
+    In ``inventory`` and ``library`` nothing says which objects an image shows: each query
+    asks for one instance, and the loop decides presence itself."""
+    check_setting(setting)
     if setting == "listed":
         return obs.targets()
-    if setting not in TARGET_SETTINGS:
-        raise ValueError(f"target setting {setting!r} not in {', '.join(TARGET_SETTINGS)}")
     images = obs.test_images()
-    if setting == "scene":
+    if setting == "inventory":
         inventory = obs.inventory()
         return [Target(s, i, o, 1) for s, i in images for o in inventory[s]]
     library = obs.model_ids()
@@ -52,6 +73,7 @@ class Stream:
         max_frames: int | None = None,
         targets: str = "listed",
     ):
+        check_setting(targets)  # before any file is opened
         self.root, self.split, self.max_frames = Path(root), split, max_frames
         self.setting = targets
         self.obs = BopObservations(self.root, split)

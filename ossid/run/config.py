@@ -7,7 +7,14 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from ossid.configs import shipped_file
-from ossid.online import TARGET_SETTINGS, VARIANTS, AdaptConfig, LoopState, Stream
+from ossid.online import (
+    RENAMED_SETTINGS,
+    TARGET_SETTINGS,
+    VARIANTS,
+    AdaptConfig,
+    LoopState,
+    Stream,
+)
 from ossid.pose import pose_config
 from sim.configlib import ConfigError
 
@@ -24,8 +31,9 @@ class RunConfig:
     split: str = "test"
     max_frames: int | None = None
     # what the loop is told to look for in each frame (ossid.online.setting_targets): listed
-    # (BOP 2019's per-image object list, made from ground truth), scene (every object of the
-    # scene's inventory.json) or library (every object of the dataset's models)
+    # (BOP 2019's per-image object list, made from ground truth: a hint), inventory (every
+    # object of the scene's inventory.json: a hint, the simulator's own state) or library
+    # (every object of the dataset's models: BOP 2024's 6D detection)
     targets: str = "listed"
     variants: tuple[str, ...] = ("baseline", "zephyr", "ossid", "oracle")
     detector: str = "weights/detector_pretrain.pt"
@@ -49,8 +57,11 @@ class RunConfig:
             raise ConfigError("snapshot_eval_stride", self.snapshot_eval_stride, "must be >= 1")
         if self.max_frames is not None and not self.max_frames >= 1:
             raise ConfigError("max_frames", self.max_frames, "must be >= 1 (or null: all)")
+        if self.targets in RENAMED_SETTINGS:
+            new = RENAMED_SETTINGS[self.targets]
+            raise ConfigError("targets", self.targets, f"now called {new!r} (see docs/method.md)")
         if self.targets not in TARGET_SETTINGS:
-            raise ConfigError("targets", self.targets, f"not in {', '.join(TARGET_SETTINGS)}")
+            raise ConfigError("targets", self.targets, "must be listed, inventory or library")
         bad = [v for v in self.variants if v not in VARIANTS]
         if bad:
             raise ConfigError("variants", bad, f"not in {', '.join(VARIANTS)}")

@@ -27,7 +27,7 @@ from ossid.run.units import detection_units, unit_aps
 
 def detection_metrics(records, gt, false_positives: bool = False) -> dict:
     """``map50``, ``miou`` (percent) and the per-object AP of recorded detections. With
-    ``false_positives`` (the scene and library settings): AP@0.5 with every query's box
+    ``false_positives`` (the inventory and library settings): AP@0.5 with every query's box
     counted, an absent object's as a false positive, COCO-interpolated
     (:func:`ossid.run.units.detection_units`), and mIoU over the queries of
     objects visible at least :data:`ossid.evaluation.VISIB_GT_MIN`."""

@@ -68,7 +68,7 @@ def detection_units(
 
     Listed setting (``false_positives`` False): targets without a visible instance are
     skipped, as in :func:`ossid.run.metrics.detection_metrics`. With
-    ``false_positives`` (the scene and library settings: a query per object, present or
+    ``false_positives`` (the inventory and library settings: a query per object, present or
     not): a query's ground truth is its object's instances visible at least
     :data:`ossid.evaluation.VISIB_GT_MIN`; a box that matches none of them is a false
     positive, except one that matches a barely visible instance (ignored, as COCO and the

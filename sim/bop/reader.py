@@ -228,7 +228,7 @@ class BopObservations:
         if not path.is_file():
             raise BopMissingFileError(
                 path,
-                "inventory file does not exist (the scene setting queries every object of a "
+                "inventory file does not exist (the inventory setting queries every object of a "
                 "scene's inventory: `ossid index DATA --inventory ID,ID,...` writes one)",
             )
         data = load_json(path)
