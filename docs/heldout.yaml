@@ -356,8 +356,8 @@ sets:
     recipes: [ossid]   # issue 48's shipped `ossid` on the demo's new design (6 x 50 frames, the demo's round schedule)
     fresh_for_shipped: false
     source: scenes/experiments/demo.yaml
-    results: [docs/results/demo_6x50]
-    note: "declared 2026-12-25 (issue 48, item 5) before it ran; no record before it names 14100-14105. The demo (baseline, zephyr, ossid, oracle) at 6 streams x 50 frames of 3-5 objects, the demo's schedule (a round every 16 labels of 64 samples), the shipped `ossid` recipe; its design chosen before any run on it (issue 48 asks for an interval above 0 in about 10 minutes; set 17's 6 x 50 x 3 took 622 s). Ran 2026-12-25 06:38-06:47 (commit 926368f, make demo, nothing else running): OSSID - pretrained +40.8 [+24.6, +57.0] mAP@0.5, labels 98.7% precise, oracle - pretrained +41.6, 1124 targets, 555 s (9 min 28 s with make); now spent. Command: ossid demo (make demo)"
+    results: [docs/results/demo_6x50, docs/results/demo_6x50_nhwc]
+    note: "declared 2026-12-25 (issue 48, item 5) before it ran; no record before it names 14100-14105. The demo (baseline, zephyr, ossid, oracle) at 6 streams x 50 frames of 3-5 objects, the demo's schedule (a round every 16 labels of 64 samples), the shipped `ossid` recipe; its design chosen before any run on it (issue 48 asks for an interval above 0 in about 10 minutes; set 17's 6 x 50 x 3 took 622 s). Ran 2026-12-25 06:38-06:47 (commit 926368f, make demo, nothing else running): OSSID - pretrained +40.8 [+24.6, +57.0] mAP@0.5, labels 98.7% precise, oracle - pretrained +41.6, 1124 targets, 555 s (9 min 28 s with make); now spent. Command: ossid demo (make demo). Rerun on these spent seeds at 882f16b (2026-12-25 09:57-10:04, the detector in the NHWC layout, an arithmetic change; a rerun, not a judgment): OSSID - pretrained +41.4 [+26.8, +56.9], precision 99.0%, 410 s (docs/results/demo_6x50_nhwc, the README's table)"
 
   - name: set17
     role: heldout
