@@ -42,4 +42,4 @@ if __name__ == "__main__":
             "pair_s": [round(x, 2) for x in two],
             "throughput_2_over_1": round(2 * one / max(two), 2),
         }
-    print(json.dumps(out))
+    print(json.dumps(out))  # noqa: T201 (a measurement script: its JSON line is the output)
