@@ -196,6 +196,8 @@ def test_the_ray_backend_gives_the_local_results(tiny_run, tmp_path):
         "ms_per_frame",
         "pose_ms_per_frame",
         "detector_ms_per_frame",
+        "inference_ms_per_frame",
+        "training_ms_per_frame",
         "runs",
     )  # times, and folders named by keys that hold paths
     for a, b in zip(local["cells"], remote["cells"]):
@@ -322,6 +324,15 @@ def test_every_shipped_experiments_tiny_version_runs_end_to_end(name, tmp_path):
             s = cell["variants"][v]["det_map50"]
             assert len(s["values"]) == exp.cfg.streams
             assert s["ci95"][0] <= s["mean"] <= s["ci95"][1]
+            # the paper's split of a frame's time: inference + training = all of it
+            ms = {k: cell["variants"][v][k]["values"] for k in (
+                "ms_per_frame", "inference_ms_per_frame", "training_ms_per_frame")}  # fmt: skip
+            total = [
+                a + b for a, b in zip(ms["inference_ms_per_frame"], ms["training_ms_per_frame"])
+            ]
+            assert total == pytest.approx(ms["ms_per_frame"])
+            if v == "baseline":  # no rounds
+                assert ms["training_ms_per_frame"] == [0.0] * exp.cfg.streams
         for d in exp.cfg.differences:
             a, _, b = d.partition("-")
             diff = cell["differences"][f"{d}:det_map50"]["values"]
@@ -329,7 +340,7 @@ def test_every_shipped_experiments_tiny_version_runs_end_to_end(name, tmp_path):
             assert diff == pytest.approx([x - y for x, y in zip(va, vb)])
         for r in exp.cfg.ratios:
             a, _, b = r.partition("/")
-            for key in ("ms_per_frame", "pose_ms_per_frame"):
+            for key in ("ms_per_frame", "inference_ms_per_frame", "pose_ms_per_frame"):
                 ratio = cell["ratios"][f"{r}:{key}"]["values"]
                 va, vb = (cell["variants"][x][key]["values"] for x in (a, b))
                 assert ratio == pytest.approx([x / y for x, y in zip(va, vb)])

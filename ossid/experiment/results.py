@@ -31,9 +31,20 @@ METRICS = (
     ("label_precision", "Label precision (%)"),
     ("labels", "Labels"),
     ("ms_per_frame", "Time per frame (ms)"),
+    # the paper's split: inference (detector + pose: what a frame waits for) and training
+    # (the rounds, background work in the paper)
+    ("inference_ms_per_frame", "Inference time per frame: detector + pose (ms)"),
+    ("training_ms_per_frame", "Training time per frame: rounds (ms)"),
     ("pose_ms_per_frame", "Pose time per frame (ms)"),
 )
-RATIO_METRICS = ("ms_per_frame", "pose_ms_per_frame")
+#: the metrics a table of milliseconds prints without decimals
+MS_METRICS = (
+    "ms_per_frame",
+    "inference_ms_per_frame",
+    "training_ms_per_frame",
+    "pose_ms_per_frame",
+)
+RATIO_METRICS = ("ms_per_frame", "inference_ms_per_frame", "pose_ms_per_frame")
 DIFF_METRICS = ("det_map50", "seg_miou", "pose_ar", "pose_det_ap")
 
 
@@ -152,7 +163,7 @@ def results_md(results: dict) -> str:
         lines += ["", f"## {title}", "", head + " | ".join(results["variants"]) + " | targets |"]
         lines.append("|---" * (len(keys) + len(results["variants"]) + 1) + "|")
         for c in results["cells"]:
-            digits = 0 if key in ("labels", "ms_per_frame", "pose_ms_per_frame") else 1
+            digits = 0 if key == "labels" or key in MS_METRICS else 1
             vals = [format_interval(c["variants"][v][key], digits) for v in results["variants"]]
             n = c["variants"][results["variants"][0]]["targets"]
             lvl = [repr(c["levels"][k]) for k in keys]

@@ -105,9 +105,12 @@ def summary_of(m: dict) -> dict:
         "pose_ar": m["pose_ar"],
         "pose_det_ap": m.get("pose_det_ap", float("nan")),
         "ms_per_frame": m["ms_per_frame"],
-        # the parts of the time per frame: pose search (the crop's saving), detector
+        # the parts of the time per frame: pose search (the crop's saving), detector, and the
+        # paper's split of them: inference (detector + pose) against training (the rounds)
         "pose_ms_per_frame": m["ms_breakdown"]["pose"],
         "detector_ms_per_frame": m["ms_breakdown"]["detector"],
+        "inference_ms_per_frame": m["ms_breakdown"]["detector"] + m["ms_breakdown"]["pose"],
+        "training_ms_per_frame": m["ms_breakdown"]["finetune"],
         "labels": m["labels"],
         "label_precision": 100.0 * ok / n if n else float("nan"),
         "rounds": m["rounds"],
