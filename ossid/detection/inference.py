@@ -44,9 +44,10 @@ class ObjectDetector:
             loaded = load_detector(weights)
             self.model = loaded.model
             self.scale = loaded.scale if scale is None else scale
-        # NHWC: oneDNN's CPU convolutions run faster in this layout, a finetune step ~15%
-        # and a detection ~10% (bench/finetune_step.py, layout=nchw); the numbers agree to
-        # float rounding. (``Module.to`` converts in place: a passed model changes too.)
+        # NHWC: oneDNN's CPU convolutions run faster in this layout: a finetune step 1.22x
+        # (bench/finetune_step.py, layout=nchw side by side), a detection ~10-15% in a
+        # one-off check; the numbers agree to float rounding (docs/performance.md, issue 48).
+        # (``Module.to`` converts in place: a passed model changes too.)
         self.model = self.model.to(memory_format=torch.channels_last)
         self.n_templates = n_templates
         self.template_cfg = template_cfg or TemplateConfig()
