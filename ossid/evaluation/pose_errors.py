@@ -199,20 +199,22 @@ def vsd_from_depths(
     ``taus`` are in mm, or fractions of ``diameter_mm`` when it is given (BOP 2019 divides the
     pixel distances by the diameter, so the comparison is exactly the toolkit's).
     """
-    depth_test = np.asarray(depth_test_mm)
-    shapes = {np.shape(depth_est_mm), np.shape(depth_gt_mm), depth_test.shape}
+    depth_test, depth_est, depth_gt = (
+        np.asarray(d) for d in (depth_test_mm, depth_est_mm, depth_gt_mm)
+    )
+    shapes = {depth_est.shape, depth_gt.shape, depth_test.shape}
     if len(shapes) != 1 or depth_test.ndim != 2:
         raise ValueError(f"depth images must share one (H, W) shape, got {sorted(shapes)}")
     # every mask below needs a rendered depth: the window around both renders is exact
-    rendered = (np.asarray(depth_est_mm) > 0) | (np.asarray(depth_gt_mm) > 0)
+    rendered = (depth_est > 0) | (depth_gt > 0)
     rows, cols = np.flatnonzero(rendered.any(1)), np.flatnonzero(rendered.any(0))
     if len(rows) == 0:
         return [1.0] * len(taus)
     win = np.s_[rows[0] : rows[-1] + 1, cols[0] : cols[-1] + 1]
     origin = (int(cols[0]), int(rows[0]))
     dist_test = depth_to_distance(depth_test[win], K, origin)
-    dist_gt = depth_to_distance(np.asarray(depth_gt_mm)[win], K, origin)
-    dist_est = depth_to_distance(np.asarray(depth_est_mm)[win], K, origin)
+    dist_gt = depth_to_distance(depth_gt[win], K, origin)
+    dist_est = depth_to_distance(depth_est[win], K, origin)
     visib_gt = _visible(dist_test, dist_gt, delta_mm)
     visib_est = _visible(dist_test, dist_est, delta_mm) | (visib_gt & (dist_est > 0))
     inter = visib_gt & visib_est
