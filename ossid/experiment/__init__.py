@@ -18,13 +18,16 @@ from ossid.experiment.config import (
     tiny_version,
 )
 from ossid.experiment.results import (
+    COUNT_METRICS,
     DIFF_METRICS,
     METRICS,
+    OPTIONAL_METRICS,
     RATIO_METRICS,
     aggregate,
     format_interval,
     mean_interval,
     results_md,
+    shown_metrics,
     write_results,
 )
 from ossid.experiment.run import (
@@ -53,7 +56,9 @@ __all__ = [
     "ExperimentConfig",
     "Factor",
     "KIND",
+    "COUNT_METRICS",
     "METRICS",
+    "OPTIONAL_METRICS",
     "RATIO_METRICS",
     "SCHEDULE",
     "StreamTask",
@@ -68,6 +73,7 @@ __all__ = [
     "mean_interval",
     "ray_task_env",
     "results_md",
+    "shown_metrics",
     "run_stream_task",
     "run_variant_task",
     "scheduled",

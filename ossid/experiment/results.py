@@ -36,6 +36,8 @@ METRICS = (
     ("inference_ms_per_frame", "Inference time per frame: detector + pose (ms)"),
     ("training_ms_per_frame", "Training time per frame: rounds (ms)"),
     ("pose_ms_per_frame", "Pose time per frame (ms)"),
+    ("skipped", "Queries judged absent, skipped (adapt.presence)"),
+    ("skipped_shown", "Of those, queries of a shown object (wrong skips)"),
 )
 #: the metrics a table of milliseconds prints without decimals
 MS_METRICS = (
@@ -44,6 +46,8 @@ MS_METRICS = (
     "training_ms_per_frame",
     "pose_ms_per_frame",
 )
+#: the metrics that count things (printed without decimals)
+COUNT_METRICS = ("labels", "skipped", "skipped_shown")
 RATIO_METRICS = ("ms_per_frame", "inference_ms_per_frame", "pose_ms_per_frame")
 DIFF_METRICS = ("det_map50", "seg_miou", "pose_ar", "pose_det_ap")
 
@@ -159,11 +163,11 @@ def results_md(results: dict) -> str:
         f"this invocation {results['wall_s']:.0f} s wall.",
     ]
     head = "| " + " | ".join(keys) + " | "
-    for key, title in METRICS:
+    for key, title in shown_metrics(results):
         lines += ["", f"## {title}", "", head + " | ".join(results["variants"]) + " | targets |"]
         lines.append("|---" * (len(keys) + len(results["variants"]) + 1) + "|")
         for c in results["cells"]:
-            digits = 0 if key == "labels" or key in MS_METRICS else 1
+            digits = 0 if key in COUNT_METRICS or key in MS_METRICS else 1
             vals = [format_interval(c["variants"][v][key], digits) for v in results["variants"]]
             n = c["variants"][results["variants"][0]]["targets"]
             lvl = [repr(c["levels"][k]) for k in keys]
@@ -219,13 +223,28 @@ def results_md(results: dict) -> str:
     return "\n".join(lines) + "\n"
 
 
+#: the metrics of a stage that may be off: tabled and drawn only where some run has them
+OPTIONAL_METRICS = ("skipped", "skipped_shown")
+
+
+def shown_metrics(results: dict) -> list[tuple[str, str]]:
+    """:data:`METRICS` less the :data:`OPTIONAL_METRICS` no run of ``results`` counted."""
+
+    def counted(key: str) -> bool:
+        return any(
+            (v[key].get("mean") or 0) > 0 for c in results["cells"] for v in c["variants"].values()
+        )
+
+    return [(k, t) for k, t in METRICS if k not in OPTIONAL_METRICS or counted(k)]
+
+
 def write_results(results: dict, out: Path) -> list[Path]:
     """``results.json``, ``results.md`` and the figures; returns the figure paths."""
     out = Path(out)
     atomic_write_text(out / "results.json", json.dumps(results, indent=1, default=float))
     atomic_write_text(out / "results.md", results_md(results))
     figures = []
-    for key, title in METRICS:
+    for key, title in shown_metrics(results):
         figures.append(out / f"{key}.png")
         plot_metric(results, key, title, figures[-1])
     if any(c["differences"] for c in results["cells"]):

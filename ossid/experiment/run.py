@@ -114,6 +114,10 @@ def summary_of(m: dict) -> dict:
         "labels": m["labels"],
         "label_precision": 100.0 * ok / n if n else float("nan"),
         "rounds": m["rounds"],
+        # the presence stage: queries judged absent and skipped, and of those the ones of an
+        # object the frame shows (wrong skips; ground truth, in evaluation only)
+        "skipped": sum((m.get("presence") or {}).get("absent", {}).values()),
+        "skipped_shown": (m.get("presence") or {}).get("absent", {}).get("shown", 0),
         "targets": m["targets"],
         "frames": m["frames"],
         "wall_s": m["wall_s"],

@@ -2,7 +2,7 @@
 sources (:mod:`~ossid.online.sources`: the pose in the crop or the full frame, the oracle's
 label), carrying (:mod:`~ossid.online.carry`: source, refiner and all), the filters
 (:mod:`~ossid.online.filters`: one table of named checks), the frame resolver
-(:mod:`~ossid.online.resolver`), the policies (:mod:`~ossid.online.policies`) and the rounds
+(:mod:`~ossid.online.resolver`), the presence stage (:mod:`~ossid.online.presence`), the policies (:mod:`~ossid.online.policies`) and the rounds
 (:mod:`~ossid.online.rounds`); the stream, labels, the finetuner, the loop's record and
 state, and the adapters of the detector and the pose estimator."""
 
@@ -35,6 +35,7 @@ from ossid.online.config import (
     CropConfig,
     OracleConfig,
     PolicyConfig,
+    PresenceConfig,
     ResolveConfig,
     RoundsConfig,
     TransductiveConfig,
@@ -83,6 +84,7 @@ from ossid.online.loop import (
     end_frame,
     frame_of,
     frame_ordinals,
+    frame_records,
     label_target,
     oracle_draws,
     run_online,
@@ -103,6 +105,13 @@ from ossid.online.policies import (
     top_box_region,
     trained_object,
     trains_now,
+)
+from ossid.online.presence import (
+    PRESENCE_DECISIONS,
+    ObjectCounts,
+    PresenceMemory,
+    passed_filters,
+    presence_active,
 )
 from ossid.online.resolver import (
     FrameResolver,
@@ -180,6 +189,12 @@ __all__ = [
     "OUTSIDE_LOGIT",
     "OracleConfig",
     "PolicyConfig",
+    "PRESENCE_DECISIONS",
+    "PresenceConfig",
+    "PresenceMemory",
+    "ObjectCounts",
+    "passed_filters",
+    "presence_active",
     "PoseMeasures",
     "PosePart",
     "READS",
@@ -221,6 +236,7 @@ __all__ = [
     "flatten_settings",
     "frame_of",
     "frame_ordinals",
+    "frame_records",
     "frame_own_labels",
     "guarded_detector",
     "judge",

@@ -7,8 +7,8 @@ in one section per stage of the label pipeline (docs/method.md):
   (:mod:`ossid.online.carry`);
 - ``resolve``: the frame resolver, one pixel one object (:mod:`ossid.online.resolver`);
 - ``rounds``: when and how the detector trains (:mod:`ossid.online.rounds`); ``policy``:
-  which detector answers and
-  where the pose is searched; ``oracle`` and ``transductive``: those variants' own settings.
+  which detector answers and where the pose is searched; ``presence``: which queries are
+  searched at all (:mod:`ossid.online.presence`); ``oracle`` and ``transductive``: those variants' own settings.
 
 The defaults are the ``ossid`` recipe (``scenes/recipes/ossid.yaml``; a test keeps
 them equal). A flat key of the settings before the sections (``crop_score``) is refused
@@ -221,6 +221,27 @@ class RoundsConfig:
 
 
 @dataclass(frozen=True)
+class PresenceConfig:
+    """Whether a query's object is there, judged by the loop alone before its search
+    (:mod:`ossid.online.presence`): in a scene, an object whose pose was searched in at
+    least ``after`` frames and never accepted is judged absent; its next queries run
+    neither the detector nor the pose search and output nothing, but every ``explore``-th
+    of them is searched anyway (an object uncovered later is found again). In the
+    ``listed`` target setting the list says every queried object is there and nothing is
+    skipped."""
+
+    # searched frames without an accepted pose before an object is judged absent in its
+    # scene; None: off (every query searched)
+    after: int | None = None
+    # every explore-th query judged absent is searched anyway; 0: never
+    explore: int = 4
+
+    def validate(self) -> None:
+        _check(self.after is None or self.after >= 1, "after", self.after, "must be >= 1 or null")
+        _check(self.explore >= 0, "explore", self.explore, "must be >= 0")
+
+
+@dataclass(frozen=True)
 class PolicyConfig:
     """Which detector answers and where the pose is searched."""
 
@@ -295,6 +316,7 @@ class AdaptConfig:
     resolve: ResolveConfig = field(default_factory=ResolveConfig)
     rounds: RoundsConfig = field(default_factory=RoundsConfig)
     policy: PolicyConfig = field(default_factory=PolicyConfig)
+    presence: PresenceConfig = field(default_factory=PresenceConfig)
     oracle: OracleConfig = field(default_factory=OracleConfig)
     transductive: TransductiveConfig = field(default_factory=TransductiveConfig)
 
@@ -328,6 +350,7 @@ SECTIONS = {
     "resolve": ResolveConfig,
     "rounds": RoundsConfig,
     "policy": PolicyConfig,
+    "presence": PresenceConfig,
     "oracle": OracleConfig,
     "transductive": TransductiveConfig,
 }

@@ -47,6 +47,7 @@ from ossid.online.policies import (
     top_box_region,
     trained_object,
 )
+from ossid.online.presence import PresenceMemory, presence_active
 from ossid.online.resolver import resolve_frame_own
 from ossid.online.rounds import Rounds
 from ossid.online.sources import cascade_search, oracle_label, search_pose
@@ -62,6 +63,7 @@ __all__ = [
     "end_frame",
     "frame_of",
     "frame_ordinals",
+    "frame_records",
     "label_target",
     "oracle_draws",
     "run_online",
@@ -100,6 +102,8 @@ def run_online(
     targets = stream.targets()
     parts = LoopParts(cfg, SPECS[cfg.variant], detector, pretrained, pose, labeler, gt, guard)
     parts.draw(len(targets))
+    active = presence_active(cfg.presence, getattr(stream, "setting", "listed"), parts.spec.accepts)
+    presence = PresenceMemory.from_records(cfg.presence, active, state.records)
     rounds = Rounds(cfg, finetuner, detector, state, frame_ordinals(targets), checkpoint, on_round)
     try:
         for k in range(state.next_target, len(targets)):
@@ -107,7 +111,15 @@ def run_online(
             o = stream.observation(t.scene_id, t.im_id)
             first = k == 0 or frame_of(targets[k - 1]) != frame_of(t)
             waited = rounds.adopt_due(k) if first else 0.0
-            rec, label = label_target(parts, k, t, o, rounds.trained, state.rounds)
+            decision = presence.judge(t.scene_id, t.obj_id)
+            if decision == "absent":  # nothing searched, nothing output
+                rec, label = (
+                    TargetRecord(k, t.scene_id, t.im_id, t.obj_id, round=state.rounds),
+                    None,
+                )
+            else:
+                rec, label = label_target(parts, k, t, o, rounds.trained, state.rounds)
+            rec.presence = decision if active else None
             rec.timing.finetune = waited
             if label is not None:
                 rec.labelled, rec.label_box = True, list(label.box)
@@ -118,6 +130,7 @@ def run_online(
             # before any training on a label from that frame
             if k + 1 == len(targets) or frame_of(targets[k + 1]) != frame_of(t):
                 end_frame(parts, state, o)
+                presence.end_frame(frame_records(state.records, t))
                 rounds.after_frame(k, rec)
             if progress:
                 progress(k + 1, len(targets))
@@ -308,6 +321,16 @@ def frame_ordinals(targets) -> list[int]:
         n += k == 0 or frame_of(targets[k - 1]) != frame_of(t)
         out.append(n)
     return out
+
+
+def frame_records(records: list[TargetRecord], target) -> list[TargetRecord]:
+    """The records of ``target``'s frame at the end of ``records`` (the frame just ended)."""
+    key, out = frame_of(target), []
+    for r in reversed(records):
+        if (r.scene_id, r.im_id) != key:
+            break
+        out.append(r)
+    return out[::-1]
 
 
 def frame_of(target) -> tuple[int, int]:

@@ -150,8 +150,8 @@ LOOP = ("n_templates", "n_inplane", "visib_delta_mm", "seed", "crop")
 READS = {
     "baseline": ("n_templates", "n_inplane", "crop"),
     "zephyr": ("visib_delta_mm", "accept.min_px"),
-    "ossid": (*LOOP, "accept", "carry", "resolve", "rounds", "policy"),
-    "ossid_conf_filter": (*LOOP, "accept", "carry", "resolve", "rounds", "policy"),
+    "ossid": (*LOOP, "accept", "carry", "resolve", "rounds", "policy", "presence"),
+    "ossid_conf_filter": (*LOOP, "accept", "carry", "resolve", "rounds", "policy", "presence"),
     "oracle": (*LOOP, "accept.min_px", "rounds", "policy.min_object_labels", "oracle"),
     "transductive": (
         *LOOP,
@@ -162,6 +162,7 @@ READS = {
         "rounds.batch",
         "rounds.weight_decay",
         "transductive",
+        "presence",
     ),
 }
 
@@ -169,8 +170,9 @@ READS = {
 def settings_read(cfg: AdaptConfig, variant: str) -> dict:
     """The ``adapt:`` settings variant ``variant`` reads (:data:`READS`), dotted key ->
     value, less what it cannot read: the carried-label and resolver settings with
-    ``carry.frames`` 0 (but ``resolve.own``, which judges the frame's own labels), the support margin without the support filter, the pose region for
-    an oracle that searches no pose; plus the acceptance filters for any variant whose
+    ``carry.frames`` 0 (but ``resolve.own``, which judges the frame's own labels), the
+    support margin without the support filter, the pose region for an oracle that searches
+    no pose, the presence stage when it is off; plus the acceptance filters for any variant whose
     region cascades (``crop.cascade``)."""
     values = flatten_settings(dataclasses.asdict(cfg))
     wanted = set(READS[variant])
@@ -179,6 +181,8 @@ def settings_read(cfg: AdaptConfig, variant: str) -> dict:
         wanted = (wanted - {"carry", "resolve"}) | {"carry.frames"} | own
     if variant == "oracle" and not cfg.oracle.pose:
         wanted.discard("crop")
+    if cfg.presence.after is None:  # off: nothing of it is read (resume keys as before it)
+        wanted.discard("presence")
     if cfg.crop.cascade and "crop" in wanted:  # the cascade stops where a pose is accepted
         wanted.add("accept")
     out = {k: v for k, v in values.items() if any(k == w or k.startswith(w + ".") for w in wanted)}

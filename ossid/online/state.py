@@ -104,7 +104,9 @@ class TargetRecord:
     ``obj_id``), the parts (``detection``, ``pose``, ``carry``, ``timing``), the outcome
     (``labelled``, ``label_box``: the label's box; ``conflict_dropped``: its label, own with
     ``resolve.own`` or carried, was dropped by the frame resolver) and ``round``, the
-    finetune rounds completed before it.
+    finetune rounds completed before it; ``presence``: the presence stage's decision
+    (:data:`ossid.online.presence.PRESENCE_DECISIONS`; ``absent``: nothing searched, nothing
+    output; None in the records of runs before it).
 
     :meth:`to_dict` and :meth:`from_dict` are its ``records.json`` form: one flat object per
     target, the keys of :data:`RECORD_KEYS` in that order."""
@@ -121,6 +123,7 @@ class TargetRecord:
     label_box: list[float] | None = None
     conflict_dropped: bool = False
     round: int = 0
+    presence: str | None = None
 
     @property
     def carried(self) -> bool:
@@ -181,6 +184,7 @@ RECORD_KEYS: dict[str, tuple[str | None, str]] = {
     "carried": ("carry", "gave_label"),
     "label_box": (None, "label_box"),
     "round": (None, "round"),
+    "presence": (None, "presence"),
     "t_detector": ("timing", "detector"),
     "t_pose": ("timing", "pose"),
     "t_finetune": ("timing", "finetune"),

@@ -12,6 +12,7 @@ from ossid.run.metrics import (
     detection_metrics,
     label_precision,
     pose_error_vs_score,
+    presence_decisions,
     timing,
 )
 from ossid.run.report import (
@@ -80,6 +81,7 @@ __all__ = [
     "loop_finetuner",
     "loop_pose",
     "pose_error_vs_score",
+    "presence_decisions",
     "pretrained_detector",
     "qualitative_panels",
     "run_experiment",

@@ -138,3 +138,21 @@ def timing(records, n_frames: int) -> dict:
     }
     tot["total"] = sum(tot.values())
     return tot
+
+
+def presence_decisions(records, gt) -> dict:
+    """The presence stage's decisions (``adapt.presence``) against the ground truth: per
+    decision (searched, absent: skipped, explored), how many queries were of an object the
+    frame shows (visible at least :data:`ossid.evaluation.VISIB_GT_MIN`), barely shows, or
+    does not show. A skip of a shown object is a wrong skip. Empty when nothing was judged."""
+    out: dict[str, dict[str, int]] = {}
+    for r in records:
+        if r.presence is None:
+            continue
+        inst, boxes, _ = gt_boxes_masks(gt, r.scene_id, r.im_id, r.obj_id)
+        seen = [g for g, b in zip(inst, boxes) if b[2] > b[0]]
+        shown = any(g.visib_fract is None or g.visib_fract >= VISIB_GT_MIN for g in seen)
+        cls = "shown" if shown else "faint" if seen else "absent"
+        row = out.setdefault(r.presence, {"shown": 0, "faint": 0, "absent": 0})
+        row[cls] += 1
+    return out

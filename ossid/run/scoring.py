@@ -11,7 +11,13 @@ from ossid.evaluation import evaluate_pose_detection, evaluate_poses
 from ossid.figures import map_vs_images, qualitative_grid, score_vs_error, time_breakdown
 from ossid.online import GroundTruthStore
 from ossid.run.config import RunConfig, VariantRun
-from ossid.run.metrics import detection_metrics, label_precision, pose_error_vs_score, timing
+from ossid.run.metrics import (
+    detection_metrics,
+    label_precision,
+    pose_error_vs_score,
+    presence_decisions,
+    timing,
+)
 from ossid.run.report import qualitative_panels, table_md, table_unscored
 from ossid.run.units import DetectionUnits, bench_intervals, detection_units
 from sim.atomic import atomic_write_text
@@ -83,6 +89,8 @@ def evaluate_variant(exp: RunConfig, out: Path, res: VariantRun) -> dict:
         "pose_det_ap": pose_det["map"],
         "pose_det_ap_parts": {k: pose_det[k] for k in ("map_mssd", "map_mspd")},
         "label_rounds": label_precision(state.records, gt, state.round_log),
+        # the presence stage's decisions against the ground truth (empty: it was off)
+        "presence": presence_decisions(state.records, gt),
         "score_vs_error": pose_error_vs_score(state.records, gt, stream.models()),
         # what the bootstrap over scenes recomputes the figures from (ossid.run.units)
         "det_units": units.to_dict(),
