@@ -14,6 +14,7 @@ from ossid.evaluation import (
     evaluate_pose_detection,
     greedy_matches,
     interpolated_ap,
+    pooled_detection_ap,
     write_results_csv,
 )
 from tests.test_eval_pose import GT_T, toy_dataset  # noqa: F401 (the fixture)
@@ -63,3 +64,37 @@ def test_toy_case_with_a_false_positive_and_a_shifted_pose(toy_dataset, tmp_path
     assert out["map_mspd"] == pytest.approx(100 * (6 * hit + 4 * miss) / 10)
     assert out["map"] == pytest.approx((out["map_mssd"] + out["map_mspd"]) / 2)
     assert out["num_targets"] == 2 and out["num_estimates"] == 3
+
+
+def test_one_dataset_pooled_gives_its_own_figures(toy_dataset, tmp_path):  # noqa: F811
+    rows = [
+        ResultRow(0, 0, 1, 0.95, np.eye(3), GT_T[0] + [200.0, 0.0, 0.0], 0.1),
+        ResultRow(0, 0, 1, 0.9, np.eye(3), GT_T[0], 0.1),
+        ResultRow(0, 0, 1, 0.8, np.eye(3), GT_T[1] + [11.0, 0.0, 0.0], 0.1),
+    ]
+    write_results_csv(tmp_path / "r.csv", rows)
+    out = evaluate_pose_detection(toy_dataset, tmp_path / "r.csv")
+    pooled = pooled_detection_ap([out["units"]])
+    for k in ("map", "map_mssd", "map_mspd"):
+        assert pooled[k] == pytest.approx(out[k])
+    # counted twice (a bootstrap draw): the same precision at every recall, the same AP
+    assert pooled_detection_ap([out["units"]], [2])["map"] == pytest.approx(out["map"])
+
+
+def unit(obj, scores, match, n_targets):
+    """Units of one error type used for both (thresholds: every column the same)."""
+    one = {"obj": [obj] * len(scores), "score": scores, "match": [[m] * 10 for m in match]}
+    return {"mssd": one, "mspd": one, "n_targets": n_targets}
+
+
+def test_an_object_absent_from_one_dataset_gets_its_false_positives_there():
+    shown = unit(1, [0.5], [1], {1: 1})  # the object shown once and found
+    absent = unit(1, [0.9], [0], {})  # a dataset without it: its estimate is wrong
+    assert pooled_detection_ap([shown])["map"] == pytest.approx(100.0)
+    # pooled: FP (0.9) then TP (0.5): precision 1/2 at recall 1
+    assert pooled_detection_ap([shown, absent])["map"] == pytest.approx(50.0)
+    # alone, the absent dataset has no target: nothing to average
+    assert np.isnan(pooled_detection_ap([absent])["map"])
+    # a draw without the absent dataset; an ignored match (-1) counts for nothing
+    assert pooled_detection_ap([shown, absent], [1, 0])["map"] == pytest.approx(100.0)
+    assert pooled_detection_ap([shown, unit(1, [0.9], [-1], {})])["map"] == pytest.approx(100.0)

@@ -4,13 +4,17 @@ results CSV format. Needs only :mod:`ossid.common` and :mod:`sim` (no torch)."""
 from ossid.evaluation.bop24 import (
     DETECTION_MSPD_THRESHOLDS,
     DETECTION_MSSD_THRESHOLDS,
+    RECALL_POINTS,
     VISIB_GT_MIN,
     ErrorBlock,
+    PooledUnits,
     detection_ap,
     evaluate_pose_detection,
     greedy_matches,
     interpolated_ap,
+    matched_units,
     object_ap,
+    pooled_detection_ap,
 )
 from ossid.evaluation.detection import (
     TargetResult,
@@ -62,6 +66,10 @@ __all__ = [
     "ErrorBlock",
     "detection_ap",
     "evaluate_pose_detection",
+    "matched_units",
+    "PooledUnits",
+    "RECALL_POINTS",
+    "pooled_detection_ap",
     "greedy_matches",
     "interpolated_ap",
     "object_ap",

@@ -42,11 +42,15 @@ __all__ = [
     "DETECTION_MSSD_THRESHOLDS",
     "VISIB_GT_MIN",
     "ErrorBlock",
+    "PooledUnits",
+    "RECALL_POINTS",
     "detection_ap",
     "evaluate_pose_detection",
     "greedy_matches",
     "interpolated_ap",
+    "matched_units",
     "object_ap",
+    "pooled_detection_ap",
 ]
 
 
@@ -58,11 +62,14 @@ def interpolated_ap(recall, precision) -> float:
     pre = np.concatenate([[0.0], np.asarray(precision, float), [0.0]])
     order = np.argsort(rec, kind="stable")
     rec, pre = rec[order], pre[order]
-    out = []
-    for rt in np.linspace(0.0, 1.0, 101):
-        hit = rec >= rt
-        out.append(pre[hit].max() if hit.any() else 0.0)
-    return float(np.mean(out))
+    envelope = np.maximum.accumulate(pre[::-1])[::-1]  # the maximum at this index or after
+    first = np.searchsorted(rec, RECALL_POINTS, side="left")  # the first index at recall >= r
+    read = np.where(first < len(rec), envelope[np.minimum(first, len(rec) - 1)], 0.0)
+    return float(np.mean(read))
+
+
+#: the 101 recall points of COCO's interpolation
+RECALL_POINTS = np.linspace(0.0, 1.0, 101)
 
 
 def object_ap(scores, matched, n_gt: float, weights=None) -> float:
@@ -103,6 +110,98 @@ class ErrorBlock:
     gt_visible: np.ndarray
 
 
+def matched_units(blocks: list[ErrorBlock], thresholds) -> dict:
+    """Every estimate of ``blocks`` once: ``obj`` and ``score`` lists and ``match``, per
+    estimate a list over ``thresholds`` of 1 (a true positive), 0 (a false positive) or -1
+    (matched to ignored GT: not counted); what :func:`detection_ap` counts, in a JSON-ready
+    form that datasets can be pooled in (:func:`pooled_detection_ap`)."""
+    obj, score, match = [], [], []
+    for b in blocks:
+        per_th = [greedy_matches(b.scores, b.errors, th) for th in thresholds]
+        for a in range(len(b.scores)):
+            obj.append(int(b.obj_id))
+            score.append(float(b.scores[a]))
+            row = []
+            for m in (ms[a] for ms in per_th):
+                row.append(-1 if m >= 0 and not b.gt_visible[m] else int(m >= 0))
+            match.append(row)
+    return {"obj": obj, "score": score, "match": match}
+
+
+class PooledUnits:
+    """The :func:`matched_units` of several evaluated datasets (their ``units``, as
+    :func:`evaluate_pose_detection` returns them) as arrays, for the AP of any weighting of
+    the datasets (:meth:`ap`); built once, read for every bootstrap draw."""
+
+    def __init__(self, units: list[dict]):
+        self.n = len(units)
+        self.kinds = {}
+        for kind, ths in (("mssd", DETECTION_MSSD_THRESHOLDS), ("mspd", DETECTION_MSPD_THRESHOLDS)):
+            obj, score, match, src = [], [], [], []
+            for i, u in enumerate(units):
+                obj += u[kind]["obj"]
+                score += u[kind]["score"]
+                match += u[kind]["match"]
+                src += [i] * len(u[kind]["obj"])
+            obj_a, score_a = np.asarray(obj, int), np.asarray(score, float)
+            match_a = np.asarray(match, int).reshape(len(obj), len(ths))
+            src_a = np.asarray(src, int)
+            per_obj = {}
+            for o in np.unique(obj_a):  # each object's estimates, best score first
+                sel = np.nonzero(obj_a == o)[0]
+                sel = sel[np.argsort(-score_a[sel], kind="stable")]
+                per_obj[int(o)] = (match_a[sel], src_a[sel])
+            self.kinds[kind] = per_obj
+        objs = sorted({int(o) for u in units for o in u["n_targets"]})
+        self.objects = objs
+        self.targets = np.zeros((self.n, len(objs)))
+        for i, u in enumerate(units):
+            for o, c in u["n_targets"].items():
+                self.targets[i, objs.index(int(o))] = c
+
+    def ap(self, weights=None) -> dict:
+        """``map``, ``map_mssd``, ``map_mspd`` (percent) with dataset i counted
+        ``weights[i]`` times (None: once each): :func:`pooled_detection_ap`."""
+        w = np.ones(self.n) if weights is None else np.asarray(weights, float)
+        n_targets = w @ self.targets
+        out = {}
+        for kind, per_obj in self.kinds.items():
+            aps = []
+            for j, o in enumerate(self.objects):
+                if n_targets[j] <= 0:
+                    continue
+                if o not in per_obj:
+                    aps.append(0.0)
+                    continue
+                match, src = per_obj[o]
+                wd = w[src]
+                per_th = []
+                for k in range(match.shape[1]):
+                    keep = match[:, k] >= 0
+                    tp, wk = match[keep, k] == 1, wd[keep]
+                    ctp, cfp = np.cumsum(wk * tp), np.cumsum(wk * ~tp)
+                    if len(ctp) == 0:
+                        per_th.append(0.0)
+                        continue
+                    with np.errstate(divide="ignore", invalid="ignore"):
+                        precision = np.nan_to_num(ctp / (ctp + cfp))
+                    per_th.append(interpolated_ap(ctp / n_targets[j], precision))
+                aps.append(float(np.mean(per_th)))
+            out[f"map_{kind}"] = 100.0 * float(np.mean(aps)) if aps else float("nan")
+        out["map"] = float(np.mean([out["map_mssd"], out["map_mspd"]]))
+        return out
+
+
+def pooled_detection_ap(units: list[dict], weights=None) -> dict:
+    """BOP 2024 6D detection AP (percent: ``map``, ``map_mssd``, ``map_mspd``) of several
+    evaluated datasets taken as one test set: ``units`` the ``units`` of
+    :func:`evaluate_pose_detection` of each; ``weights`` how many times each counts (a
+    bootstrap draw; None: once). An object's estimates in a dataset that does not show it are
+    its false positives, as in a BOP test set of many scenes; objects without a target in the
+    pooled set are left out. One dataset at weight 1 gives its own figures exactly."""
+    return PooledUnits(units).ap(weights)
+
+
 def detection_ap(blocks: list[ErrorBlock], thresholds, n_targets: dict[int, int]) -> dict:
     """Per object with targets (``n_targets``: obj_id -> GT visible >= 10% in the evaluated
     images): AP (fraction) averaged over ``thresholds``, each estimate matched within its
@@ -136,7 +235,9 @@ def evaluate_pose_detection(
 
     Returns ``map`` (the mean of ``map_mssd`` and ``map_mspd``, percent), ``map_mssd``,
     ``map_mspd``, ``per_object`` ({obj_id: {"mssd", "mspd", "targets"}}), ``num_targets``
-    (GT instances visible >= 10%) and ``num_estimates`` (evaluated CSV rows)."""
+    (GT instances visible >= 10%), ``num_estimates`` (evaluated CSV rows) and ``units``: per
+    error type the estimates' :func:`matched_units`, and ``n_targets`` per object, from which
+    :func:`pooled_detection_ap` recomputes the AP over several datasets at once."""
     obs, gt = open_bop(data_root, split)
     ests = read_results_csv(results_csv)
     if images is None:
@@ -182,6 +283,11 @@ def evaluate_pose_detection(
         "mssd": detection_ap(blocks["mssd"], DETECTION_MSSD_THRESHOLDS, n_targets),
         "mspd": detection_ap(blocks["mspd"], DETECTION_MSPD_THRESHOLDS, n_targets),
     }
+    units = {
+        "mssd": matched_units(blocks["mssd"], DETECTION_MSSD_THRESHOLDS),
+        "mspd": matched_units(blocks["mspd"], DETECTION_MSPD_THRESHOLDS),
+        "n_targets": {int(o): int(n) for o, n in n_targets.items()},
+    }
     per_object = {
         o: {"mssd": 100.0 * ap["mssd"][o], "mspd": 100.0 * ap["mspd"][o], "targets": n}
         for o, n in sorted(n_targets.items())
@@ -195,4 +301,5 @@ def evaluate_pose_detection(
         "per_object": per_object,
         "num_targets": int(sum(n_targets.values())),
         "num_estimates": len(ests),
+        "units": units,
     }
