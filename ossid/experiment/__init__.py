@@ -17,6 +17,12 @@ from ossid.experiment.config import (
     load_experiment,
     tiny_version,
 )
+from ossid.experiment.pooled import (
+    N_BOOT_POOLED,
+    POOLED_METRICS,
+    PooledCell,
+    pooled_figures,
+)
 from ossid.experiment.results import (
     COUNT_METRICS,
     DIFF_METRICS,
@@ -26,6 +32,7 @@ from ossid.experiment.results import (
     aggregate,
     format_interval,
     mean_interval,
+    pooled_md,
     results_md,
     shown_metrics,
     write_results,
@@ -58,6 +65,10 @@ __all__ = [
     "KIND",
     "COUNT_METRICS",
     "METRICS",
+    "N_BOOT_POOLED",
+    "POOLED_METRICS",
+    "PooledCell",
+    "pooled_figures",
     "OPTIONAL_METRICS",
     "RATIO_METRICS",
     "SCHEDULE",
@@ -72,6 +83,7 @@ __all__ = [
     "load_experiment",
     "mean_interval",
     "ray_task_env",
+    "pooled_md",
     "results_md",
     "shown_metrics",
     "run_stream_task",

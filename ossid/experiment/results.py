@@ -20,6 +20,7 @@ import numpy as np
 from ossid.analysis import cell_headline
 from ossid.common.bootstrap import N_BOOT, finite, mean_ci
 from ossid.experiment.config import Experiment
+from ossid.experiment.pooled import POOLED_METRICS, pooled_figures
 from ossid.figures import plot_metric
 from sim.atomic import atomic_write_text
 
@@ -111,6 +112,11 @@ def aggregate(exp: Experiment, executed: dict) -> dict:
                 "variants": variants,
                 "differences": diffs,
                 "ratios": ratios,
+                # the streams as one test set (an absent object's estimates count false)
+                "pooled": pooled_figures(
+                    {v: [summaries[per_stream[k][v]] for k in ks] for v in exp.cfg.variants},
+                    list(exp.cfg.differences),
+                ),
                 # the headline: the gap share OSSID closes (baseline, ossid and oracle run)
                 # and OSSID's label precision (ossid run); absent otherwise
                 **cell_headline(variants),
@@ -132,6 +138,44 @@ def aggregate(exp: Experiment, executed: dict) -> dict:
         "wall_s": executed["wall_s"],
         "cells": cells,
     }
+
+
+def pooled_md(results: dict, keys: list, head: str) -> list[str]:
+    """The pooled figures' tables (:mod:`ossid.experiment.pooled`); none where no cell has
+    them (results written before they existed, or runs without their units)."""
+    cells = [c for c in results["cells"] if c.get("pooled")]
+    if not any(
+        x["mean"] is not None
+        for c in cells
+        for v in c["pooled"]["variants"].values()
+        for x in v.values()
+    ):
+        return []
+    lines = [
+        "",
+        "## The streams pooled: one test set",
+        "",
+        "Each object's AP over every stream's frames at once, as BOP scores a dataset of many "
+        "scenes: its estimates in streams that do not show it are false positives (a stream's "
+        "own AP cannot see them). 95% percentile interval over draws of the streams; "
+        "differences paired at the same draws.",
+    ]
+    for key, title in POOLED_METRICS:
+        lines += ["", f"### {title}", "", head + " | ".join(results["variants"]) + " |"]
+        lines.append("|---" * (len(keys) + len(results["variants"])) + "|")
+        for c in cells:
+            lvl = [repr(c["levels"][k]) for k in keys]
+            vals = [format_interval(c["pooled"]["variants"][v][key]) for v in results["variants"]]
+            lines.append("| " + " | ".join(lvl + vals) + " |")
+    diffs = sorted({d for c in cells for d in c["pooled"]["differences"]})
+    if diffs:
+        lines += ["", "### Paired differences, streams pooled", "", head + " | ".join(diffs) + " |"]
+        lines.append("|---" * (len(keys) + len(diffs)) + "|")
+        for c in cells:
+            lvl = [repr(c["levels"][k]) for k in keys]
+            vals = [format_interval(c["pooled"]["differences"].get(d), signed=True) for d in diffs]
+            lines.append("| " + " | ".join(lvl + vals) + " |")
+    return lines
 
 
 def format_interval(s: dict | None, digits: int = 1, signed: bool = False) -> str:
@@ -180,6 +224,7 @@ def results_md(results: dict) -> str:
             lvl = [repr(c["levels"][k]) for k in keys]
             vals = [format_interval(c["differences"][d], signed=True) for d in diffs]
             lines.append("| " + " | ".join(lvl + vals) + " |")
+    lines += pooled_md(results, keys, head)
     if any("gap_share" in c or "label_precision" in c for c in results["cells"]):
         lines += [
             "",

@@ -121,6 +121,10 @@ def summary_of(m: dict) -> dict:
         "targets": m["targets"],
         "frames": m["frames"],
         "wall_s": m["wall_s"],
+        # what the streams-pooled figures recompute from (ossid.experiment.pooled); not
+        # written to results.json
+        "_det_units": m.get("det_units"),
+        "_pose_det_units": m.get("pose_det_units"),
     }
 
 

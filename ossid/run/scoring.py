@@ -95,9 +95,11 @@ def evaluate_variant(exp: RunConfig, out: Path, res: VariantRun) -> dict:
         # what the bootstrap over scenes recomputes the figures from (ossid.run.units)
         "det_units": units.to_dict(),
         "pose_scene_counts": pose["per_scene"],
+        # each estimate's 6D matches, to pool streams as one test set (ossid.experiment.pooled)
+        "pose_det_units": pose_det.get("units"),
     }
     if not posed:
-        del scored["pose_scene_counts"]
+        del scored["pose_scene_counts"], scored["pose_det_units"]
     return scored
 
 
