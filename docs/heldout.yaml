@@ -369,6 +369,16 @@ sets:
     results: [docs/results/set17/]
     note: "declared 2026-12-25 (issue 48) before it ran; no record before it names 14000-14005. Ran 2026-12-25 05:51-06:02 (commit 699e76d), 2 workers, nothing else running but a pip install: OSSID - baseline +13.1 [+5.5, +21.7] mAP@0.5, gap share 71.4% [37.8, 98.7], label precision 89.3% [77.3, 98.1] (stream 14004: 61.2%, OSSID - baseline -0.6), 1499 targets; 622 s wall, 877 s of task time; now spent on this recipe. It judges the `ossid` recipe after issue 48's shipped changes (PPF voting: float32 kernel, table-plane points no reference points; rounds: the stem and the stride-4 block frozen). Command: ossid experiment heldout --out runs/set17 --workers 2 seed=14000"
 
+  - name: set18_library
+    role: heldout
+    seeds: [14200, 14201, 14202, 14203, 14204, 14205]
+    scene: "ycbv_novel, scenes=1, frames=50 (experiment heldout: 6 streams) in the library target setting (BOP 2024's: all 21 models queried in every frame, images only); baseline, OSSID and the oracle"
+    recipes: [ossid]   # issue 49's: the presence stage on (presence.after 3, explore 4; chosen on dev5830)
+    fresh_for_shipped: true
+    source: scenes/experiments/heldout.yaml
+    results: []
+    note: "declared 2026-12-25 (issue 49) before it ran; no record before it names 14200-14205. Judges the shipped `ossid` recipe with the presence stage in the library setting; figures per stream and pooled over the streams (one test set). Command: ossid experiment heldout --out runs/set18_library --workers 2 seed=14200 \"adapt_overrides=[snapshot_curve=false, adapt.oracle.pose=false, targets=library]\""
+
   # ------------------------------------------------------------------------ development seeds
   - name: dev5252
     role: dev
@@ -461,6 +471,16 @@ sets:
     source: "docs/results.md, 'Development-stream ablations since the notebook' (issue 48)"
     results: [docs/results/dev_cheap_rounds]
     note: "issue 48 (2026-12-25): cheap finetune rounds against the shipped rounds, baseline and OSSID: ossid_cheap (160-px label windows, one whole frame a batch, freeze_at 2; its first run had the pose code changing under it), then ossid_freeze2 and ossid_window apart on the committed PPF kernel; its first two streams (5820-5821) also timed issue 48 before (b473e50) against after, 2 and 1 workers (docs/results/issue48_speed/)"
+
+  - name: dev5830
+    role: dev
+    seeds: [5830, 5831, 5832, 5833, 5834, 5835]
+    scene: "ycbv_novel, scenes=1, frames=20, library target setting (scenes/experiments/dev.yaml with seed=5830 streams=6 and targets=library)"
+    recipes: [ossid]
+    fresh_for_shipped: false
+    source: "docs/results.md, 'Issue 49: presence without a list' (development streams)"
+    results: [docs/results/issue49_presence_dev]
+    note: "issue 49 (2026-12-25): the presence stage chosen here (adapt.presence.after null, 3, 6); the signals of presence measured on its records (the detector's top-box score against the pose's)"
 
   # ------------------------------------------------- component development data (no recipe loop)
   - name: dev2000

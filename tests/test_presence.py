@@ -144,7 +144,8 @@ def test_active_only_when_on_accepting_and_not_listed():
     assert presence_active(on, "library", True) and presence_active(on, "inventory", True)
     assert not presence_active(on, "listed", True)
     assert not presence_active(on, "library", False)
-    assert not presence_active(PresenceConfig(), "library", True)
+    assert not presence_active(PresenceConfig(after=None), "library", True)
+    assert presence_active(PresenceConfig(), "library", True)  # the shipped recipe: on
 
 
 def test_bad_settings_are_refused():
@@ -155,7 +156,7 @@ def test_bad_settings_are_refused():
 
 
 def test_off_it_is_not_part_of_the_resume_key():
-    off, on = AdaptConfig(), AdaptConfig(presence=PresenceConfig(after=3))
+    off, on = AdaptConfig(presence=PresenceConfig(after=None)), AdaptConfig()
     assert not any(k.startswith("presence") for k in settings_read(off, "ossid"))
     assert settings_read(on, "ossid")["presence.after"] == 3
     assert "presence.after" not in settings_read(on, "baseline")

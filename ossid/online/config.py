@@ -224,15 +224,17 @@ class RoundsConfig:
 class PresenceConfig:
     """Whether a query's object is there, judged by the loop alone before its search
     (:mod:`ossid.online.presence`): in a scene, an object whose pose was searched in at
-    least ``after`` frames and never accepted is judged absent; its next queries run
+    least ``after`` frames and never passed the filters is judged absent; its next queries run
     neither the detector nor the pose search and output nothing, but every ``explore``-th
     of them is searched anyway (an object uncovered later is found again). In the
     ``listed`` target setting the list says every queried object is there and nothing is
     skipped."""
 
     # searched frames without an accepted pose before an object is judged absent in its
-    # scene; None: off (every query searched)
-    after: int | None = None
+    # scene; None: off (every query searched). Issue 49, development streams 5830-5835
+    # (library, 6 x 20): 3 against off, OSSID's inference -2106 ms a frame [-2466, -1711],
+    # pose AR -0.1 [-1.2, +1.3], detection AP with false positives, streams pooled, +5.1
+    after: int | None = 3
     # every explore-th query judged absent is searched anyway; 0: never
     explore: int = 4
 

@@ -13,7 +13,10 @@
 # - a round every 32 labels on the new ones plus older ones up to 128 samples, lr 1e-3, the
 #   scene backbone's stem and stride-4 block frozen (issue 48);
 # - objects the finetuned weights trained on fewer than 3 labels of are detected by the
-#   pretrained weights (the object guard).
+#   pretrained weights (the object guard);
+# - without a per-frame list (targets inventory or library), an object whose pose passed no
+#   filter in 3 searched frames of its scene is judged absent there: its queries are
+#   skipped, every 4th searched anyway (issue 49; nothing is skipped in the listed setting).
 # Held-out figures: docs/results.md. Its history (how each setting was chosen): docs/notebook/.
 name: ossid
 variants: [baseline, zephyr, ossid, oracle]
@@ -51,3 +54,6 @@ adapt:
   policy:
     warmup_targets: 0
     min_object_labels: 3
+  presence:
+    after: 3
+    explore: 4
