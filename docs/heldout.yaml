@@ -373,7 +373,7 @@ sets:
     role: heldout
     seeds: [14200, 14201, 14202, 14203, 14204, 14205]
     scene: "ycbv_novel, scenes=1, frames=50 (experiment heldout: 6 streams) in the library target setting (BOP 2024's: all 21 models queried in every frame, images only); baseline, OSSID and the oracle"
-    recipes: [ossid]   # issue 49's: the presence stage on (presence.after 3, explore 4; chosen on dev5830)
+    recipes: []   # to judge issue 49's `ossid`: the presence stage on (presence.after 3, explore 4; chosen on dev5830)
     fresh_for_shipped: true
     source: scenes/experiments/heldout.yaml
     results: []
@@ -479,7 +479,7 @@ sets:
     recipes: [ossid]
     fresh_for_shipped: false
     source: "docs/results.md, 'Issue 49: presence without a list' (development streams)"
-    results: [docs/results/issue49_presence_dev]
+    results: []
     note: "issue 49 (2026-12-25): the presence stage chosen here (adapt.presence.after null, 3, 6); the signals of presence measured on its records (the detector's top-box score against the pose's)"
 
   # ------------------------------------------------- component development data (no recipe loop)
