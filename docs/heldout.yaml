@@ -478,8 +478,8 @@ sets:
     scene: "ycbv_novel, scenes=1, frames=20, library target setting (scenes/experiments/dev.yaml with seed=5830 streams=6 and targets=library)"
     recipes: [ossid]
     fresh_for_shipped: false
-    source: "docs/results.md, 'Issue 49: presence without a list' (development streams)"
-    results: []
+    source: "docs/results.md, 'Development-stream ablations since the notebook' (the presence stage)"
+    results: [docs/results/issue49_presence_dev]
     note: "issue 49 (2026-12-25): the presence stage chosen here (adapt.presence.after null, 3, 6); the signals of presence measured on its records (the detector's top-box score against the pose's)"
 
   # ------------------------------------------------- component development data (no recipe loop)

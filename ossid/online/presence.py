@@ -3,9 +3,9 @@
 Without a per-frame list (the ``inventory`` and ``library`` target settings) most queries
 ask for objects the frame does not show: in ``library`` on the development streams, 75% of
 them, and 77% of the pose search's time went to them. The detector's top-box score does not
-tell them apart (development streams 5830-5832: the area under the ROC curve of the top
-score, shown against absent objects, 0.56; 0.54 for the finetuned weights): each template
-finds its best match somewhere. The loop's own poses do: a scene is static, so an object
+tell them apart (development streams 5830-5835: the area under the ROC curve of the top
+score, shown against absent objects, 0.55; 0.50 for the finetuned weights; the pose's score
+0.88): each template finds its best match somewhere. The loop's own poses do: a scene is static, so an object
 there is accepted in most frames it is searched in, and an object whose pose never passed
 the filters (:func:`passed_filters`: the frame resolver aside) in ``presence.after``
 searched frames of its scene is judged absent there. Its next queries run
