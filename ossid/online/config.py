@@ -191,8 +191,14 @@ class RoundsConfig:
     freeze_at: int = 2
     # rounds under bfloat16 autocast (losses in float32)
     bf16: bool = False
+    # template negatives: per label, this many other objects' templates trained not to fire
+    # on its box (the label proves no other object is there; ossid.detection.negative_loss);
+    # 0: none. Issue 36 removed a flat ``negatives`` tried in the listed setting (offline, no
+    # gain); it returns here for settings without a list, where absent objects are queried
+    negatives: int = 0
 
     def validate(self) -> None:
+        _check(self.negatives >= 0, "negatives", self.negatives, "must be >= 0")
         for key in ("every", "lr", "batch"):
             _check(getattr(self, key) > 0, key, getattr(self, key), "must be positive")
         _check(

@@ -20,7 +20,13 @@ import torch
 import torch.nn.functional as F
 
 from ossid.common import unrle
-from ossid.detection import PhotometricConfig, TemplateDetector, detection_loss, photometric
+from ossid.detection import (
+    PhotometricConfig,
+    TemplateDetector,
+    detection_loss,
+    negative_loss,
+    photometric,
+)
 from ossid.online.labels import Label, TemplateBank
 
 
@@ -45,6 +51,11 @@ class FinetuneConfig:
     freeze_at: int = 0
     # the forward and backward under bfloat16 autocast (the CPU's AVX-512 BF16)
     bf16: bool = False
+    # template negatives: per label, this many templates of other objects (drawn from every
+    # object the bank holds) shown with the label's whole frame must not fire on its box
+    # (:func:`ossid.detection.negative_loss`): what the label proves about other objects;
+    # 0: none
+    negatives: int = 0
 
 
 #: the logit the mask outside a label's window is held at: background, with no gradient
@@ -223,6 +234,14 @@ class Finetuner:
             batch = [labels[i] for i in order[b * self.cfg.batch : (b + 1) * self.cfg.batch]]
             items = [self._item(lb, gen) for lb in batch]
             losses = batch_losses(self.model, items, self.cfg, gen)
+            if self.cfg.negatives:
+                neg = self.negative_samples(batch, items, gen)
+                if neg is not None:
+                    with torch.autocast("cpu", torch.bfloat16, enabled=self.cfg.bf16):
+                        out = self.model(neg[0], neg[1])
+                    out = {k: v.float() for k, v in out.items()}
+                    losses["negative"] = negative_loss(out, neg[2])
+                    losses["total"] = losses["total"] + losses["negative"]
             self.opt.zero_grad()
             losses["total"].backward()
             self.opt.step()
@@ -231,6 +250,24 @@ class Finetuner:
                 sums[k] = sums.get(k, 0.0) + float(v.detach())
         self.model.eval()
         return {k: v / n for k, v in sums.items()}
+
+    def negative_samples(self, batch: list[Label], items: list, gen: torch.Generator):
+        """``cfg.negatives`` samples per label of ``batch``: its (augmented) whole frame, a
+        template of another object of the bank (object and view drawn by ``gen``) and the
+        label's box, stacked as ``(scenes, templates, boxes)``; None without another object."""
+        objects = self.bank.objects()
+        scenes, temps, boxes = [], [], []
+        for lb, (img, _, box, _) in zip(batch, items):
+            others = [o for o in objects if o != lb.obj_id]
+            for _ in range(self.cfg.negatives if others else 0):
+                o = others[int(torch.randint(len(others), (1,), generator=gen))]
+                view = int(torch.randint(self.bank.count(o), (1,), generator=gen))
+                scenes.append(img)
+                temps.append(self.bank.tensor(o, view))
+                boxes.append(box)
+        if not scenes:
+            return None
+        return torch.stack(scenes), torch.stack(temps), torch.stack(boxes)
 
     def clone(self) -> Finetuner:
         """An independent copy (model and optimizer) for background training."""

@@ -145,6 +145,7 @@ def loop_finetuner(od: ObjectDetector, stream: Stream, bank: TemplateBank, cfg) 
         full_frames=r.full_frames,
         freeze_at=r.freeze_at,
         bf16=r.bf16,
+        negatives=r.negatives,
     )
     return Finetuner(od.model, stream.rgb, bank, ft)
 
