@@ -120,6 +120,10 @@ class CarryConfig:
     # over the silhouette): a pose carried onto an object hidden in this frame makes none;
     # None: not checked
     min_visib: float | None = None
+    # the output pose (results.csv) of a target whose label is a carried one is the carried
+    # pose (refined), scored as its source pose was, in place of the target's own pose (which
+    # failed a filter there): one object, one place in a static scene; false: its own pose
+    output: bool = False
 
     def validate(self) -> None:
         _check(self.frames >= 0, "frames", self.frames, "must be >= 0")

@@ -34,6 +34,7 @@ from ossid.run.runner import (
     snapshot_writer,
     variant_adapt_settings,
     variant_key,
+    output_rows,
     write_variant_outputs,
 )
 from ossid.run.scoring import (
@@ -101,5 +102,6 @@ __all__ = [
     "variant_line",
     "weighted_map",
     "write_report",
+    "output_rows",
     "write_variant_outputs",
 ]

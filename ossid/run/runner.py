@@ -209,6 +209,24 @@ def _discard_stale_checkpoint(out: Path, key: str) -> None:
     atomic_write_text(marker, key)
 
 
+def output_rows(records, carried_output: bool, seconds: dict) -> list[ResultRow]:
+    """The BOP rows of ``records``: each target's own pose, or with ``carried_output``
+    (``adapt.carry.output``) the carried pose where its label is the carried one, scored as
+    its source pose was; ``seconds``: (scene_id, im_id) -> the frame's time."""
+    by_frame = {r.frame: r for r in records}
+    rows = []
+    for r in records:
+        R, t_mm, score = r.pose.R, r.pose.t_mm, r.pose.score
+        if carried_output and r.carried and r.carry.R is not None:
+            R, t_mm = r.carry.R, r.carry.t_mm
+            score = by_frame[r.carry.source[2]].pose.score
+        if R is None:
+            continue
+        row = (r.scene_id, r.im_id, r.obj_id, score, np.reshape(R, (3, 3)), np.asarray(t_mm))
+        rows.append(ResultRow(*row, seconds[(r.scene_id, r.im_id)]))
+    return rows
+
+
 def write_variant_outputs(out: Path, res: VariantRun) -> None:
     """Writes a variant's outputs into ``out``: ``results.csv`` (BOP), ``detections.json``
     (COCO-style), ``records.json``, ``labels.json`` and ``rounds.json``."""
@@ -218,19 +236,7 @@ def write_variant_outputs(out: Path, res: VariantRun) -> None:
         per_image[(r.scene_id, r.im_id)] = per_image.get((r.scene_id, r.im_id), 0.0) + (
             r.timing.detector + r.timing.pose + r.timing.finetune
         )
-    rows = [
-        ResultRow(
-            r.scene_id,
-            r.im_id,
-            r.obj_id,
-            r.pose.score,
-            np.reshape(r.pose.R, (3, 3)),
-            np.asarray(r.pose.t_mm),
-            per_image[(r.scene_id, r.im_id)],
-        )
-        for r in state.records
-        if r.pose.R is not None
-    ]
+    rows = output_rows(state.records, res.cfg.carry.output, per_image)
     write_results_csv(out / "results.csv", rows)
     dets = [
         {
