@@ -373,11 +373,11 @@ sets:
     role: heldout
     seeds: [14200, 14201, 14202, 14203, 14204, 14205]
     scene: "ycbv_novel, scenes=1, frames=50 (experiment heldout: 6 streams) in the library target setting (BOP 2024's: all 21 models queried in every frame, images only); baseline, OSSID and the oracle"
-    recipes: []   # to judge issue 49's `ossid`: the presence stage on (presence.after 3, explore 4; chosen on dev5830)
-    fresh_for_shipped: true
+    recipes: [ossid]   # issue 49's: the presence stage on (presence.after 3, explore 4; chosen on dev5830)
+    fresh_for_shipped: false
     source: scenes/experiments/heldout.yaml
-    results: []
-    note: "declared 2026-12-25 (issue 49) before it ran; no record before it names 14200-14205. Judges the shipped `ossid` recipe with the presence stage in the library setting; figures per stream and pooled over the streams (one test set). Command: ossid experiment heldout --out runs/set18_library --workers 2 seed=14200 \"adapt_overrides=[snapshot_curve=false, adapt.oracle.pose=false, targets=library]\""
+    results: [docs/results/set18_library/]
+    note: "declared 2026-12-25 (issue 49, commit 68457c8) before it ran; no record before it names 14200-14205. Ran 2026-12-25 12:30-12:58 at 68457c8, 2 workers, for about 10 of its 28 minutes beside a test run (its times are disturbed there): OSSID - pretrained detection AP@0.5 with false positives +15.2 [+5.4, +25.8] per stream, +21.3 [+9.9, +33.0] with the streams pooled; pose AR +0.8 [-2.0, +3.6], 6D AP -0.3 [-2.6, +1.9]; labels 75.2% precise [62.3, 86.1]; gap share 59.1% [26.5, 89.6]; inference 3165 against 4831 ms a frame (OSSID / pretrained per stream 0.52-0.84, median 0.61); 488 of 1050 queries a stream skipped, 16 of them of a shown object; 6300 targets; now spent on this recipe. Command: ossid experiment heldout --out runs/set18_library --workers 2 seed=14200 \"adapt_overrides=[snapshot_curve=false, adapt.oracle.pose=false, targets=library]\""
 
   # ------------------------------------------------------------------------ development seeds
   - name: dev5252
