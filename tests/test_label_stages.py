@@ -32,7 +32,7 @@ FLAT_KEYS = (
     "frame scene_id im_id obj_id box score mask_rle R t_mm pose_score pose_confidence "
     "pose_appearance pose_below pose_cached cascade pretrained_detector labelled verdicts "
     "carry_source carry_R carry_t_mm carry_verdicts conflict_dropped carried label_box round "
-    "t_detector t_pose t_finetune"
+    "t_detector t_pose t_finetune presence"
 ).split()
 
 
@@ -52,6 +52,7 @@ def full_record() -> TargetRecord:
     rec.carry.verdicts, rec.carry.gave_label = {"min_px": True}, True
     rec.labelled, rec.label_box, rec.conflict_dropped = True, [1.0, 1.0, 5.0, 5.0], False
     rec.timing.detector, rec.timing.pose, rec.timing.finetune = 0.1, 0.2, 0.3
+    rec.presence = "explored"
     return rec
 
 

@@ -184,10 +184,11 @@ RECORD_KEYS: dict[str, tuple[str | None, str]] = {
     "carried": ("carry", "gave_label"),
     "label_box": (None, "label_box"),
     "round": (None, "round"),
-    "presence": (None, "presence"),
     "t_detector": ("timing", "detector"),
     "t_pose": ("timing", "pose"),
     "t_finetune": ("timing", "finetune"),
+    # keys added since are appended (an older file lacks them: unset)
+    "presence": (None, "presence"),
 }
 
 

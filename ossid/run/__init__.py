@@ -29,12 +29,12 @@ from ossid.run.runner import (
     check_inputs,
     loop_finetuner,
     loop_pose,
+    output_rows,
     pretrained_detector,
     run_experiment,
     snapshot_writer,
     variant_adapt_settings,
     variant_key,
-    output_rows,
     write_variant_outputs,
 )
 from ossid.run.scoring import (
