@@ -6,6 +6,7 @@ import sys
 from pathlib import Path
 
 from ossid.evaluation import evaluate_pose_detection
+from sim.atomic import atomic_write_text
 
 exp = Path(sys.argv[1])
 for m in sorted(glob.glob(str(exp / "runs" / "*" / "*-*" / "metrics.json"))):
@@ -20,5 +21,5 @@ for m in sorted(glob.glob(str(exp / "runs" / "*" / "*-*" / "metrics.json"))):
     out = evaluate_pose_detection(exp / "data" / ds, Path(m).parent / "results.csv")
     assert abs(out["map"] - d["pose_det_ap"]) < 1e-6, (m, out["map"], d["pose_det_ap"])
     d["pose_det_units"] = out["units"]
-    Path(m).write_text(json.dumps(d, indent=1, default=float))
+    atomic_write_text(m, json.dumps(d, indent=1, default=float))
     print("filled", m)  # noqa: T201 (an analysis script: its output)
