@@ -158,6 +158,7 @@ from ossid.online.stream import (
 from ossid.online.transductive import (
     run_transductive,
 )
+from ossid.online.trust import TOP_ONLY, ObjectTrust, TrustMemory, confirms
 
 __all__ = [
     "ACCEPTING",
@@ -192,6 +193,10 @@ __all__ = [
     "PRESENCE_DECISIONS",
     "PresenceConfig",
     "PresenceMemory",
+    "TOP_ONLY",
+    "ObjectTrust",
+    "TrustMemory",
+    "confirms",
     "ObjectCounts",
     "passed_filters",
     "presence_active",

@@ -41,7 +41,9 @@ class CropConfig:
     ``trained_boxes`` for an object the finetuned weights detect (the object guard passed
     it: ``policy.min_object_labels`` of its labels trained on; without the guard, once a
     round has trained on any of its labels). With ``cascade``, the top box alone is searched
-    first (:func:`ossid.online.sources.cascade_search`)."""
+    first (:func:`ossid.online.sources.cascade_search`); with ``trust``, an object whose
+    finetuned top box was confirmed by accepted poses searches it alone
+    (:mod:`ossid.online.trust`)."""
 
     score: float = 0.2  # boxes at or above join the region (with the top box)
     enlarge: float = 1.2  # each box's sides scaled by this about its centre
@@ -50,9 +52,14 @@ class CropConfig:
     # search the top box's region first and keep its pose where it passes every acceptance
     # filter (``accept``); the whole region only where it does not
     cascade: bool = True
+    # an object (in its scene) whose finetuned top box gave accepted poses in this many
+    # frames, its last searched frame's included, is searched in its top box alone, no
+    # fallback to the whole region; None: never (every query cascades)
+    trust: int | None = None
 
     def validate(self) -> None:
         _check(self.enlarge >= 1.0, "enlarge", self.enlarge, "must be >= 1")
+        _check(self.trust is None or self.trust >= 1, "trust", self.trust, "must be >= 1 or null")
         for key in ("boxes", "trained_boxes"):
             v = getattr(self, key)
             _check(v is None or v >= 1, key, v, "must be >= 1 or null")
@@ -247,10 +254,19 @@ class PresenceConfig:
     after: int | None = 3
     # every explore-th query judged absent is searched anyway; 0: never
     explore: int = 4
+    # where an explored query's pose is searched: region (the detector's whole region, with
+    # the cascade) | top (its top box alone: where the adapted detector puts the object)
+    explore_region: str = "region"
 
     def validate(self) -> None:
         _check(self.after is None or self.after >= 1, "after", self.after, "must be >= 1 or null")
         _check(self.explore >= 0, "explore", self.explore, "must be >= 0")
+        _check(
+            self.explore_region in ("region", "top"),
+            "explore_region",
+            self.explore_region,
+            "not one of region, top",
+        )
 
 
 @dataclass(frozen=True)

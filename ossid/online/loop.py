@@ -52,6 +52,7 @@ from ossid.online.resolver import resolve_frame_own
 from ossid.online.rounds import Rounds
 from ossid.online.sources import cascade_search, oracle_label, search_pose
 from ossid.online.state import LoopState, TargetRecord, load_state, pose_lists
+from ossid.online.trust import TOP_ONLY, TrustMemory
 
 log = logging.getLogger(__name__)
 
@@ -104,6 +105,7 @@ def run_online(
     parts.draw(len(targets))
     active = presence_active(cfg.presence, getattr(stream, "setting", "listed"), parts.spec.accepts)
     presence = PresenceMemory.from_records(cfg.presence, active, state.records)
+    trust = TrustMemory.from_records(cfg.crop.trust if parts.spec.accepts else None, state.records)
     rounds = Rounds(cfg, finetuner, detector, state, frame_ordinals(targets), checkpoint, on_round)
     try:
         for k in range(state.next_target, len(targets)):
@@ -118,7 +120,8 @@ def run_online(
                     None,
                 )
             else:
-                rec, label = label_target(parts, k, t, o, rounds.trained, state.rounds)
+                top_only = trust.top_only(cfg.presence, decision, t.scene_id, t.obj_id)
+                rec, label = label_target(parts, k, t, o, rounds.trained, state.rounds, top_only)
             rec.presence = decision if active else None
             rec.timing.finetune = waited
             if label is not None:
@@ -130,7 +133,9 @@ def run_online(
             # before any training on a label from that frame
             if k + 1 == len(targets) or frame_of(targets[k + 1]) != frame_of(t):
                 end_frame(parts, state, o)
-                presence.end_frame(frame_records(state.records, t))
+                ended = frame_records(state.records, t)
+                presence.end_frame(ended)
+                trust.end_frame(ended)
                 rounds.after_frame(k, rec)
             if progress:
                 progress(k + 1, len(targets))
@@ -189,15 +194,16 @@ def check_ready(cfg: AdaptConfig, gt, finetuner, pretrained) -> bool:
 
 
 def label_target(
-    parts: LoopParts, k: int, t, o, trained: dict[int, int], rounds: int
+    parts: LoopParts, k: int, t, o, trained: dict[int, int], rounds: int, top_only=None
 ) -> tuple[TargetRecord, Label | None]:
     """Target ``k`` (``t``: its scene, image and object; ``o``: its frame's observation): its
     record (detection, pose, verdicts, time) and its label, if it makes one (the accepted
     pose's, or the oracle's). ``trained``: object id -> labels the current weights trained
-    on; ``rounds``: rounds completed before it."""
+    on; ``rounds``: rounds completed before it; ``top_only``: why the top box alone may be
+    searched (:func:`detect_target`)."""
     obj_id = t.obj_id
     rec = TargetRecord(k, t.scene_id, t.im_id, obj_id, round=rounds)
-    region, top = detect_target(parts, rec, o, trained)
+    region, top = detect_target(parts, rec, o, trained, top_only)
     est = search_target(parts, rec, o, region, top)
     label = None
     if est is not None and est.T_cam_obj is not None:
@@ -229,10 +235,15 @@ def label_target(
     return rec, label
 
 
-def detect_target(parts: LoopParts, rec: TargetRecord, o, trained: dict[int, int]):
+def detect_target(
+    parts: LoopParts, rec: TargetRecord, o, trained: dict[int, int], top_only: str | None = None
+):
     """The detector's part of target ``rec``: the object guard's choice of weights, the
     top-1 detection recorded, and the pose search's region (None: the full frame) and, with
-    ``crop.cascade``, the top box's region searched first (else None)."""
+    ``crop.cascade``, the top box's region searched first (else None). ``top_only``
+    "explored" (a query the presence stage explores, ``presence.explore_region`` top) or
+    "trusted" (:mod:`ossid.online.trust`; the finetuned weights answering): the region is
+    the top box's alone and nothing cascades (``rec.pose.cascade`` "top_only")."""
     cfg, k, obj_id = parts.cfg, rec.frame, rec.obj_id
     full_frame = searches_full_frame(cfg, k)
     if not runs_detector(cfg, full_frame):
@@ -250,6 +261,10 @@ def detect_target(parts: LoopParts, rec: TargetRecord, o, trained: dict[int, int
     det.mask_rle = rle(d.masks[0].numpy())
     known = trained_object(trained, obj_id, det.pretrained)
     region = pose_region(cfg, d, det.score, o.rgb.shape[:2], full_frame, known)
+    alone = top_only == "explored" or (top_only == "trusted" and not det.pretrained)
+    if alone and region is not None:
+        rec.pose.cascade = TOP_ONLY
+        return top_box_region(cfg, d, o.rgb.shape[:2]), None
     top = None
     if cfg.crop.cascade and region is not None:
         top = top_box_region(cfg, d, o.rgb.shape[:2])

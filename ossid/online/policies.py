@@ -167,6 +167,11 @@ READS = {
 }
 
 
+# options added since resume keys were first kept, at the value that behaves as before they
+# existed: left out of the key there, so runs cached before them stay valid
+NEUTRAL = {"crop.trust": None, "presence.explore_region": "region"}
+
+
 def settings_read(cfg: AdaptConfig, variant: str) -> dict:
     """The ``adapt:`` settings variant ``variant`` reads (:data:`READS`), dotted key ->
     value, less what it cannot read: the carried-label and resolver settings with
@@ -186,6 +191,11 @@ def settings_read(cfg: AdaptConfig, variant: str) -> dict:
     if cfg.crop.cascade and "crop" in wanted:  # the cascade stops where a pose is accepted
         wanted.add("accept")
     out = {k: v for k, v in values.items() if any(k == w or k.startswith(w + ".") for w in wanted)}
+    for k, neutral in NEUTRAL.items():  # an option at its neutral value changes nothing
+        if k in out and out[k] == neutral:
+            del out[k]
+    if not SPECS[variant].accepts:  # trust counts accepted poses: none, nothing trusted
+        out.pop("crop.trust", None)
     if cfg.accept.support is None:
         out.pop("accept.support_margin_m", None)
     return out
