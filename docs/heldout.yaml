@@ -472,6 +472,16 @@ sets:
     results: [docs/results/dev_cheap_rounds]
     note: "issue 48 (2026-12-25): cheap finetune rounds against the shipped rounds, baseline and OSSID: ossid_cheap (160-px label windows, one whole frame a batch, freeze_at 2; its first run had the pose code changing under it), then ossid_freeze2 and ossid_window apart on the committed PPF kernel; its first two streams (5820-5821) also timed issue 48 before (b473e50) against after, 2 and 1 workers (docs/results/issue48_speed/)"
 
+  - name: dev5840
+    role: dev
+    seeds: [5840, 5841, 5842, 5843, 5844, 5845]
+    scene: "ycbv_novel and lmo_like, scenes=1, frames=50, library target setting (scenes/experiments/table1.yaml's default seeds)"
+    recipes: []
+    fresh_for_shipped: false
+    source: scenes/experiments/table1.yaml
+    results: []
+    note: "issue 49 (2026-12-25): the default seeds of the experiment table1, for trying it out; development only, nothing reported from them"
+
   - name: dev5830
     role: dev
     seeds: [5830, 5831, 5832, 5833, 5834, 5835]

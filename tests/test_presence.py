@@ -205,3 +205,25 @@ def test_a_pose_that_lost_only_to_the_frame_resolver_counts_as_there():
     assert [mem.judge(0, o) for o in (1, 2, 3, 4)] == ["searched", "absent", "absent", "absent"]
     assert passed_filters(record(5, {"bar": True, "min_px": True}))
     assert not passed_filters(record(5, {"bar": True, "min_px": False}))
+
+
+def test_explorations_back_off_by_explore_backoff():
+    from ossid.online import explores
+
+    assert [n for n in range(1, 70) if explores(n, 4, 2.0)] == [4, 12, 28, 60]
+    assert [n for n in range(1, 20) if explores(n, 4)] == [4, 8, 12, 16]
+    assert not any(explores(n, 0, 2.0) for n in range(1, 20))
+    # in the loop: object 2 judged absent from frame 2 on; explored at its 2nd and 6th
+    # judgment (every 2, backoff 2: 2, 2 + 4) with after 2 and 10 frames
+    cfg = paper_adapt(
+        rounds={"every": 100},
+        accept={"threshold": 10.0},
+        presence={"after": 2, "explore": 2, "explore_backoff": 2.0},
+    )
+    state = run_online(
+        LibraryStream(10), cfg, FakeDetector([]), ByObject(), FakeLabeler(), FakeFinetuner([])
+    )
+    judged = [d for d in decisions(state, 2) if d != "searched"]
+    assert [k + 1 for k, d in enumerate(judged) if d == "explored"] == [2, 6]
+    with pytest.raises(ConfigError, match="explore_backoff"):
+        PresenceConfig(explore_backoff=0.5).validate()

@@ -178,6 +178,44 @@ def pooled_md(results: dict, keys: list, head: str) -> list[str]:
     return lines
 
 
+#: the columns of :func:`side_by_side_md` (the paper's Table I, with the label precision)
+SIDE_BY_SIDE = (
+    ("det_map50", "detection AP@0.5", 1),
+    ("pose_det_ap", "6D AP", 1),
+    ("pose_ar", "pose AR", 1),
+    ("labels", "labels a stream", 0),
+    ("label_precision", "label precision (%)", 1),
+    ("inference_ms_per_frame", "inference ms a frame", 0),
+    ("training_ms_per_frame", "training ms a frame", 0),
+)
+
+
+def side_by_side_md(results: dict) -> list[str]:
+    """Per cell, the variants as rows and :data:`SIDE_BY_SIDE`'s figures as columns (mean
+    over the streams [95% interval]), with the frames and targets each variant was scored
+    on (a variant run on every N-th frame, ``zephyr_every``, says so here)."""
+    lines = [
+        "",
+        "## The variants side by side",
+        "",
+        "Per cell: mean over the streams [95% interval]; detection AP counts absent objects' "
+        "boxes as false positives outside the `listed` setting; labels on absent objects "
+        "count as wrong; inference is detector + pose, training the rounds.",
+    ]
+    for c in results["cells"]:
+        title = ", ".join(f"{k} = {v!r}" for k, v in c["levels"].items())
+        lines += ["", f"### {title}", ""]
+        lines.append(
+            "| variant | " + " | ".join(t for _, t, _ in SIDE_BY_SIDE) + " | frames | targets |"
+        )
+        lines.append("|---" * (len(SIDE_BY_SIDE) + 3) + "|")
+        for v in results["variants"]:
+            m = c["variants"][v]
+            vals = [format_interval(m.get(k), d) for k, _, d in SIDE_BY_SIDE]
+            lines.append(f"| {v} | " + " | ".join(vals) + f" | {m['frames']} | {m['targets']} |")
+    return lines
+
+
 def format_interval(s: dict | None, digits: int = 1, signed: bool = False) -> str:
     """``mean [lo, hi]`` of a summary (``mean``, ``ci95``), ``-`` where it has none."""
     if s is None or s["mean"] is None:
@@ -216,6 +254,7 @@ def results_md(results: dict) -> str:
             n = c["variants"][results["variants"][0]]["targets"]
             lvl = [repr(c["levels"][k]) for k in keys]
             lines.append("| " + " | ".join(lvl + vals) + f" | {n} |")
+    lines += side_by_side_md(results)
     diffs = sorted({d for c in results["cells"] for d in c["differences"]})
     if diffs:
         lines += ["", "## Paired differences", "", head + " | ".join(diffs) + " |"]

@@ -36,7 +36,6 @@ from pathlib import Path
 
 from ossid.common.threads import CHILD_ENV, children_at, restore_threads, set_threads, thread_counts
 from ossid.experiment.config import Experiment, data_id
-from ossid.online import Stream
 from ossid.run import (
     RunConfig,
     adapt_variant,
@@ -44,6 +43,7 @@ from ossid.run import (
     evaluate_variant,
     snapshot_curve,
     variant_key,
+    variant_stream,
     write_variant_outputs,
 )
 from sim.atomic import atomic_write_text
@@ -203,8 +203,7 @@ def scheduled(tasks: dict[tuple, VariantTask], size: Callable | None = None) -> 
 
 def stream_size(task: VariantTask) -> int:
     """How many targets the task's stream has (what its run time grows with)."""
-    run = task.run
-    return len(Stream(run.data, run.split, run.max_frames, run.targets).targets())
+    return len(variant_stream(task.run, task.variant).targets())
 
 
 def _ordered_tasks(exp: Experiment, out: Path) -> tuple[list[tuple], list[VariantTask], dict]:

@@ -110,6 +110,7 @@ from ossid.online.presence import (
     PRESENCE_DECISIONS,
     ObjectCounts,
     PresenceMemory,
+    explores,
     passed_filters,
     presence_active,
 )
@@ -193,6 +194,7 @@ __all__ = [
     "PRESENCE_DECISIONS",
     "PresenceConfig",
     "PresenceMemory",
+    "explores",
     "TOP_ONLY",
     "ObjectTrust",
     "TrustMemory",

@@ -254,6 +254,9 @@ class PresenceConfig:
     after: int | None = 3
     # every explore-th query judged absent is searched anyway; 0: never
     explore: int = 4
+    # each next exploration this many times further on than the last (2: the 4th, 12th,
+    # 28th query judged absent, ...); 1: every explore-th
+    explore_backoff: float = 1.0
     # where an explored query's pose is searched: region (the detector's whole region, with
     # the cascade) | top (its top box alone: where the adapted detector puts the object)
     explore_region: str = "region"
@@ -261,6 +264,7 @@ class PresenceConfig:
     def validate(self) -> None:
         _check(self.after is None or self.after >= 1, "after", self.after, "must be >= 1 or null")
         _check(self.explore >= 0, "explore", self.explore, "must be >= 0")
+        _check(self.explore_backoff >= 1.0, "explore_backoff", self.explore_backoff, "must be >= 1")
         _check(
             self.explore_region in ("region", "top"),
             "explore_region",

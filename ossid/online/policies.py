@@ -169,7 +169,11 @@ READS = {
 
 # options added since resume keys were first kept, at the value that behaves as before they
 # existed: left out of the key there, so runs cached before them stay valid
-NEUTRAL = {"crop.trust": None, "presence.explore_region": "region"}
+NEUTRAL = {
+    "crop.trust": None,
+    "presence.explore_region": "region",
+    "presence.explore_backoff": 1.0,
+}
 
 
 def settings_read(cfg: AdaptConfig, variant: str) -> dict:

@@ -10,7 +10,8 @@ there is accepted in most frames it is searched in, and an object whose pose nev
 the filters (:func:`passed_filters`: the frame resolver aside) in ``presence.after``
 searched frames of its scene is judged absent there. Its next queries run
 neither the detector nor the pose search and output nothing (no box, no pose); every
-``presence.explore``-th of them is searched anyway, so an object uncovered later (or missed
+``presence.explore``-th of them is searched anyway (each next one ``explore_backoff`` times
+further on), so an object uncovered later (or missed
 early) comes back once one of its poses is accepted.
 
 The judgment uses the loop's records only (searched, accepted): no ground truth. Every
@@ -32,6 +33,7 @@ __all__ = [
     "ObjectCounts",
     "PresenceMemory",
     "passed_filters",
+    "explores",
     "presence_active",
 ]
 
@@ -66,6 +68,19 @@ def passed_filters(rec) -> bool:
     return "min_px" in v and all(ok for k, ok in v.items() if k != "own_overlap")
 
 
+def explores(n: int, every: int, backoff: float = 1.0) -> bool:
+    """Whether an object's ``n``-th query judged absent (1-based) is explored: the
+    ``every``-th, then each next one ``backoff`` times further on (``every`` 4, ``backoff``
+    2: the 4th, 12th, 28th, ...; ``backoff`` 1: every 4th); ``every`` 0: none."""
+    if not every:
+        return False
+    at, step = every, float(every)
+    while at < n:
+        step *= backoff
+        at += max(1, round(step))
+    return at == n
+
+
 class PresenceMemory:
     """The per-(scene, object) counts and the decision rule of :mod:`ossid.online.presence`.
     ``active`` false: every query is searched (and recorded ``searched``)."""
@@ -81,7 +96,7 @@ class PresenceMemory:
         if not self.active or c.accepted or c.searched < self.cfg.after:
             return "searched"
         c.judged_absent += 1
-        if self.cfg.explore and c.judged_absent % self.cfg.explore == 0:
+        if explores(c.judged_absent, self.cfg.explore, self.cfg.explore_backoff):
             return "explored"
         return "absent"
 

@@ -64,7 +64,9 @@ def setting_targets(obs: BopObservations, setting: str) -> list[Target]:
 
 class Stream:
     """Targets in stream order: scene by scene, image by image, object id within an image.
-    ``targets``: the target setting (:data:`TARGET_SETTINGS`, :func:`setting_targets`)."""
+    ``targets``: the target setting (:data:`TARGET_SETTINGS`, :func:`setting_targets`);
+    ``max_frames``: the first N frames only; ``every``: of those, every N-th (frames 0, N,
+    2N, ... in stream order: a uniform subsample, for a variant that learns nothing)."""
 
     def __init__(
         self,
@@ -72,10 +74,13 @@ class Stream:
         split: str = "test",
         max_frames: int | None = None,
         targets: str = "listed",
+        every: int = 1,
     ):
         check_setting(targets)  # before any file is opened
+        if every < 1:
+            raise ValueError(f"every must be >= 1, not {every}")
         self.root, self.split, self.max_frames = Path(root), split, max_frames
-        self.setting = targets
+        self.setting, self.every = targets, every
         self.obs = BopObservations(self.root, split)
         self.names = model_names(self.root)
         targets = sorted(
@@ -86,6 +91,10 @@ class Stream:
             keep = set(frames[:max_frames])
             targets = [t for t in targets if (t.scene_id, t.im_id) in keep]
             frames = frames[:max_frames]
+        if every > 1:
+            frames = frames[::every]
+            keep = set(frames)
+            targets = [t for t in targets if (t.scene_id, t.im_id) in keep]
         self._targets, self._frames = targets, frames
         self._last = None
         self._lock = threading.Lock()  # the background finetune reads frames too
@@ -93,7 +102,7 @@ class Stream:
     def __reduce__(self):
         # pickles as its arguments (a worker process opens the dataset again): the last
         # observation and the lock stay behind
-        return (Stream, (self.root, self.split, self.max_frames, self.setting))
+        return (Stream, (self.root, self.split, self.max_frames, self.setting, self.every))
 
     def targets(self) -> list[Target]:
         return list(self._targets)

@@ -35,6 +35,7 @@ from ossid.run.runner import (
     snapshot_writer,
     variant_adapt_settings,
     variant_key,
+    variant_stream,
     write_variant_outputs,
 )
 from ossid.run.scoring import (
@@ -99,6 +100,7 @@ __all__ = [
     "unit_aps",
     "variant_adapt_settings",
     "variant_key",
+    "variant_stream",
     "variant_line",
     "weighted_map",
     "write_report",

@@ -42,6 +42,10 @@ class RunConfig:
     # the full frame's sampling (ZePHyR-like variant, warm-up, conf-filter fallback,
     # transductive labels): coarse, or equal (the crop's; ossid.pose.FULL_FRAME_SAMPLING)
     full_frame_sampling: str = "coarse"
+    # the full-frame variant (zephyr, which learns nothing: its frames are independent) runs
+    # and is scored on every N-th frame of the stream only (frames 0, N, 2N, ...: a uniform
+    # subsample, for its cost; the other variants run every frame); 1: every frame
+    zephyr_every: int = 1
     pose_cache: bool = True  # variants share identical pose searches (RUN_DIR/pose_cache)
     snapshot_eval_stride: int = 10  # snapshot mAP on every 10th frame of the stream
     # the progress curve (each round's detector scored on the stream: map_vs_images.png);
@@ -53,6 +57,8 @@ class RunConfig:
         for key in ("detector", "scorer"):  # a frozen dataclass: resolved once, here
             object.__setattr__(self, key, str(shipped_file(getattr(self, key))))
         pose_config(self.icp, self.full_frame_sampling)  # validates
+        if not self.zephyr_every >= 1:
+            raise ConfigError("zephyr_every", self.zephyr_every, "must be >= 1")
         if not self.snapshot_eval_stride >= 1:
             raise ConfigError("snapshot_eval_stride", self.snapshot_eval_stride, "must be >= 1")
         if self.max_frames is not None and not self.max_frames >= 1:

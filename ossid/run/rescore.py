@@ -12,8 +12,9 @@ import logging
 from dataclasses import replace
 from pathlib import Path
 
-from ossid.online import Label, LoopState, Stream, TargetRecord
+from ossid.online import Label, LoopState, TargetRecord
 from ossid.run.config import RunConfig, VariantRun
+from ossid.run.runner import variant_stream
 from ossid.run.scoring import (
     evaluate_variant,
     has_ground_truth,
@@ -40,10 +41,10 @@ def evaluate_run(run_dir: str | Path, data: str | Path, echo=log.info) -> dict:
         raise ValueError(
             f"{Path(data) / exp.split}: no ground truth (scene_gt.json) to score against"
         )
-    stream = Stream(data, exp.split, exp.max_frames, exp.targets)
-    expected = [(t.scene_id, t.im_id, t.obj_id) for t in stream.targets()]
     metrics, curves, scatter = {}, {}, {}
     for v in exp.variants:
+        stream = variant_stream(exp, v)
+        expected = [(t.scene_id, t.im_id, t.obj_id) for t in stream.targets()]
         vd = out / v
         done = vd / "metrics.json"
         if not done.is_file():

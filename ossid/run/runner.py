@@ -69,7 +69,7 @@ def adapt_variant(
     out.mkdir(parents=True, exist_ok=True)
     if resume_key is not None:
         _discard_stale_checkpoint(out, resume_key)
-    stream = Stream(exp.data, exp.split, exp.max_frames, exp.targets)
+    stream = variant_stream(exp, variant)
     scorer = load_scorer(exp.scorer)
     cfg = replace(exp.adapt, variant=variant, accept=calibrated_thresholds(exp.adapt, scorer.meta))
     od = ObjectDetector(exp.detector, cfg.n_templates, TemplateConfig(n_inplane=cfg.n_inplane))
@@ -113,6 +113,13 @@ def adapt_variant(
         on_round(state)
     atomic_torch_save({"model": od.model.state_dict()}, out / "detector_final.pt")
     return VariantRun(state, cfg, wall, stream)
+
+
+def variant_stream(exp: RunConfig, variant: str) -> Stream:
+    """The stream ``variant`` runs on and is scored on: every frame, but for the full-frame
+    variant with ``zephyr_every`` > 1 (every N-th frame)."""
+    every = exp.zephyr_every if variant == "zephyr" else 1
+    return Stream(exp.data, exp.split, exp.max_frames, exp.targets, every)
 
 
 def loop_pose(exp: RunConfig, scorer, out: Path) -> LoopPose:
@@ -300,6 +307,8 @@ def variant_key(exp: RunConfig, variant: str, scorer_meta: dict) -> str:
     paths = ("data", "detector", "scorer")
     skip = ("name", "variants", "adapt", *paths)
     settings = {k: v for k, v in asdict(exp).items() if k not in skip}
+    if variant != "zephyr" or exp.zephyr_every == 1:  # read by zephyr only; 1: as before it
+        del settings["zephyr_every"]
     settings["adapt"] = variant_adapt_settings(exp.adapt, variant)
     settings["contents"] = {
         "data": dataset_digest(exp.data, exp.split),
