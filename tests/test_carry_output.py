@@ -7,9 +7,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from ossid.configs import load_named
 from ossid.online import AdaptConfig, TargetRecord
 from ossid.online.config import CarryConfig
-from ossid.run import output_rows
+from ossid.run import RunConfig, output_rows
 from sim.configlib import ConfigError, from_dict
 
 
@@ -46,7 +47,8 @@ def test_off_every_target_outputs_its_own_pose():
     assert rows[1].t_mm.tolist() == [90, 0, 700]
 
 
-def test_the_setting_is_a_bool_off_by_default():
-    assert CarryConfig().output is False
+def test_the_setting_is_a_bool_on_in_the_recipe():
+    assert CarryConfig().output is True  # issue 49: adopted on dev5830
+    assert load_named(RunConfig, "paper", "recipes").adapt.carry.frames == 0  # nothing carried
     with pytest.raises(ConfigError):
         from_dict(AdaptConfig, {"carry": {"output": "yes"}})

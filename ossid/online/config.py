@@ -129,8 +129,10 @@ class CarryConfig:
     min_visib: float | None = None
     # the output pose (results.csv) of a target whose label is a carried one is the carried
     # pose (refined), scored as its source pose was, in place of the target's own pose (which
-    # failed a filter there): one object, one place in a static scene; false: its own pose
-    output: bool = False
+    # failed a filter there): one object, one place in a static scene; false: its own pose.
+    # Issue 49, development streams 5830-5835 (library, 6 x 20), OSSID paired against false:
+    # pose AR +1.5 [+0.6, +2.2], 6D AP +0.8 [+0.2, +1.3]
+    output: bool = True
 
     def validate(self) -> None:
         _check(self.frames >= 0, "frames", self.frames, "must be >= 0")
@@ -255,8 +257,10 @@ class PresenceConfig:
     # every explore-th query judged absent is searched anyway; 0: never
     explore: int = 4
     # each next exploration this many times further on than the last (2: the 4th, 12th,
-    # 28th query judged absent, ...); 1: every explore-th
-    explore_backoff: float = 1.0
+    # 28th query judged absent, ...); 1: every explore-th. Issue 49, dev5830 (library,
+    # 6 x 20), 2 against 1: OSSID's inference -428 ms a frame [-598, -253], pose AR -0.5
+    # [-1.2, -0.0]
+    explore_backoff: float = 2.0
     # where an explored query's pose is searched: region (the detector's whole region, with
     # the cascade) | top (its top box alone: where the adapted detector puts the object)
     explore_region: str = "region"

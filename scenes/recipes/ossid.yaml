@@ -9,14 +9,16 @@
 # - labels carried across the frames of a static scene by the camera motion that two accepted
 #   objects agree on (2 cm), refined by ICP onto the frame's depth (1 cm), dropped where they
 #   claim 10% of a frame label's pixels; of two own labels of a frame that claim half of
-#   the smaller one's pixels, the better-scored pose's is kept (issue 38);
+#   the smaller one's pixels, the better-scored pose's is kept (issue 38); a target whose
+#   label is a carried one outputs the carried pose (issue 49);
 # - a round every 32 labels on the new ones plus older ones up to 128 samples, lr 1e-3, the
 #   scene backbone's stem and stride-4 block frozen (issue 48);
 # - objects the finetuned weights trained on fewer than 3 labels of are detected by the
 #   pretrained weights (the object guard);
 # - without a per-frame list (targets inventory or library), an object whose pose passed no
 #   filter in 3 searched frames of its scene is judged absent there: its queries are
-#   skipped, every 4th searched anyway (issue 49; nothing is skipped in the listed setting).
+#   skipped, the 4th, 12th, 28th, ... searched anyway (issue 49; nothing is skipped in the
+#   listed setting).
 # Held-out figures: docs/results.md. Its history (how each setting was chosen): docs/notebook/.
 name: ossid
 variants: [baseline, zephyr, ossid, oracle]
@@ -43,6 +45,7 @@ adapt:
     agree: 2
     filters: false
     icp_m: 0.01
+    output: true
   resolve:
     overlap: 0.1
     own: 0.5
@@ -57,3 +60,4 @@ adapt:
   presence:
     after: 3
     explore: 4
+    explore_backoff: 2.0
