@@ -380,6 +380,16 @@ sets:
     note: "declared 2026-12-25 (issue 49, commit 68457c8) before it ran; no record before it names 14200-14205. Ran 2026-12-25 12:30-12:58 at 68457c8, 2 workers, for about 10 of its 28 minutes beside a test run (its times are disturbed there): OSSID - pretrained detection AP@0.5 with false positives +15.2 [+5.4, +25.8] per stream, +21.3 [+9.9, +33.0] with the streams pooled; pose AR +0.8 [-2.0, +3.6], 6D AP -0.3 [-2.6, +1.9]; labels 75.2% precise [62.3, 86.1]; gap share 59.1% [26.5, 89.6]; inference 3165 against 4831 ms a frame (OSSID / pretrained per stream 0.52-0.84, median 0.61); 488 of 1050 queries a stream skipped, 16 of them of a shown object; 6300 targets; now spent on this recipe. Command: ossid experiment heldout --out runs/set18_library --workers 2 seed=14200 \"adapt_overrides=[snapshot_curve=false, adapt.oracle.pose=false, targets=library]\""
 
   # ------------------------------------------------------------------------ development seeds
+  - name: set19_table1
+    role: heldout
+    seeds: [14300, 14301, 14302, 14303, 14304, 14305]
+    scene: "ycbv_novel and lmo_like (the two regimes), scenes=1, frames=50 (experiment table1: 6 streams a regime) in the library target setting (BOP 2024's: every model of the dataset queried in every frame); the pretrained detector, the full frame at equal sampling on every 10th frame (zephyr_every 10), OSSID, the oracle; and, on the ycbv_novel streams, OSSID in the inventory setting (the all-in time ratio library / inventory)"
+    recipes: []   # to judge: issue 49's second pass, the set-18 recipe with presence.explore_backoff 2 and carry.output true (chosen on dev5830)
+    fresh_for_shipped: true
+    source: scenes/experiments/table1.yaml
+    results: []
+    note: "declared 2026-12-25 (issue 49, commit after 3ed35aa) before it ran; no record before it names 14300-14305. Commands: ossid experiment table1 --out runs/set19_table1 --workers 2 seed=14300; then ossid experiment heldout --out runs/set19_inventory --workers 2 seed=14300 \"adapt_overrides=[snapshot_curve=false, adapt.oracle.pose=false, targets=inventory]\" \"variants=[ossid]\" \"differences=[]\""
+
   - name: dev5252
     role: dev
     seeds: [5252]
