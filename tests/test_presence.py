@@ -53,7 +53,16 @@ class ByObject:
         return EstimateResult(make_T(np.eye(3), [0, 0, 1.0]), s, 5, {}, confidence=s)
 
 
-def run(after=2, explore=3, setting="library", variant="ossid", n_frames=10, pose=None, **kw):
+def run(
+    after=2,
+    explore=3,
+    setting="library",
+    variant="ossid",
+    n_frames=10,
+    pose=None,
+    backoff=1.0,
+    **kw,
+):
     """Object 1 accepted in every frame, object 2 (by default) never: with ``after`` 2,
     object 2 is judged absent from frame 2 on."""
     log = []
@@ -61,7 +70,7 @@ def run(after=2, explore=3, setting="library", variant="ossid", n_frames=10, pos
         variant=variant,
         rounds={"every": kw.pop("every", 100)},
         accept={"threshold": 10.0},
-        presence={"after": after, "explore": explore},
+        presence={"after": after, "explore": explore, "explore_backoff": backoff},
     )
     pose = pose or ByObject()
     state = run_online(
@@ -133,7 +142,8 @@ def test_a_resumed_run_makes_the_same_decisions(tmp_path):
 
 def test_memory_rebuilt_from_records_equals_the_running_one():
     state, _ = run(after=2, explore=3)
-    mem = PresenceMemory.from_records(PresenceConfig(after=2, explore=3), True, state.records)
+    cfg = PresenceConfig(after=2, explore=3, explore_backoff=1.0)
+    mem = PresenceMemory.from_records(cfg, True, state.records)
     assert mem.counts[(0, 2)].searched == 4 and mem.counts[(0, 2)].accepted == 0
     assert mem.counts[(0, 2)].judged_absent == 8
     assert mem.counts[(0, 1)].searched == 10 and mem.counts[(0, 1)].accepted == 10

@@ -9,7 +9,7 @@ from dataclasses import replace
 
 import pytest
 
-from ossid.experiment.results import side_by_side_md
+from ossid.experiment import side_by_side_md
 from ossid.online import Stream
 from ossid.run import RunConfig, variant_key, variant_stream
 from sim.configlib import ConfigError

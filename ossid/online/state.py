@@ -51,8 +51,8 @@ class PosePart:
     scorer ``score``, depth-agreement ``confidence`` and colour agreement ``appearance``
     (None without a pose); ``below``: the share of the posed model behind the support plane
     (``accept.support`` set, else None); ``cached``: a shared identical search answered;
-    ``cascade``: which search answered with ``crop.cascade`` ("top" or "region"; None
-    without); ``verdicts``: each filter's verdict on it (:mod:`ossid.online.filters`: bar,
+    ``cascade``: which search answered with ``crop.cascade`` ("top" or "region";
+    "top_only": the top box searched alone, :mod:`ossid.online.trust`; None without); ``verdicts``: each filter's verdict on it (:mod:`ossid.online.filters`: bar,
     colour, support; min_px where its label was rendered; own_overlap where ``resolve.own``
     judged it; None: not judged)."""
 

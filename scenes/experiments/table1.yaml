@@ -8,7 +8,8 @@
 # Columns (results.md, "The variants side by side"): detection AP@0.5 with false positives,
 # 6D AP (BOP 2024), pose AR, labels and their precision (labels on absent objects wrong),
 # inference ms a frame (detector + pose, the paper's definition), training ms a frame.
-# The full frame at equal sampling costs ~2.7 s a query here (21 a frame, YCB-V-like): it
+# The full frame at equal sampling costs 5-9 s a frame here (YCB-V-like, 21 queries) and
+# 9-12 s (LM-O-like, 8), against 2-5 s for the crop pipelines (set 19, 2 workers): it
 # learns nothing, so it runs and is scored on every 10th frame only (zephyr_every: frames
 # 0, 10, 20, 30, 40 of each stream, a uniform subsample; its rows say how many frames).
 # Tune on dev seeds (the default, 5840..); judge on a fresh set registered first in
