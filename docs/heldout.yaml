@@ -384,11 +384,11 @@ sets:
     role: heldout
     seeds: [14300, 14301, 14302, 14303, 14304, 14305]
     scene: "ycbv_novel and lmo_like (the two regimes), scenes=1, frames=50 (experiment table1: 6 streams a regime) in the library target setting (BOP 2024's: every model of the dataset queried in every frame); the pretrained detector, the full frame at equal sampling on every 10th frame (zephyr_every 10), OSSID, the oracle; and, on the ycbv_novel streams, OSSID in the inventory setting (the all-in time ratio library / inventory)"
-    recipes: []   # to judge: issue 49's second pass, the set-18 recipe with presence.explore_backoff 2 and carry.output true (chosen on dev5830)
-    fresh_for_shipped: true
+    recipes: [ossid]   # issue 49's second pass: the set-18 recipe with presence.explore_backoff 2 and carry.output true (chosen on dev5830)
+    fresh_for_shipped: false
     source: scenes/experiments/table1.yaml
-    results: []
-    note: "declared 2026-12-25 (issue 49, commit after 3ed35aa) before it ran; no record before it names 14300-14305. Commands: ossid experiment table1 --out runs/set19_table1 --workers 2 seed=14300; then ossid experiment heldout --out runs/set19_inventory --workers 2 seed=14300 \"adapt_overrides=[snapshot_curve=false, adapt.oracle.pose=false, targets=inventory]\" \"variants=[ossid]\" \"differences=[]\""
+    results: [docs/results/set19_table1/]
+    note: "declared 2026-12-25 (issue 49, commit after 3ed35aa) before it ran; no record before it names 14300-14305. Ran 2026-12-25 15:17-16:12 at f9facc2, 2 workers, nothing else running; now spent on this recipe. YCB-V-like / LM-O-like, OSSID - pretrained: detection AP@0.5 with false positives +15.8 [+2.5, +34.1] / +16.9 [+12.5, +21.0]; 6D AP +1.1 [-4.0, +6.8] / +3.9 [+1.5, +6.3]; pose AR +1.8 [-4.0, +7.6] / +3.2 [+1.6, +5.0]; labels 74.8% / 78.6% precise; inference OSSID / pretrained median 0.61 / 0.56; full frame / OSSID median 2.89 / 6.90; OSSID all in library / inventory (YCB-V-like) median 1.97; OSSID's pose AR - the same search in the ground-truth box (YCB-V-like) -0.8 [-6.0, +4.0]. Commands: ossid experiment table1 --out runs/set19_table1 --workers 2 seed=14300; then ossid experiment heldout --out runs/set19_inventory --workers 2 seed=14300 \"adapt_overrides=[snapshot_curve=false, adapt.oracle.pose=false, targets=inventory]\" \"variants=[ossid]\" \"differences=[]\""
 
   - name: dev5252
     role: dev
