@@ -6,11 +6,8 @@ of the diameter, the middle of BOP's thresholds).
 python where_ar.py EXPERIMENT_DIR CELL VARIANT"""
 
 import collections
-import glob
 import json
 import sys
-
-import numpy as np
 
 from ossid.evaluation import box_iou
 from ossid.evaluation.detection import gt_boxes_masks
@@ -37,18 +34,30 @@ for f in [f"{root}/{r}/records.json" for r in runs]:
         if r.presence == "absent":
             tally["skipped"] += 1
             continue
-        hit = r.detection.box is not None and max(box_iou(r.detection.box, boxes[k]) for k in seen) >= 0.5
+        hit = (
+            r.detection.box is not None
+            and max(box_iou(r.detection.box, boxes[k]) for k in seen) >= 0.5
+        )
         T = r.pose.T_cam_obj()
         right = False
         if T is not None:
             m = models[r.obj_id]
             diam = float(m.info["diameter"])
             e = min(
-                mssd(T[:3, :3], 1000 * T[:3, 3], inst[k].R, inst[k].t_mm, m.vertices_mm, syms[r.obj_id])
+                mssd(
+                    T[:3, :3],
+                    1000 * T[:3, 3],
+                    inst[k].R,
+                    inst[k].t_mm,
+                    m.vertices_mm,
+                    syms[r.obj_id],
+                )
                 for k in seen
             )
             right = e <= 0.2 * diam
-        tally[("top hit" if hit else "top miss", r.pose.cascade, "right" if right else "wrong")] += 1
+        tally[
+            ("top hit" if hit else "top miss", r.pose.cascade, "right" if right else "wrong")
+        ] += 1
 tot = sum(tally.values())
 for k, n in tally.most_common():
     print(f"{n:5d} {100 * n / tot:5.1f}%  {k}")

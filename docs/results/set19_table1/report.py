@@ -25,7 +25,10 @@ for c in res["cells"]:
         print(f"ossid-baseline {key} per stream", [f"{x:+.1f}" for x in d])
         if "zephyr" in V:
             z = V["zephyr"][key]["values"]
-            print(f"ossid-zephyr {key} per stream", [f"{x - y:+.1f}" for x, y in zip(o[key]["values"], z)])
+            print(
+                f"ossid-zephyr {key} per stream",
+                [f"{x - y:+.1f}" for x, y in zip(o[key]["values"], z)],
+            )
     for r, s in sorted(c["ratios"].items()):
         if "inference" in r:
             print(r, [round(x, 2) for x in s["values"]], "median", round(s["median"], 2))
@@ -59,8 +62,13 @@ if len(sys.argv) > 2:
     assert inv["seeds"] == res["seeds"]
     for key in ("ms_per_frame", "inference_ms_per_frame"):
         r = [a / b for a, b in zip(lv[key]["values"], iv[key]["values"])]
-        print(f"OSSID library / inventory {key} per stream", [round(x, 2) for x in r],
-              "median", round(float(np.median(r)), 2), "ratio of means",
-              round(float(np.mean(lv[key]["values"]) / np.mean(iv[key]["values"])), 2))
+        print(
+            f"OSSID library / inventory {key} per stream",
+            [round(x, 2) for x in r],
+            "median",
+            round(float(np.median(r)), 2),
+            "ratio of means",
+            round(float(np.mean(lv[key]["values"]) / np.mean(iv[key]["values"])), 2),
+        )
     for key in ("det_map50", "pose_ar", "pose_det_ap", "label_precision"):
         print(f"inventory OSSID {key}", round(iv[key]["mean"], 1), iv[key]["ci95"])
