@@ -1,3 +1,4 @@
+# ruff: noqa: T201  (an analysis script: printing is its output)
 """Where the poses of shown objects are lost (diagnosis on development records): per query of
 an object the frame shows (visible >= 10%), whether the top box hits it (IoU >= 0.5 with
 its visible box), which search answered, and whether the output pose is right (MSSD <= 0.2

@@ -1,3 +1,4 @@
+# ruff: noqa: T201  (an analysis script: printing is its output)
 """Set 19's figures beyond results.md: per-stream rows, stage times side by side, the pose
 searches' regions, and the all-in library / inventory ratio (read-only over the run folders).
 
