@@ -87,14 +87,11 @@ class Stream:
             setting_targets(self.obs, targets), key=lambda t: (t.scene_id, t.im_id, t.obj_id)
         )
         frames = sorted({(t.scene_id, t.im_id) for t in targets})
-        if max_frames is not None:
-            keep = set(frames[:max_frames])
+        kept = frames[:max_frames][::every]  # (None: every frame)
+        if len(kept) < len(frames):
+            keep = set(kept)
             targets = [t for t in targets if (t.scene_id, t.im_id) in keep]
-            frames = frames[:max_frames]
-        if every > 1:
-            frames = frames[::every]
-            keep = set(frames)
-            targets = [t for t in targets if (t.scene_id, t.im_id) in keep]
+        frames = kept
         self._targets, self._frames = targets, frames
         self._last = None
         self._lock = threading.Lock()  # the background finetune reads frames too
